@@ -1,0 +1,1 @@
+//! stopgo-dde (being written).

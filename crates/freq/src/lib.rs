@@ -1,0 +1,1 @@
+//! stopgo-freq (being written).

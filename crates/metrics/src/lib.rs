@@ -1,0 +1,1 @@
+//! stopgo-metrics (being written).

@@ -1,0 +1,27 @@
+//! The linear car-following form every model reduces to about its equilibrium (MODEL.md §4).
+
+/// Gains of the linearised follower (paper eq. 14 / 18):
+///
+/// `ä_i = k1 (δh − λ2 δv) − k2 δv + k3 δ(dv)`, every input seen `tau_s` late,
+/// with `δ` the deviation from equilibrium. Transfer function
+/// `T(s) = (k1 + k3 s) e^{-sτ} / (s² + K s e^{-sτ} + k1 e^{-sτ})`, `K = k2 + k3 + k1 λ2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearGains {
+    /// Spacing gain, 1/s².
+    pub k1: f64,
+    /// Own-speed gain, 1/s.
+    pub k2: f64,
+    /// Relative-speed gain, 1/s.
+    pub k3: f64,
+    /// Time gap of the spacing policy, s (0 for human drivers, decision B1).
+    pub lambda2_s: f64,
+    /// Delay on every input, s (perception–reaction or communication).
+    pub tau_s: f64,
+}
+
+impl LinearGains {
+    /// `K = k2 + k3 + k1 λ2`, the coefficient of `s` in the characteristic polynomial.
+    pub fn k_total(&self) -> f64 {
+        self.k2 + self.k3 + self.k1 * self.lambda2_s
+    }
+}

@@ -1,0 +1,1 @@
+//! stopgo-runner (being written).
