@@ -2,9 +2,10 @@
 
 /// Gains of the linearised follower (paper eq. 14 / 18):
 ///
-/// `ä_i = k1 (δh − λ2 δv) − k2 δv + k3 δ(dv)`, every input seen `tau_s` late,
-/// with `δ` the deviation from equilibrium. Transfer function
-/// `T(s) = (k1 + k3 s) e^{-sτ} / (s² + K s e^{-sτ} + k1 e^{-sτ})`, `K = k2 + k3 + k1 λ2`.
+/// `δa_i = k1 (δh − λ2 δv) − k2 δv + k3 δ(dv) + ka δa_{i−1}`, every input seen `tau_s` late,
+/// with `δ` the deviation from equilibrium. Transfer function from the predecessor's position
+/// `T(s) = (ka s² + k3 s + k1) e^{-sτ} / (s² + K s e^{-sτ} + k1 e^{-sτ})`, `K = k2 + k3 + k1 λ2`
+/// (paper eq. 16 when `ka = 0`; `ka` is the CACC acceleration feed-forward of eq. 4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearGains {
     /// Spacing gain, 1/s².
@@ -17,6 +18,9 @@ pub struct LinearGains {
     pub lambda2_s: f64,
     /// Delay on every input, s (perception–reaction or communication).
     pub tau_s: f64,
+    /// Feed-forward gain on the predecessor's acceleration (CACC eq. 4), dimensionless;
+    /// 0 for every other model.
+    pub ka: f64,
 }
 
 impl LinearGains {
