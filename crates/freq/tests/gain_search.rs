@@ -1,0 +1,174 @@
+//! The gain search against the per-triple analysis, its conventions, and its inputs.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use stopgo_freq::{
+    chain_counts, even_values, gain_search, geomspace, is_feasible, parse_gain_range, FreqError,
+    GainSearchInput, LinearGains,
+};
+
+fn population() -> Vec<LinearGains> {
+    // Eight drivers around the mean of MODEL.md §7, one of them string stable.
+    let mut v: Vec<LinearGains> = (0..7)
+        .map(|i| {
+            let alpha = 0.036 + 0.0012 * i as f64;
+            LinearGains {
+                k1: alpha * (1.15 + 0.02 * i as f64),
+                k2: alpha,
+                k3: 0.17 + 0.005 * i as f64,
+                lambda2_s: 0.0,
+                tau_s: 1.0 / (25.0 * alpha),
+                ka: 0.0,
+            }
+        })
+        .collect();
+    v.insert(
+        3,
+        LinearGains {
+            k1: 0.01,
+            k2: 0.5,
+            k3: 0.0,
+            lambda2_s: 0.0,
+            tau_s: 0.0,
+            ka: 0.0,
+        },
+    );
+    v
+}
+
+fn check_against_chain_counts(cav: LinearGains) {
+    let hdvs = population();
+    let omega = geomspace(0.01, 2.0, 80).expect("valid");
+    let k1 = [0.0, 0.1, 0.4];
+    let k2 = even_values(0.0, 1.2, 5);
+    let k3 = [0.0, 0.3, 0.6, 1.0];
+    let calls = AtomicU64::new(0);
+    let last = AtomicU64::new(0);
+    let report = |done: u64, total: u64| {
+        calls.fetch_add(1, Ordering::Relaxed);
+        last.fetch_max(done, Ordering::Relaxed);
+        assert_eq!(total, 60);
+    };
+    let input = GainSearchInput {
+        hdvs: &hdvs,
+        cav,
+        eta: 2.0,
+        omega_rad_s: &omega,
+        k1: &k1,
+        k2: &k2,
+        k3: &k3,
+    };
+    let r = gain_search(&input, Some(&report)).expect("valid");
+    assert_eq!(calls.load(Ordering::Relaxed), 15);
+    assert_eq!(last.load(Ordering::Relaxed), 60);
+    let mut best_star = -2;
+    let mut feasible = 0;
+    for (i1, &a) in k1.iter().enumerate() {
+        for (i2, &b) in k2.iter().enumerate() {
+            for (i3, &c) in k3.iter().enumerate() {
+                let g = LinearGains {
+                    k1: a,
+                    k2: b,
+                    k3: c,
+                    ..cav
+                };
+                let got = (
+                    r.n_stable[i1][i2][i3],
+                    r.n_safe[i1][i2][i3],
+                    r.n_star[i1][i2][i3],
+                );
+                if !is_feasible(&g) {
+                    assert_eq!(got, (-2, -2, -2), "{g:?}");
+                    continue;
+                }
+                feasible += 1;
+                let want = chain_counts(&g, &hdvs, 2.0, &omega).expect("valid");
+                assert_eq!(
+                    got,
+                    (want.n_stable_min, want.n_safe_min, want.n_star),
+                    "{g:?}"
+                );
+                best_star = best_star.max(want.n_star);
+            }
+        }
+    }
+    assert!(
+        feasible > 10 && feasible < 60,
+        "both kinds of triple occur: {feasible}"
+    );
+    let best = r.best.expect("feasible triples exist");
+    assert_eq!(best.n_star, best_star);
+    let [i1, i2, i3] = best.index;
+    assert_eq!((best.k1, best.k2, best.k3), (k1[i1], k2[i2], k3[i3]));
+    assert_eq!(r.n_star[i1][i2][i3], best.n_star);
+}
+
+#[test]
+fn search_equals_per_triple_counts() {
+    check_against_chain_counts(LinearGains {
+        k1: 0.0,
+        k2: 0.0,
+        k3: 0.0,
+        lambda2_s: 1.125,
+        tau_s: 0.0,
+        ka: 0.0,
+    });
+}
+
+#[test]
+fn search_equals_per_triple_counts_with_delay_and_feed_forward() {
+    // A CACC with communication delay: feasibility by the exact scan, T_A with e^{-jωτ}.
+    check_against_chain_counts(LinearGains {
+        k1: 0.0,
+        k2: 0.0,
+        k3: 0.0,
+        lambda2_s: 0.6,
+        tau_s: 0.2,
+        ka: 0.3,
+    });
+}
+
+#[test]
+fn all_infeasible_has_no_best() {
+    let hdvs = population();
+    let omega = [0.1, 0.2];
+    let input = GainSearchInput {
+        hdvs: &hdvs,
+        cav: LinearGains {
+            k1: 0.0,
+            k2: 0.0,
+            k3: 0.0,
+            lambda2_s: 0.0,
+            tau_s: 0.0,
+            ka: 0.0,
+        },
+        eta: 2.0,
+        omega_rad_s: &omega,
+        // k2 = k3 = 0 with k1 > 0: eq. 39 lhs = −2 k1 < 0.
+        k1: &[0.5],
+        k2: &[0.0],
+        k3: &[0.0],
+    };
+    let r = gain_search(&input, None).expect("valid");
+    assert_eq!(r.n_star, vec![vec![vec![-2]]]);
+    assert!(r.best.is_none());
+}
+
+#[test]
+fn ranges_parse_like_the_spec() {
+    assert_eq!(
+        parse_gain_range("0:1:5").expect("ok"),
+        [0.0, 0.25, 0.5, 0.75, 1.0]
+    );
+    assert_eq!(parse_gain_range("0.3:0.3:1").expect("ok"), [0.3]);
+    let v = parse_gain_range("0:1:21").expect("ok");
+    assert_eq!((v[0], v[20], v.len()), (0.0, 1.0, 21));
+    assert!((v[7] - 0.35).abs() < 1e-16);
+    for bad in [
+        "0:1", "a:1:3", "0:1:0", "0:1:x", "0:1:1", "0:inf:3", "0:1:2:3", "0:1:-2",
+    ] {
+        assert!(
+            matches!(parse_gain_range(bad), Err(FreqError::BadRange { .. })),
+            "{bad}"
+        );
+    }
+}
