@@ -3,6 +3,8 @@
 //! 2 bad input or usage).
 
 mod cli;
+mod output;
+mod progress;
 
 use clap::Parser;
 

@@ -1,10 +1,16 @@
 //! Argument definitions and dispatch: one module per subcommand.
 
-use std::path::PathBuf;
-
 use clap::{Parser, Subcommand};
 
+pub mod analyze;
+pub mod inspect;
 pub mod metrics;
+pub mod optimize;
+pub mod plot;
+pub mod run;
+pub mod schema;
+pub mod sweep;
+pub mod validate;
 
 /// Why a command failed, and so which exit status it gets.
 #[derive(Debug, thiserror::Error)]
@@ -42,18 +48,42 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Simulate a scenario and write the trajectory, log and summary.
+    Run(run::RunArgs),
+    /// Frequency-domain string-stability prediction for a scenario.
+    Analyze(analyze::AnalyzeArgs),
+    /// Time domain against frequency domain, vehicle by vehicle.
+    Validate(validate::ValidateArgs),
+    /// Gain search for the first CAV (the paper's Fig. 2).
+    Optimize(optimize::OptimizeArgs),
+    /// Many runs in parallel, one CSV row each.
+    Sweep(sweep::SweepArgs),
+    /// What an MCAP log holds.
+    Inspect(inspect::InspectArgs),
+    /// Print the JSON Schema of the scenario format.
+    Schema(schema::SchemaArgs),
+    /// Pictures: time-space diagrams, heatmaps, gains, n*, sweeps.
+    Plot(plot::PlotArgs),
     /// Safety metrics (TTC, TET, TIT, DRAC, spacing bounds, amplification) of any trajectory CSV.
     Metrics(metrics::MetricsArgs),
 }
 
-pub fn dispatch(cli: Cli) -> Result<(), CliError> {
-    match cli.command {
-        Command::Metrics(args) => metrics::run(args),
-    }
+/// Ctrl-C and SIGTERM set `flag`; long work checks it and finishes its outputs.
+pub fn install_interrupt_handler(flag: &'static std::sync::atomic::AtomicBool) {
+    // A second handler cannot be installed in the same process: ignoring that is right.
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
 }
 
-/// Kept for subcommands that take a file: a path that names the file in messages.
-#[allow(dead_code)]
-pub fn display_path(path: &std::path::Path) -> String {
-    PathBuf::from(path).display().to_string()
+pub fn dispatch(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Analyze(args) => analyze::run(args),
+        Command::Validate(args) => validate::run(args),
+        Command::Optimize(args) => optimize::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Inspect(args) => inspect::run(args),
+        Command::Schema(args) => schema::run(args),
+        Command::Plot(args) => plot::run(args),
+        Command::Metrics(args) => metrics::run(args),
+    }
 }

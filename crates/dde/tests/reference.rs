@@ -130,7 +130,7 @@ fn neg_delay_on_grid_matches_exact_values_and_is_fourth_order() {
             err <= ref_err * 1.1,
             "dt {dt}: error {err:e} vs reference {ref_err:e}"
         );
-        let steps = (5.0 / dt as f64).round() as u64;
+        let steps = (5.0 / dt).round() as u64;
         assert_eq!(
             stats,
             stopgo_dde::Stats {

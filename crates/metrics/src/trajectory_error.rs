@@ -1,0 +1,114 @@
+//! Why a trajectory CSV was refused. Line numbers count from 1 (the header is line 1).
+
+use crate::error::MetricsError;
+
+/// A trajectory file that cannot be read, with the line (row) at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum TrajectoryError {
+    /// The input could not be read.
+    #[error("cannot read: {0}")]
+    Io(#[from] std::io::Error),
+    /// Not even a header line.
+    #[error("line 1: empty file (expected a header with columns t,vehicle,x,v)")]
+    Empty,
+    /// A line that is not UTF-8 text.
+    #[error("line {line}: not UTF-8 text")]
+    NotText { line: u64 },
+    /// A required column is not in the header.
+    #[error("line 1: missing column `{column}` (the header needs t, vehicle, x and v)")]
+    MissingColumn { column: &'static str },
+    /// A column the reader uses appears twice in the header.
+    #[error("line 1: column `{column}` appears twice")]
+    DuplicateColumn { column: &'static str },
+    /// A row that stops before a column the reader needs.
+    #[error("line {line}: no value for column `{column}` (the row has too few fields)")]
+    MissingField { line: u64, column: &'static str },
+    /// A cell that is not a finite number.
+    #[error("line {line}: column `{column}`: `{text}` is not a finite number")]
+    NonNumeric {
+        line: u64,
+        column: &'static str,
+        text: String,
+    },
+    /// A vehicle cell that is not a non-negative integer.
+    #[error(
+        "line {line}: column `vehicle`: `{text}` is not a vehicle id (a non-negative integer)"
+    )]
+    BadVehicleId { line: u64, text: String },
+    /// Time going backwards.
+    #[error(
+        "line {line}: t = {t_s} s comes after t = {previous_t_s} s (rows must be sorted by time)"
+    )]
+    UnsortedTime {
+        line: u64,
+        t_s: f64,
+        previous_t_s: f64,
+    },
+    /// A vehicle of the first time step absent from a later one.
+    #[error("{}: vehicle {vehicle} is missing at t = {t_s} s", line_range(.first_line, .last_line))]
+    MissingVehicle {
+        first_line: u64,
+        last_line: u64,
+        vehicle: u64,
+        t_s: f64,
+    },
+    /// A vehicle that was not in the first time step.
+    #[error("line {line}: vehicle {vehicle} at t = {t_s} s is not in the first time step")]
+    UnexpectedVehicle { line: u64, vehicle: u64, t_s: f64 },
+    /// Two rows for one vehicle at one time.
+    #[error("line {line}: vehicle {vehicle} appears twice at t = {t_s} s")]
+    DuplicateVehicle { line: u64, vehicle: u64, t_s: f64 },
+    /// Sampling that is not uniform (relative tolerance 1e-6 on each interval).
+    #[error(
+        "line {line}: t = {t_s} s is {interval_s} s after the previous time, but the sampling \
+         interval is {expected_s} s (sampling must be uniform)"
+    )]
+    NonUniformSampling {
+        line: u64,
+        t_s: f64,
+        interval_s: f64,
+        expected_s: f64,
+    },
+    /// A header and no data.
+    #[error("no data rows after the header")]
+    NoRows,
+    /// One time step only: no sampling interval.
+    #[error("only one time step (t = {t_s} s): the sampling interval cannot be inferred")]
+    SingleStep { t_s: f64 },
+    /// The settings do not fit the data (e.g. ω above the Nyquist frequency of the sampling).
+    #[error(transparent)]
+    Metrics(#[from] MetricsError),
+}
+
+impl TrajectoryError {
+    /// The line at fault, when there is one (the first line of the range for a missing vehicle).
+    pub fn line(&self) -> Option<u64> {
+        match self {
+            Self::Empty | Self::MissingColumn { .. } | Self::DuplicateColumn { .. } => Some(1),
+            Self::NotText { line }
+            | Self::MissingField { line, .. }
+            | Self::NonNumeric { line, .. }
+            | Self::BadVehicleId { line, .. }
+            | Self::UnsortedTime { line, .. }
+            | Self::UnexpectedVehicle { line, .. }
+            | Self::DuplicateVehicle { line, .. }
+            | Self::NonUniformSampling { line, .. } => Some(*line),
+            Self::MissingVehicle { first_line, .. } => Some(*first_line),
+            Self::Io(_) | Self::NoRows | Self::SingleStep { .. } | Self::Metrics(_) => None,
+        }
+    }
+
+    /// Whether the fault is the input's content (bad input) rather than reading it (I/O).
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, Self::Io(_))
+    }
+}
+
+/// "line 4" or "lines 4-9".
+fn line_range(first: &u64, last: &u64) -> String {
+    if first == last {
+        format!("line {first}")
+    } else {
+        format!("lines {first}-{last}")
+    }
+}

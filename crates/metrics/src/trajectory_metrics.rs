@@ -1,0 +1,543 @@
+//! The metrics of a whole trajectory file: what `stopgo metrics` computes and prints.
+
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Seek, SeekFrom};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::amplitude_accumulator::AmplitudeAccumulator;
+use crate::amplitude_config::AmplitudeConfig;
+use crate::amplitude_report::{AmplitudeKind, AmplitudeReport};
+use crate::dft_window::DftWindow;
+use crate::error::MetricsError;
+use crate::safety_accumulator::SafetyAccumulator;
+use crate::safety_config::SafetyConfig;
+use crate::safety_report::SafetyReport;
+use crate::trajectory_error::TrajectoryError;
+use crate::trajectory_reader::{last_time_s, TrajectoryReader};
+
+/// How to measure the speed amplitudes of a file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AmplitudeSpec {
+    /// The leader was forced by a sine of frequency ω: DFT over the last `periods` whole
+    /// periods ending at the file's last time (that sample excluded, as in the reference
+    /// data); `None`: the last quarter of the whole periods in the file
+    /// ([`DftWindow::last_quarter`]).
+    Sine {
+        /// ω, rad/s.
+        omega_rad_s: f64,
+        /// Number of periods in the window.
+        periods: Option<u32>,
+    },
+    /// Half the peak-to-peak speed from `start_s` (`None`: the first time in the file).
+    PeakToPeak {
+        /// Start of the measurement, s.
+        start_s: Option<f64>,
+    },
+}
+
+/// Settings of [`trajectory_metrics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryMetricsConfig {
+    /// TTC*, s.
+    pub ttc_threshold_s: f64,
+    /// Δx⁻, m.
+    pub spacing_min_m: Option<f64>,
+    /// Δx⁺, m.
+    pub spacing_max_m: Option<f64>,
+    /// The amplitude measure.
+    pub amplitude: AmplitudeSpec,
+}
+
+impl Default for TrajectoryMetricsConfig {
+    /// TTC* = 3 s (SPEC §3's default), no bounds, peak to peak over the whole file.
+    fn default() -> Self {
+        Self {
+            ttc_threshold_s: 3.0,
+            spacing_min_m: None,
+            spacing_max_m: None,
+            amplitude: AmplitudeSpec::PeakToPeak { start_s: None },
+        }
+    }
+}
+
+/// Everything measured on a trajectory file. Vehicle `i` of the reports is
+/// `vehicle_ids[i]` of the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryMetrics {
+    /// Vehicle ids of the file, ascending.
+    pub vehicle_ids: Vec<u64>,
+    /// Time steps read.
+    pub steps: u64,
+    /// First time in the file, s.
+    pub t_start_s: f64,
+    /// Last time in the file, s.
+    pub t_end_s: f64,
+    /// Δt inferred from the file.
+    pub sample_interval_s: f64,
+    /// Whether the file has a `spacing` column (used where filled; else from positions).
+    pub spacing_from_file: bool,
+    /// Safety metrics.
+    pub safety: SafetyReport,
+    /// Amplitudes.
+    pub amplitude: AmplitudeReport,
+}
+
+/// The JSON of `stopgo metrics --json`: exactly these keys.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetricsSummary {
+    /// TTC*, s.
+    pub ttc_threshold_s: f64,
+    /// Platoon TET, s.
+    pub tet_s: f64,
+    /// Platoon TIT, s².
+    pub tit_s2: f64,
+    /// Smallest TTC, s (`null`: nobody ever closed in).
+    pub min_ttc_s: Option<f64>,
+    /// Smallest gap, m.
+    pub min_gap_m: Option<f64>,
+    /// Whether any gap reached 0.
+    pub collided: bool,
+    /// Per vehicle, ascending id.
+    pub vehicles: Vec<VehicleSummary>,
+}
+
+/// One vehicle of [`MetricsSummary`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VehicleSummary {
+    /// The id in the file.
+    pub vehicle: u64,
+    /// TET, s.
+    pub tet_s: f64,
+    /// TIT, s².
+    pub tit_s2: f64,
+    /// Smallest TTC, s.
+    pub min_ttc_s: Option<f64>,
+    /// Smallest gap, m (`null` for a vehicle without a predecessor).
+    pub min_gap_m: Option<f64>,
+    /// Largest DRAC, m/s².
+    pub drac_max_mps2: Option<f64>,
+    /// Time outside the spacing bounds, s.
+    pub spacing_violations_s: f64,
+    /// Speed amplitude, m/s.
+    pub speed_amplitude_mps: Option<f64>,
+    /// Over the first vehicle's.
+    pub amplification: Option<f64>,
+}
+
+/// Reads a trajectory file and measures it (see [`trajectory_metrics`]).
+pub fn trajectory_metrics_file(
+    path: &Path,
+    config: &TrajectoryMetricsConfig,
+) -> Result<TrajectoryMetrics, TrajectoryError> {
+    let file = File::open(path)?;
+    trajectory_metrics(BufReader::with_capacity(1 << 16, file), config)
+}
+
+/// Reads a trajectory CSV ([`TrajectoryReader`]) and feeds every step to a
+/// [`SafetyAccumulator`] and an [`AmplitudeAccumulator`]: the same code the runner uses.
+///
+/// For a sine the DFT window ends at the last time of the file, which the streaming pass
+/// needs before it gets there: it is read from the end of the input first (hence `Seek`);
+/// if that last line is unreadable, the full pass reports why.
+pub fn trajectory_metrics<R: BufRead + Seek>(
+    mut input: R,
+    config: &TrajectoryMetricsConfig,
+) -> Result<TrajectoryMetrics, TrajectoryError> {
+    SafetyConfig {
+        ttc_threshold_s: config.ttc_threshold_s,
+        sample_interval_s: 1.0,
+        spacing_min_m: config.spacing_min_m,
+        spacing_max_m: config.spacing_max_m,
+    }
+    .validate()?;
+    let end_s = match config.amplitude {
+        AmplitudeSpec::Sine { .. } => {
+            let time_column = TrajectoryReader::new(&mut input)?.time_column();
+            last_time_s(&mut input, time_column)?
+        }
+        AmplitudeSpec::PeakToPeak { .. } => None,
+    };
+    input.seek(SeekFrom::Start(0))?;
+    let metrics = one_pass(&mut input, config, end_s)?;
+    if matches!(config.amplitude, AmplitudeSpec::Sine { .. }) && end_s != Some(metrics.t_end_s) {
+        // The tail read and the full read disagree on the end (odd bytes after the last
+        // row): the full read is the truth, so measure again with its end.
+        input.seek(SeekFrom::Start(0))?;
+        return one_pass(&mut input, config, Some(metrics.t_end_s));
+    }
+    Ok(metrics)
+}
+
+fn amplitude_config(
+    spec: AmplitudeSpec,
+    t_start_s: f64,
+    end_s: Option<f64>,
+    dt: f64,
+) -> Result<AmplitudeConfig, MetricsError> {
+    match spec {
+        AmplitudeSpec::Sine {
+            omega_rad_s,
+            periods,
+        } => {
+            // Without a known end (only on a first pass that will be redone), any valid
+            // window: its result is discarded.
+            let end_s = end_s.unwrap_or(t_start_s + 1e9);
+            let window = match periods {
+                Some(n) => DftWindow::last_periods(omega_rad_s, end_s, n)?,
+                None => DftWindow::last_quarter(omega_rad_s, t_start_s, end_s)?,
+            };
+            if window.start_s < t_start_s - 0.5 * dt {
+                return Err(MetricsError::Window {
+                    start_s: window.start_s,
+                    end_s: window.end_s,
+                    reason: "starts before the first sample of the file",
+                });
+            }
+            Ok(AmplitudeConfig::dft(window, dt))
+        }
+        AmplitudeSpec::PeakToPeak { start_s } => Ok(AmplitudeConfig::peak_to_peak(
+            start_s.unwrap_or(t_start_s),
+            dt,
+        )),
+    }
+}
+
+fn one_pass<R: BufRead>(
+    input: R,
+    config: &TrajectoryMetricsConfig,
+    end_s: Option<f64>,
+) -> Result<TrajectoryMetrics, TrajectoryError> {
+    let mut reader = TrajectoryReader::new(input)?;
+    let spacing_from_file = reader.has_spacing_column();
+    let mut accumulators: Option<(SafetyAccumulator, AmplitudeAccumulator)> = None;
+    let (mut t_start_s, mut t_end_s, mut dt) = (0.0, 0.0, 0.0);
+    while let Some(step) = reader.next_step()? {
+        if accumulators.is_none() {
+            // Δt is known once the first row of the second step has been read.
+            let interval = step
+                .sample_interval_s
+                .ok_or(TrajectoryError::SingleStep { t_s: step.t_s })?;
+            let n = step.vehicle_ids.len();
+            t_start_s = step.t_s;
+            dt = interval;
+            let safety = SafetyConfig::new(config.ttc_threshold_s, dt)?
+                .with_spacing_bounds(config.spacing_min_m, config.spacing_max_m)?;
+            let amplitude = amplitude_config(config.amplitude, t_start_s, end_s, dt)?;
+            accumulators = Some((
+                SafetyAccumulator::new(safety, n)?,
+                AmplitudeAccumulator::new(amplitude, n)?,
+            ));
+        }
+        if let Some((safety, amplitude)) = accumulators.as_mut() {
+            safety.observe(step.t_s, &step.sample)?;
+            amplitude.observe(step.t_s, step.sample.speed_mps)?;
+        }
+        t_end_s = step.t_s;
+    }
+    let steps = reader.steps();
+    let vehicle_ids = reader.vehicle_ids().to_vec();
+    // next_step fails on an empty file, so at least one step was read; one step only is
+    // refused above.
+    let (safety, amplitude) = accumulators.ok_or(TrajectoryError::NoRows)?;
+    Ok(TrajectoryMetrics {
+        vehicle_ids,
+        steps,
+        t_start_s,
+        t_end_s,
+        sample_interval_s: dt,
+        spacing_from_file,
+        safety: safety.finish(),
+        amplitude: amplitude.finish(),
+    })
+}
+
+impl TrajectoryMetrics {
+    /// The `--json` summary.
+    pub fn summary(&self) -> MetricsSummary {
+        let vehicles = self
+            .safety
+            .vehicles
+            .iter()
+            .zip(&self.amplitude.vehicles)
+            .zip(&self.vehicle_ids)
+            .map(|((s, a), &vehicle)| VehicleSummary {
+                vehicle,
+                tet_s: s.tet_s,
+                tit_s2: s.tit_s2,
+                min_ttc_s: s.min_ttc_s,
+                min_gap_m: s.min_gap_m,
+                drac_max_mps2: s.drac_max_mps2,
+                spacing_violations_s: s.spacing_violations_s,
+                speed_amplitude_mps: a.speed_amplitude_mps,
+                amplification: a.amplification,
+            })
+            .collect();
+        MetricsSummary {
+            ttc_threshold_s: self.safety.ttc_threshold_s,
+            tet_s: self.safety.tet_s,
+            tit_s2: self.safety.tit_s2,
+            min_ttc_s: self.safety.min_ttc_s,
+            min_gap_m: self.safety.min_gap_m,
+            collided: self.safety.collided,
+            vehicles,
+        }
+    }
+
+    /// A readable report: a heading, an aligned table with units, the verdicts.
+    pub fn table(&self) -> String {
+        let s = &self.safety;
+        let a = &self.amplitude;
+        let id = |i: usize| {
+            self.vehicle_ids
+                .get(i)
+                .map_or_else(|| i.to_string(), u64::to_string)
+        };
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "{} vehicles, {} steps, t = {} .. {} s, sampling interval {} s; spacing {}",
+            self.vehicle_ids.len(),
+            self.steps,
+            num(self.t_start_s),
+            num(self.t_end_s),
+            num(self.sample_interval_s),
+            if self.spacing_from_file {
+                "from the file's spacing column where filled, else from positions"
+            } else {
+                "from positions (open road, ordered by id)"
+            }
+        );
+        let bound =
+            |b: Option<f64>| b.map_or_else(|| "none".to_owned(), |v| format!("{} m", num(v)));
+        let _ = writeln!(
+            out,
+            "TTC* = {} s; spacing bounds: min {}, max {}",
+            num(s.ttc_threshold_s),
+            bound(s.spacing_min_m),
+            bound(s.spacing_max_m)
+        );
+        let reference = id(a.reference_vehicle);
+        let _ = match (a.method, a.omega_rad_s, a.window_end_s) {
+            (AmplitudeKind::Dft, Some(w), Some(end)) => writeln!(
+                out,
+                "speed amplitude: DFT at omega = {} rad/s over [{}, {}) s ({} samples); amplification over vehicle {}",
+                num(w),
+                num(a.window_start_s),
+                num(end),
+                a.samples,
+                reference
+            ),
+            _ => writeln!(
+                out,
+                "speed amplitude: half peak-to-peak from t = {} s ({} samples); amplification over vehicle {}",
+                num(a.window_start_s),
+                a.samples,
+                reference
+            ),
+        };
+        out.push('\n');
+        let header = [
+            "vehicle",
+            "TET [s]",
+            "TIT [s^2]",
+            "min TTC [s]",
+            "min gap [m]",
+            "max DRAC [m/s^2]",
+            "outside bounds [s]",
+            "amplitude [m/s]",
+            "amplification",
+        ];
+        let mut rows: Vec<[String; 9]> = s
+            .vehicles
+            .iter()
+            .zip(&a.vehicles)
+            .enumerate()
+            .map(|(i, (v, amp))| {
+                [
+                    id(i),
+                    num(v.tet_s),
+                    num(v.tit_s2),
+                    opt(v.min_ttc_s),
+                    opt(v.min_gap_m),
+                    opt(v.drac_max_mps2),
+                    num(v.spacing_violations_s),
+                    opt(amp.speed_amplitude_mps),
+                    opt(amp.amplification),
+                ]
+            })
+            .collect();
+        rows.push([
+            "platoon".to_owned(),
+            num(s.tet_s),
+            num(s.tit_s2),
+            opt(s.min_ttc_s),
+            opt(s.min_gap_m),
+            opt(s.drac_max_mps2),
+            num(s.spacing_violations_s),
+            String::new(),
+            opt(a.string_stability.max_amplification),
+        ]);
+        let mut widths = header.map(str::len);
+        for row in &rows {
+            for (w, cell) in widths.iter_mut().zip(row) {
+                *w = (*w).max(cell.chars().count());
+            }
+        }
+        let line = |cells: &[&str]| -> String {
+            let joined: Vec<String> = cells
+                .iter()
+                .zip(&widths)
+                .map(|(c, w)| format!("{c:>w$}"))
+                .collect();
+            joined.join("  ")
+        };
+        let _ = writeln!(out, "{}", line(&header));
+        for (k, row) in rows.iter().enumerate() {
+            if k + 1 == rows.len() {
+                let rule: Vec<String> = widths.iter().map(|w| "-".repeat(*w)).collect();
+                let _ = writeln!(out, "{}", rule.join("  "));
+            }
+            let cells: Vec<&str> = row.iter().map(String::as_str).collect();
+            let _ = writeln!(out, "{}", line(&cells));
+        }
+        out.push('\n');
+        let _ = match s.first_collision {
+            Some(c) => writeln!(
+                out,
+                "collided: yes (first: vehicle {} at t = {} s)",
+                id(c.vehicle),
+                num(c.t_s)
+            ),
+            None => writeln!(out, "collided: no"),
+        };
+        let st = &a.string_stability;
+        let _ = match (st.string_stable, st.max_amplification, st.worst_vehicle) {
+            (Some(stable), Some(max), Some(worst)) => writeln!(
+                out,
+                "string stable: {} (max amplification {} at vehicle {}; stable means every vehicle <= 1 + {})",
+                if stable { "yes" } else { "no" },
+                num(max),
+                id(worst),
+                num(st.tolerance)
+            ),
+            _ => writeln!(out, "string stable: unknown (no amplitude to compare against)"),
+        };
+        out
+    }
+}
+
+/// Six significant digits, fixed notation in the usual range.
+fn num(x: f64) -> String {
+    if x == 0.0 {
+        return "0".to_owned();
+    }
+    let mag = x.abs();
+    if !(1e-4..1e7).contains(&mag) {
+        return format!("{x:.5e}");
+    }
+    let decimals = (5 - mag.log10().floor() as i32).max(0) as usize;
+    let text = format!("{x:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        text
+    }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or_else(|| "-".to_owned(), num)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    use std::io::Cursor;
+
+    fn metrics(
+        text: &str,
+        config: &TrajectoryMetricsConfig,
+    ) -> Result<TrajectoryMetrics, TrajectoryError> {
+        trajectory_metrics(Cursor::new(text.as_bytes().to_vec()), config)
+    }
+
+    /// A ring of two written by stopgo: each follows the other. Vehicle 0 (v = 12) follows
+    /// vehicle 1 (v = 10) with a 6 m gap: closing 2 m/s, TTC 3 s, exposed at TTC* = 3 s
+    /// with TTC* − TTC = 0; vehicle 1 opens. Two samples of 0.5 s: TET 1 s, TIT 0.
+    #[test]
+    fn ring_file_uses_its_spacing_columns() {
+        let text = "t,vehicle,kind,x,v,a,spacing,gap\n\
+                    0,0,hdv,10,12,0,11,6\n0,1,hdv,0,10,0,10,5\n\
+                    0.5,0,hdv,16,12,0,11,6\n0.5,1,hdv,5,10,0,10,5\n";
+        let m = metrics(text, &TrajectoryMetricsConfig::default()).unwrap();
+        assert!(m.spacing_from_file);
+        assert_eq!(m.safety.vehicles[0].min_ttc_s, Some(3.0));
+        assert_eq!(m.safety.vehicles[0].tet_s, 1.0);
+        assert_eq!(m.safety.vehicles[0].tit_s2, 0.0);
+        assert_eq!(m.safety.vehicles[1].min_ttc_s, None);
+        assert_eq!(m.safety.vehicles[1].min_gap_m, Some(5.0));
+        let table = m.table();
+        assert!(table.contains("collided: no"), "{table}");
+    }
+
+    #[test]
+    fn refusals() {
+        let one_step = "t,vehicle,x,v\n0,0,10,1\n0,1,0,1\n";
+        let cfg = TrajectoryMetricsConfig::default();
+        assert!(matches!(
+            metrics(one_step, &cfg),
+            Err(TrajectoryError::SingleStep { .. })
+        ));
+        // 3 samples of 1 s cannot hold 5 periods of 2π s.
+        let short = "t,vehicle,x,v\n0,0,10,1\n1,0,11,1\n2,0,12,1\n";
+        let sine = |periods| TrajectoryMetricsConfig {
+            amplitude: AmplitudeSpec::Sine {
+                omega_rad_s: 1.0,
+                periods,
+            },
+            ..TrajectoryMetricsConfig::default()
+        };
+        assert!(matches!(
+            metrics(short, &sine(Some(5))),
+            Err(TrajectoryError::Metrics(MetricsError::Window { .. }))
+        ));
+        assert!(matches!(
+            metrics(short, &sine(None)),
+            Err(TrajectoryError::Metrics(MetricsError::Window { .. }))
+        ));
+        // ω Δt = 4 > π.
+        let bad = TrajectoryMetricsConfig {
+            amplitude: AmplitudeSpec::Sine {
+                omega_rad_s: 4.0,
+                periods: Some(1),
+            },
+            ..TrajectoryMetricsConfig::default()
+        };
+        assert!(matches!(
+            metrics(short, &bad),
+            Err(TrajectoryError::Metrics(MetricsError::Nyquist { .. }))
+        ));
+        let negative = TrajectoryMetricsConfig {
+            ttc_threshold_s: -1.0,
+            ..TrajectoryMetricsConfig::default()
+        };
+        assert!(matches!(
+            metrics(short, &negative),
+            Err(TrajectoryError::Metrics(MetricsError::Negative { .. }))
+        ));
+    }
+
+    #[test]
+    fn number_formatting() {
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1.5), "1.5");
+        assert_eq!(num(1256.6370614359173), "1256.64");
+        assert_eq!(num(0.0015720294978756651), "0.00157203");
+        assert_eq!(num(-3.25), "-3.25");
+        assert_eq!(num(1e-7), "1.00000e-7");
+        assert_eq!(num(12.0), "12");
+    }
+}

@@ -1,0 +1,789 @@
+//! Streaming reader of trajectory CSV files (SPEC §5), simulated or measured.
+
+use std::io::{BufRead, Read, Seek, SeekFrom};
+
+use crate::sample::Sample;
+use crate::trajectory_error::TrajectoryError;
+
+/// Length of a vehicle when the file has no `length` column (or an empty cell), m.
+pub const DEFAULT_LENGTH_M: f64 = 5.0;
+
+/// Relative tolerance on each sampling interval: looser than the rounding of printed times
+/// (1e-12 relative even at t ~ 10⁵ s with Δt = 0.01 s), far tighter than any real jitter.
+pub const SAMPLING_TOLERANCE: f64 = 1e-6;
+
+/// Reads a trajectory CSV one time step at a time, in O(vehicles) memory.
+///
+/// **Format.** A header line, then one row per vehicle per time step. Columns are found by
+/// name (case-insensitive, in any order; other columns such as `kind` or `a` are ignored):
+/// `t` (s), `vehicle` (a non-negative integer id), `x` (m), `v` (m/s) are required; `length`
+/// (m, default 5), `spacing` and `gap` (m) are optional. Cells may be padded with spaces or
+/// wrapped in double quotes (no commas inside them); blank lines are skipped; `\r\n` endings
+/// are fine.
+///
+/// **Steps.** Rows with the same `t` form one step. Time must increase from step to step;
+/// within a step, rows may come in any vehicle order. The vehicles of the first step are the
+/// platoon: every later step must hold exactly them, once each. Vehicles are ordered by id,
+/// and vehicle `i` (in that order) follows vehicle `i − 1`.
+///
+/// **Spacing and gap.** A non-empty `spacing` cell (stopgo's own output, rings included) is
+/// used as it is; otherwise the spacing is `x_{i−1} − x_i`, and the first vehicle has none
+/// (an open road: SPEC §5 leaves vehicle 0's cells empty there). So the first vehicle
+/// follows the last (a ring) exactly when its spacing cell is filled. A non-empty `gap` cell
+/// is used as it is, else `gap = spacing − length_{i−1}` (the last vehicle's length for the
+/// first vehicle on a ring).
+///
+/// **Sampling.** The interval Δt is the difference of the first two times; every later
+/// interval must match it to [`SAMPLING_TOLERANCE`] (relative), else the file is refused:
+/// TET and TIT weigh every sample by one Δt and the DFT needs a uniform grid, so a file with
+/// dropped frames would give numbers that look right and are not. Resample it first.
+pub struct TrajectoryReader<R> {
+    input: R,
+    buf: Vec<u8>,
+    line: u64,
+    columns: Columns,
+    time_cache: TimeCache,
+    ids: Vec<u64>,
+    x_m: Vec<f64>,
+    speed_mps: Vec<f64>,
+    length_m: Vec<f64>,
+    spacing_cell_m: Vec<f64>,
+    gap_cell_m: Vec<f64>,
+    spacing_m: Vec<f64>,
+    gap_m: Vec<f64>,
+    // Step number (from 1) at which each vehicle was last seen: duplicate and missing checks
+    // without clearing anything between steps.
+    seen: Vec<u64>,
+    pending: Option<Row>,
+    steps: u64,
+    interval_s: Option<f64>,
+    finished: bool,
+}
+
+/// One time step of the file, borrowed from the reader until the next call.
+#[derive(Debug, Clone, Copy)]
+pub struct TrajectoryStep<'a> {
+    /// Time of the step, s.
+    pub t_s: f64,
+    /// Lines of the file the step came from.
+    pub first_line: u64,
+    /// See `first_line`.
+    pub last_line: u64,
+    /// Vehicle ids, ascending: index `i` of every slice is vehicle `vehicle_ids[i]`.
+    pub vehicle_ids: &'a [u64],
+    /// Positions, m.
+    pub position_m: &'a [f64],
+    /// Lengths, m.
+    pub length_m: &'a [f64],
+    /// Speeds, spacings and gaps, as the accumulators take them.
+    pub sample: Sample<'a>,
+    /// Δt, known from the end of the first step on (`None` only for a one-step file).
+    pub sample_interval_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    T = 0,
+    Vehicle = 1,
+    X = 2,
+    V = 3,
+    Length = 4,
+    Spacing = 5,
+    Gap = 6,
+}
+
+const ROLE_NAMES: [&str; 7] = ["t", "vehicle", "x", "v", "length", "spacing", "gap"];
+const ROLES: [Role; 7] = [
+    Role::T,
+    Role::Vehicle,
+    Role::X,
+    Role::V,
+    Role::Length,
+    Role::Spacing,
+    Role::Gap,
+];
+
+#[derive(Debug, Clone)]
+struct Columns {
+    // Role of each field of a row, by position.
+    roles: Vec<Option<Role>>,
+    // Position of each role's field.
+    index: [Option<usize>; 7],
+    // Fields past this are never looked at.
+    needed_fields: usize,
+}
+
+impl Columns {
+    fn from_header(text: &str) -> Result<Self, TrajectoryError> {
+        let mut roles = Vec::new();
+        let mut index = [None; 7];
+        for (i, name) in text.split(',').enumerate() {
+            let name = clean_cell(name).to_ascii_lowercase();
+            let role = ROLES
+                .iter()
+                .copied()
+                .find(|r| ROLE_NAMES[*r as usize] == name);
+            if let Some(role) = role {
+                if index[role as usize].replace(i).is_some() {
+                    return Err(TrajectoryError::DuplicateColumn {
+                        column: ROLE_NAMES[role as usize],
+                    });
+                }
+            }
+            roles.push(role);
+        }
+        for role in [Role::T, Role::Vehicle, Role::X, Role::V] {
+            if index[role as usize].is_none() {
+                return Err(TrajectoryError::MissingColumn {
+                    column: ROLE_NAMES[role as usize],
+                });
+            }
+        }
+        let needed_fields = index.iter().flatten().max().map_or(0, |m| m + 1);
+        Ok(Self {
+            roles,
+            index,
+            needed_fields,
+        })
+    }
+
+    fn has(&self, role: Role) -> bool {
+        self.index[role as usize].is_some()
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Row {
+    line: u64,
+    t_s: f64,
+    vehicle: u64,
+    x_m: f64,
+    v_mps: f64,
+    length_m: f64,
+    spacing_m: f64,
+    gap_m: f64,
+}
+
+// Every vehicle of a step shares one time cell: parse it once per step, not once per row.
+#[derive(Debug, Default)]
+struct TimeCache {
+    text: Vec<u8>,
+    value: f64,
+}
+
+/// Strips spaces (and `\r`) and one pair of surrounding double quotes.
+fn clean_cell(cell: &str) -> &str {
+    let cell = cell.trim();
+    cell.strip_prefix('"')
+        .and_then(|c| c.strip_suffix('"'))
+        .map_or(cell, str::trim)
+}
+
+/// The byte version of [`clean_cell`]: rows are split as bytes (faster than `str::split`,
+/// and only the cells used need be valid UTF-8).
+fn clean_bytes(cell: &[u8]) -> &[u8] {
+    let cell = cell.trim_ascii();
+    match cell {
+        [b'"', inner @ .., b'"'] => inner.trim_ascii(),
+        _ => cell,
+    }
+}
+
+fn parse_number(cell: &[u8], line: u64, column: &'static str) -> Result<f64, TrajectoryError> {
+    match std::str::from_utf8(cell).map(str::parse::<f64>) {
+        Ok(Ok(value)) if value.is_finite() => Ok(value),
+        _ => Err(TrajectoryError::NonNumeric {
+            line,
+            column,
+            text: String::from_utf8_lossy(cell).into_owned(),
+        }),
+    }
+}
+
+fn parse_optional(
+    cell: &[u8],
+    line: u64,
+    column: &'static str,
+    empty: f64,
+) -> Result<f64, TrajectoryError> {
+    if cell.is_empty() {
+        Ok(empty)
+    } else {
+        parse_number(cell, line, column)
+    }
+}
+
+fn parse_vehicle(cell: &[u8], line: u64) -> Result<u64, TrajectoryError> {
+    let text = std::str::from_utf8(cell).unwrap_or("");
+    if let Ok(id) = text.parse::<u64>() {
+        return Ok(id);
+    }
+    // Measured data sometimes writes ids as floats ("12.0").
+    match text.parse::<f64>() {
+        Ok(id) if id >= 0.0 && id.fract() == 0.0 && id < 9.007_199_254_740_992e15 => Ok(id as u64),
+        _ => Err(TrajectoryError::BadVehicleId {
+            line,
+            text: String::from_utf8_lossy(cell).into_owned(),
+        }),
+    }
+}
+
+fn parse_row(
+    text: &[u8],
+    line: u64,
+    columns: &Columns,
+    cache: &mut TimeCache,
+) -> Result<Row, TrajectoryError> {
+    let mut cells: [Option<&[u8]>; 7] = [None; 7];
+    for (field, role) in text
+        .split(|&b| b == b',')
+        .zip(&columns.roles)
+        .take(columns.needed_fields)
+    {
+        if let Some(role) = role {
+            cells[*role as usize] = Some(clean_bytes(field));
+        }
+    }
+    let cell = |role: Role| -> Result<&[u8], TrajectoryError> {
+        cells[role as usize].ok_or(TrajectoryError::MissingField {
+            line,
+            column: ROLE_NAMES[role as usize],
+        })
+    };
+    let t_cell = cell(Role::T)?;
+    if t_cell != cache.text || cache.text.is_empty() {
+        cache.value = parse_number(t_cell, line, "t")?;
+        cache.text.clear();
+        cache.text.extend_from_slice(t_cell);
+    }
+    let optional = |role: Role, empty: f64| -> Result<f64, TrajectoryError> {
+        if columns.has(role) {
+            parse_optional(cell(role)?, line, ROLE_NAMES[role as usize], empty)
+        } else {
+            Ok(empty)
+        }
+    };
+    Ok(Row {
+        line,
+        t_s: cache.value,
+        vehicle: parse_vehicle(cell(Role::Vehicle)?, line)?,
+        x_m: parse_number(cell(Role::X)?, line, "x")?,
+        v_mps: parse_number(cell(Role::V)?, line, "v")?,
+        length_m: optional(Role::Length, DEFAULT_LENGTH_M)?,
+        spacing_m: optional(Role::Spacing, f64::NAN)?,
+        gap_m: optional(Role::Gap, f64::NAN)?,
+    })
+}
+
+impl<R: BufRead> TrajectoryReader<R> {
+    /// Reads the header.
+    pub fn new(mut input: R) -> Result<Self, TrajectoryError> {
+        let mut buf = Vec::new();
+        let mut line = 0;
+        let columns = loop {
+            buf.clear();
+            if input.read_until(b'\n', &mut buf)? == 0 {
+                return Err(TrajectoryError::Empty);
+            }
+            line += 1;
+            let text = std::str::from_utf8(&buf).map_err(|_| TrajectoryError::NotText { line })?;
+            let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+            if !text.trim().is_empty() {
+                break Columns::from_header(text)?;
+            }
+        };
+        Ok(Self {
+            input,
+            buf,
+            line,
+            columns,
+            time_cache: TimeCache::default(),
+            ids: Vec::new(),
+            x_m: Vec::new(),
+            speed_mps: Vec::new(),
+            length_m: Vec::new(),
+            spacing_cell_m: Vec::new(),
+            gap_cell_m: Vec::new(),
+            spacing_m: Vec::new(),
+            gap_m: Vec::new(),
+            seen: Vec::new(),
+            pending: None,
+            steps: 0,
+            interval_s: None,
+            finished: false,
+        })
+    }
+
+    /// Vehicle ids in ascending order (empty before the first step).
+    pub fn vehicle_ids(&self) -> &[u64] {
+        &self.ids
+    }
+
+    /// Whether the file has a `spacing` column (its non-empty cells are used; empty ones
+    /// come from positions).
+    pub fn has_spacing_column(&self) -> bool {
+        self.columns.has(Role::Spacing)
+    }
+
+    /// Position of the `t` column in a row (from 0).
+    pub fn time_column(&self) -> usize {
+        self.columns.index[Role::T as usize].unwrap_or(0)
+    }
+
+    /// Steps returned so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn read_row(&mut self) -> Result<Option<Row>, TrajectoryError> {
+        loop {
+            self.buf.clear();
+            if self.input.read_until(b'\n', &mut self.buf)? == 0 {
+                return Ok(None);
+            }
+            self.line += 1;
+            if self.buf.trim_ascii().is_empty() {
+                continue;
+            }
+            return parse_row(&self.buf, self.line, &self.columns, &mut self.time_cache).map(Some);
+        }
+    }
+
+    /// The next time step, `None` at the end of the file.
+    pub fn next_step(&mut self) -> Result<Option<TrajectoryStep<'_>>, TrajectoryError> {
+        if self.finished {
+            return Ok(None);
+        }
+        let first = match self.pending.take() {
+            Some(row) => row,
+            None => match self.read_row()? {
+                Some(row) => row,
+                None => {
+                    self.finished = true;
+                    return if self.steps == 0 {
+                        Err(TrajectoryError::NoRows)
+                    } else {
+                        Ok(None)
+                    };
+                }
+            },
+        };
+        let t_s = first.t_s;
+        let stamp = self.steps + 1;
+        let mut last_line = first.line;
+        // The first step defines the platoon; later ones are placed into it.
+        let mut first_rows = Vec::new();
+        let mut placed = 0usize;
+        let mut cursor = 0usize;
+        let defining = self.steps == 0;
+        if defining {
+            first_rows.push(first);
+        } else {
+            self.place(&first, stamp, &mut cursor)?;
+            placed += 1;
+        }
+        loop {
+            match self.read_row()? {
+                None => {
+                    self.finished = true;
+                    break;
+                }
+                Some(row) if row.t_s == t_s => {
+                    last_line = row.line;
+                    if defining {
+                        first_rows.push(row);
+                    } else {
+                        self.place(&row, stamp, &mut cursor)?;
+                        placed += 1;
+                    }
+                }
+                Some(row) => {
+                    self.check_next_time(&row, t_s)?;
+                    self.pending = Some(row);
+                    break;
+                }
+            }
+        }
+        if defining {
+            self.define_platoon(first_rows)?;
+        } else if placed != self.ids.len() {
+            let missing = self.seen.iter().position(|&s| s != stamp).unwrap_or(0);
+            return Err(TrajectoryError::MissingVehicle {
+                first_line: first.line,
+                last_line,
+                vehicle: self.ids.get(missing).copied().unwrap_or(0),
+                t_s,
+            });
+        }
+        self.derive_spacing_and_gap();
+        self.steps += 1;
+        Ok(Some(TrajectoryStep {
+            t_s,
+            first_line: first.line,
+            last_line,
+            vehicle_ids: &self.ids,
+            position_m: &self.x_m,
+            length_m: &self.length_m,
+            sample: Sample {
+                speed_mps: &self.speed_mps,
+                spacing_m: &self.spacing_m,
+                gap_m: &self.gap_m,
+            },
+            sample_interval_s: self.interval_s,
+        }))
+    }
+
+    fn check_next_time(&mut self, row: &Row, t_s: f64) -> Result<(), TrajectoryError> {
+        if row.t_s < t_s {
+            return Err(TrajectoryError::UnsortedTime {
+                line: row.line,
+                t_s: row.t_s,
+                previous_t_s: t_s,
+            });
+        }
+        let interval_s = row.t_s - t_s;
+        match self.interval_s {
+            None => self.interval_s = Some(interval_s),
+            Some(expected_s) => {
+                if (interval_s - expected_s).abs() > SAMPLING_TOLERANCE * expected_s {
+                    return Err(TrajectoryError::NonUniformSampling {
+                        line: row.line,
+                        t_s: row.t_s,
+                        interval_s,
+                        expected_s,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn define_platoon(&mut self, mut rows: Vec<Row>) -> Result<(), TrajectoryError> {
+        // Stable sort: of two rows with one id, the later line is the duplicate.
+        rows.sort_by_key(|r| r.vehicle);
+        if let Some(pair) = rows.windows(2).find(|p| p[0].vehicle == p[1].vehicle) {
+            let dup = if pair[0].line > pair[1].line {
+                pair[0]
+            } else {
+                pair[1]
+            };
+            return Err(TrajectoryError::DuplicateVehicle {
+                line: dup.line,
+                vehicle: dup.vehicle,
+                t_s: dup.t_s,
+            });
+        }
+        let n = rows.len();
+        self.ids = rows.iter().map(|r| r.vehicle).collect();
+        self.x_m = rows.iter().map(|r| r.x_m).collect();
+        self.speed_mps = rows.iter().map(|r| r.v_mps).collect();
+        self.length_m = rows.iter().map(|r| r.length_m).collect();
+        self.spacing_cell_m = rows.iter().map(|r| r.spacing_m).collect();
+        self.gap_cell_m = rows.iter().map(|r| r.gap_m).collect();
+        self.spacing_m = vec![f64::NAN; n];
+        self.gap_m = vec![f64::NAN; n];
+        self.seen = vec![1; n];
+        Ok(())
+    }
+
+    fn place(&mut self, row: &Row, stamp: u64, cursor: &mut usize) -> Result<(), TrajectoryError> {
+        // Rows usually come in id order: try the slot after the last one first.
+        let i = if self.ids.get(*cursor) == Some(&row.vehicle) {
+            *cursor
+        } else {
+            self.ids.binary_search(&row.vehicle).map_err(|_| {
+                TrajectoryError::UnexpectedVehicle {
+                    line: row.line,
+                    vehicle: row.vehicle,
+                    t_s: row.t_s,
+                }
+            })?
+        };
+        if self.seen[i] == stamp {
+            return Err(TrajectoryError::DuplicateVehicle {
+                line: row.line,
+                vehicle: row.vehicle,
+                t_s: row.t_s,
+            });
+        }
+        self.seen[i] = stamp;
+        *cursor = i + 1;
+        self.x_m[i] = row.x_m;
+        self.speed_mps[i] = row.v_mps;
+        self.length_m[i] = row.length_m;
+        self.spacing_cell_m[i] = row.spacing_m;
+        self.gap_cell_m[i] = row.gap_m;
+        Ok(())
+    }
+
+    fn derive_spacing_and_gap(&mut self) {
+        let n = self.ids.len();
+        for i in 0..n {
+            let pred = if i == 0 { n - 1 } else { i - 1 };
+            let cell = self.spacing_cell_m[i];
+            let spacing = if !cell.is_nan() {
+                cell
+            } else if i == 0 {
+                f64::NAN
+            } else {
+                self.x_m[i - 1] - self.x_m[i]
+            };
+            let gap_cell = self.gap_cell_m[i];
+            self.spacing_m[i] = spacing;
+            self.gap_m[i] = if gap_cell.is_nan() {
+                spacing - self.length_m[pred]
+            } else {
+                gap_cell
+            };
+        }
+    }
+}
+
+/// The time of the last non-blank line, read from the end of the input without parsing the
+/// rest; `None` when that line has no readable time (the full read then reports why). The
+/// input is left at an unspecified position.
+pub(crate) fn last_time_s<R: Read + Seek>(
+    input: &mut R,
+    time_column: usize,
+) -> std::io::Result<Option<f64>> {
+    let len = input.seek(SeekFrom::End(0))?;
+    let mut window = 4096u64;
+    loop {
+        let start = len.saturating_sub(window);
+        input.seek(SeekFrom::Start(start))?;
+        let mut bytes = Vec::new();
+        input.by_ref().take(len - start).read_to_end(&mut bytes)?;
+        let text = String::from_utf8_lossy(&bytes);
+        let mut lines = text.split('\n');
+        if start > 0 {
+            // Probably cut: only lines wholly inside the chunk count.
+            lines.next();
+        }
+        if let Some(last) = lines.rfind(|l| !l.trim().is_empty()) {
+            let cell = last.split(',').nth(time_column).map(clean_cell);
+            return Ok(cell
+                .and_then(|c| c.parse::<f64>().ok())
+                .filter(|t| t.is_finite()));
+        }
+        if start == 0 {
+            return Ok(None);
+        }
+        window = window.saturating_mul(8);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Cursor;
+
+    /// t, ids, speeds, spacings, gaps of one step.
+    type Step = (f64, Vec<u64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+    fn read_all(text: &str) -> Result<Vec<Step>, TrajectoryError> {
+        let mut r = TrajectoryReader::new(Cursor::new(text.as_bytes().to_vec()))?;
+        let mut out = Vec::new();
+        while let Some(s) = r.next_step()? {
+            out.push((
+                s.t_s,
+                s.vehicle_ids.to_vec(),
+                s.sample.speed_mps.to_vec(),
+                s.sample.spacing_m.to_vec(),
+                s.sample.gap_m.to_vec(),
+            ));
+        }
+        Ok(out)
+    }
+
+    fn line_of(text: &str) -> Option<u64> {
+        read_all(text).err().and_then(|e| e.line())
+    }
+
+    #[test]
+    fn minimal_file_computes_spacing_and_gap_from_x() {
+        // Lengths 4 and 6: gap of vehicle 7 = (100 − 80) − 4 = 16; of 9 = (80 − 55) − 6 = 19.
+        let text = "x,v,vehicle,t,length,extra\n\
+                    100,20,3,0,4,a\n 80 ,21,7,0,6,b\r\n55,19,9,0,5,c\n\n\
+                    102,20,3,0.1,4,a\n82.1,21,7,0.1,6,b\n56.9,19,9,0.1,5,c\n";
+        let steps = read_all(text).unwrap();
+        assert_eq!(steps.len(), 2);
+        let (t, ids, v, h, g) = &steps[0];
+        assert_eq!((*t, ids.as_slice()), (0.0, &[3u64, 7, 9][..]));
+        assert_eq!(v, &[20.0, 21.0, 19.0]);
+        assert!(h[0].is_nan() && g[0].is_nan());
+        assert_eq!((h[1], h[2]), (20.0, 25.0));
+        assert_eq!((g[1], g[2]), (16.0, 19.0));
+        assert_eq!(steps[1].3[1], 102.0 - 82.1);
+    }
+
+    #[test]
+    fn stopgo_format_with_ring_spacing_and_quotes_and_any_row_order() {
+        // A ring file: vehicle 0 has a spacing (it follows vehicle 1); gap empty for vehicle 1
+        // at t=0 so it comes from spacing − length of vehicle 0 (default 5).
+        let text = "\u{feff}\"t\",\"vehicle\",kind,\"x\",v,a,spacing,gap\n\
+                    0,1,hdv,10,5,0,30,\n0,0,hdv,40,5,0,200,195\n\
+                    0.5,0,hdv,42.5,5,0,200,195\n0.5,1,hdv,12.5,5,0,30,25\n";
+        let steps = read_all(text).unwrap();
+        let (_, ids, _, h, g) = &steps[0];
+        assert_eq!(ids, &[0, 1]);
+        assert_eq!((h[0], g[0]), (200.0, 195.0));
+        assert_eq!((h[1], g[1]), (30.0, 25.0));
+        // Open-road stopgo output: vehicle 0's cells empty.
+        let text =
+            "t,vehicle,kind,x,v,a,spacing,gap\n0,0,leader,100,20,0,,\n0,1,hdv,70,20,0,30,25\n\
+                    1,0,leader,120,20,0,,\n1,1,hdv,90,20,0,30,25\n";
+        let steps = read_all(text).unwrap();
+        assert!(steps[1].3[0].is_nan() && steps[1].4[0].is_nan());
+        assert_eq!(steps[1].4[1], 25.0);
+        // Spacing and gap columns present but empty for the follower: from x, 100 − 72 = 28,
+        // gap 28 − 5 = 23.
+        let text =
+            "t,vehicle,x,v,spacing,gap\n0,0,100,20,,\n0,1,72,20,,\n1,0,120,20,,\n1,1,92,20,,\n";
+        let steps = read_all(text).unwrap();
+        assert_eq!((steps[0].3[1], steps[0].4[1]), (28.0, 23.0));
+        assert!(steps[0].3[0].is_nan());
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let ok_head = "t,vehicle,x,v\n";
+        assert!(matches!(read_all(""), Err(TrajectoryError::Empty)));
+        assert!(matches!(
+            read_all("t,vehicle,x\n0,0,1\n"),
+            Err(TrajectoryError::MissingColumn { column: "v" })
+        ));
+        assert!(matches!(
+            read_all("t,vehicle,x,v,x\n"),
+            Err(TrajectoryError::DuplicateColumn { column: "x" })
+        ));
+        assert!(matches!(read_all(ok_head), Err(TrajectoryError::NoRows)));
+        // Line 3: non-numeric speed.
+        let e = read_all("t,vehicle,x,v\n0,0,1,2\n0,1,0,abc\n").unwrap_err();
+        assert!(
+            matches!(&e, TrajectoryError::NonNumeric { line: 3, column: "v", text } if text == "abc"),
+            "{e}"
+        );
+        assert_eq!(line_of("t,vehicle,x,v\n0,0,1,2\n0,1,0,\n"), Some(3));
+        assert_eq!(line_of("t,vehicle,x,v\n0,0,1,NaN\n"), Some(2));
+        // Too few fields.
+        assert!(matches!(
+            read_all("t,vehicle,x,v\n0,0,1\n"),
+            Err(TrajectoryError::MissingField {
+                line: 2,
+                column: "v"
+            })
+        ));
+        assert!(matches!(
+            read_all("t,vehicle,x,v\n0,a,1,2\n"),
+            Err(TrajectoryError::BadVehicleId { line: 2, .. })
+        ));
+        assert!(matches!(
+            read_all("t,vehicle,x,v\n0,-1,1,2\n"),
+            Err(TrajectoryError::BadVehicleId { line: 2, .. })
+        ));
+        // Time going back at line 6.
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,0,2,1\n1,1,1,1\n0.5,0,3,1\n";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::UnsortedTime { line: 6, .. })
+        ));
+        // Vehicle 1 missing at t = 1 (lines 4-4).
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,0,2,1\n2,0,3,1\n2,1,2,1\n";
+        let e = read_all(text).unwrap_err();
+        assert!(
+            matches!(e, TrajectoryError::MissingVehicle { first_line: 4, last_line: 4, vehicle: 1, t_s } if t_s == 1.0),
+            "{e}"
+        );
+        // Missing at the last step too.
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,1,2,1\n";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::MissingVehicle { vehicle: 0, .. })
+        ));
+        // A newcomer at line 6, a duplicate at line 3 (first step) and line 6 (later step).
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,0,2,1\n1,1,1,1\n1,2,0,1\n";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::UnexpectedVehicle {
+                line: 6,
+                vehicle: 2,
+                ..
+            })
+        ));
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,0,0,1\n";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::DuplicateVehicle {
+                line: 3,
+                vehicle: 0,
+                ..
+            })
+        ));
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,1,2,1\n1,1,1,1\n";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::DuplicateVehicle {
+                line: 5,
+                vehicle: 1,
+                ..
+            })
+        ));
+        // Interval 0.1 then 0.2 at line 4.
+        let text = "t,vehicle,x,v\n0,0,1,1\n0.1,0,2,1\n0.3,0,3,1\n";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::NonUniformSampling { line: 4, .. })
+        ));
+        // Not UTF-8 at line 2 (a used cell), and in the header.
+        let mut r = TrajectoryReader::new(Cursor::new(
+            b"t,vehicle,x,v,note\n\xff,0,1,1,\xfe\n".to_vec(),
+        ))
+        .unwrap();
+        assert!(matches!(
+            r.next_step(),
+            Err(TrajectoryError::NonNumeric {
+                line: 2,
+                column: "t",
+                ..
+            })
+        ));
+        // Bytes that are not UTF-8 in an ignored column are no concern.
+        let mut r = TrajectoryReader::new(Cursor::new(
+            b"t,vehicle,x,v,note\n0,0,1,1,\xfe\n1,0,2,1,\xfe\n".to_vec(),
+        ))
+        .unwrap();
+        assert!(r.next_step().unwrap().is_some());
+        assert!(matches!(
+            TrajectoryReader::new(Cursor::new(b"t,\xffvehicle\n".to_vec())),
+            Err(TrajectoryError::NotText { line: 1 })
+        ));
+    }
+
+    #[test]
+    fn printed_times_with_rounding_are_uniform() {
+        // 0.1 k printed by accumulation: 0.30000000000000004 and friends.
+        let mut text = String::from("t,vehicle,x,v\n");
+        let mut t = 0.0f64;
+        for _ in 0..1000 {
+            text.push_str(&format!("{t},0,{t},1\n"));
+            t += 0.1;
+        }
+        assert_eq!(read_all(&text).unwrap().len(), 1000);
+    }
+
+    #[test]
+    fn tail_time() {
+        let text = "t,vehicle,x,v\n0,0,1,1\n0.5,0,2,1\n\n";
+        let mut c = Cursor::new(text.as_bytes().to_vec());
+        assert_eq!(last_time_s(&mut c, 0).unwrap(), Some(0.5));
+        // Longer than the first chunk.
+        let mut long = String::from("t,vehicle,x,v\n");
+        for k in 0..2000 {
+            long.push_str(&format!("{k},0,{k},1\n"));
+        }
+        let mut c = Cursor::new(long.into_bytes());
+        assert_eq!(last_time_s(&mut c, 0).unwrap(), Some(1999.0));
+        let mut c = Cursor::new(b"t,vehicle,x,v\n".to_vec());
+        assert_eq!(last_time_s(&mut c, 0).unwrap(), None);
+    }
+}

@@ -1,0 +1,284 @@
+//! Adaptive cruise control, the paper's eq. 1–3 (after Ioannou & Chien 1993; the paper's §2.1).
+//!
+//! ```text
+//! a_i(t) = Kv (v_{i−1} − v_i) + Kp (h − h_des)                              (eq. 1, read)
+//! h_des  = λ1 (v_i² − v_{i−1}²) + λ2 v_i + λ3                               (eq. 3)
+//! ```
+//!
+//! **Reading of eq. 1:** the paper prints `Kv (v_i − v_{i−1})`; with the positive Kv it asks for
+//! that is positive feedback on the closing speed (a faster follower would speed up further).
+//! We use `Kv (v_{i−1} − v_i) = Kv dv` with Kv ≥ 0, the standard ACC law.
+//! **Reading of eq. 3:** kept as printed: when closing in (v_i > v_{i−1}) the desired spacing
+//! grows by λ1 (v_i² − v_{i−1}²) — the difference of the two braking distances when
+//! λ1 = 1/(2b) — so the controller brakes earlier; λ1 ≥ 0, in s²/m. At equal speeds it
+//! vanishes and h_des = λ2 v + λ3 (the paper's "tight following" form).
+//! The bounds of eq. 2 are [`crate::AccelBounds`], applied by the caller to any vehicle.
+//!
+//! Units: Kv 1/s, Kp 1/s², λ1 s²/m, λ2 s, λ3 m, h m (front to front).
+//!
+//! **Delayed inputs:** own speed and position current; predecessor's position and speed
+//! `comm_delay_s` old (seen spacing `x_{i−1}(t−θ) − x_i(t)` = h − vθ in steady motion).
+//!
+//! **Equilibria:** with Kp > 0, `h(v) = λ2 v + λ3 + v θ` at every speed; with Kp = 0 any
+//! spacing at any speed (`equilibrium_spacing_m` gives the policy spacing).
+//!
+//! **Linearisation** from the partial derivatives at (h(v*), v*, dv = 0), mapped into
+//! `δa = k1 (δh − λ2 δv) − k2 δv + k3 (δv_{i−1} − δv)`:
+//! `∂a/∂h = Kp`, `∂a/∂v_{i−1} = Kv + 2 Kp λ1 v*`, `∂a/∂v_i = −Kv − Kp (2 λ1 v* + λ2)`, so
+//! `k1 = Kp`, `k3 = Kv + 2 Kp λ1 v*`, `λ2 = λ2`, `k2 = 0` (λ2 is kept as the policy's time gap,
+//! which makes k2 exactly 0; the split between k2 and k1 λ2 is otherwise free).
+//!
+//! **Scenario** (`"type": "acc"`), sampled in this order: `kv`, `kp` (≥ 0), `lambda1` (≥ 0,
+//! default 0), `lambda2_s` (≥ 0, default 1.125 s), `lambda3_m` (≥ 0, default 2 m),
+//! `comm_delay_s` (≥ 0, default 0). The equilibrium spacing at v* must exceed the predecessor's
+//! length.
+
+use rand_chacha::ChaCha8Rng;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::{check_policy_spacing, default_lambda2, default_lambda3, default_zero};
+use crate::equilibrium::{SpacingCurve, SteadyStates};
+use crate::error::{ModelError, ParamError};
+use crate::linear_gains::LinearGains;
+use crate::observation::{InputDelays, Observation};
+use crate::param_spec::{ParamSpec, Rule};
+use crate::sampling::SampleContext;
+use crate::split_delay_gains::SplitDelayGains;
+
+/// One ACC vehicle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccParams {
+    /// Relative-speed gain Kv, 1/s.
+    pub kv: f64,
+    /// Spacing-error gain Kp, 1/s².
+    pub kp: f64,
+    /// Closing-speed term of the spacing policy λ1, s²/m.
+    pub lambda1: f64,
+    /// Time gap of the spacing policy λ2, s.
+    pub lambda2_s: f64,
+    /// Standstill spacing λ3, m (front to front).
+    pub lambda3_m: f64,
+    /// Age of the predecessor's data, s.
+    pub comm_delay_s: f64,
+}
+
+impl AccParams {
+    /// Desired spacing of eq. 3, `λ1 (v² − v_{i−1}²) + λ2 v + λ3`, m.
+    #[inline]
+    pub fn desired_spacing_m(&self, speed_mps: f64, leader_speed_mps: f64) -> f64 {
+        self.lambda1 * (speed_mps * speed_mps - leader_speed_mps * leader_speed_mps)
+            + self.lambda2_s * speed_mps
+            + self.lambda3_m
+    }
+
+    /// `Kv dv + Kp (h − h_des)`, m/s² (eq. 1 as read above).
+    #[inline]
+    pub fn accel_mps2(&self, obs: Observation) -> f64 {
+        let h_des = self.desired_spacing_m(obs.speed_mps, obs.leader_speed_mps());
+        self.kv * obs.dv_mps + self.kp * (obs.spacing_m - h_des)
+    }
+
+    /// Own inputs current, the predecessor's `comm_delay_s` old.
+    pub fn input_delays(&self) -> InputDelays {
+        InputDelays {
+            own_s: 0.0,
+            predecessor_s: self.comm_delay_s,
+        }
+    }
+
+    /// `λ2 v + λ3 + v θ`, m.
+    pub fn policy_spacing_m(&self, speed_mps: f64) -> f64 {
+        (self.lambda2_s + self.comm_delay_s) * speed_mps + self.lambda3_m
+    }
+
+    /// Equilibrium spacing at `speed_mps`: the policy spacing, m (any speed).
+    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
+        Ok(self.policy_spacing_m(speed_mps))
+    }
+
+    /// Equilibria (module docs).
+    pub fn steady_states(&self) -> SteadyStates {
+        if self.kp > 0.0 {
+            let me = *self;
+            SteadyStates::Curve(SpacingCurve::new(
+                (f64::NEG_INFINITY, f64::INFINITY),
+                move |v| me.equilibrium_spacing_m(v),
+            ))
+        } else {
+            SteadyStates::AnySpacing { speed_mps: None }
+        }
+    }
+
+    /// Gains about v* (module docs); own inputs current, predecessor's `comm_delay_s` old.
+    pub fn linearise_split(&self, v_star_mps: f64) -> SplitDelayGains {
+        SplitDelayGains {
+            gains: LinearGains {
+                k1: self.kp,
+                k2: 0.0,
+                k3: self.kv + 2.0 * self.kp * self.lambda1 * v_star_mps,
+                lambda2_s: self.lambda2_s,
+                tau_s: 0.0,
+                ka: 0.0,
+            },
+            predecessor_delay_s: self.comm_delay_s,
+        }
+    }
+
+    /// As [`Self::linearise_split`] in single-delay form ([`ModelError::SplitDelay`] when
+    /// `comm_delay_s > 0`).
+    pub fn linearise(&self, v_star_mps: f64) -> Result<LinearGains, ModelError> {
+        self.linearise_split(v_star_mps).single_delay()
+    }
+}
+
+/// The ACC fields shared by `acc`, `cacc` and `cacc_multi`; [`AccFields::sample`] draws them in
+/// the order `kv, kp, lambda1, lambda2_s, lambda3_m`, then `ka` when given, then `comm_delay_s`,
+/// and returns each ACC with its ka (0 when absent).
+pub(crate) struct AccFields<'a> {
+    pub kv: &'a ParamSpec,
+    pub kp: &'a ParamSpec,
+    pub lambda1: &'a ParamSpec,
+    pub lambda2_s: &'a ParamSpec,
+    pub lambda3_m: &'a ParamSpec,
+    pub ka: Option<&'a ParamSpec>,
+    pub comm_delay_s: &'a ParamSpec,
+}
+
+impl AccFields<'_> {
+    pub(crate) fn sample(
+        &self,
+        count: usize,
+        rng: &mut ChaCha8Rng,
+        ctx: &SampleContext,
+    ) -> Result<Vec<(AccParams, f64)>, ParamError> {
+        ctx.validate()?;
+        let mut fields = vec![
+            ("kv", self.kv, Rule::NonNegative),
+            ("kp", self.kp, Rule::NonNegative),
+            ("lambda1", self.lambda1, Rule::NonNegative),
+            ("lambda2_s", self.lambda2_s, Rule::NonNegative),
+            ("lambda3_m", self.lambda3_m, Rule::NonNegative),
+        ];
+        if let Some(ka) = self.ka {
+            fields.push(("ka", ka, Rule::NonNegative));
+        }
+        fields.push(("comm_delay_s", self.comm_delay_s, Rule::NonNegative));
+        for (name, spec, _) in &fields {
+            spec.check(name, count)?;
+        }
+        (0..count)
+            .map(|j| {
+                let mut x = [0.0; 7];
+                for (slot, (name, spec, rule)) in x.iter_mut().zip(&fields) {
+                    *slot = spec.value(name, j, *rule, rng)?;
+                }
+                let (ka, comm_delay_s) = if self.ka.is_some() {
+                    (x[5], x[6])
+                } else {
+                    (0.0, x[5])
+                };
+                let p = AccParams {
+                    kv: x[0],
+                    kp: x[1],
+                    lambda1: x[2],
+                    lambda2_s: x[3],
+                    lambda3_m: x[4],
+                    comm_delay_s,
+                };
+                check_policy_spacing(self.lambda3_m, j, p.policy_spacing_m(ctx.v_star_mps), ctx)?;
+                Ok((p, ka))
+            })
+            .collect()
+    }
+}
+
+/// Scenario form of ACC (`"type": "acc"`), SPEC §3.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AccSpec {
+    /// Kv, 1/s (≥ 0).
+    pub kv: ParamSpec,
+    /// Kp, 1/s² (≥ 0).
+    pub kp: ParamSpec,
+    /// λ1, s²/m (≥ 0; default 0).
+    #[serde(default = "default_zero")]
+    pub lambda1: ParamSpec,
+    /// λ2, s (≥ 0; default 1.125).
+    #[serde(default = "default_lambda2")]
+    pub lambda2_s: ParamSpec,
+    /// λ3, m (≥ 0; default 2).
+    #[serde(default = "default_lambda3")]
+    pub lambda3_m: ParamSpec,
+    /// Age of the predecessor's data, s (≥ 0; default 0).
+    #[serde(default = "default_zero")]
+    pub comm_delay_s: ParamSpec,
+}
+
+impl AccSpec {
+    /// The order in which a vehicle's parameters are drawn.
+    pub const SAMPLING_ORDER: [&'static str; 6] = [
+        "kv",
+        "kp",
+        "lambda1",
+        "lambda2_s",
+        "lambda3_m",
+        "comm_delay_s",
+    ];
+
+    /// `count` controllers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
+    pub fn sample(
+        &self,
+        count: usize,
+        rng: &mut ChaCha8Rng,
+        ctx: &SampleContext,
+    ) -> Result<Vec<AccParams>, ParamError> {
+        let fields = AccFields {
+            kv: &self.kv,
+            kp: &self.kp,
+            lambda1: &self.lambda1,
+            lambda2_s: &self.lambda2_s,
+            lambda3_m: &self.lambda3_m,
+            ka: None,
+            comm_delay_s: &self.comm_delay_s,
+        };
+        Ok(fields
+            .sample(count, rng, ctx)?
+            .into_iter()
+            .map(|(p, _)| p)
+            .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn hand_acc() -> AccParams {
+        AccParams {
+            kv: 0.4,
+            kp: 0.1,
+            lambda1: 0.01,
+            lambda2_s: 1.125,
+            lambda3_m: 2.0,
+            comm_delay_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn acceleration_by_hand() {
+        // v = 20, leader 18 (dv = −2), h = 30:
+        // h_des = 0.01 (400 − 324) + 1.125 · 20 + 2 = 0.76 + 22.5 + 2 = 25.26
+        // a = 0.4 · (−2) + 0.1 · (30 − 25.26) = −0.8 + 0.474 = −0.326
+        let obs = Observation::new(30.0, 5.0, 20.0, -2.0, 0.0);
+        assert!((hand_acc().accel_mps2(obs) + 0.326).abs() < 1e-14);
+    }
+
+    #[test]
+    fn gains_by_hand() {
+        // At v* = 20: k1 = 0.1, k3 = 0.4 + 2 · 0.1 · 0.01 · 20 = 0.44, k2 = 0, λ2 = 1.125
+        let g = hand_acc().linearise(20.0).unwrap();
+        assert_eq!((g.k1, g.k2, g.lambda2_s, g.ka), (0.1, 0.0, 1.125, 0.0));
+        assert!((g.k3 - 0.44).abs() < 1e-15);
+    }
+}

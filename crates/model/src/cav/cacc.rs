@@ -1,0 +1,160 @@
+//! Cooperative adaptive cruise control, the paper's eq. 4 (after Milanés et al. 2013): ACC
+//! plus feed-forward of the predecessor's acceleration received over V2V.
+//!
+//! ```text
+//! a_i(t) = Kv (v_{i−1} − v_i) + Kp (h − h_des) + Ka a_{i−1}          h_des as eq. 3
+//! ```
+//!
+//! The first two terms are [`AccParams::accel_mps2`], with the same reading of eq. 1 (relative
+//! speed `v_{i−1} − v_i`, Kv ≥ 0) and eq. 3 (λ1 as printed). Ka is dimensionless.
+//!
+//! **Delayed inputs:** own speed and position current; predecessor's position, speed and
+//! acceleration `comm_delay_s` old.
+//! **Equilibria:** those of the ACC (a_{i−1} = 0 in steady motion).
+//! **Linearisation:** the ACC's gains plus `ka = Ka` (the `ka s²` term of the numerator).
+//!
+//! **Scenario** (`"type": "cacc"`), sampled in this order: `kv`, `kp`, `lambda1` (default 0),
+//! `lambda2_s` (default 1.125 s), `lambda3_m` (default 2 m), `ka`, `comm_delay_s` (default 0),
+//! all ≥ 0.
+
+use rand_chacha::ChaCha8Rng;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::acc::{AccFields, AccParams};
+use super::{default_lambda2, default_lambda3, default_zero};
+use crate::equilibrium::SteadyStates;
+use crate::error::{ModelError, ParamError};
+use crate::linear_gains::LinearGains;
+use crate::observation::{InputDelays, Observation};
+use crate::param_spec::ParamSpec;
+use crate::sampling::SampleContext;
+use crate::split_delay_gains::SplitDelayGains;
+
+/// One CACC vehicle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CaccParams {
+    /// The ACC part (eq. 1 and 3).
+    pub acc: AccParams,
+    /// Feed-forward gain on the predecessor's acceleration Ka, dimensionless.
+    pub ka: f64,
+}
+
+impl CaccParams {
+    /// ACC + `Ka a_{i−1}`, m/s².
+    #[inline]
+    pub fn accel_mps2(&self, obs: Observation) -> f64 {
+        self.acc.accel_mps2(obs) + self.ka * obs.leader_accel_mps2
+    }
+
+    /// Own inputs current, the predecessor's `comm_delay_s` old.
+    pub fn input_delays(&self) -> InputDelays {
+        self.acc.input_delays()
+    }
+
+    /// Equilibrium spacing at `speed_mps` (the ACC's), m.
+    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
+        self.acc.equilibrium_spacing_m(speed_mps)
+    }
+
+    /// Equilibria (the ACC's).
+    pub fn steady_states(&self) -> SteadyStates {
+        self.acc.steady_states()
+    }
+
+    /// The ACC's gains with `ka = Ka`; predecessor data `comm_delay_s` old.
+    pub fn linearise_split(&self, v_star_mps: f64) -> SplitDelayGains {
+        let mut g = self.acc.linearise_split(v_star_mps);
+        g.gains.ka = self.ka;
+        g
+    }
+
+    /// Single-delay form ([`ModelError::SplitDelay`] when `comm_delay_s > 0`).
+    pub fn linearise(&self, v_star_mps: f64) -> Result<LinearGains, ModelError> {
+        self.linearise_split(v_star_mps).single_delay()
+    }
+}
+
+/// Scenario form of CACC (`"type": "cacc"`), SPEC §3.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CaccSpec {
+    /// Kv, 1/s (≥ 0).
+    pub kv: ParamSpec,
+    /// Kp, 1/s² (≥ 0).
+    pub kp: ParamSpec,
+    /// λ1, s²/m (≥ 0; default 0).
+    #[serde(default = "default_zero")]
+    pub lambda1: ParamSpec,
+    /// λ2, s (≥ 0; default 1.125).
+    #[serde(default = "default_lambda2")]
+    pub lambda2_s: ParamSpec,
+    /// λ3, m (≥ 0; default 2).
+    #[serde(default = "default_lambda3")]
+    pub lambda3_m: ParamSpec,
+    /// Ka (≥ 0).
+    pub ka: ParamSpec,
+    /// Age of the predecessor's data, s (≥ 0; default 0).
+    #[serde(default = "default_zero")]
+    pub comm_delay_s: ParamSpec,
+}
+
+impl CaccSpec {
+    /// The order in which a vehicle's parameters are drawn.
+    pub const SAMPLING_ORDER: [&'static str; 7] = [
+        "kv",
+        "kp",
+        "lambda1",
+        "lambda2_s",
+        "lambda3_m",
+        "ka",
+        "comm_delay_s",
+    ];
+
+    /// `count` controllers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
+    pub fn sample(
+        &self,
+        count: usize,
+        rng: &mut ChaCha8Rng,
+        ctx: &SampleContext,
+    ) -> Result<Vec<CaccParams>, ParamError> {
+        let fields = AccFields {
+            kv: &self.kv,
+            kp: &self.kp,
+            lambda1: &self.lambda1,
+            lambda2_s: &self.lambda2_s,
+            lambda3_m: &self.lambda3_m,
+            ka: Some(&self.ka),
+            comm_delay_s: &self.comm_delay_s,
+        };
+        Ok(fields
+            .sample(count, rng, ctx)?
+            .into_iter()
+            .map(|(acc, ka)| CaccParams { acc, ka })
+            .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn acceleration_by_hand() {
+        let p = CaccParams {
+            acc: AccParams {
+                kv: 0.4,
+                kp: 0.1,
+                lambda1: 0.01,
+                lambda2_s: 1.125,
+                lambda3_m: 2.0,
+                comm_delay_s: 0.0,
+            },
+            ka: 0.5,
+        };
+        // ACC part −0.326 (see acc.rs: −0.8 + 0.1 · (30 − 25.26)); + 0.5 · (−1) = −0.826
+        let obs = Observation::new(30.0, 5.0, 20.0, -2.0, -1.0);
+        assert!((p.accel_mps2(obs) + 0.826).abs() < 1e-14);
+        assert_eq!(p.linearise(20.0).unwrap().ka, 0.5);
+    }
+}

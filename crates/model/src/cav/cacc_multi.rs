@@ -1,0 +1,221 @@
+//! Multi-predecessor CACC, the paper's eq. 5 (after Wilmink et al. 2007): the ACC plus the mean
+//! relative speed of the n − 1 pairs ahead of the direct predecessor.
+//!
+//! ```text
+//! a_i = Kv (v_{i−1} − v_i) + Kp (h − h_des) + Kv/(n−1) Σ_{k=i−n+1}^{i−1} (v_{k−1} − v_k)
+//!       [+ Ka a_{i−1}]
+//!     = ACC + Kv/(n−1) (v_{i−n} − v_{i−1})                      (the sum telescopes)
+//! ```
+//!
+//! **Readings:** the relative speeds take the sign of eq. 1 as read in `acc.rs`
+//! (`v_{k−1} − v_k`, predecessor minus follower; the paper prints the reverse, which is
+//! positive feedback). With n = 1 the sum is empty and Kv/(n−1) is not needed: the controller
+//! is the ACC (or CACC). Eq. 5 has no Ka term; `ka` (default 0) adds eq. 4's feed-forward.
+//!
+//! **Delayed inputs:** own speed and position current; all data from vehicles ahead (the direct
+//! predecessor's position, speed, acceleration, and the speed of vehicle i − n)
+//! `comm_delay_s` old. The runner supplies v_{i−n} (see [`CaccMultiParams::predecessors`]);
+//! with fewer than n vehicles ahead (the head of an open-road platoon) it should pass the
+//! furthest one's (the leader's): the sum then runs over the pairs that exist, still over n − 1.
+//!
+//! **Equilibria:** the ACC's (all speeds equal in steady motion).
+//! **Linearisation:** with n = 1, the CACC's; with n > 1 the vehicle reacts to vehicle i − n,
+//! which has no single-predecessor transfer function: [`ModelError::MultiPredecessor`].
+//!
+//! **Scenario** (`"type": "cacc_multi"`), sampled in this order: `kv`, `kp`, `lambda1`
+//! (default 0), `lambda2_s` (default 1.125 s), `lambda3_m` (default 2 m), `ka` (default 0),
+//! `comm_delay_s` (default 0), all ≥ 0; `predecessors` (an integer n ≥ 1, not sampled).
+
+use rand_chacha::ChaCha8Rng;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use super::acc::AccFields;
+use super::cacc::CaccParams;
+use super::{default_lambda2, default_lambda3, default_zero};
+use crate::equilibrium::SteadyStates;
+use crate::error::{Location, ModelError, ParamError, ParamProblem};
+use crate::linear_gains::LinearGains;
+use crate::observation::{InputDelays, Observation};
+use crate::param_spec::ParamSpec;
+use crate::sampling::SampleContext;
+use crate::split_delay_gains::SplitDelayGains;
+
+/// One multi-predecessor CACC vehicle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CaccMultiParams {
+    /// The CACC part (eq. 4; `ka` = 0 for eq. 5 as printed).
+    pub cacc: CaccParams,
+    /// n, the number of vehicles ahead it listens to (≥ 1).
+    pub predecessors: u32,
+}
+
+impl CaccMultiParams {
+    /// `CACC + Kv/(n−1) (v_{i−n} − v_{i−1})`, m/s²; `speed_n_ahead_mps` is v_{i−n} as received
+    /// (ignored when n = 1).
+    #[inline]
+    pub fn accel_mps2(&self, obs: Observation, speed_n_ahead_mps: f64) -> f64 {
+        let base = self.cacc.accel_mps2(obs);
+        if self.predecessors > 1 {
+            let n_minus_1 = f64::from(self.predecessors - 1);
+            base + self.cacc.acc.kv / n_minus_1 * (speed_n_ahead_mps - obs.leader_speed_mps())
+        } else {
+            base
+        }
+    }
+
+    /// n: the runner must supply the speed of vehicle i − n.
+    pub fn predecessors(&self) -> u32 {
+        self.predecessors
+    }
+
+    /// Own inputs current, everything from ahead `comm_delay_s` old.
+    pub fn input_delays(&self) -> InputDelays {
+        self.cacc.input_delays()
+    }
+
+    /// Equilibrium spacing at `speed_mps` (the ACC's), m.
+    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
+        self.cacc.equilibrium_spacing_m(speed_mps)
+    }
+
+    /// Equilibria (the ACC's).
+    pub fn steady_states(&self) -> SteadyStates {
+        self.cacc.steady_states()
+    }
+
+    /// The CACC's gains when n = 1; [`ModelError::MultiPredecessor`] when n > 1.
+    pub fn linearise_split(&self, v_star_mps: f64) -> Result<SplitDelayGains, ModelError> {
+        if self.predecessors > 1 {
+            return Err(ModelError::MultiPredecessor {
+                predecessors: self.predecessors,
+            });
+        }
+        Ok(self.cacc.linearise_split(v_star_mps))
+    }
+
+    /// Single-delay form of [`Self::linearise_split`].
+    pub fn linearise(&self, v_star_mps: f64) -> Result<LinearGains, ModelError> {
+        self.linearise_split(v_star_mps)?.single_delay()
+    }
+}
+
+/// Scenario form of the multi-predecessor CACC (`"type": "cacc_multi"`), SPEC §3.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CaccMultiSpec {
+    /// Kv, 1/s (≥ 0).
+    pub kv: ParamSpec,
+    /// Kp, 1/s² (≥ 0).
+    pub kp: ParamSpec,
+    /// λ1, s²/m (≥ 0; default 0).
+    #[serde(default = "default_zero")]
+    pub lambda1: ParamSpec,
+    /// λ2, s (≥ 0; default 1.125).
+    #[serde(default = "default_lambda2")]
+    pub lambda2_s: ParamSpec,
+    /// λ3, m (≥ 0; default 2).
+    #[serde(default = "default_lambda3")]
+    pub lambda3_m: ParamSpec,
+    /// Ka (≥ 0; default 0: eq. 5 has none).
+    #[serde(default = "default_zero")]
+    pub ka: ParamSpec,
+    /// n, vehicles ahead it listens to (≥ 1).
+    pub predecessors: u32,
+    /// Age of the data from ahead, s (≥ 0; default 0).
+    #[serde(default = "default_zero")]
+    pub comm_delay_s: ParamSpec,
+}
+
+impl CaccMultiSpec {
+    /// The order in which a vehicle's parameters are drawn.
+    pub const SAMPLING_ORDER: [&'static str; 7] = [
+        "kv",
+        "kp",
+        "lambda1",
+        "lambda2_s",
+        "lambda3_m",
+        "ka",
+        "comm_delay_s",
+    ];
+
+    /// `count` controllers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
+    pub fn sample(
+        &self,
+        count: usize,
+        rng: &mut ChaCha8Rng,
+        ctx: &SampleContext,
+    ) -> Result<Vec<CaccMultiParams>, ParamError> {
+        if self.predecessors == 0 {
+            return Err(ParamError {
+                field: "predecessors",
+                location: Location::Whole,
+                problem: ParamProblem::Invalid {
+                    value: 0.0,
+                    requirement: "must be an integer ≥ 1",
+                },
+            });
+        }
+        let fields = AccFields {
+            kv: &self.kv,
+            kp: &self.kp,
+            lambda1: &self.lambda1,
+            lambda2_s: &self.lambda2_s,
+            lambda3_m: &self.lambda3_m,
+            ka: Some(&self.ka),
+            comm_delay_s: &self.comm_delay_s,
+        };
+        Ok(fields
+            .sample(count, rng, ctx)?
+            .into_iter()
+            .map(|(acc, ka)| CaccMultiParams {
+                cacc: CaccParams { acc, ka },
+                predecessors: self.predecessors,
+            })
+            .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cav::acc::AccParams;
+
+    fn hand(predecessors: u32) -> CaccMultiParams {
+        CaccMultiParams {
+            cacc: CaccParams {
+                acc: AccParams {
+                    kv: 0.4,
+                    kp: 0.1,
+                    lambda1: 0.01,
+                    lambda2_s: 1.125,
+                    lambda3_m: 2.0,
+                    comm_delay_s: 0.0,
+                },
+                ka: 0.5,
+            },
+            predecessors,
+        }
+    }
+
+    #[test]
+    fn acceleration_by_hand() {
+        // CACC part −0.826 (cacc.rs); n = 3, v_{i−3} = 16, v_{i−1} = 18:
+        // + 0.4/2 · (16 − 18) = −0.4  →  −1.226
+        let obs = Observation::new(30.0, 5.0, 20.0, -2.0, -1.0);
+        assert!((hand(3).accel_mps2(obs, 16.0) + 1.226).abs() < 1e-14);
+        // The telescoped sum equals the printed one: pairs (i−3, i−2), (i−2, i−1) with
+        // v_{i−2} = 17: (16 − 17) + (17 − 18) = −2, the same −2 as v_{i−3} − v_{i−1}.
+        // n = 1 is the CACC itself; the far speed is ignored.
+        assert!((hand(1).accel_mps2(obs, 123.0) + 0.826).abs() < 1e-14);
+    }
+
+    #[test]
+    fn several_predecessors_have_no_single_transfer_function() {
+        assert_eq!(
+            hand(2).linearise(20.0),
+            Err(ModelError::MultiPredecessor { predecessors: 2 })
+        );
+        assert!(hand(1).linearise(20.0).is_ok());
+    }
+}

@@ -1,0 +1,127 @@
+//! What the simulation loop tells the world, and the trait through which it tells it.
+//!
+//! The loop knows nothing of files, MCAP, progress bars or the command line: writers, metric
+//! accumulators and progress reporters implement [`Observer`] from outside (argmin's pattern).
+
+use std::fmt;
+
+/// Which kind of vehicle a slot holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VehicleKind {
+    Leader,
+    Hdv,
+    Cav,
+}
+
+impl VehicleKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            VehicleKind::Leader => "leader",
+            VehicleKind::Hdv => "hdv",
+            VehicleKind::Cav => "cav",
+        }
+    }
+}
+
+impl fmt::Display for VehicleKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What is known before the first step.
+#[derive(Debug, Clone)]
+pub struct RunInfo<'a> {
+    pub scenario_name: &'a str,
+    pub seed: u64,
+    pub dt_s: f64,
+    /// Steps the run will take if nothing stops it.
+    pub steps: u64,
+    pub record_every: u64,
+    /// Per vehicle, in order (vehicle 0 first).
+    pub kinds: &'a [VehicleKind],
+    pub lengths_m: &'a [f64],
+    /// Ring length, or `None` on an open road.
+    pub ring_length_m: Option<f64>,
+}
+
+/// The platoon at one recorded step. Per-vehicle slices are indexed by vehicle number.
+/// `spacing_m` and `gap_m` are NaN for vehicle 0 on an open road (it follows nobody).
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'a> {
+    pub step: u64,
+    pub t_s: f64,
+    pub x_m: &'a [f64],
+    pub v_mps: &'a [f64],
+    pub a_mps2: &'a [f64],
+    pub spacing_m: &'a [f64],
+    pub gap_m: &'a [f64],
+}
+
+/// Something that happened during the run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEvent {
+    /// `follower` touched `leader` (gap ≤ 0).
+    Collision {
+        t_s: f64,
+        follower: usize,
+        leader: usize,
+        gap_m: f64,
+    },
+}
+
+/// How the run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EndReason {
+    /// Reached the scenario's duration.
+    Completed,
+    /// A collision with `on_collision: stop`.
+    Collision,
+    /// Stopped from outside (Ctrl-C).
+    Interrupted,
+    /// The state became NaN or infinite: the run failed.
+    NonFinite { t_s: f64, vehicle: usize },
+}
+
+/// The end of a run, given to [`Observer::finish`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunEnd {
+    pub reason: EndReason,
+    pub steps: u64,
+    pub t_end_s: f64,
+    pub wall_s: f64,
+}
+
+/// An observer's failure (a full disk, say): the run stops and reports it.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct ObserverError(pub String);
+
+impl From<std::io::Error> for ObserverError {
+    fn from(e: std::io::Error) -> Self {
+        ObserverError(e.to_string())
+    }
+}
+
+/// Watches a run. Every method has a default that does nothing.
+pub trait Observer {
+    /// Before the first step.
+    fn start(&mut self, _info: &RunInfo<'_>) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    /// At t = 0 and every `record_every` steps.
+    fn record(&mut self, _frame: &Frame<'_>) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    /// When something happens.
+    fn event(&mut self, _event: &RunEvent) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    /// After every step (cheap: for progress reporting).
+    fn progress(&mut self, _step: u64, _steps: u64) {}
+    /// After the last step, whatever the reason.
+    fn finish(&mut self, _end: &RunEnd) -> Result<(), ObserverError> {
+        Ok(())
+    }
+}

@@ -1,0 +1,264 @@
+//! The simulation loop: steps the platoon, detects collisions, and tells observers. It knows
+//! nothing of files, MCAP, progress bars or the command line.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use stopgo_dde::{Config, FnHistory, Integrator, Method, StepOutcome};
+
+use crate::leader::Leader;
+use crate::observer::{
+    EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
+};
+use crate::platoon::{Override, Platoon};
+use crate::population::Population;
+use crate::scenario::OnCollision;
+
+/// How to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSettings {
+    pub method: Method,
+    pub dt_s: f64,
+    /// Steps to take.
+    pub steps: u64,
+    pub record_every: u64,
+    pub on_collision: OnCollision,
+    pub scenario_name: String,
+    pub seed: u64,
+}
+
+/// A run that could not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The integrator refused the system (should have been caught as bad input).
+    #[error("cannot start the integration: {0}")]
+    Integrator(#[from] stopgo_dde::DdeError),
+    /// An observer failed (a full disk, say).
+    #[error("{0}")]
+    Observer(#[from] ObserverError),
+}
+
+/// A prepared run.
+pub struct Simulation {
+    platoon: Platoon,
+    integrator: Integrator,
+    settings: RunSettings,
+    kinds: Vec<VehicleKind>,
+    lengths_m: Vec<f64>,
+    ring_length_m: Option<f64>,
+    n: usize,
+    offset: usize,
+    x: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    spacing: Vec<f64>,
+    gap: Vec<f64>,
+    colliding: Vec<bool>,
+}
+
+impl Simulation {
+    /// Sets the population up in equilibrium (history = equilibrium motion).
+    pub fn new(
+        pop: &Population,
+        leader: Option<Leader>,
+        overrides: Vec<Override>,
+        settings: RunSettings,
+    ) -> Result<Self, RunError> {
+        let platoon = Platoon::new(pop, leader, overrides);
+        let history = FnHistory(|t: f64, y: &mut [f64], dy: &mut [f64]| {
+            Platoon::equilibrium_state(pop, t, y, dy)
+        });
+        let integrator = Integrator::new(
+            &platoon,
+            &history,
+            Config {
+                method: settings.method,
+                dt_s: settings.dt_s,
+                t0_s: 0.0,
+            },
+        )?;
+        let n = pop.len();
+        Ok(Simulation {
+            platoon,
+            integrator,
+            settings,
+            kinds: pop.vehicles.iter().map(|v| v.kind).collect(),
+            lengths_m: pop.vehicles.iter().map(|v| v.length_m).collect(),
+            ring_length_m: pop.ring_length_m,
+            n,
+            offset: usize::from(pop.is_open_road()),
+            x: vec![0.0; n],
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            spacing: vec![f64::NAN; n],
+            gap: vec![f64::NAN; n],
+            colliding: vec![false; n],
+        })
+    }
+
+    /// The work counters of the integrator (steps, right-hand-side evaluations).
+    pub fn stats(&self) -> stopgo_dde::Stats {
+        self.integrator.stats()
+    }
+
+    /// Runs to the end, a collision stop, a non-finite state or `cancel`; observers see every
+    /// recorded step and are always finished.
+    pub fn run(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        cancel: &AtomicBool,
+    ) -> Result<RunEnd, RunError> {
+        let wall = Instant::now();
+        let info = RunInfo {
+            scenario_name: &self.settings.scenario_name,
+            seed: self.settings.seed,
+            dt_s: self.settings.dt_s,
+            steps: self.settings.steps,
+            record_every: self.settings.record_every,
+            kinds: &self.kinds,
+            lengths_m: &self.lengths_m,
+            ring_length_m: self.ring_length_m,
+        };
+        let mut result = Ok(());
+        for o in observers.iter_mut() {
+            result = result.and(o.start(&info));
+        }
+        let end = match result {
+            Ok(()) => self.run_steps(observers, cancel),
+            Err(e) => Err(e),
+        };
+        let (reason, err) = match end {
+            Ok(reason) => (reason, None),
+            // An observer failed: finish the others with what was simulated, then report.
+            Err(e) => (EndReason::Interrupted, Some(e)),
+        };
+        let run_end = RunEnd {
+            reason,
+            steps: self.integrator.steps(),
+            t_end_s: self.integrator.t_s(),
+            wall_s: wall.elapsed().as_secs_f64(),
+        };
+        let mut finish = Ok(());
+        for o in observers.iter_mut() {
+            finish = finish.and(o.finish(&run_end));
+        }
+        match (err, finish) {
+            (Some(e), _) | (None, Err(e)) => Err(RunError::Observer(e)),
+            (None, Ok(())) => Ok(run_end),
+        }
+    }
+
+    fn run_steps(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        cancel: &AtomicBool,
+    ) -> Result<EndReason, ObserverError> {
+        let steps = self.settings.steps;
+        let every = self.settings.record_every.max(1);
+        self.sync(0.0);
+        self.record(observers)?;
+        for step in 1..=steps {
+            if cancel.load(Ordering::Relaxed) {
+                return Ok(EndReason::Interrupted);
+            }
+            match self.integrator.step(&mut self.platoon) {
+                StepOutcome::Advanced { .. } | StepOutcome::Event { .. } => {}
+                StepOutcome::NonFinite { t_s, component } => {
+                    return Ok(EndReason::NonFinite {
+                        t_s,
+                        vehicle: self.platoon.vehicle_of(component),
+                    });
+                }
+            }
+            let t = self.integrator.t_s();
+            self.sync(t);
+            let collided = self.collisions(t, observers)?;
+            if step % every == 0 {
+                self.record(observers)?;
+            }
+            if step % 64 == 0 || step == steps {
+                for o in observers.iter_mut() {
+                    o.progress(step, steps);
+                }
+            }
+            if collided && self.settings.on_collision == OnCollision::Stop {
+                return Ok(EndReason::Collision);
+            }
+        }
+        Ok(EndReason::Completed)
+    }
+
+    /// Positions and speeds of every vehicle at `t`, spacing and gap of every follower.
+    fn sync(&mut self, t: f64) {
+        let y = self.integrator.state();
+        if let Some((x0, v0, _)) = self.platoon.leader_position_m(t) {
+            self.x[0] = x0;
+            self.v[0] = v0;
+        }
+        for i in self.offset..self.n {
+            let c = 2 * (i - self.offset);
+            self.x[i] = y[c];
+            self.v[i] = y[c + 1];
+        }
+        for i in self.offset..self.n {
+            let (j, wrap) = if i == 0 {
+                (self.n - 1, self.ring_length_m.unwrap_or(0.0))
+            } else {
+                (i - 1, 0.0)
+            };
+            self.spacing[i] = self.x[j] + wrap - self.x[i];
+            self.gap[i] = self.spacing[i] - self.lengths_m[j];
+        }
+    }
+
+    /// Reports collision onsets; true if any follower's gap is ≤ 0 now.
+    fn collisions(
+        &mut self,
+        t: f64,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<bool, ObserverError> {
+        let mut any = false;
+        for i in self.offset..self.n {
+            let hit = self.gap[i] <= 0.0;
+            if hit && !self.colliding[i] {
+                let leader = if i == 0 { self.n - 1 } else { i - 1 };
+                let event = RunEvent::Collision {
+                    t_s: t,
+                    follower: i,
+                    leader,
+                    gap_m: self.gap[i],
+                };
+                for o in observers.iter_mut() {
+                    o.event(&event)?;
+                }
+            }
+            self.colliding[i] = hit;
+            any |= hit;
+        }
+        Ok(any)
+    }
+
+    fn record(&mut self, observers: &mut [&mut dyn Observer]) -> Result<(), ObserverError> {
+        let t = self.integrator.t_s();
+        if let Some((_, _, a0)) = self.platoon.leader_position_m(t) {
+            self.a[0] = a0;
+        }
+        let d = self.integrator.derivative(&mut self.platoon);
+        for i in self.offset..self.n {
+            self.a[i] = d[2 * (i - self.offset) + 1];
+        }
+        let frame = Frame {
+            step: self.integrator.steps(),
+            t_s: t,
+            x_m: &self.x,
+            v_mps: &self.v,
+            a_mps2: &self.a,
+            spacing_m: &self.spacing,
+            gap_m: &self.gap,
+        };
+        for o in observers.iter_mut() {
+            o.record(&frame)?;
+        }
+        Ok(())
+    }
+}

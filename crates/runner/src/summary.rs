@@ -1,0 +1,294 @@
+//! The run summary of SPEC §5: an observer that feeds the streaming safety and amplitude
+//! accumulators of stopgo-metrics and, at the end, writes what a researcher looks at first.
+
+use serde::Serialize;
+use stopgo_metrics::{
+    AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow, MetricsError,
+    SafetyAccumulator, SafetyConfig, SafetyReport, Sample,
+};
+
+use crate::observer::{
+    EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
+};
+use crate::population::Driver;
+use crate::prepare::Prepared;
+
+/// One follower's line of the summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VehicleSummary {
+    pub vehicle: usize,
+    pub kind: VehicleKind,
+    pub model: &'static str,
+    pub alpha_per_s: Option<f64>,
+    pub tau_s: Option<f64>,
+    pub min_spacing_m: Option<f64>,
+    pub max_spacing_m: Option<f64>,
+    pub min_gap_m: Option<f64>,
+    pub min_ttc_s: Option<f64>,
+    pub tet_s: f64,
+    pub tit_s2: f64,
+    pub drac_max_mps2: Option<f64>,
+    pub spacing_violations_s: f64,
+    pub speed_amplitude_mps: Option<f64>,
+    pub amplification: Option<f64>,
+}
+
+/// A collision as the summary reports it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CollisionSummary {
+    pub t_s: f64,
+    pub follower: usize,
+    pub leader: usize,
+}
+
+/// The summary (SPEC §5), with a few fields more.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub seed: u64,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub wall_s: f64,
+    pub vehicle_steps_per_s: f64,
+    pub collided: bool,
+    pub ttc_threshold_s: f64,
+    pub tet_s: f64,
+    pub tit_s2: f64,
+    pub min_ttc_s: Option<f64>,
+    pub min_gap_m: Option<f64>,
+    /// How the run ended: `completed`, `collision`, `interrupted` or `non_finite`.
+    pub end: &'static str,
+    pub t_end_s: f64,
+    pub equilibrium_speed_mps: f64,
+    pub collisions: Vec<CollisionSummary>,
+    /// Largest follower amplification, and whether it grows along the platoon.
+    pub max_amplification: Option<f64>,
+    pub string_stable: Option<bool>,
+    /// `dft` (amplitude at the leader's sine frequency) or `peak_to_peak`.
+    pub amplitude_method: &'static str,
+    pub vehicles: Vec<VehicleSummary>,
+}
+
+/// What the summary says of a vehicle that does not change during the run.
+#[derive(Debug, Clone, Copy)]
+struct StaticRow {
+    vehicle: usize,
+    kind: VehicleKind,
+    model: &'static str,
+    alpha_per_s: Option<f64>,
+    tau_s: Option<f64>,
+}
+
+/// Builds the [`Summary`] while the run goes.
+pub struct SummaryObserver {
+    safety: SafetyAccumulator,
+    amplitude: Option<AmplitudeAccumulator>,
+    collisions: Vec<CollisionSummary>,
+    static_rows: Vec<StaticRow>,
+    scenario: String,
+    seed: u64,
+    dt_s: f64,
+    v_star_mps: f64,
+    n: usize,
+    summary: Option<Summary>,
+}
+
+impl SummaryObserver {
+    /// For a prepared run.
+    pub fn new(p: &Prepared) -> Result<Self, MetricsError> {
+        let s = &p.loaded.scenario;
+        let interval = p.settings.dt_s * p.settings.record_every as f64;
+        let n = p.population.len();
+        let safety = SafetyAccumulator::new(
+            SafetyConfig::new(s.safety.ttc_threshold_s, interval)?
+                .with_spacing_bounds(s.safety.spacing_min_m, s.safety.spacing_max_m)?,
+            n,
+        )?;
+        // Amplitude: the DFT bin at the leader's sine over the last whole periods (a quarter
+        // of those that fit), else half the peak-to-peak speed after the first disturbance.
+        let t_end = p.t_end_s();
+        let sine = p.leader.as_ref().and_then(|l| l.sine());
+        let config = match sine {
+            Some((_, omega, start, end)) => {
+                let end = end.unwrap_or(t_end).min(t_end);
+                DftWindow::last_quarter(omega, start, end)
+                    .ok()
+                    .map(|w| AmplitudeConfig::dft(w, interval))
+            }
+            None => None,
+        };
+        let config = config.unwrap_or_else(|| {
+            let start = p
+                .leader
+                .as_ref()
+                .and_then(|l| l.first_start_s())
+                .into_iter()
+                .chain(s.disturbances.iter().map(|d| d.start_s))
+                .fold(f64::INFINITY, f64::min);
+            AmplitudeConfig::peak_to_peak(if start.is_finite() { start } else { 0.0 }, interval)
+        });
+        let reference = if p.population.is_open_road() {
+            0
+        } else {
+            s.disturbances.first().map_or(0, |d| d.vehicle)
+        };
+        let amplitude = AmplitudeAccumulator::new(config.with_reference_vehicle(reference), n).ok();
+        let offset = usize::from(p.population.is_open_road());
+        let static_rows = p
+            .population
+            .vehicles
+            .iter()
+            .enumerate()
+            .skip(offset)
+            .map(|(i, v)| {
+                let (model, alpha_per_s, tau_s) = match v.driver {
+                    Driver::Hdv(m) => (m.name(), m.alpha_per_s(), Some(m.tau_s())),
+                    Driver::Cav(c) => (c.name(), None, None),
+                    Driver::Leader => ("leader", None, None),
+                };
+                StaticRow {
+                    vehicle: i,
+                    kind: v.kind,
+                    model,
+                    alpha_per_s,
+                    tau_s,
+                }
+            })
+            .collect();
+        Ok(SummaryObserver {
+            safety,
+            amplitude,
+            collisions: Vec::new(),
+            static_rows,
+            scenario: s.name.clone(),
+            seed: s.seed,
+            dt_s: p.settings.dt_s,
+            v_star_mps: p.population.v_star_mps,
+            n,
+            summary: None,
+        })
+    }
+
+    /// The summary, once the run has finished.
+    pub fn summary(&self) -> Option<&Summary> {
+        self.summary.as_ref()
+    }
+
+    /// Takes the summary out.
+    pub fn into_summary(self) -> Option<Summary> {
+        self.summary
+    }
+}
+
+impl Observer for SummaryObserver {
+    fn record(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
+        let sample = Sample {
+            speed_mps: f.v_mps,
+            spacing_m: f.spacing_m,
+            gap_m: f.gap_m,
+        };
+        self.safety
+            .observe(f.t_s, &sample)
+            .map_err(|e| ObserverError(e.to_string()))?;
+        if let Some(a) = &mut self.amplitude {
+            a.observe(f.t_s, f.v_mps)
+                .map_err(|e| ObserverError(e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    fn event(&mut self, e: &RunEvent) -> Result<(), ObserverError> {
+        let RunEvent::Collision {
+            t_s,
+            follower,
+            leader,
+            ..
+        } = *e;
+        self.collisions.push(CollisionSummary {
+            t_s,
+            follower,
+            leader,
+        });
+        Ok(())
+    }
+
+    fn finish(&mut self, end: &RunEnd) -> Result<(), ObserverError> {
+        let safety: SafetyReport = self.safety.report();
+        let amp: Option<AmplitudeReport> = self.amplitude.as_ref().map(|a| a.report());
+        let vehicles = self
+            .static_rows
+            .iter()
+            .map(
+                |&StaticRow {
+                     vehicle: i,
+                     kind,
+                     model,
+                     alpha_per_s: alpha,
+                     tau_s: tau,
+                 }| {
+                    let s = &safety.vehicles[i];
+                    let a = amp.as_ref().map(|a| a.vehicles[i]);
+                    VehicleSummary {
+                        vehicle: i,
+                        kind,
+                        model,
+                        alpha_per_s: alpha,
+                        tau_s: tau,
+                        min_spacing_m: s.min_spacing_m,
+                        max_spacing_m: s.max_spacing_m,
+                        min_gap_m: s.min_gap_m,
+                        min_ttc_s: s.min_ttc_s,
+                        tet_s: s.tet_s,
+                        tit_s2: s.tit_s2,
+                        drac_max_mps2: s.drac_max_mps2,
+                        spacing_violations_s: s.spacing_violations_s,
+                        speed_amplitude_mps: a.and_then(|a| a.speed_amplitude_mps),
+                        amplification: a.and_then(|a| a.amplification),
+                    }
+                },
+            )
+            .collect();
+        let vehicle_steps = self.n as f64 * end.steps as f64;
+        self.summary = Some(Summary {
+            scenario: self.scenario.clone(),
+            seed: self.seed,
+            steps: end.steps,
+            dt_s: self.dt_s,
+            wall_s: end.wall_s,
+            vehicle_steps_per_s: if end.wall_s > 0.0 {
+                vehicle_steps / end.wall_s
+            } else {
+                0.0
+            },
+            collided: !self.collisions.is_empty() || safety.collided,
+            ttc_threshold_s: safety.ttc_threshold_s,
+            tet_s: safety.tet_s,
+            tit_s2: safety.tit_s2,
+            min_ttc_s: safety.min_ttc_s,
+            min_gap_m: safety.min_gap_m,
+            end: match end.reason {
+                EndReason::Completed => "completed",
+                EndReason::Collision => "collision",
+                EndReason::Interrupted => "interrupted",
+                EndReason::NonFinite { .. } => "non_finite",
+            },
+            t_end_s: end.t_end_s,
+            equilibrium_speed_mps: self.v_star_mps,
+            collisions: self.collisions.clone(),
+            max_amplification: amp
+                .as_ref()
+                .and_then(|a| a.string_stability.max_amplification),
+            string_stable: amp.as_ref().and_then(|a| a.string_stability.string_stable),
+            amplitude_method: match amp.as_ref().map(|a| a.method) {
+                Some(stopgo_metrics::AmplitudeKind::Dft) => "dft",
+                _ => "peak_to_peak",
+            },
+            vehicles,
+        });
+        Ok(())
+    }
+
+    fn start(&mut self, _info: &RunInfo<'_>) -> Result<(), ObserverError> {
+        Ok(())
+    }
+}

@@ -1,0 +1,153 @@
+//! `stopgo run SCENARIO [--out FILE.mcap] [--csv FILE.csv] [--summary FILE.json] ...`
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+use stopgo_runner::observer::{EndReason, Observer};
+use stopgo_runner::prepare::{Overrides, Prepared};
+use stopgo_runner::scenario::LoadedScenario;
+use stopgo_runner::sink::csv::CsvSink;
+use stopgo_runner::summary::SummaryObserver;
+
+use super::CliError;
+use crate::output::PendingFile;
+use crate::progress::Progress;
+
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+    stopgo run scenarios/paper-het-delay.json                 # summary JSON on stdout\n  \
+    stopgo run scenarios/ring-sugiyama.json --csv ring.csv    # trajectory of every vehicle\n  \
+    stopgo run scenarios/platoon-brake.json --out brake.mcap  # log for Foxglove\n\n\
+    Exit status: 0 done (a collision is a result, not a failure), 1 the run failed \
+    (I/O, numerical blow-up, interrupted), 2 bad input.")]
+pub struct RunArgs {
+    /// Scenario file (JSON, format 1; `stopgo schema` prints its JSON Schema).
+    pub scenario: PathBuf,
+    /// Write an MCAP log (Foxglove, MCAP readers) of every recorded step.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub out: Option<PathBuf>,
+    /// Write the trajectory CSV: t,vehicle,kind,x,v,a,spacing,gap.
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+    /// Write the summary JSON to a file (without any output flag it goes to stdout).
+    #[arg(long, value_name = "FILE.json")]
+    pub summary: Option<PathBuf>,
+    /// Seed for every sampled parameter (overrides the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Step in seconds (overrides time.dt_s).
+    #[arg(long, value_name = "S")]
+    pub dt: Option<f64>,
+    /// Duration in seconds (overrides time.duration_s).
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Record every K-th step (overrides time.record_every).
+    #[arg(long, value_name = "K")]
+    pub record_every: Option<u64>,
+    /// No progress bar, no notes on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Replace existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Set by Ctrl-C / SIGTERM: the loop stops at the next step and the outputs are finished.
+pub static CANCEL: AtomicBool = AtomicBool::new(false);
+
+struct ProgressObserver(Progress);
+
+impl Observer for ProgressObserver {
+    fn progress(&mut self, step: u64, _steps: u64) {
+        self.0.set(step);
+    }
+}
+
+pub fn run(args: RunArgs) -> Result<(), CliError> {
+    let loaded =
+        LoadedScenario::from_file(&args.scenario).map_err(|e| CliError::BadInput(e.to_string()))?;
+    let overrides = Overrides {
+        seed: args.seed,
+        dt_s: args.dt,
+        duration_s: args.duration,
+        record_every: args.record_every,
+    };
+    let prepared =
+        Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))?;
+
+    // Check every output before simulating anything.
+    let csv_file = args
+        .csv
+        .as_deref()
+        .map(|p| PendingFile::create(p, args.force))
+        .transpose()?;
+    let summary_file = args
+        .summary
+        .as_deref()
+        .map(|p| PendingFile::create(p, args.force))
+        .transpose()?;
+    let summary_to_stdout = args.out.is_none() && args.csv.is_none() && args.summary.is_none();
+
+    let mut summary = SummaryObserver::new(&prepared)
+        .map_err(|e| CliError::BadInput(format!("{}: {e}", args.scenario.display())))?;
+    let mut csv = match &csv_file {
+        Some(f) => Some(CsvSink::new(f.writer()?)),
+        None => None,
+    };
+    let mut progress =
+        ProgressObserver(Progress::new(prepared.settings.steps, "steps", args.quiet));
+    super::install_interrupt_handler(&CANCEL);
+
+    let mut sim = prepared
+        .simulation()
+        .map_err(|e| CliError::BadInput(e.to_string()))?;
+    let end = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut summary, &mut progress];
+        if let Some(c) = csv.as_mut() {
+            observers.push(c);
+        }
+        sim.run(&mut observers, &CANCEL)
+            .map_err(|e| CliError::Failed(format!("run failed: {e}")))?
+    };
+    progress.0.finish();
+
+    // Outputs are whole: the sinks have flushed; now put them in place.
+    if let (Some(sink), Some(file)) = (csv, csv_file) {
+        sink.into_inner()
+            .map_err(|e| CliError::Failed(format!("{}: {e}", file.target().display())))?;
+        file.commit()?;
+    }
+    let summary = summary
+        .into_summary()
+        .ok_or_else(|| CliError::Failed("the run produced no summary".into()))?;
+    let text =
+        serde_json::to_string_pretty(&summary).map_err(|e| CliError::Failed(e.to_string()))? + "\n";
+    if let Some(file) = summary_file {
+        file.write_and_commit(text.as_bytes())?;
+    }
+    if summary_to_stdout {
+        print!("{text}");
+    }
+    match end.reason {
+        EndReason::Completed => Ok(()),
+        EndReason::Collision => {
+            if !args.quiet {
+                if let Some(c) = summary.collisions.first() {
+                    eprintln!(
+                        "stopgo: collision at t = {} s: vehicle {} hit vehicle {} (on_collision: stop)",
+                        c.t_s, c.follower, c.leader
+                    );
+                }
+            }
+            Ok(())
+        }
+        EndReason::Interrupted => Err(CliError::Failed(format!(
+            "interrupted at t = {} s; the outputs hold what was simulated",
+            end.t_end_s
+        ))),
+        EndReason::NonFinite { t_s, vehicle } => Err(CliError::Failed(format!(
+            "the state of vehicle {vehicle} became NaN or infinite at t = {t_s} s: the run blew up \
+             (try a smaller time.dt_s, or check the model parameters); the outputs hold what came before"
+        ))),
+    }
+}
