@@ -1,12 +1,19 @@
-//! `stopgo metrics TRAJECTORY.csv [--ttc-threshold S] [--json]`.
+//! `stopgo metrics TRAJECTORY.csv [--ttc-threshold S] [--json]`: the safety and wave metrics
+//! of any trajectory file (SPEC §5), simulated or measured. All the work is in
+//! `stopgo_metrics::trajectory_metrics`; this module maps arguments and errors.
 
+use std::fs::File;
+use std::io::{BufReader, Write};
 use std::path::PathBuf;
+
+use stopgo_metrics::{trajectory_metrics, AmplitudeSpec, TrajectoryError, TrajectoryMetricsConfig};
 
 use super::CliError;
 
 #[derive(Debug, clap::Args)]
 pub struct MetricsArgs {
-    /// Trajectory CSV (SPEC §5): needs columns t,vehicle,x,v; `length` optional (default 5 m).
+    /// Trajectory CSV (SPEC §5): needs columns t,vehicle,x,v; `length` optional (default 5 m);
+    /// `spacing`/`gap` used when present (rings), else spacing from x of the previous id.
     pub trajectory: PathBuf,
     /// TTC threshold TTC* in seconds for TET and TIT.
     #[arg(long, default_value_t = 3.0)]
@@ -14,8 +21,66 @@ pub struct MetricsArgs {
     /// Print JSON to stdout instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Lower spacing bound Δx⁻ in metres (paper eq. 35): time below it counts as a violation.
+    #[arg(long, value_name = "M")]
+    pub spacing_min: Option<f64>,
+    /// Upper spacing bound Δx⁺ in metres.
+    #[arg(long, value_name = "M")]
+    pub spacing_max: Option<f64>,
+    /// Forcing frequency ω in rad/s of a sine on the leader: speed amplitudes become the DFT
+    /// bin at ω over the last whole periods of the file (else half the peak-to-peak speed).
+    #[arg(long, value_name = "RAD_PER_S")]
+    pub omega: Option<f64>,
+    /// With --omega: periods in the DFT window (default: the last quarter of the whole periods).
+    #[arg(long, value_name = "N", requires = "omega")]
+    pub periods: Option<u32>,
+    /// Without --omega: measure the peak-to-peak speed from this time on, in seconds
+    /// (default: the first time in the file).
+    #[arg(long, value_name = "S", conflicts_with = "omega")]
+    pub amplitude_start: Option<f64>,
 }
 
-pub fn run(_args: MetricsArgs) -> Result<(), CliError> {
-    Err(CliError::Failed("`stopgo metrics` is not built yet".into()))
+pub fn run(args: MetricsArgs) -> Result<(), CliError> {
+    let file = args.trajectory.display().to_string();
+    let config = TrajectoryMetricsConfig {
+        ttc_threshold_s: args.ttc_threshold,
+        spacing_min_m: args.spacing_min,
+        spacing_max_m: args.spacing_max,
+        amplitude: match args.omega {
+            Some(omega_rad_s) => AmplitudeSpec::Sine {
+                omega_rad_s,
+                periods: args.periods,
+            },
+            None => AmplitudeSpec::PeakToPeak {
+                start_s: args.amplitude_start,
+            },
+        },
+    };
+    // A file that cannot be opened is bad input (exit 2); failing to read an open one is not.
+    let input = File::open(&args.trajectory)
+        .map_err(|e| CliError::BadInput(format!("{file}: cannot open: {e}")))?;
+    if input.metadata().is_ok_and(|m| m.is_dir()) {
+        return Err(CliError::BadInput(format!(
+            "{file}: is a directory, not a trajectory CSV"
+        )));
+    }
+    let metrics = trajectory_metrics(BufReader::with_capacity(1 << 16, input), &config).map_err(
+        |e| match e {
+            TrajectoryError::Io(io) => CliError::Failed(format!("{file}: cannot read: {io}")),
+            other => CliError::BadInput(format!("{file}: {other}")),
+        },
+    )?;
+    let text = if args.json {
+        let mut json = serde_json::to_string_pretty(&metrics.summary())
+            .map_err(|e| CliError::Failed(format!("cannot write JSON: {e}")))?;
+        json.push('\n');
+        json
+    } else {
+        metrics.table()
+    };
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .map_err(|e| CliError::Failed(format!("cannot write to stdout: {e}")))
 }

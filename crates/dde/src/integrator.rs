@@ -215,6 +215,15 @@ impl Integrator {
         self.ring.mask + 1
     }
 
+    /// Changes the current state in place (a projection onto a constraint, say speeds ≥ 0);
+    /// the stored grid point follows, so the history stays the solution that was continued.
+    pub fn project(&mut self, f: impl FnOnce(&mut [f64])) {
+        f(&mut self.y);
+        let n = self.n;
+        self.ring.y_row_mut(n).copy_from_slice(&self.y);
+        self.k1_ready = false;
+    }
+
     /// `f(t_n, y_n)` at the current point: what a recorder wants as the acceleration. The
     /// next step starts from it, so asking costs nothing extra.
     pub fn derivative<S: DelaySystem + ?Sized>(&mut self, system: &mut S) -> &[f64] {

@@ -227,9 +227,12 @@ impl Platoon {
             } else {
                 0.0
             };
-            let a = accel(p, obs, far);
+            let a = accel(p, obs, far)
+                .max(self.accel_min[i])
+                .min(self.accel_max[i]);
             dy[c] = y[c + 1];
-            dy[c + 1] = a.max(self.accel_min[i]).min(self.accel_max[i]);
+            // Vehicles do not reverse: at standstill only acceleration is possible.
+            dy[c + 1] = if y[c + 1] <= 0.0 { a.max(0.0) } else { a };
         }
     }
 
@@ -365,7 +368,11 @@ impl DelaySystem for Platoon {
         for o in &self.overrides {
             if t >= o.start_s && t < o.end_s {
                 let c = 2 * (o.vehicle - self.offset);
-                dy[c + 1] = o.accel_mps2;
+                dy[c + 1] = if y[c + 1] <= 0.0 {
+                    o.accel_mps2.max(0.0)
+                } else {
+                    o.accel_mps2
+                };
             }
         }
     }

@@ -170,6 +170,21 @@ impl Simulation {
                     });
                 }
             }
+            // A step can overshoot standstill by a little: vehicles do not reverse.
+            if self
+                .integrator
+                .state()
+                .iter()
+                .skip(1)
+                .step_by(2)
+                .any(|&v| v < 0.0)
+            {
+                self.integrator.project(|y| {
+                    for v in y.iter_mut().skip(1).step_by(2) {
+                        *v = v.max(0.0);
+                    }
+                });
+            }
             let t = self.integrator.t_s();
             self.sync(t);
             let collided = self.collisions(t, observers)?;
