@@ -90,6 +90,15 @@ impl PendingFile {
     /// Flushes to disk and renames into place.
     pub fn commit(self) -> Result<(), CliError> {
         let shown = self.target.display().to_string();
+        // Temporary files are private (0600); a result file is an ordinary file.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = self
+                .temp
+                .as_file()
+                .set_permissions(std::fs::Permissions::from_mode(0o644));
+        }
         self.temp
             .as_file()
             .sync_all()

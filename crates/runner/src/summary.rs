@@ -66,6 +66,9 @@ pub struct Summary {
     pub string_stable: Option<bool>,
     /// `dft` (amplitude at the leader's sine frequency) or `peak_to_peak`.
     pub amplitude_method: &'static str,
+    /// Largest half peak-to-peak speed of any vehicle over the last quarter of the run, m/s:
+    /// whether a wave is still there at the end (a ring's stop-and-go wave) or has died out.
+    pub late_speed_amplitude_mps: Option<f64>,
     pub vehicles: Vec<VehicleSummary>,
 }
 
@@ -90,6 +93,11 @@ pub struct SummaryObserver {
     dt_s: f64,
     v_star_mps: f64,
     n: usize,
+    ring_reference_mps: Option<f64>,
+    open_road: bool,
+    late_from_s: f64,
+    late_min: Vec<f64>,
+    late_max: Vec<f64>,
     summary: Option<Summary>,
 }
 
@@ -127,10 +135,18 @@ impl SummaryObserver {
                 .fold(f64::INFINITY, f64::min);
             AmplitudeConfig::peak_to_peak(if start.is_finite() { start } else { 0.0 }, interval)
         });
-        let reference = if p.population.is_open_road() {
-            0
+        // Open road: amplification is relative to the leader. On a ring every vehicle of a
+        // wave swings alike, so relative to the disturbed one it would read ≈ 1 whatever the
+        // wave does: there the reference is the dip the disturbance alone imposes, half of
+        // |accel| · duration (a wave that grows beyond it amplifies; one that dies, damps).
+        let reference = 0;
+        let ring_reference_mps = if p.population.is_open_road() {
+            None
         } else {
-            s.disturbances.first().map_or(0, |d| d.vehicle)
+            s.disturbances
+                .first()
+                .map(|d| 0.5 * (d.accel_mps2 * d.duration_s).abs())
+                .filter(|r| *r > 0.0)
         };
         let amplitude = AmplitudeAccumulator::new(config.with_reference_vehicle(reference), n).ok();
         let offset = usize::from(p.population.is_open_road());
@@ -165,6 +181,11 @@ impl SummaryObserver {
             dt_s: p.settings.dt_s,
             v_star_mps: p.population.v_star_mps,
             n,
+            ring_reference_mps,
+            open_road: p.population.is_open_road(),
+            late_from_s: 0.75 * t_end,
+            late_min: vec![f64::INFINITY; n],
+            late_max: vec![f64::NEG_INFINITY; n],
             summary: None,
         })
     }
@@ -194,6 +215,13 @@ impl Observer for SummaryObserver {
             a.observe(f.t_s, f.v_mps)
                 .map_err(|e| ObserverError(e.to_string()))?;
         }
+        if f.t_s >= self.late_from_s {
+            let late = self.late_min.iter_mut().zip(&mut self.late_max);
+            for ((lo, hi), &v) in late.zip(f.v_mps) {
+                *lo = lo.min(v);
+                *hi = hi.max(v);
+            }
+        }
         Ok(())
     }
 
@@ -214,7 +242,34 @@ impl Observer for SummaryObserver {
 
     fn finish(&mut self, end: &RunEnd) -> Result<(), ObserverError> {
         let safety: SafetyReport = self.safety.report();
-        let amp: Option<AmplitudeReport> = self.amplitude.as_ref().map(|a| a.report());
+        let mut amp: Option<AmplitudeReport> = self.amplitude.as_ref().map(|a| a.report());
+        if let Some(a) = amp.as_mut().filter(|_| !self.open_road) {
+            // See `new`: on a ring, relative to the disturbance's own dip (or nothing).
+            for v in &mut a.vehicles {
+                v.amplification = match (v.speed_amplitude_mps, self.ring_reference_mps) {
+                    (Some(x), Some(r)) => Some(x / r),
+                    _ => None,
+                };
+            }
+            let amplifications: Vec<Option<f64>> =
+                a.vehicles.iter().map(|v| v.amplification).collect();
+            let mut verdict = stopgo_metrics::StringStability::from_amplifications(
+                &amplifications,
+                0,
+                a.string_stability.tolerance,
+            );
+            // Vehicle 0 is part of the ring, not a reference: include it.
+            if let Some(a0) = amplifications[0] {
+                if verdict.max_amplification.is_none_or(|m| a0 > m) {
+                    verdict.max_amplification = Some(a0);
+                    verdict.worst_vehicle = Some(0);
+                }
+                if a0 > 1.0 + verdict.tolerance {
+                    verdict.string_stable = Some(false);
+                }
+            }
+            a.string_stability = verdict;
+        }
         let vehicles = self
             .static_rows
             .iter()
@@ -283,6 +338,13 @@ impl Observer for SummaryObserver {
                 Some(stopgo_metrics::AmplitudeKind::Dft) => "dft",
                 _ => "peak_to_peak",
             },
+            late_speed_amplitude_mps: self
+                .late_min
+                .iter()
+                .zip(&self.late_max)
+                .filter(|(lo, hi)| lo.is_finite() && hi.is_finite())
+                .map(|(lo, hi)| 0.5 * (hi - lo))
+                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x)))),
             vehicles,
         });
         Ok(())
