@@ -4,6 +4,7 @@
 
 mod cli;
 mod output;
+mod plot;
 mod progress;
 
 use clap::Parser;

@@ -1,10 +1,291 @@
-//! `stopgo analyze` (being written).
+//! `stopgo analyze SCENARIO [--omega W ...] [--json]`: the frequency-domain prediction of
+//! SPEC §5 — per HDV its gains, delay, exact critical frequency, the eq. 25 bound and its peak
+//! |T|; per CAV its feasibility (eq. 39); n_stable, n_safe and n* of the first CAV and the
+//! HDVs behind it, with the frequencies that limit them. The work is in
+//! `stopgo_runner::analysis` and `stopgo_freq`; this module maps arguments, errors and text.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use serde_json::Value;
+use stopgo_freq::{check_omegas, PlatoonAnalysis};
+use stopgo_runner::analysis::{
+    analyze_vehicles, linearise_population, scenario_omegas, AnalysisError, LinearisedVehicle,
+};
+use stopgo_runner::population::Population;
+use stopgo_runner::prepare::{Overrides, Prepared};
+use stopgo_runner::scenario::LoadedScenario;
 
 use super::CliError;
 
 #[derive(Debug, clap::Args)]
-pub struct AnalyzeArgs {}
+#[command(after_help = "Examples:\n  \
+    stopgo analyze scenarios/paper-het-delay.json                 # readable table\n  \
+    stopgo analyze scenarios/paper-het-delay.json --json > a.json # SPEC §5 document\n  \
+    stopgo analyze scenarios/paper-het-delay.json --omega 0.1 0.2 0.3\n\n\
+    Exit status: 0 done, 1 failed, 2 bad input.")]
+pub struct AnalyzeArgs {
+    /// Scenario file (JSON, format 1).
+    pub scenario: PathBuf,
+    /// Frequencies in rad/s to analyse at, instead of the scenario's analysis.omega_rad_s.
+    #[arg(long, value_name = "RAD_PER_S", num_args = 1.., allow_negative_numbers = true)]
+    pub omega: Vec<f64>,
+    /// Print the JSON document (SPEC §5) to stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Seed for every sampled parameter (overrides the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
 
-pub fn run(_args: AnalyzeArgs) -> Result<(), CliError> {
-    Err(CliError::Failed("`stopgo analyze` is not built yet".into()))
+/// The scenario loaded, checked and sampled, as every frequency-domain command needs it.
+pub(crate) fn load(path: &std::path::Path, seed: Option<u64>) -> Result<Prepared, CliError> {
+    let loaded = LoadedScenario::from_file(path).map_err(|e| CliError::BadInput(e.to_string()))?;
+    let overrides = Overrides {
+        seed,
+        ..Overrides::default()
+    };
+    Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))
+}
+
+pub(crate) fn analysis_error(e: AnalysisError) -> CliError {
+    if e.is_bad_input() {
+        CliError::BadInput(e.to_string())
+    } else {
+        CliError::Failed(e.to_string())
+    }
+}
+
+/// The grid: `--omega` values when given, else the scenario's.
+pub(crate) fn grid(loaded: &LoadedScenario, omega: &[f64]) -> Result<Vec<f64>, CliError> {
+    if omega.is_empty() {
+        return scenario_omegas(loaded).map_err(analysis_error);
+    }
+    check_omegas(omega).map_err(|e| CliError::BadInput(format!("--omega: {e}")))?;
+    Ok(omega.to_vec())
+}
+
+pub fn run(args: AnalyzeArgs) -> Result<(), CliError> {
+    let prepared = load(&args.scenario, args.seed)?;
+    let loaded = &prepared.loaded;
+    let pop = &prepared.population;
+    let omegas = grid(loaded, &args.omega)?;
+    let vehicles = linearise_population(loaded, pop).map_err(analysis_error)?;
+    let analysis = analyze_vehicles(loaded, &vehicles, &omegas).map_err(analysis_error)?;
+    let text = if args.json {
+        json(loaded, pop, &analysis)?
+    } else {
+        table(loaded, pop, &vehicles, &analysis)
+    };
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .map_err(|e| CliError::Failed(format!("cannot write to stdout: {e}")))
+}
+
+fn json(
+    loaded: &LoadedScenario,
+    pop: &Population,
+    a: &PlatoonAnalysis,
+) -> Result<String, CliError> {
+    let fail = |e: serde_json::Error| CliError::Failed(format!("cannot write JSON: {e}"));
+    let mut doc = serde_json::to_value(a).map_err(fail)?;
+    if let Value::Object(map) = &mut doc {
+        map.insert("scenario".into(), Value::from(loaded.scenario.name.clone()));
+        map.insert("v_star_mps".into(), Value::from(pop.v_star_mps));
+    }
+    let mut text = serde_json::to_string(&doc).map_err(fail)?;
+    text.push('\n');
+    Ok(text)
+}
+
+/// `x` with `d` decimals, or `—` when absent.
+fn opt(x: Option<f64>, d: usize) -> String {
+    x.map_or_else(|| "—".to_string(), |x| format!("{x:.d$}"))
+}
+
+fn table(
+    loaded: &LoadedScenario,
+    pop: &Population,
+    vehicles: &[LinearisedVehicle],
+    a: &PlatoonAnalysis,
+) -> String {
+    let mut s = String::new();
+    let road = if pop.is_open_road() {
+        "open road"
+    } else {
+        "ring (analysed as the open chain 0, 1, …)"
+    };
+    let (lo, hi) = a
+        .omega_rad_s
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(l, h), &w| (l.min(w), h.max(w)));
+    let _ = writeln!(
+        s,
+        "{}: {} followers, {road}, v* = {:.4} m/s, η = {}",
+        loaded.scenario.name,
+        vehicles.len(),
+        pop.v_star_mps,
+        a.eta
+    );
+    let _ = writeln!(
+        s,
+        "frequency grid: {} points from {lo} to {hi} rad/s",
+        a.omega_rad_s.len()
+    );
+    let model_of = |n: usize| {
+        vehicles
+            .iter()
+            .find(|v| v.vehicle == n)
+            .map_or("?", |v| v.model)
+    };
+
+    if !a.hdv.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nHuman drivers (HDV): |T| > 1 below ω_c, where they amplify waves"
+        );
+        let _ = writeln!(
+            s,
+            "{:>7}  {:<6} {:>10} {:>9} {:>9} {:>7} {:>7} {:>12} {:>14} {:>9} {:>11}",
+            "vehicle",
+            "model",
+            "k1 (1/s²)",
+            "k2 (1/s)",
+            "k3 (1/s)",
+            "λ2 (s)",
+            "τ (s)",
+            "ω_c (rad/s)",
+            "eq.25 (rad/s)",
+            "peak |T|",
+            "at (rad/s)"
+        );
+        for h in &a.hdv {
+            let _ = writeln!(
+                s,
+                "{:>7}  {:<6} {:>10.6} {:>9.6} {:>9.6} {:>7.3} {:>7.4} {:>12.6} {:>14} {:>9.4} {:>11.5}",
+                h.vehicle,
+                model_of(h.vehicle),
+                h.k1,
+                h.k2,
+                h.k3,
+                h.lambda2_s,
+                h.tau_s,
+                h.omega_critical_rad_s,
+                opt(h.omega_eq25_rad_s, 6),
+                h.abs_t_peak,
+                h.omega_peak_rad_s
+            );
+        }
+    }
+    if !a.cav.is_empty() {
+        let _ = writeln!(s, "\nAutomated vehicles (CAV): feasible when eq. 39 holds, K_A² − k3² − 2k1 ≥ 0 (|T_A| ≤ 1 at every ω)");
+        let _ = writeln!(
+            s,
+            "{:>7}  {:<10} {:>10} {:>9} {:>9} {:>7} {:>10} {:>10} {:>9} {:>10} {:>12}",
+            "vehicle",
+            "controller",
+            "k1 (1/s²)",
+            "k2 (1/s)",
+            "k3 (1/s)",
+            "λ2 (s)",
+            "V2V τ (s)",
+            "eq.39 lhs",
+            "feasible",
+            "max |T_A|",
+            "max |1−T_A|"
+        );
+        for c in &a.cav {
+            let comm = vehicles
+                .iter()
+                .find(|v| v.vehicle == c.vehicle)
+                .map_or(c.tau_s, |v| v.predecessor_delay_s);
+            let max = |x: &[f64]| x.iter().fold(0.0_f64, |m, &v| m.max(v));
+            let _ = writeln!(
+                s,
+                "{:>7}  {:<10} {:>10.6} {:>9.6} {:>9.6} {:>7.3} {:>10.4} {:>10.5} {:>9} {:>10.5} {:>12.5}",
+                c.vehicle,
+                model_of(c.vehicle),
+                c.k1,
+                c.k2,
+                c.k3,
+                c.lambda2_s,
+                comm,
+                c.eq39_lhs,
+                if c.feasible { "yes" } else { "NO" },
+                max(&c.abs_t),
+                max(&c.abs_one_minus_t)
+            );
+        }
+    }
+    let _ = writeln!(s);
+    match (a.chain_cav, a.n_stable_min, a.n_safe_min, a.n_star) {
+        (Some(cav), Some(ns), Some(ng), Some(nstar)) => {
+            let behind = match (a.chain_hdvs.first(), a.chain_hdvs.last()) {
+                (Some(f), Some(l)) if f == l => format!("vehicle {f}"),
+                (Some(f), Some(l)) => format!("vehicles {f}–{l}"),
+                _ => "none".to_string(),
+            };
+            let _ = writeln!(
+                s,
+                "CAV {cav} and the {} HDVs behind it ({behind}); minima over the {} grid frequencies below ω̄ = max ω_c = {:.6} rad/s:",
+                a.chain_hdvs.len(),
+                a.omega_rad_s.iter().filter(|&&w| w < a.omega_bar_rad_s).count(),
+                a.omega_bar_rad_s
+            );
+            let at = |w: Option<f64>| {
+                w.map_or_else(
+                    || "no grid frequency below ω̄: nothing limits it".into(),
+                    |w| format!("limited at ω = {w:.6} rad/s"),
+                )
+            };
+            let _ = writeln!(
+                s,
+                "  n_stable = {ns:>3}   {}   (string stable: |T_A| Π|T_i| ≤ 1)",
+                at(a.omega_limit_stable_rad_s)
+            );
+            let _ = writeln!(
+                s,
+                "  n_safe   = {ng:>3}   {}   (spacing budget: |1−T_A| Π|T_i| ≤ η)",
+                at(a.omega_limit_safe_rad_s)
+            );
+            let _ = writeln!(
+                s,
+                "  n*       = {nstar:>3}   {}",
+                a.omega_limit_rad_s.map_or_else(
+                    || "no grid frequency below ω̄".into(),
+                    |w| format!("most unfavourable ω = {w:.6} rad/s")
+                )
+            );
+            if let Some(c) = a.cav.iter().find(|c| c.vehicle == cav) {
+                if !c.feasible {
+                    let _ = writeln!(
+                        s,
+                        "  note: CAV {cav} fails eq. 39, so it amplifies some frequency itself"
+                    );
+                }
+            }
+            if ns < 0 || ng < 0 {
+                let _ = writeln!(
+                    s,
+                    "  (−1: the CAV alone already breaks the condition at that frequency)"
+                );
+            }
+        }
+        _ => {
+            let _ = writeln!(
+                s,
+                "No CAV: n_stable, n_safe and n* count the HDVs behind the first CAV. ω̄ = max ω_c = {:.6} rad/s.",
+                a.omega_bar_rad_s
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nω_c is exact (the largest ω with |T| > 1; 0 if never). eq. 25 is the paper's closed form: an upper bound on ω_c, \
+         not its value (— where it does not apply)."
+    );
+    s
 }

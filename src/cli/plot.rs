@@ -1,10 +1,263 @@
-//! `stopgo plot` (being written).
+//! `stopgo plot KIND INPUT --out FILE.svg|FILE.png` (SPEC §4): one sub-command per kind of
+//! picture. PNG when the name ends in `.png`, else SVG. The work is in `crate::plot`; this
+//! module maps arguments and errors.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
 
 use super::CliError;
+use crate::plot::common::{save, Format, OutputSpec, PlotError};
+use crate::plot::gain::GainPlot;
+use crate::plot::heatmap::{HeatmapOptions, SpeedHeatmap};
+use crate::plot::nstar::NstarFigure;
+use crate::plot::optimize::GainHeatmaps;
+use crate::plot::run_csv::TimeWindow;
+use crate::plot::sweep::{SweepChart, SweepOptions};
+use crate::plot::trajectory::{TrajectoryDiagram, TrajectoryOptions};
 
-#[derive(Debug, clap::Args)]
-pub struct PlotArgs {}
+#[derive(Debug, Args)]
+#[command(arg_required_else_help = true)]
+pub struct PlotArgs {
+    #[command(subcommand)]
+    pub kind: PlotKind,
+}
 
-pub fn run(_args: PlotArgs) -> Result<(), CliError> {
-    Err(CliError::Failed("`stopgo plot` is not built yet".into()))
+#[derive(Debug, Subcommand)]
+pub enum PlotKind {
+    /// Time–space diagram of a trajectory CSV: position against time, each vehicle a line
+    /// coloured by speed (on a ring, positions wrap modulo the ring length).
+    Trajectory(TrajectoryArgs),
+    /// Speed heatmap of a trajectory CSV: vehicle against time.
+    Heatmap(HeatmapArgs),
+    /// Frequency response of a scenario: |T_i(jω)| per HDV, |T_A|, their product, ω_c.
+    Gain(GainArgs),
+    /// n_stable(ω) and n_safe(ω) of one or more scenarios (the paper's Fig. 3).
+    Nstar(NstarArgs),
+    /// n* over the gain grid of `stopgo optimize --json` (the paper's Fig. 2).
+    Optimize(OptimizeArgs),
+    /// Line chart of a sweep CSV: one column against another, one line per group.
+    Sweep(SweepArgs),
+}
+
+/// Where the picture goes.
+#[derive(Debug, Args)]
+pub struct OutputArgs {
+    /// Output picture: PNG when the name ends in .png, else SVG.
+    #[arg(long, short, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Replace an existing output file.
+    #[arg(long)]
+    pub force: bool,
+    /// Title (default: the kind of picture and the input).
+    #[arg(long)]
+    pub title: Option<String>,
+    /// Width in pixels.
+    #[arg(long, value_name = "PX")]
+    pub width: Option<u32>,
+    /// Height in pixels.
+    #[arg(long, value_name = "PX")]
+    pub height: Option<u32>,
+}
+
+impl OutputArgs {
+    fn spec(&self, default: (u32, u32)) -> Result<OutputSpec, PlotError> {
+        OutputSpec::new(
+            self.out.clone(),
+            self.force,
+            self.width.unwrap_or(default.0),
+            self.height.unwrap_or(default.1),
+        )
+    }
+}
+
+/// Which part of a run and which colour scale.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Draw from this time on, in seconds.
+    #[arg(long, value_name = "S")]
+    pub from: Option<f64>,
+    /// Draw up to this time, in seconds.
+    #[arg(long, value_name = "S")]
+    pub to: Option<f64>,
+    /// Speed at the bottom of the colour scale, m/s (default: the slowest in the window).
+    #[arg(long, value_name = "MPS")]
+    pub speed_min: Option<f64>,
+    /// Speed at the top of the colour scale, m/s (default: the fastest in the window).
+    #[arg(long, value_name = "MPS")]
+    pub speed_max: Option<f64>,
+    /// Colour levels of the speed scale.
+    #[arg(long, value_name = "N", default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=256))]
+    pub levels: u16,
+}
+
+#[derive(Debug, Args)]
+pub struct TrajectoryArgs {
+    /// Trajectory CSV (SPEC §5; needs t, vehicle, x, v; kind and spacing are used if present).
+    pub input: PathBuf,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Ring length in metres (default: from vehicle 0's spacing when the file is a ring).
+    #[arg(long, value_name = "M")]
+    pub ring_length: Option<f64>,
+    /// Draw positions as they are, without wrapping them on a ring.
+    #[arg(long, conflicts_with = "ring_length")]
+    pub no_wrap: bool,
+    /// Most vehicle lines drawn (every k-th vehicle beyond it; CAVs always).
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub max_vehicles: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct HeatmapArgs {
+    /// Trajectory CSV (SPEC §5; needs t, vehicle, x, v).
+    pub input: PathBuf,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct GainArgs {
+    /// Scenario file (SPEC §3); the frequencies are its `analysis.omega_rad_s`.
+    pub scenario: PathBuf,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct NstarArgs {
+    /// Scenario files (SPEC §3), each with a CAV; the legend uses their names.
+    #[arg(required = true, num_args = 1..)]
+    pub scenarios: Vec<PathBuf>,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct OptimizeArgs {
+    /// Output of `stopgo optimize --json`.
+    pub input: PathBuf,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Sweep CSV (output of `stopgo sweep`).
+    pub input: PathBuf,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// Column on the x axis: its whole name, or the end of an axis pointer (`tau_s`).
+    #[arg(long, value_name = "COL")]
+    pub x: String,
+    /// Column on the y axis (`true`/`false` count as 1/0; empty cells are skipped).
+    #[arg(long, value_name = "COL")]
+    pub y: String,
+    /// One line per value of this column.
+    #[arg(long, value_name = "COL")]
+    pub group: Option<String>,
+    /// Logarithmic x axis (rows with x ≤ 0 are skipped).
+    #[arg(long)]
+    pub log_x: bool,
+    /// Logarithmic y axis (rows with y ≤ 0 are skipped).
+    #[arg(long)]
+    pub log_y: bool,
+}
+
+/// Plot width left of the colour bar and margins, px.
+fn plot_width_px(spec: &OutputSpec) -> usize {
+    spec.width_px.saturating_sub(230).max(50) as usize
+}
+
+/// Pixels per time sample: two in a PNG; three in an SVG, where every sample is text in the
+/// file and a line that changes colour is a new element.
+fn px_per_sample(spec: &OutputSpec) -> usize {
+    match spec.format() {
+        Format::Png => 2,
+        Format::Svg => 3,
+    }
+}
+
+fn plot_height_px(spec: &OutputSpec) -> usize {
+    spec.height_px.saturating_sub(120).max(50) as usize
+}
+
+pub fn run(args: PlotArgs) -> Result<(), CliError> {
+    draw(args.kind).map_err(|e| match e {
+        PlotError::BadInput(m) => CliError::BadInput(m),
+        PlotError::Failed(m) => CliError::Failed(m),
+    })
+}
+
+fn draw(kind: PlotKind) -> Result<(), PlotError> {
+    match kind {
+        PlotKind::Trajectory(a) => {
+            let spec = a.output.spec((1100, 650))?;
+            let options = TrajectoryOptions {
+                ring_length_m: a.ring_length,
+                no_wrap: a.no_wrap,
+                window: TimeWindow::new(a.run.from, a.run.to)?,
+                max_vehicles: a.max_vehicles,
+                time_samples: plot_width_px(&spec) / px_per_sample(&spec),
+                speed_min_mps: a.run.speed_min,
+                speed_max_mps: a.run.speed_max,
+                levels: usize::from(a.run.levels),
+                title: a.output.title.clone(),
+            };
+            let picture = TrajectoryDiagram::from_file(&a.input, &options)?;
+            save(&picture, &spec)
+        }
+        PlotKind::Heatmap(a) => {
+            let spec = a.output.spec((1100, 650))?;
+            let options = HeatmapOptions {
+                window: TimeWindow::new(a.run.from, a.run.to)?,
+                time_bins: plot_width_px(&spec) / px_per_sample(&spec),
+                max_rows: plot_height_px(&spec) / 2,
+                speed_min_mps: a.run.speed_min,
+                speed_max_mps: a.run.speed_max,
+                levels: usize::from(a.run.levels),
+                title: a.output.title.clone(),
+            };
+            let picture = SpeedHeatmap::from_file(&a.input, &options)?;
+            save(&picture, &spec)
+        }
+        PlotKind::Gain(a) => {
+            let spec = a.output.spec((1000, 650))?;
+            let picture = GainPlot::from_file(&a.scenario, a.output.title.clone())?;
+            save(&picture, &spec)
+        }
+        PlotKind::Nstar(a) => {
+            let spec = a.output.spec((1000, 650))?;
+            let picture = NstarFigure::from_files(&a.scenarios, a.output.title.clone())?;
+            save(&picture, &spec)
+        }
+        PlotKind::Optimize(a) => {
+            let spec = a.output.spec((1500, 540))?;
+            let picture = GainHeatmaps::from_file(&a.input, a.output.title.clone())?;
+            save(&picture, &spec)
+        }
+        PlotKind::Sweep(a) => {
+            let spec = a.output.spec((1000, 650))?;
+            let options = SweepOptions {
+                x: a.x,
+                y: a.y,
+                group: a.group,
+                log_x: a.log_x,
+                log_y: a.log_y,
+                title: a.output.title.clone(),
+            };
+            let picture = SweepChart::from_file(&a.input, &options)?;
+            if picture.skipped_rows > 0 {
+                eprintln!(
+                    "stopgo plot: {} rows left out (an empty cell in --x or --y, or ≤ 0 on a log axis)",
+                    picture.skipped_rows
+                );
+            }
+            save(&picture, &spec)
+        }
+    }
 }

@@ -1,4 +1,5 @@
 //! stopgo-runner (being written).
+pub mod analysis;
 pub mod leader;
 pub mod observer;
 pub mod platoon;
