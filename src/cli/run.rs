@@ -7,6 +7,7 @@ use stopgo_runner::observer::{EndReason, Observer};
 use stopgo_runner::prepare::{Overrides, Prepared};
 use stopgo_runner::scenario::LoadedScenario;
 use stopgo_runner::sink::csv::CsvSink;
+use stopgo_runner::sink::mcap::{ColorBy, McapOptions, McapSink};
 use stopgo_runner::summary::SummaryObserver;
 
 use super::CliError;
@@ -44,12 +45,22 @@ pub struct RunArgs {
     /// Record every K-th step (overrides time.record_every).
     #[arg(long, value_name = "K")]
     pub record_every: Option<u64>,
+    /// Colour of the vehicles in the log's 3D scene: by kind (leader, HDV, CAV) or by speed.
+    #[arg(long, value_enum, default_value_t = Colour::Kind)]
+    pub color_by: Colour,
     /// No progress bar, no notes on stderr.
     #[arg(long)]
     pub quiet: bool,
     /// Replace existing output files.
     #[arg(long)]
     pub force: bool,
+}
+
+/// `--color-by`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Colour {
+    Kind,
+    Speed,
 }
 
 /// Set by Ctrl-C / SIGTERM: the loop stops at the next step and the outputs are finished.
@@ -76,22 +87,24 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))?;
 
     // Check every output before simulating anything.
-    let csv_file = args
-        .csv
-        .as_deref()
-        .map(|p| PendingFile::create(p, args.force))
-        .transpose()?;
-    let summary_file = args
-        .summary
-        .as_deref()
-        .map(|p| PendingFile::create(p, args.force))
-        .transpose()?;
+    let pending = |p: &Option<PathBuf>| {
+        p.as_deref()
+            .map(|p| PendingFile::create(p, args.force))
+            .transpose()
+    };
+    let csv_file = pending(&args.csv)?;
+    let mcap_file = pending(&args.out)?;
+    let summary_file = pending(&args.summary)?;
     let summary_to_stdout = args.out.is_none() && args.csv.is_none() && args.summary.is_none();
 
     let mut summary = SummaryObserver::new(&prepared)
         .map_err(|e| CliError::BadInput(format!("{}: {e}", args.scenario.display())))?;
     let mut csv = match &csv_file {
         Some(f) => Some(CsvSink::new(f.writer()?)),
+        None => None,
+    };
+    let mut mcap = match &mcap_file {
+        Some(f) => Some(mcap_sink(f, &prepared, &args)?),
         None => None,
     };
     let mut progress =
@@ -106,10 +119,28 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         if let Some(c) = csv.as_mut() {
             observers.push(c);
         }
+        if let Some(m) = mcap.as_mut() {
+            observers.push(m);
+        }
         sim.run(&mut observers, &CANCEL)
-            .map_err(|e| CliError::Failed(format!("run failed: {e}")))?
     };
     progress.0.finish();
+
+    // The log was finished with what was simulated, whatever happened: keep it if it is whole.
+    if let (Some(sink), Some(file)) = (mcap, mcap_file) {
+        let shown = file.target().display().to_string();
+        match sink.into_inner() {
+            Ok(mut w) => {
+                std::io::Write::flush(&mut w)
+                    .map_err(|e| CliError::Failed(format!("{shown}: {e}")))?;
+                drop(w);
+                file.commit()?;
+            }
+            Err(e) if end.is_ok() => return Err(CliError::Failed(format!("{shown}: {e}"))),
+            Err(_) => {}
+        }
+    }
+    let end = end.map_err(|e| CliError::Failed(format!("run failed: {e}")))?;
 
     // Outputs are whole: the sinks have flushed; now put them in place.
     if let (Some(sink), Some(file)) = (csv, csv_file) {
@@ -150,4 +181,28 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
              (try a smaller time.dt_s, or check the model parameters); the outputs hold what came before"
         ))),
     }
+}
+
+/// The MCAP log of SPEC §5, on a pending file.
+fn mcap_sink(
+    file: &PendingFile,
+    prepared: &Prepared,
+    args: &RunArgs,
+) -> Result<McapSink<std::io::BufWriter<std::fs::File>>, CliError> {
+    let s = &prepared.loaded.scenario;
+    let options = McapOptions {
+        scenario_text: prepared.loaded.text.clone(),
+        scenario_file: Some(args.scenario.display().to_string()),
+        stopgo_version: env!("CARGO_PKG_VERSION").to_string(),
+        ttc_threshold_s: s.safety.ttc_threshold_s,
+        spacing_min_m: s.safety.spacing_min_m,
+        spacing_max_m: s.safety.spacing_max_m,
+        color_by: match args.color_by {
+            Colour::Kind => ColorBy::Kind,
+            Colour::Speed => ColorBy::Speed,
+        },
+        ..McapOptions::default()
+    };
+    McapSink::create(file.writer()?, options)
+        .map_err(|e| CliError::Failed(format!("{}: {e}", file.target().display())))
 }

@@ -2,3 +2,4 @@
 //! the simulation core and see it only through [`Observer`](crate::observer::Observer).
 
 pub mod csv;
+pub mod mcap;

@@ -1,0 +1,566 @@
+//! The writer thread's side: turns frames and events into MCAP messages.
+//!
+//! It owns the `mcap` writer (zstd chunks, chunk and message indexes, statistics, summary),
+//! formats every message into one reused buffer and keeps the per-run state (TTC, episodes,
+//! running metrics, the scene's precomputed text).
+
+use std::collections::BTreeMap;
+use std::io::{BufWriter, Seek, Write};
+
+use ::mcap::records::{MessageHeader, Metadata};
+use ::mcap::{Attachment, Compression, WriteOptions};
+use stopgo_metrics::{time_to_collision_s, SafetyConfig, Sample};
+
+use super::episodes::{Episodes, EventKind, Onset};
+use super::error::McapSinkError;
+use super::json_buf::{log_time_ns, JsonBuf};
+use super::running_metrics::RunningMetrics;
+use super::scene::SceneWriter;
+use super::schema::{self, level};
+use super::McapOptions;
+use crate::observer::{EndReason, RunEnd, RunEvent, VehicleKind};
+
+/// A copy of one [`Frame`](crate::observer::Frame), sent to the writer thread and sent back
+/// to be reused.
+#[derive(Debug, Default)]
+pub(crate) struct FrameBuf {
+    pub(crate) step: u64,
+    pub(crate) t_s: f64,
+    n: usize,
+    /// x, v, a, spacing, gap, each `n` long, one after the other.
+    values: Vec<f64>,
+}
+
+impl FrameBuf {
+    pub(crate) fn fill(&mut self, frame: &crate::observer::Frame<'_>) {
+        self.step = frame.step;
+        self.t_s = frame.t_s;
+        self.n = frame.x_m.len();
+        self.values.clear();
+        for slice in [
+            frame.x_m,
+            frame.v_mps,
+            frame.a_mps2,
+            frame.spacing_m,
+            frame.gap_m,
+        ] {
+            self.values.extend_from_slice(slice);
+        }
+    }
+
+    fn slice(&self, k: usize) -> &[f64] {
+        &self.values[k * self.n..(k + 1) * self.n]
+    }
+}
+
+/// What the writer keeps of [`RunInfo`](crate::observer::RunInfo).
+#[derive(Debug, Clone)]
+pub(crate) struct RunMeta {
+    pub(crate) scenario_name: String,
+    pub(crate) seed: u64,
+    pub(crate) dt_s: f64,
+    pub(crate) steps: u64,
+    pub(crate) record_every: u64,
+    pub(crate) kinds: Vec<VehicleKind>,
+    pub(crate) lengths_m: Vec<f64>,
+    pub(crate) ring_length_m: Option<f64>,
+}
+
+impl RunMeta {
+    pub(crate) fn validate(&self) -> Result<(), McapSinkError> {
+        let bad = |msg: String| Err(McapSinkError::RunInfo(msg));
+        if self.kinds.len() != self.lengths_m.len() {
+            return bad(format!(
+                "{} vehicle kinds but {} lengths",
+                self.kinds.len(),
+                self.lengths_m.len()
+            ));
+        }
+        if let Some(i) = self
+            .lengths_m
+            .iter()
+            .position(|l| !(l.is_finite() && *l > 0.0))
+        {
+            return bad(format!("vehicle {i} has length {} m", self.lengths_m[i]));
+        }
+        if let Some(length_m) = self.ring_length_m {
+            if !(length_m.is_finite() && length_m > 0.0) {
+                return bad(format!("ring length {length_m} m"));
+            }
+        }
+        if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
+            return bad(format!("time step {} s", self.dt_s));
+        }
+        if self.record_every == 0 {
+            return bad("record_every is 0".into());
+        }
+        Ok(())
+    }
+}
+
+/// Channel slots, in the order of [`schema::channels`].
+const STATE: usize = 0;
+const SCENE: usize = 1;
+const TF: usize = 2;
+const EVENTS: usize = 3;
+const METRICS: usize = 4;
+
+struct Run {
+    meta: RunMeta,
+    scene: SceneWriter,
+    episodes: Episodes,
+    metrics: RunningMetrics,
+    /// Per vehicle: `{"id":i,"kind":"…","x":`.
+    state_heads: Vec<String>,
+    ttc_s: Vec<f64>,
+    onsets: Vec<Onset>,
+    last_scene_ns: Option<u64>,
+    /// The last frame's positions and speeds when its scene was skipped (drawn at the end).
+    pending_scene: Option<(u64, Vec<f64>, Vec<f64>)>,
+}
+
+pub(crate) struct LogWriter<W: Write + Seek> {
+    mcap: ::mcap::Writer<BufWriter<W>>,
+    options: McapOptions,
+    channel_ids: [u16; 5],
+    sequences: [u32; 5],
+    buf: JsonBuf,
+    run: Option<Run>,
+    frames: u64,
+    last_frame: Option<(u64, f64)>,
+}
+
+impl<W: Write + Seek> LogWriter<W> {
+    /// Opens the log: header, schemas, channels and the scenario attachment.
+    pub(crate) fn create(writer: W, options: McapOptions) -> Result<Self, McapSinkError> {
+        let mut mcap = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .compression_level(options.compression_level)
+            .compression_threads(options.compression_threads)
+            .chunk_size(Some(options.chunk_size_bytes))
+            .library(format!(
+                "stopgo {} (mcap {})",
+                options.stopgo_version,
+                ::mcap::VERSION
+            ))
+            .create(BufWriter::with_capacity(1 << 20, writer))?;
+        // Attachments and metadata close the open chunk: the attachment goes first and the
+        // metadata last, so that every chunk holds messages.
+        mcap.attach(&Attachment {
+            // Zero times: the same run gives the same bytes.
+            log_time: 0,
+            create_time: 0,
+            name: schema::SCENARIO_ATTACHMENT.into(),
+            media_type: "application/json".into(),
+            data: options.scenario_text.as_bytes().into(),
+        })?;
+        let mut channel_ids = [0; 5];
+        for (slot, (topic, name, schema)) in schema::channels().into_iter().enumerate() {
+            let schema_id =
+                mcap.add_schema(name, schema::SCHEMA_ENCODING, schema.to_string().as_bytes())?;
+            channel_ids[slot] =
+                mcap.add_channel(schema_id, topic, schema::MESSAGE_ENCODING, &BTreeMap::new())?;
+        }
+        Ok(Self {
+            mcap,
+            options,
+            channel_ids,
+            sequences: [0; 5],
+            buf: JsonBuf::with_capacity(1 << 16),
+            run: None,
+            frames: 0,
+            last_frame: None,
+        })
+    }
+
+    fn write_buf(&mut self, slot: usize, ns: u64) -> Result<(), McapSinkError> {
+        let header = MessageHeader {
+            channel_id: self.channel_ids[slot],
+            sequence: self.sequences[slot],
+            log_time: ns,
+            publish_time: ns,
+        };
+        self.sequences[slot] = self.sequences[slot].wrapping_add(1);
+        self.mcap.write_to_known_channel(&header, &self.buf.bytes)?;
+        Ok(())
+    }
+
+    fn write_scenario_metadata(&mut self) -> Result<(), McapSinkError> {
+        let mut m = BTreeMap::new();
+        m.insert("json".to_string(), self.options.scenario_text.clone());
+        m.insert("stopgo_version".into(), self.options.stopgo_version.clone());
+        if let Some(file) = &self.options.scenario_file {
+            m.insert("file".into(), file.clone());
+        }
+        if let Some(run) = &self.run {
+            let meta = &run.meta;
+            m.insert("name".into(), meta.scenario_name.clone());
+            m.insert("seed".into(), meta.seed.to_string());
+            m.insert("dt_s".into(), meta.dt_s.to_string());
+            m.insert("steps".into(), meta.steps.to_string());
+            m.insert("record_every".into(), meta.record_every.to_string());
+            m.insert("vehicles".into(), meta.kinds.len().to_string());
+            match meta.ring_length_m {
+                Some(length_m) => {
+                    m.insert("road".into(), "ring".into());
+                    m.insert("ring_length_m".into(), length_m.to_string());
+                }
+                None => {
+                    m.insert("road".into(), "open".into());
+                }
+            }
+        }
+        self.mcap.write_metadata(&Metadata {
+            name: schema::SCENARIO_METADATA.into(),
+            metadata: m,
+        })?;
+        Ok(())
+    }
+
+    pub(crate) fn start(&mut self, meta: RunMeta) -> Result<(), McapSinkError> {
+        if self.run.is_some() {
+            return Err(McapSinkError::Order("start() called twice"));
+        }
+        meta.validate()?;
+        let n = meta.kinds.len();
+        let o = &self.options;
+        let config = SafetyConfig::new(o.ttc_threshold_s, meta.dt_s * meta.record_every as f64)?
+            .with_spacing_bounds(o.spacing_min_m, o.spacing_max_m)?;
+        let state_heads = meta
+            .kinds
+            .iter()
+            .enumerate()
+            .map(|(i, kind)| format!("{{\"id\":{i},\"kind\":\"{kind}\",\"x\":"))
+            .collect();
+        self.run = Some(Run {
+            scene: SceneWriter::new(
+                &meta.kinds,
+                &meta.lengths_m,
+                meta.ring_length_m,
+                o.color_by,
+                o.speed_range_mps,
+            ),
+            episodes: Episodes::new(n, o.ttc_threshold_s, o.spacing_min_m, o.spacing_max_m),
+            metrics: RunningMetrics::new(config, n)?,
+            state_heads,
+            ttc_s: vec![f64::NAN; n],
+            onsets: Vec::new(),
+            last_scene_ns: None,
+            pending_scene: None,
+            meta,
+        });
+        let text = match &self.run {
+            Some(run) => {
+                let m = &run.meta;
+                format!(
+                    "run started: scenario '{}', seed {}, {} vehicles on {}, dt {} s, {} steps, \
+                     every {} recorded",
+                    m.scenario_name,
+                    m.seed,
+                    m.kinds.len(),
+                    match m.ring_length_m {
+                        Some(l) => format!("a ring of {l} m"),
+                        None => "an open road".into(),
+                    },
+                    m.dt_s,
+                    m.steps,
+                    m.record_every
+                )
+            }
+            None => String::new(),
+        };
+        self.write_event(0.0, level::INFO, "run", None, f64::NAN, &text)
+    }
+
+    /// One `/events` message (`foxglove.Log` plus stopgo's fields).
+    fn write_event(
+        &mut self,
+        t_s: f64,
+        level: u32,
+        name: &str,
+        vehicle: Option<usize>,
+        value: f64,
+        message: &str,
+    ) -> Result<(), McapSinkError> {
+        let ns = log_time_ns(t_s);
+        let b = &mut self.buf;
+        b.clear();
+        b.raw("{\"timestamp\":");
+        b.time(ns);
+        b.raw(",\"level\":");
+        b.u64(level.into());
+        b.raw(",\"message\":");
+        b.string(message);
+        b.raw(",\"name\":");
+        b.string(name);
+        b.raw(",\"file\":\"\",\"line\":0,\"event\":");
+        b.string(name);
+        b.raw(",\"vehicle\":");
+        match vehicle {
+            Some(i) => b.u64(i as u64),
+            None => b.raw("null"),
+        }
+        b.raw(",\"t\":");
+        b.f64(t_s);
+        b.raw(",\"value\":");
+        b.f64(value);
+        b.raw("}");
+        self.write_buf(EVENTS, ns)
+    }
+
+    pub(crate) fn frame(&mut self, f: &FrameBuf) -> Result<(), McapSinkError> {
+        let Some(run) = self.run.as_mut() else {
+            return Err(McapSinkError::Order("record() called before start()"));
+        };
+        let (x, v, a, spacing, gap) = (f.slice(0), f.slice(1), f.slice(2), f.slice(3), f.slice(4));
+        let n = run.meta.kinds.len();
+        if f.n != n {
+            return Err(McapSinkError::FrameShape {
+                step: f.step,
+                field: "x",
+                got: f.n,
+                expected: n,
+            });
+        }
+        let ns = log_time_ns(f.t_s);
+        let ring = run.meta.ring_length_m.is_some();
+        for i in 0..n {
+            // Vehicle i follows i − 1; on a ring vehicle 0 follows the last one.
+            let predecessor = match i {
+                0 if ring => Some(n - 1),
+                0 => None,
+                _ => Some(i - 1),
+            };
+            run.ttc_s[i] = predecessor
+                .and_then(|p| time_to_collision_s(gap[i], v[i] - v[p]))
+                .unwrap_or(f64::NAN);
+        }
+
+        // /platoon/state
+        let b = &mut self.buf;
+        b.clear();
+        b.raw("{\"t\":");
+        b.f64(f.t_s);
+        b.raw(",\"vehicles\":[");
+        for i in 0..n {
+            if i > 0 {
+                b.raw(",");
+            }
+            b.raw(&run.state_heads[i]);
+            b.f64(x[i]);
+            b.raw(",\"v\":");
+            b.f64(v[i]);
+            b.raw(",\"a\":");
+            b.f64(a[i]);
+            b.raw(",\"spacing\":");
+            b.f64(spacing[i]);
+            b.raw(",\"gap\":");
+            b.f64(gap[i]);
+            b.raw(",\"ttc\":");
+            b.f64(run.ttc_s[i]);
+            b.raw("}");
+        }
+        b.raw("]}");
+        self.write_buf(STATE, ns)?;
+
+        // /scene and /tf, at most every scene_min_interval_s of simulated time.
+        let Some(run) = self.run.as_mut() else {
+            return Ok(());
+        };
+        let interval_ns = log_time_ns(self.options.scene_min_interval_s);
+        // 1 µs of slack: the grid t = k·dt rounds to nanoseconds unevenly.
+        let due = run
+            .last_scene_ns
+            .is_none_or(|last| ns.saturating_add(1_000) >= last.saturating_add(interval_ns));
+        if due {
+            run.last_scene_ns = Some(ns);
+            run.pending_scene = None;
+            self.buf.clear();
+            run.scene.write_scene(&mut self.buf, ns, x, v);
+            self.write_buf(SCENE, ns)?;
+            if let Some(run) = self.run.as_ref() {
+                self.buf.clear();
+                run.scene.write_transform(&mut self.buf, ns, x);
+                self.write_buf(TF, ns)?;
+            }
+        } else {
+            let (mut px, mut pv) = match run.pending_scene.take() {
+                Some((_, px, pv)) => (px, pv),
+                None => (Vec::new(), Vec::new()),
+            };
+            px.clear();
+            px.extend_from_slice(x);
+            pv.clear();
+            pv.extend_from_slice(v);
+            run.pending_scene = Some((ns, px, pv));
+        }
+
+        // Onsets of unsafe episodes, then the running metrics.
+        let Some(run) = self.run.as_mut() else {
+            return Ok(());
+        };
+        let mut onsets = std::mem::take(&mut run.onsets);
+        onsets.clear();
+        run.episodes.observe(&run.ttc_s, spacing, gap, &mut onsets);
+        run.metrics.observe(
+            f.t_s,
+            &Sample {
+                speed_mps: v,
+                spacing_m: spacing,
+                gap_m: gap,
+            },
+        )?;
+        for onset in &onsets {
+            let text = self.onset_text(onset, gap[onset.vehicle], f.t_s);
+            self.write_event(
+                f.t_s,
+                level::WARNING,
+                onset.kind.name(),
+                Some(onset.vehicle),
+                onset.value,
+                &text,
+            )?;
+        }
+        let Some(run) = self.run.as_mut() else {
+            return Ok(());
+        };
+        run.onsets = onsets;
+        self.buf.clear();
+        run.metrics.write(&mut self.buf, f.t_s);
+        self.write_buf(METRICS, ns)?;
+        self.frames += 1;
+        self.last_frame = Some((f.step, f.t_s));
+        Ok(())
+    }
+
+    fn vehicle_label(&self, i: usize) -> String {
+        match self.run.as_ref().and_then(|r| r.meta.kinds.get(i)) {
+            Some(kind) => format!("vehicle {i} ({kind})"),
+            None => format!("vehicle {i}"),
+        }
+    }
+
+    fn onset_text(&self, onset: &Onset, gap_m: f64, t_s: f64) -> String {
+        let who = self.vehicle_label(onset.vehicle);
+        let o = &self.options;
+        match onset.kind {
+            EventKind::TtcBelowThreshold => format!(
+                "t = {t_s:.3} s: {who}: TTC {:.3} s at or below {} s (gap {gap_m:.3} m)",
+                onset.value, o.ttc_threshold_s
+            ),
+            EventKind::SpacingBelowMin => format!(
+                "t = {t_s:.3} s: {who}: spacing {:.3} m below the bound {} m",
+                onset.value,
+                o.spacing_min_m.unwrap_or(f64::NAN)
+            ),
+            EventKind::SpacingAboveMax => format!(
+                "t = {t_s:.3} s: {who}: spacing {:.3} m above the bound {} m",
+                onset.value,
+                o.spacing_max_m.unwrap_or(f64::NAN)
+            ),
+            EventKind::Collision => format!("t = {t_s:.3} s: {who} collided"),
+        }
+    }
+
+    pub(crate) fn event(&mut self, event: &RunEvent) -> Result<(), McapSinkError> {
+        match *event {
+            RunEvent::Collision {
+                t_s,
+                follower,
+                leader,
+                gap_m,
+            } => {
+                let onset = match self.run.as_mut() {
+                    Some(run) => run.episodes.collision_onset(follower),
+                    None => true,
+                };
+                if onset {
+                    let text = format!(
+                        "t = {t_s:.3} s: {} collided with {} (gap {gap_m:.3} m)",
+                        self.vehicle_label(follower),
+                        self.vehicle_label(leader)
+                    );
+                    self.write_event(
+                        t_s,
+                        level::ERROR,
+                        EventKind::Collision.name(),
+                        Some(follower),
+                        gap_m,
+                        &text,
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Closes the log: the last skipped scene, the end-of-run event, the `run_end` metadata,
+    /// then the summary and footer. `end` is `None` when the sink was dropped unfinished.
+    pub(crate) fn finish(mut self, end: Option<&RunEnd>) -> Result<W, McapSinkError> {
+        if let Some((ns, x, v)) = self.run.as_mut().and_then(|r| r.pending_scene.take()) {
+            if let Some(run) = self.run.as_mut() {
+                self.buf.clear();
+                run.scene.write_scene(&mut self.buf, ns, &x, &v);
+            }
+            self.write_buf(SCENE, ns)?;
+            if let Some(run) = self.run.as_ref() {
+                self.buf.clear();
+                run.scene.write_transform(&mut self.buf, ns, &x);
+            }
+            self.write_buf(TF, ns)?;
+        }
+        let (reason, lvl, text) = match end.map(|e| &e.reason) {
+            Some(EndReason::Completed) => ("completed", level::INFO, "run completed".to_string()),
+            Some(EndReason::Collision) => (
+                "collision",
+                level::WARNING,
+                "run stopped by a collision".to_string(),
+            ),
+            Some(EndReason::Interrupted) => (
+                "interrupted",
+                level::WARNING,
+                "run interrupted from outside (Ctrl-C)".to_string(),
+            ),
+            Some(EndReason::NonFinite { t_s, vehicle }) => (
+                "non_finite",
+                level::ERROR,
+                format!("run failed: vehicle {vehicle}'s state is not finite at t = {t_s} s"),
+            ),
+            None => (
+                "aborted",
+                level::ERROR,
+                "run aborted: the log was closed without an end of run".to_string(),
+            ),
+        };
+        let t_end_s = end
+            .map(|e| e.t_end_s)
+            .or(self.last_frame.map(|(_, t)| t))
+            .unwrap_or(0.0);
+        let steps = end.map(|e| e.steps).or(self.last_frame.map(|(s, _)| s));
+        let message = format!(
+            "{text} at t = {t_end_s} s after {} steps ({} frames logged)",
+            steps.map_or("?".to_string(), |s| s.to_string()),
+            self.frames
+        );
+        self.write_event(t_end_s, lvl, "run", None, f64::NAN, &message)?;
+        self.write_scenario_metadata()?;
+        let mut m = BTreeMap::new();
+        m.insert("reason".to_string(), reason.to_string());
+        m.insert("interrupted".into(), (reason != "completed").to_string());
+        m.insert("t_end_s".into(), t_end_s.to_string());
+        if let Some(steps) = steps {
+            m.insert("steps".into(), steps.to_string());
+        }
+        m.insert("frames".into(), self.frames.to_string());
+        if let Some(e) = end {
+            m.insert("wall_s".into(), e.wall_s.to_string());
+        }
+        self.mcap.write_metadata(&Metadata {
+            name: schema::RUN_END_METADATA.into(),
+            metadata: m,
+        })?;
+        self.mcap.finish()?;
+        let buffered = self.mcap.into_inner();
+        buffered.into_inner().map_err(|e| e.into_error().into())
+    }
+}

@@ -1,0 +1,169 @@
+//! The `/metrics` messages: safety and wave metrics so far, at every recorded step.
+//!
+//! TET, TIT, minimum TTC and gap, collisions and time outside the spacing bounds come from
+//! stopgo-metrics' [`SafetyAccumulator`] (MODEL.md §6), fed the same samples as the state
+//! messages. The wave measure is the running one of SPEC §5's fallback: each vehicle's half
+//! peak-to-peak speed since t = 0, and the worst amplification is the largest follower's over
+//! vehicle 0's (the leader on an open road, the first vehicle on a ring). It is not the DFT
+//! amplitude of the summary: a running DFT over whole periods is undefined before the first
+//! period ends, and this is a live gauge, not the final verdict.
+
+use stopgo_metrics::{MetricsError, SafetyAccumulator, SafetyConfig, Sample};
+
+use super::json_buf::JsonBuf;
+
+pub(crate) struct RunningMetrics {
+    safety: SafetyAccumulator,
+    ttc_threshold_s: f64,
+    min_speed_mps: Vec<f64>,
+    max_speed_mps: Vec<f64>,
+}
+
+impl RunningMetrics {
+    pub(crate) fn new(config: SafetyConfig, n_vehicles: usize) -> Result<Self, MetricsError> {
+        Ok(Self {
+            safety: SafetyAccumulator::new(config, n_vehicles)?,
+            ttc_threshold_s: config.ttc_threshold_s,
+            min_speed_mps: vec![f64::INFINITY; n_vehicles],
+            max_speed_mps: vec![f64::NEG_INFINITY; n_vehicles],
+        })
+    }
+
+    pub(crate) fn observe(&mut self, t_s: f64, sample: &Sample<'_>) -> Result<(), MetricsError> {
+        self.safety.observe(t_s, sample)?;
+        for ((lo, hi), &v) in self
+            .min_speed_mps
+            .iter_mut()
+            .zip(self.max_speed_mps.iter_mut())
+            .zip(sample.speed_mps)
+        {
+            *lo = lo.min(v);
+            *hi = hi.max(v);
+        }
+        Ok(())
+    }
+
+    /// Half peak-to-peak speed of `vehicle` so far (NaN before any sample).
+    fn half_range_mps(&self, vehicle: usize) -> f64 {
+        0.5 * (self.max_speed_mps[vehicle] - self.min_speed_mps[vehicle])
+    }
+
+    /// `(largest half range of any vehicle, worst follower amplification and its vehicle)`.
+    pub(crate) fn waves(&self) -> (Option<f64>, Option<(f64, usize)>) {
+        let n = self.min_speed_mps.len();
+        let largest = (0..n)
+            .map(|i| self.half_range_mps(i))
+            .filter(|a| a.is_finite())
+            .reduce(f64::max);
+        let reference = if n > 0 {
+            self.half_range_mps(0)
+        } else {
+            f64::NAN
+        };
+        let worst = if reference > 0.0 {
+            (1..n)
+                .map(|i| (self.half_range_mps(i) / reference, i))
+                .filter(|(r, _)| r.is_finite())
+                // Ties: the first vehicle.
+                .fold(None, |best: Option<(f64, usize)>, (r, i)| match best {
+                    Some((b, _)) if b >= r => best,
+                    _ => Some((r, i)),
+                })
+        } else {
+            None
+        };
+        (largest, worst)
+    }
+
+    /// The `/metrics` message at `t_s`.
+    pub(crate) fn write(&self, buf: &mut JsonBuf, t_s: f64) {
+        let totals = self.safety.totals();
+        let (largest, worst) = self.waves();
+        buf.raw("{\"t\":");
+        buf.f64(t_s);
+        buf.raw(",\"ttc_threshold_s\":");
+        buf.f64(self.ttc_threshold_s);
+        buf.raw(",\"tet_s\":");
+        buf.f64(totals.tet_s);
+        buf.raw(",\"tit_s2\":");
+        buf.f64(totals.tit_s2);
+        buf.raw(",\"min_ttc_s\":");
+        buf.opt_f64(totals.min_ttc_s);
+        buf.raw(",\"min_gap_m\":");
+        buf.opt_f64(totals.min_gap_m);
+        buf.raw(",\"collided\":");
+        buf.bool(totals.collided);
+        buf.raw(",\"max_speed_amplitude_mps\":");
+        buf.opt_f64(largest);
+        buf.raw(",\"worst_amplification\":");
+        buf.opt_f64(worst.map(|w| w.0));
+        buf.raw(",\"worst_amplification_vehicle\":");
+        match worst {
+            Some((_, vehicle)) => buf.u64(vehicle as u64),
+            None => buf.raw("null"),
+        }
+        buf.raw("}");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NAN: f64 = f64::NAN;
+
+    /// Leader speeds {20, 19, 21, 20} (half range 1), follower {20, 21, 17, 20} (half range 2):
+    /// amplification 2. The follower closes only at t = 0.1 (21 against 19 m/s) on a 10 m gap:
+    /// TTC 5 s ≤ TTC* = 6 s, so TET = 0.1 s and TIT = (6 − 5) · 0.1 = 0.1 s².
+    #[test]
+    fn hand_worked() {
+        let config = SafetyConfig::new(6.0, 0.1).unwrap();
+        let mut m = RunningMetrics::new(config, 2).unwrap();
+        let rows = [
+            ([20.0, 20.0], 30.0),
+            ([19.0, 21.0], 10.0),
+            ([21.0, 17.0], 40.0),
+            ([20.0, 20.0], 40.0),
+        ];
+        for (k, (v, gap)) in rows.iter().enumerate() {
+            let s = Sample {
+                speed_mps: v,
+                spacing_m: &[NAN, gap + 5.0],
+                gap_m: &[NAN, *gap],
+            };
+            m.observe(0.1 * k as f64, &s).unwrap();
+        }
+        let (largest, worst) = m.waves();
+        assert_eq!(largest, Some(2.0));
+        assert_eq!(worst, Some((2.0, 1)));
+        let mut buf = JsonBuf::default();
+        m.write(&mut buf, 0.3);
+        let j: serde_json::Value = serde_json::from_slice(&buf.bytes).unwrap();
+        assert_eq!(j["tet_s"], 0.1);
+        assert_eq!(j["tit_s2"], 0.1);
+        assert_eq!(j["min_ttc_s"], 5.0);
+        assert_eq!(j["worst_amplification"], 2.0);
+        assert_eq!(j["worst_amplification_vehicle"], 1);
+        assert_eq!(j["collided"], false);
+    }
+
+    #[test]
+    fn still_leader_has_no_amplification() {
+        let mut m = RunningMetrics::new(SafetyConfig::new(3.0, 1.0).unwrap(), 2).unwrap();
+        // The follower only falls back: it never closes in, so TTC stays undefined.
+        for v in [[10.0, 10.0], [10.0, 9.0]] {
+            let s = Sample {
+                speed_mps: &v,
+                spacing_m: &[NAN, 30.0],
+                gap_m: &[NAN, 25.0],
+            };
+            m.observe(0.0, &s).unwrap();
+        }
+        assert_eq!(m.waves(), (Some(0.5), None));
+        let mut buf = JsonBuf::default();
+        m.write(&mut buf, 1.0);
+        let j: serde_json::Value = serde_json::from_slice(&buf.bytes).unwrap();
+        assert!(j["worst_amplification"].is_null());
+        assert!(j["min_ttc_s"].is_null());
+    }
+}
