@@ -1,5 +1,9 @@
 //! Output files that are whole or absent: written to a temporary file in the target's folder,
 //! then renamed over it. An existing file is kept unless `--force`.
+//!
+//! A target that exists and is a character device or a pipe (`/dev/stdout`, `/dev/null`, a
+//! FIFO) is written in place: it holds no file that could be partial, and renaming a temporary
+//! file over it would replace the device itself (`/dev/full` is ENOSPC then, as it should be).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -12,15 +16,60 @@ use crate::cli::CliError;
 /// A file being written; [`PendingFile::commit`] puts it in place, dropping it removes it.
 pub struct PendingFile {
     target: PathBuf,
-    temp: NamedTempFile,
+    sink: Sink,
     force: bool,
+}
+
+/// Where the bytes go until the commit.
+enum Sink {
+    /// A temporary file beside the target, renamed over it at the commit.
+    Temp(NamedTempFile),
+    /// A device or pipe, written directly.
+    Direct(File),
+}
+
+/// Opens an existing character device or FIFO for writing; `None` for anything else.
+#[cfg(unix)]
+fn open_special(target: &Path) -> Result<Option<File>, CliError> {
+    use std::os::unix::fs::FileTypeExt;
+    let shown = target.display();
+    let Ok(meta) = std::fs::metadata(target) else {
+        return Ok(None);
+    };
+    let kind = meta.file_type();
+    if kind.is_block_device() {
+        return Err(CliError::BadInput(format!(
+            "{shown}: is a block device, not a file (stopgo will not write over a disk)"
+        )));
+    }
+    if kind.is_char_device() || kind.is_fifo() {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(target)
+            .map_err(|e| CliError::Failed(format!("{shown}: cannot open for writing: {e}")))?;
+        return Ok(Some(file));
+    }
+    Ok(None)
+}
+
+#[cfg(not(unix))]
+fn open_special(_target: &Path) -> Result<Option<File>, CliError> {
+    Ok(None)
 }
 
 impl PendingFile {
     /// Checks the target can be written (not an existing file without `force`, not a folder,
-    /// its folder exists and is writable) and opens a temporary file beside it.
+    /// its folder exists and is writable) and opens a temporary file beside it; an existing
+    /// character device or FIFO is opened as it is, a block device refused.
     pub fn create(target: &Path, force: bool) -> Result<Self, CliError> {
         let shown = target.display();
+        if let Some(file) = open_special(target)? {
+            return Ok(PendingFile {
+                target: target.to_path_buf(),
+                sink: Sink::Direct(file),
+                force,
+            });
+        }
         if target.is_dir() {
             return Err(CliError::BadInput(format!(
                 "{shown}: is a directory, not a file"
@@ -57,16 +106,18 @@ impl PendingFile {
             })?;
         Ok(PendingFile {
             target: target.to_path_buf(),
-            temp,
+            sink: Sink::Temp(temp),
             force,
         })
     }
 
     /// A buffered writer on the temporary file.
     pub fn writer(&self) -> Result<BufWriter<File>, CliError> {
-        let f = self
-            .temp
-            .as_file()
+        let file = match &self.sink {
+            Sink::Temp(temp) => temp.as_file(),
+            Sink::Direct(file) => file,
+        };
+        let f = file
             .try_clone()
             .map_err(|e| CliError::Failed(format!("{}: {e}", self.target.display())))?;
         Ok(BufWriter::with_capacity(1 << 20, f))
@@ -90,23 +141,26 @@ impl PendingFile {
     /// Flushes to disk and renames into place.
     pub fn commit(self) -> Result<(), CliError> {
         let shown = self.target.display().to_string();
+        let temp = match self.sink {
+            Sink::Temp(temp) => temp,
+            // The writers have flushed into the device: nothing to put in place.
+            Sink::Direct(_) => return Ok(()),
+        };
         // Temporary files are private (0600); a result file is an ordinary file.
         #[cfg(unix)]
         {
             use std::os::unix::fs::PermissionsExt;
-            let _ = self
-                .temp
+            let _ = temp
                 .as_file()
                 .set_permissions(std::fs::Permissions::from_mode(0o644));
         }
-        self.temp
-            .as_file()
+        temp.as_file()
             .sync_all()
             .map_err(|e| CliError::Failed(format!("{shown}: {e}")))?;
         let result = if self.force {
-            self.temp.persist(&self.target).map(|_| ())
+            temp.persist(&self.target).map(|_| ())
         } else {
-            self.temp.persist_noclobber(&self.target).map(|_| ())
+            temp.persist_noclobber(&self.target).map(|_| ())
         };
         result.map_err(|e| CliError::Failed(format!("{shown}: {}", e.error)))
     }

@@ -140,7 +140,14 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             Err(_) => {}
         }
     }
-    let end = end.map_err(|e| CliError::Failed(format!("run failed: {e}")))?;
+    let end = end.map_err(|e| {
+        let outputs: Vec<String> = [&args.csv, &args.out]
+            .into_iter()
+            .flatten()
+            .map(|p| p.display().to_string())
+            .collect();
+        CliError::Failed(format!("run failed writing {}: {e}", outputs.join(", ")))
+    })?;
 
     // Outputs are whole: the sinks have flushed; now put them in place.
     if let (Some(sink), Some(file)) = (csv, csv_file) {

@@ -46,6 +46,8 @@ pub enum TraceError {
     NonFinite { index: usize },
     #[error("trace speed at point {index} is negative ({v_mps} m/s)")]
     NegativeSpeed { index: usize, v_mps: f64 },
+    #[error("the distance the trace covers overflows at point {index}: its times or speeds are too large")]
+    Overflow { index: usize },
 }
 
 impl Trace {
@@ -72,7 +74,13 @@ impl Trace {
         x_m.push(0.0);
         for i in 1..t_s.len() {
             let dx = 0.5 * (v_mps[i] + v_mps[i - 1]) * (t_s[i] - t_s[i - 1]);
-            x_m.push(x_m[i - 1] + dx);
+            let x = x_m[i - 1] + dx;
+            // Finite inputs can still overflow (t from -1e308 to 1e308): the leader's
+            // position would be infinite.
+            if !x.is_finite() {
+                return Err(TraceError::Overflow { index: i });
+            }
+            x_m.push(x);
         }
         Ok(Trace { t_s, v_mps, x_m })
     }

@@ -40,3 +40,4 @@ pub mod scenario;
 pub mod simulation;
 pub mod sink;
 pub mod summary;
+pub mod sweep;

@@ -8,7 +8,10 @@ use stopgo_model::{
     SampleContext, SteadyStates,
 };
 
+use serde_json::Value;
+
 use crate::observer::VehicleKind;
+use crate::prepare::{human_bytes, memory_fits, BYTES_PER_VEHICLE};
 use crate::scenario::{GroupModel, Initial, LoadedScenario, Road, ScenarioError};
 
 /// What drives a vehicle.
@@ -78,7 +81,36 @@ impl Population {
                 }
             }
         }
-        let total: usize = s.vehicles.iter().map(|g| g.count).sum();
+        let total = s
+            .vehicles
+            .iter()
+            .try_fold(0usize, |n, g| n.checked_add(g.count))
+            .ok_or_else(|| {
+                loaded.error(
+                    "vehicles",
+                    "the counts add up to more vehicles than can be counted",
+                )
+            })?;
+        // Every vehicle costs memory from here on: refuse a count that cannot fit before
+        // allocating anything per vehicle (a typo such as 10^12 must not abort the program).
+        let need = (total as u128 + 1).saturating_mul(BYTES_PER_VEHICLE);
+        if let Err(avail) = memory_fits(need) {
+            let biggest = s
+                .vehicles
+                .iter()
+                .enumerate()
+                .max_by_key(|(_, g)| g.count)
+                .map_or(0, |(i, _)| i);
+            return Err(loaded.error(
+                format!("vehicles[{biggest}].count"),
+                format!(
+                    "{total} vehicles need about {} of memory (about {} each, before any \
+                     delay history), more than the {avail} available",
+                    human_bytes(need),
+                    human_bytes(BYTES_PER_VEHICLE)
+                ),
+            ));
+        }
         let leader_len = s.leader.as_ref().map_or(5.0, |l| l.length_m);
 
         // The reference speed of decision A1: the scenario's v*; on a ring without one, the
@@ -140,7 +172,25 @@ impl Population {
             match model {
                 GroupModel::Hdv(spec) => {
                     let drawn = spec.sample(g.count, &mut rng, &ctx).map_err(|e| {
-                        loaded.error(format!("vehicles[{gi}].model.{}", e.field), e.to_string())
+                        // Without a `spacing_m` in the file, h* = V⁻¹(v*): what is out of range
+                        // is then the speed, and the path must name a field the file has.
+                        let given = g
+                            .model
+                            .as_ref()
+                            .and_then(Value::as_object)
+                            .is_some_and(|m| m.contains_key(e.field));
+                        if e.field == "spacing_m" && !given {
+                            let why = e.to_string();
+                            let why = why.strip_prefix("spacing_m: ").unwrap_or(&why);
+                            loaded.error(
+                                "equilibrium_speed_mps",
+                                format!(
+                                    "vehicles[{gi}] gives no spacing_m, so h* = V⁻¹(v*): {why}"
+                                ),
+                            )
+                        } else {
+                            loaded.error(format!("vehicles[{gi}].model.{}", e.field), e.to_string())
+                        }
                     })?;
                     for m in drawn {
                         push(&mut vehicles, VehicleKind::Hdv, Driver::Hdv(m));
@@ -229,8 +279,18 @@ impl Population {
             Road::Ring { length_m } => Some(length_m),
             Road::Open => None,
         };
-        // Nobody may start overlapping the vehicle ahead.
+        // Nobody may start overlapping the vehicle ahead, nor beyond what a double holds
+        // (huge spacings add up to an infinite position, and the overlap test passes on ∞).
         for i in 0..n {
+            if !x0_m[i].is_finite() {
+                return Err(loaded.error(
+                    where_of(i),
+                    format!(
+                        "vehicle {i} would start at x = {} m: the spacings ahead of it are too large",
+                        x0_m[i]
+                    ),
+                ));
+            }
             let (ahead, wrap) = match (i, ring_length_m) {
                 (0, None) => continue,
                 (0, Some(l)) => (n - 1, l),

@@ -186,24 +186,23 @@ impl Prepared {
             })
             .fold(0.0, f64::max);
         let followers = n - usize::from(population.is_open_road());
-        let history = stopgo_dde::history_bytes(2 * followers, max_delay_s, dt);
-        let buffers = (n as u128) * 8 * 16;
-        let need = history + buffers;
-        if let Some(avail) = available_memory_bytes() {
-            if need > avail as u128 {
-                return Err(loaded.error(
-                    "time.dt_s",
-                    format!(
-                        "this run needs about {} of memory ({} vehicles, history of {:.3} s at dt {} s), \
-                         more than the {} available",
-                        human_bytes(need),
-                        n,
-                        max_delay_s,
-                        dt,
-                        human_bytes(avail as u128)
-                    ),
-                ));
-            }
+        // Per state component, then scaled: `history_bytes` itself overflows for a huge
+        // τ/dt times many vehicles.
+        let history =
+            stopgo_dde::history_bytes(1, max_delay_s, dt).saturating_mul(2 * followers as u128);
+        let need = history.saturating_add((n as u128).saturating_mul(BYTES_PER_VEHICLE));
+        if let Err(avail) = memory_fits(need) {
+            return Err(loaded.error(
+                "time.dt_s",
+                format!(
+                    "this run needs about {} of memory ({} vehicles, history of {:.3} s at dt {:?} s), \
+                     more than the {avail} available",
+                    human_bytes(need),
+                    n,
+                    max_delay_s,
+                    dt,
+                ),
+            ));
         }
 
         let settings = RunSettings {
@@ -362,7 +361,16 @@ fn leader_of(
     let mut k = 0;
     while k <= steps {
         let t = k as f64 * dt;
-        let v = leader.state(t).v_mps;
+        let state = leader.state(t);
+        if !(state.x_m.is_finite() && state.v_mps.is_finite() && state.a_mps2.is_finite()) {
+            return Err(loaded.error(
+                "leader.perturbation",
+                format!(
+                    "the leader's motion is not a finite number at t = {t} s (an extreme value?)"
+                ),
+            ));
+        }
+        let v = state.v_mps;
         if v < -1e-12 {
             return Err(loaded.error(
                 "leader.perturbation",
@@ -376,13 +384,20 @@ fn leader_of(
 
 /// A leader trace: CSV with a header naming columns `t` and `v` (any order, others ignored).
 fn read_trace(path: &Path) -> Result<Trace, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read the trace: {e}"))?;
+    // A FIFO would block and a device never end: a trace is a file, read whole.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        return Err("cannot read the trace: not a regular file".into());
+    }
+    let text = crate::scenario::read_text_file(path, crate::scenario::MAX_SCENARIO_BYTES)
+        .map_err(|e| format!("the trace: {e}"))?;
+    // A byte-order mark and quoted cells, as spreadsheets export them.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut lines = text
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty());
     let (_, header) = lines.next().ok_or("the trace is empty")?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let cols: Vec<&str> = header.split(',').map(unquote).collect();
     let ti = cols
         .iter()
         .position(|c| *c == "t")
@@ -393,7 +408,7 @@ fn read_trace(path: &Path) -> Result<Trace, String> {
         .ok_or("the trace needs a column `v` (m/s)")?;
     let (mut ts, mut vs) = (Vec::new(), Vec::new());
     for (line, row) in lines {
-        let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+        let cells: Vec<&str> = row.split(',').map(unquote).collect();
         let cell = |i: usize| -> Result<f64, String> {
             cells
                 .get(i)
@@ -407,17 +422,50 @@ fn read_trace(path: &Path) -> Result<Trace, String> {
     Trace::new(ts, vs).map_err(|e| e.to_string())
 }
 
+/// Memory a vehicle takes besides its delay history, bytes: population, platoon, integrator
+/// stages, metric accumulators, and the recording (the MCAP sink's per-frame JSON). Measured
+/// (peak RSS, 200 000 FVDM drivers, history subtracted): 1.6 kB for the run with a CSV, plus
+/// 0.95 kB with an MCAP log; rounded up. The CSV and the log stream to disk: a longer run
+/// needs no more memory.
+pub const BYTES_PER_VEHICLE: u128 = 3072;
+
+/// Where the system does not say how much memory is free, the most a run may ask for (the
+/// integrator's own ceiling on its history).
+const MEMORY_CEILING_BYTES: u128 = 1 << 40;
+
+/// `Ok` when `need_bytes` fits in the available memory, else the available amount, as text.
+pub(crate) fn memory_fits(need_bytes: u128) -> Result<(), String> {
+    let avail = available_memory_bytes().map_or(MEMORY_CEILING_BYTES, u128::from);
+    if need_bytes > avail {
+        Err(human_bytes(avail))
+    } else {
+        Ok(())
+    }
+}
+
+/// A cell without padding and one pair of surrounding double quotes.
+fn unquote(cell: &str) -> &str {
+    let c = cell.trim();
+    c.strip_prefix('"')
+        .and_then(|c| c.strip_suffix('"'))
+        .map_or(c, str::trim)
+}
+
 /// `MemAvailable` of /proc/meminfo, when the system has one.
 fn available_memory_bytes() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
+    kb.checked_mul(1024)
 }
 
-fn human_bytes(b: u128) -> String {
+pub(crate) fn human_bytes(b: u128) -> String {
     let b = b as f64;
-    if b >= 1e9 {
+    if b >= 1e15 {
+        format!("{b:.1e} bytes")
+    } else if b >= 1e12 {
+        format!("{:.1} TB", b / 1e12)
+    } else if b >= 1e9 {
         format!("{:.1} GB", b / 1e9)
     } else if b >= 1e6 {
         format!("{:.1} MB", b / 1e6)

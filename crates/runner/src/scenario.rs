@@ -10,7 +10,7 @@ use stopgo_model::{CavControllerSpec, HdvModelSpec, OptimalVelocity};
 
 /// Why a scenario was refused. Always bad input (exit status 2).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}: {}{message}", location_prefix(.path, .line_col))]
+#[error("{file}: {}{}", location_prefix(.path, .line_col), shorten_quotes(.message))]
 pub struct ScenarioError {
     /// The file (or `<inline>`).
     pub file: String,
@@ -19,6 +19,48 @@ pub struct ScenarioError {
     /// Line and column of a syntax error.
     pub line_col: Option<(usize, usize)>,
     pub message: String,
+}
+
+/// Longest quoted piece of the input a message repeats, in characters.
+const MAX_QUOTED_CHARS: usize = 60;
+
+/// serde quotes the offending input (`unknown variant `…``, `invalid type: string "…"`):
+/// a megabyte-long string must not become a megabyte-long message.
+fn shorten_quotes(message: &str) -> std::borrow::Cow<'_, str> {
+    if message.len() <= 2 * MAX_QUOTED_CHARS {
+        return message.into();
+    }
+    let mut out = String::with_capacity(4 * MAX_QUOTED_CHARS);
+    let mut open: Option<char> = None;
+    let mut inside = 0usize;
+    for c in message.chars() {
+        match open {
+            Some(q) if c == q => {
+                if inside > MAX_QUOTED_CHARS {
+                    out.push_str(&format!("… ({inside} characters)"));
+                }
+                out.push(c);
+                open = None;
+            }
+            Some(_) => {
+                inside += 1;
+                if inside <= MAX_QUOTED_CHARS {
+                    out.push(c);
+                }
+            }
+            None => {
+                out.push(c);
+                if c == '`' || c == '"' {
+                    open = Some(c);
+                    inside = 0;
+                }
+            }
+        }
+    }
+    if inside > MAX_QUOTED_CHARS && open.is_some() {
+        out.push_str(&format!("… ({inside} characters)"));
+    }
+    out.into()
 }
 
 fn location_prefix(path: &str, line_col: &Option<(usize, usize)>) -> String {
@@ -235,6 +277,9 @@ impl Default for SafetySpec {
     }
 }
 
+/// Most frequencies `{"geomspace": [lo, hi, n]}` may ask for (8 MB per array over the grid).
+pub const MAX_GEOMSPACE_POINTS: usize = 1_000_000;
+
 /// A frequency grid: a list, or `{"geomspace": [lo, hi, n]}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
@@ -332,22 +377,25 @@ pub enum GroupModel {
 }
 
 impl LoadedScenario {
-    /// Reads and parses a scenario file.
+    /// Reads and parses a scenario file (a regular file or a pipe such as `/dev/stdin`; a
+    /// device such as `/dev/zero` would never end, and is refused).
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        let fail = |message: String| ScenarioError {
             file: file.clone(),
             path: String::new(),
             line_col: None,
-            message: format!("cannot read: {e}"),
-        })?;
+            message,
+        };
+        let text = read_text_file(path, MAX_SCENARIO_BYTES).map_err(fail)?;
         let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_text(&text, &file, &base_dir)
     }
 
-    /// Parses scenario text; `file` names it in messages.
+    /// Parses scenario text; `file` names it in messages. A leading byte-order mark (editors
+    /// on Windows write one) is skipped; a key given twice in one object is refused.
     pub fn from_text(text: &str, file: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
-        let value: Value = serde_json::from_str(text).map_err(|e| ScenarioError {
+        let value = parse_json_strict(text).map_err(|e| ScenarioError {
             file: file.to_string(),
             path: String::new(),
             line_col: Some((e.line(), e.column())),
@@ -374,6 +422,14 @@ impl LoadedScenario {
             line_col: None,
             message,
         };
+        // serde would also take a struct from a list of its fields in order: a scenario is
+        // an object.
+        if !value.is_object() {
+            return Err(err(
+                String::new(),
+                format!("a scenario is a JSON object, got {}", kind_of(&value)),
+            ));
+        }
         let scenario: Scenario = serde_path_to_error::deserialize(&value).map_err(|e| {
             let path = e.path().to_string();
             err(
@@ -381,6 +437,32 @@ impl LoadedScenario {
                 e.into_inner().to_string(),
             )
         })?;
+        if scenario
+            .vehicles
+            .iter()
+            .try_fold(0usize, |n, g| n.checked_add(g.count))
+            .is_none()
+        {
+            return Err(err(
+                "vehicles".into(),
+                "the counts add up to more vehicles than can be counted".into(),
+            ));
+        }
+        if let OmegaGrid::Geomspace {
+            geomspace: (_, _, n),
+        } = scenario.analysis.omega_rad_s
+        {
+            // The grid is allocated (and analysed per vehicle) whole: a typo such as 1e12 is
+            // refused here, not attempted.
+            if n > MAX_GEOMSPACE_POINTS {
+                return Err(err(
+                    "analysis.omega_rad_s.geomspace".into(),
+                    format!(
+                        "{n} frequencies is more than a grid may hold ({MAX_GEOMSPACE_POINTS})"
+                    ),
+                ));
+            }
+        }
         let mut groups = Vec::with_capacity(scenario.vehicles.len());
         for (i, g) in scenario.vehicles.iter().enumerate() {
             let here = format!("vehicles[{i}]");
@@ -524,5 +606,180 @@ fn kind_of(v: &Value) -> &'static str {
         Value::String(_) => "a string",
         Value::Array(_) => "a list",
         Value::Object(_) => "an object",
+    }
+}
+
+/// Largest scenario file read, bytes (per-vehicle lists of a million vehicles fit easily).
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 30;
+
+/// Reads a whole text file of at most `max_bytes`; refuses folders and devices up front.
+pub(crate) fn read_text_file(path: &Path, max_bytes: u64) -> Result<String, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if meta.is_dir() {
+        return Err("cannot read: is a directory, not a file".into());
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let kind = meta.file_type();
+        if kind.is_char_device() || kind.is_block_device() || kind.is_socket() {
+            return Err("cannot read: is a device, not a file".into());
+        }
+    }
+    let f = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut bytes = Vec::new();
+    f.take(max_bytes + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(format!(
+            "cannot read: larger than {} MiB, more than any such file needs",
+            max_bytes >> 20
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "cannot read: not UTF-8 text (byte {} is not valid)",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
+/// Parses JSON text like `serde_json::from_str::<Value>`, but skips a leading byte-order mark
+/// and refuses a key that appears twice in one object: `Value` would keep the last silently,
+/// and a typo must not be silently ignored (SPEC §3). The error carries the line and column
+/// of the second key. For every file stopgo reads as JSON (scenarios, sweeps).
+pub fn parse_json_strict(text: &str) -> Result<Value, serde_json::Error> {
+    use serde::de::DeserializeSeed;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = StrictValue {
+        at: &JsonPath::Root,
+    }
+    .deserialize(&mut de)?;
+    de.end()?;
+    Ok(value)
+}
+
+/// Where a value sits, built only as deep as the parser is, rendered only for a message.
+enum JsonPath<'a> {
+    Root,
+    Key(&'a JsonPath<'a>, &'a str),
+    Index(&'a JsonPath<'a>, usize),
+}
+
+impl std::fmt::Display for JsonPath<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            JsonPath::Root => Ok(()),
+            JsonPath::Key(JsonPath::Root, k) => write!(f, "{k}"),
+            JsonPath::Key(parent, k) => write!(f, "{parent}.{k}"),
+            JsonPath::Index(parent, i) => write!(f, "{parent}[{i}]"),
+        }
+    }
+}
+
+/// A `Value` seed that checks for duplicate keys on the way.
+struct StrictValue<'a> {
+    at: &'a JsonPath<'a>,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for StrictValue<'_> {
+    type Value = Value;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for StrictValue<'_> {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("any JSON value")
+    }
+    fn visit_bool<E>(self, b: bool) -> Result<Value, E> {
+        Ok(Value::Bool(b))
+    }
+    fn visit_i64<E>(self, x: i64) -> Result<Value, E> {
+        Ok(Value::from(x))
+    }
+    fn visit_u64<E>(self, x: u64) -> Result<Value, E> {
+        Ok(Value::from(x))
+    }
+    fn visit_f64<E>(self, x: f64) -> Result<Value, E> {
+        // serde_json never hands over a non-finite number; Null mirrors `Value::from`.
+        Ok(serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number))
+    }
+    fn visit_str<E>(self, s: &str) -> Result<Value, E> {
+        Ok(Value::String(s.to_owned()))
+    }
+    fn visit_string<E>(self, s: String) -> Result<Value, E> {
+        Ok(Value::String(s))
+    }
+    fn visit_unit<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        let mut items = Vec::new();
+        loop {
+            let at = JsonPath::Index(self.at, items.len());
+            match seq.next_element_seed(StrictValue { at: &at })? {
+                Some(v) => items.push(v),
+                None => return Ok(Value::Array(items)),
+            }
+        }
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+        let mut obj = serde_json::Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if obj.contains_key(&key) {
+                let at = JsonPath::Key(self.at, &key);
+                return Err(serde::de::Error::custom(format_args!(
+                    "`{at}` is given twice (the first value would be silently ignored)"
+                )));
+            }
+            let value = {
+                let at = JsonPath::Key(self.at, &key);
+                map.next_value_seed(StrictValue { at: &at })?
+            };
+            obj.insert(key, value);
+        }
+        Ok(Value::Object(obj))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_key_given_twice_is_refused_with_its_path_and_place() {
+        let text = "{\"a\": 1,\n \"vehicles\": [{}, {\"model\": {\"tau_s\": 1, \"tau_s\": 2}}]}";
+        let e = parse_json_strict(text).unwrap_err();
+        let shown = e.to_string();
+        assert!(
+            shown.contains("`vehicles[1].model.tau_s` is given twice"),
+            "{shown}"
+        );
+        // The second `"tau_s"` spans columns 42 to 48 of line 2: the error points at its end.
+        assert_eq!((e.line(), e.column()), (2, 48));
+        // Same value as serde_json otherwise, numbers included.
+        let ok = "\u{feff}{\"x\": [1, -2, 0.5, 1e300, null, true, \"s\", {}]}";
+        let expected: Value = serde_json::from_str(&ok[3..]).unwrap();
+        assert_eq!(parse_json_strict(ok).unwrap(), expected);
+    }
+
+    #[test]
+    fn long_quoted_input_is_shortened_in_messages() {
+        let short = "unknown field `dt`, expected one of `dt_s`";
+        assert_eq!(shorten_quotes(short), short);
+        let long = format!("unknown variant `{}`, expected `rk4`", "r".repeat(1000));
+        let shown = shorten_quotes(&long);
+        assert!(shown.len() < 150, "{shown}");
+        assert!(
+            shown.contains("… (1000 characters)`, expected `rk4`"),
+            "{shown}"
+        );
     }
 }

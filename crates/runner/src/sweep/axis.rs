@@ -1,0 +1,300 @@
+//! One axis of a sweep: where its values go and which values it takes.
+//!
+//! ```text
+//! {"pointer": "/vehicles/1/model/tau_s", "values": [0.5, 1.0]}     any JSON values
+//! {"pointer": "/seed", "range": [0, 10]}                           integers start..end (end
+//!                                                                  excluded), optional step
+//! {"pointer": "/leader/perturbation/0/omega_rad_s", "linspace": [0.1, 0.5, 5]}
+//!                                                                  A + (B − A)·i/(N − 1)
+//! {"penetration": {"values": [0, 0.1, 0.2], "controller": {...}, ...}}   see `penetration`
+//! ```
+
+use serde::Deserialize;
+use serde_json::Value;
+use stopgo_model::CavControllerSpec;
+
+use super::error::SweepError;
+use super::penetration::{Penetration, Placement};
+
+/// Most values one axis may generate (a `range` typo such as `[0, 1e12]` is refused, not
+/// allocated).
+pub const MAX_AXIS_VALUES: u64 = 10_000_000;
+
+/// Where an axis puts its values.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AxisTarget {
+    /// An RFC 6901 pointer into the scenario.
+    Pointer(String),
+    /// The share of HDVs turned into CAVs.
+    Penetration(Box<Penetration>),
+}
+
+/// An axis: a target and the values it takes, in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    pub target: AxisTarget,
+    pub values: Vec<Value>,
+}
+
+impl Axis {
+    /// The CSV column heading: the pointer, or `penetration`.
+    pub fn header(&self) -> &str {
+        match &self.target {
+            AxisTarget::Pointer(p) => p,
+            AxisTarget::Penetration(_) => "penetration",
+        }
+    }
+}
+
+/// `n` evenly spaced values from `a` to `b`, both included: `a + (b − a)·i/(n − 1)`
+/// (SPEC §4's `A:B:N`); `n = 1` gives `[a]`.
+pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![a];
+    }
+    (0..n)
+        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Axis as written in the sweep file (checked by [`Axis::from_raw`]).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawAxis {
+    #[serde(default)]
+    pointer: Option<String>,
+    #[serde(default)]
+    values: Option<Vec<Value>>,
+    #[serde(default)]
+    range: Option<Vec<i64>>,
+    #[serde(default)]
+    linspace: Option<(f64, f64, u64)>,
+    #[serde(default)]
+    penetration: Option<RawPenetration>,
+}
+
+/// The `penetration` object as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPenetration {
+    #[serde(default)]
+    group: Option<usize>,
+    #[serde(default)]
+    values: Option<Vec<f64>>,
+    #[serde(default)]
+    linspace: Option<(f64, f64, u64)>,
+    #[serde(default)]
+    placement: Placement,
+    #[serde(default)]
+    seed: Option<u64>,
+    controller: Value,
+    #[serde(default)]
+    accel_bounds_mps2: Option<[f64; 2]>,
+}
+
+impl Axis {
+    /// Checks axis `k` of sweep file `file`.
+    pub(crate) fn from_raw(raw: RawAxis, k: usize, file: &str) -> Result<Axis, SweepError> {
+        let here = |f: &str| {
+            if f.is_empty() {
+                format!("axes[{k}]")
+            } else {
+                format!("axes[{k}].{f}")
+            }
+        };
+        let bad = |f: &str, m: String| SweepError::bad(file, here(f), m);
+        if let Some(p) = raw.penetration {
+            if raw.pointer.is_some()
+                || raw.values.is_some()
+                || raw.range.is_some()
+                || raw.linspace.is_some()
+            {
+                return Err(bad(
+                    "",
+                    "a penetration axis has no pointer, and its values go inside \"penetration\""
+                        .into(),
+                ));
+            }
+            return penetration_axis(p, k, file);
+        }
+        let Some(pointer) = raw.pointer else {
+            return Err(bad(
+                "",
+                "an axis needs a \"pointer\" (or is a \"penetration\" axis)".into(),
+            ));
+        };
+        let given = [
+            raw.values.is_some(),
+            raw.range.is_some(),
+            raw.linspace.is_some(),
+        ];
+        if given.iter().filter(|&&g| g).count() != 1 {
+            return Err(bad(
+                "",
+                "give exactly one of \"values\", \"range\" or \"linspace\"".into(),
+            ));
+        }
+        let values = if let Some(v) = raw.values {
+            v
+        } else if let Some(r) = raw.range {
+            range_values(&r).map_err(|m| bad("range", m))?
+        } else if let Some((a, b, n)) = raw.linspace {
+            let n = linspace_count(n).map_err(|m| bad("linspace", m))?;
+            linspace(a, b, n).into_iter().map(Value::from).collect()
+        } else {
+            Vec::new()
+        };
+        if values.is_empty() {
+            return Err(bad("", "the axis has no values".into()));
+        }
+        Ok(Axis {
+            target: AxisTarget::Pointer(pointer),
+            values,
+        })
+    }
+}
+
+fn linspace_count(n: u64) -> Result<usize, String> {
+    if n == 0 {
+        return Err("[A, B, N] needs N ≥ 1 values".into());
+    }
+    if n > MAX_AXIS_VALUES {
+        return Err(format!(
+            "{n} values is more than an axis may take ({MAX_AXIS_VALUES})"
+        ));
+    }
+    Ok(n as usize)
+}
+
+/// `[start, end]` or `[start, end, step]`: the integers start, start + step, ... below end.
+fn range_values(r: &[i64]) -> Result<Vec<Value>, String> {
+    let (start, end, step) = match *r {
+        [s, e] => (s, e, 1),
+        [s, e, st] => (s, e, st),
+        _ => {
+            return Err(format!(
+                "write [start, end] or [start, end, step] (end excluded), got {} numbers",
+                r.len()
+            ))
+        }
+    };
+    if step <= 0 {
+        return Err(format!("the step must be a positive integer, got {step}"));
+    }
+    if start >= end {
+        return Err(format!(
+            "[{start}, {end}) is empty: the end is excluded and must exceed the start"
+        ));
+    }
+    let span = i128::from(end) - i128::from(start);
+    let count = (span + i128::from(step) - 1) / i128::from(step);
+    if count > i128::from(MAX_AXIS_VALUES) {
+        return Err(format!(
+            "{count} values is more than an axis may take ({MAX_AXIS_VALUES})"
+        ));
+    }
+    Ok((0..count as i64)
+        .map(|i| Value::from(start + i * step))
+        .collect())
+}
+
+fn penetration_axis(p: RawPenetration, k: usize, file: &str) -> Result<Axis, SweepError> {
+    let here = |f: &str| format!("axes[{k}].penetration.{f}");
+    let bad = |f: &str, m: String| SweepError::bad(file, here(f), m);
+    let shares = match (p.values, p.linspace) {
+        (Some(v), None) => v,
+        (None, Some((a, b, n))) => {
+            linspace(a, b, linspace_count(n).map_err(|m| bad("linspace", m))?)
+        }
+        _ => {
+            return Err(SweepError::bad(
+                file,
+                format!("axes[{k}].penetration"),
+                "give exactly one of \"values\" or \"linspace\" (shares of the HDVs, 0 to 1)",
+            ))
+        }
+    };
+    if shares.is_empty() {
+        return Err(bad("values", "the axis has no values".into()));
+    }
+    if let Some(s) = shares.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+        return Err(bad(
+            "values",
+            format!("a share of the HDVs is between 0 and 1, got {s}"),
+        ));
+    }
+    if let Some([lo, hi]) = p.accel_bounds_mps2 {
+        if !(lo.is_finite() && hi.is_finite() && lo <= 0.0 && hi >= 0.0 && lo < hi) {
+            return Err(bad(
+                "accel_bounds_mps2",
+                format!("must be [a_min, a_max] with a_min ≤ 0 ≤ a_max, a_min < a_max; got [{lo}, {hi}]"),
+            ));
+        }
+    }
+    let controller = controller_spec(&p.controller).map_err(|(f, m)| bad(&f, m))?;
+    Ok(Axis {
+        target: AxisTarget::Penetration(Box::new(Penetration {
+            group: p.group,
+            placement: p.placement,
+            seed: p.seed,
+            controller,
+            accel_bounds_mps2: p.accel_bounds_mps2,
+        })),
+        values: shares.into_iter().map(Value::from).collect(),
+    })
+}
+
+/// The CAV controller of a penetration axis (the same object as a `cav` group's).
+fn controller_spec(v: &Value) -> Result<CavControllerSpec, (String, String)> {
+    let field = "controller".to_string();
+    match v.as_object() {
+        Some(obj) if obj.contains_key("type") => {}
+        Some(_) => return Err((format!("{field}.type"), "missing field `type`".into())),
+        None => {
+            return Err((
+                field,
+                "expected a CAV controller object with a \"type\" (as in a cav group)".into(),
+            ))
+        }
+    }
+    serde_path_to_error::deserialize::<_, CavControllerSpec>(v).map_err(|e| {
+        let inner = e.path().to_string();
+        let path = if inner == "." {
+            field
+        } else {
+            format!("{field}.{inner}")
+        };
+        (path, e.into_inner().to_string())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linspace_is_the_closed_form_with_both_ends() {
+        let v = linspace(0.1, 0.5, 5);
+        assert_eq!(v.len(), 5);
+        assert_eq!(v[0], 0.1);
+        assert_eq!(v[4], 0.5);
+        for (i, x) in v.iter().enumerate() {
+            assert_eq!(*x, 0.1 + 0.4 * i as f64 / 4.0);
+        }
+        assert_eq!(linspace(2.0, 3.0, 1), [2.0]);
+    }
+
+    #[test]
+    fn range_excludes_the_end() {
+        let v = range_values(&[0, 10, 3]).unwrap();
+        assert_eq!(v, [0, 3, 6, 9].map(Value::from));
+        assert_eq!(
+            range_values(&[-2, 1]).unwrap(),
+            [-2, -1, 0].map(Value::from)
+        );
+        assert!(range_values(&[3, 3]).is_err());
+        assert!(range_values(&[0, 5, 0]).is_err());
+        assert!(range_values(&[0]).is_err());
+        assert!(range_values(&[0, i64::MAX]).is_err());
+    }
+}
