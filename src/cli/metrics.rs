@@ -64,6 +64,12 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
             "{file}: is a directory, not a trajectory CSV"
         )));
     }
+    // A device or a pipe could be endless (/dev/zero): the reader needs a file it can seek.
+    if input.metadata().is_ok_and(|m| !m.is_file()) {
+        return Err(CliError::BadInput(format!(
+            "{file}: is not a regular file (a trajectory CSV is read twice: to find its end, then streamed)"
+        )));
+    }
     let metrics = trajectory_metrics(BufReader::with_capacity(1 << 16, input), &config).map_err(
         |e| match e {
             TrajectoryError::Io(io) => CliError::Failed(format!("{file}: cannot read: {io}")),

@@ -179,7 +179,8 @@ impl SweepFile {
 }
 
 fn parse_json(text: &str, file: &str) -> Result<Value, SweepError> {
-    serde_json::from_str(text).map_err(|e| SweepError::BadSweep {
+    // The scenario parser's rules: a byte-order mark is skipped, a key given twice refused.
+    crate::scenario::parse_json_strict(text).map_err(|e| SweepError::BadSweep {
         file: file.to_string(),
         path: String::new(),
         line_col: Some((e.line(), e.column())),
