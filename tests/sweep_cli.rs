@@ -703,8 +703,7 @@ fn bad_sweeps_exit_2_before_any_run() {
             &format!("bad{k}.json"),
             &json!({"format": 1, "scenario": "base.json", "axes": axes}),
         );
-        // --shard 0/2: run 1 belongs to the other shard, and is refused here too.
-        let r = stopgo(&["sweep", s(&sweep), "--out", s(&out), "--shard", "0/2"]);
+        let r = stopgo(&["sweep", s(&sweep), "--out", s(&out)]);
         let err = String::from_utf8_lossy(&r.stderr);
         assert_eq!(r.status.code(), Some(2), "case {k}: {err}");
         assert!(err.contains(expect), "case {k}: `{expect}` not in {err}");
@@ -717,6 +716,42 @@ fn bad_sweeps_exit_2_before_any_run() {
             "case {k}: output written"
         );
     }
+    // A shard checks its own runs (all of them) before running any; `--check` checks all.
+    let sweep = write(
+        dir.path(),
+        "bad-run-1.json",
+        &json!({"format": 1, "scenario": "base.json",
+                "axes": [{"pointer": "/time/dt_s", "values": [0.1, -0.1, 0.2]}]}),
+    );
+    for args in [
+        vec!["--shard", "1/2"],
+        vec!["--check"],
+        vec!["--check", "--shard", "1/2"],
+    ] {
+        let mut all = vec!["sweep", s(&sweep), "--out", s(&out)];
+        all.extend(args.iter().copied());
+        let r = stopgo(&all);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("run 1") && err.contains("time.dt_s"),
+            "{args:?}: {err}"
+        );
+        assert!(!out.exists() && !partial.exists());
+    }
+    // Shard 0/2 (runs 0 and 2) has no bad run: it runs.
+    ok(&[
+        "sweep",
+        s(&sweep),
+        "--out",
+        s(&out),
+        "--shard",
+        "0/2",
+        "--quiet",
+    ]);
+    assert_eq!(rows_in(&out), 2);
+    std::fs::remove_file(&out).expect("remove");
+
     let file_cases = [
         (
             json!({"format": 1, "scenario": "base.json", "axis": []}),
@@ -732,6 +767,13 @@ fn bad_sweeps_exit_2_before_any_run() {
                 "axes": [{"pointer": "/seed", "values": [1, 2]},
                          {"pointer": "/time/dt_s", "values": [0.1]}]}),
             "zip",
+        ),
+        // 10^14 runs fit a usize but no sweep: refused, not allocated.
+        (
+            json!({"format": 1, "scenario": "base.json",
+                "axes": [{"pointer": "/seed", "range": [0, 10_000_000]},
+                         {"pointer": "/time/dt_s", "linspace": [0.05, 0.1, 10_000_000]}]}),
+            "100000000000000 runs",
         ),
     ];
     for (k, (file, expect)) in file_cases.iter().enumerate() {

@@ -103,7 +103,8 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
         force: args.force,
     };
     if args.check {
-        let checks = check_sweep(&sweep, &options).map_err(cli_error)?;
+        super::install_interrupt_handler(&CANCEL);
+        let checks = check_sweep(&sweep, &options, &CANCEL).map_err(cli_error)?;
         let shard = match args.shard {
             Some(s) => format!(", {} in shard {s}", checks.len()),
             None => String::new(),

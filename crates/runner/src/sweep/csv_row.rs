@@ -17,7 +17,6 @@
 
 use serde_json::Value;
 
-use super::run_setup::RunCheck;
 use super::sweep_file::SweepFile;
 use crate::summary::Summary;
 
@@ -65,8 +64,15 @@ pub fn row_prefix(sweep: &SweepFile, run: usize) -> String {
     line
 }
 
-/// Run `run`'s row, with its newline.
-pub fn row(sweep: &SweepFile, run: usize, summary: &Summary, check: &RunCheck) -> String {
+/// Run `run`'s row, with its newline: its summary, and `n_star` and the number of CAVs the
+/// penetration axis added when the sweep has those columns.
+pub fn row(
+    sweep: &SweepFile,
+    run: usize,
+    summary: &Summary,
+    n_star: Option<i32>,
+    penetration_cavs: Option<usize>,
+) -> String {
     let mut line = row_prefix(sweep, run);
     line.push_str(bool_text(summary.collided));
     line.push(',');
@@ -85,7 +91,7 @@ pub fn row(sweep: &SweepFile, run: usize, summary: &Summary, check: &RunCheck) -
     }
     if sweep.frequency_domain {
         line.push(',');
-        if let Some(n) = check.n_star {
+        if let Some(n) = n_star {
             line.push_str(itoa::Buffer::new().format(n));
         }
     }
@@ -95,7 +101,7 @@ pub fn row(sweep: &SweepFile, run: usize, summary: &Summary, check: &RunCheck) -
     push_f64(&mut line, Some(summary.t_end_s));
     if sweep.penetration_axis().is_some() {
         line.push(',');
-        if let Some(n) = check.penetration_cavs {
+        if let Some(n) = penetration_cavs {
             line.push_str(itoa::Buffer::new().format(n));
         }
     }

@@ -65,7 +65,7 @@ fn simulate(
         .into_summary()
         .ok_or_else(|| failed("the run produced no summary".into()))?;
     Ok(Some(Finished {
-        row: csv_row::row(sweep, run, &s, check),
+        row: csv_row::row(sweep, run, &s, check.n_star, setup.penetration_cavs),
         collided: s.collided,
         non_finite: matches!(end.reason, EndReason::NonFinite { .. }),
     }))

@@ -6,6 +6,11 @@
 
 use serde::Deserialize;
 
+/// Most runs a sweep may have. Every run is checked before the first starts, and the checks
+/// of a shard's runs are kept until they run (16 bytes a run); a bigger study is several
+/// sweep files. At 10–40 ms a run this is already days of CPU time.
+pub const MAX_RUNS: usize = 10_000_000;
+
 /// How the axes combine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -47,6 +52,11 @@ impl RunList {
                 first
             }
         };
+        if count > MAX_RUNS {
+            return Err(format!(
+                "{count} runs is more than a sweep may have ({MAX_RUNS}): split it into several sweep files"
+            ));
+        }
         Ok(RunList {
             lens: lens.to_vec(),
             combine,
@@ -109,5 +119,11 @@ mod tests {
         assert!(RunList::new(&[3, 0], Combine::Product).is_err());
         assert_eq!(RunList::new(&[], Combine::Product).unwrap().len(), 1);
         assert!(RunList::new(&[usize::MAX, 2], Combine::Product).is_err());
+        assert_eq!(
+            RunList::new(&[MAX_RUNS], Combine::Zip).unwrap().len(),
+            MAX_RUNS
+        );
+        let huge = RunList::new(&[10_000_000, 10_000_000], Combine::Product).unwrap_err();
+        assert!(huge.contains("100000000000000 runs"), "{huge}");
     }
 }

@@ -20,13 +20,13 @@ pub struct RunSetup {
     pub penetration_cavs: Option<usize>,
 }
 
-/// What the check of a run found that its row needs.
+/// What the check of a run found that its row needs (kept for every run of the shard until
+/// it runs, so it is small).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RunCheck {
     /// `n_star` of the frequency domain (when the sweep asks for it and the scenario has a
     /// CAV with HDVs behind it).
     pub n_star: Option<i32>,
-    pub penetration_cavs: Option<usize>,
 }
 
 impl SweepFile {
@@ -96,15 +96,15 @@ impl SweepFile {
     }
 
     /// Everything `stopgo run` would refuse, for run `run`, without simulating: the scenario,
-    /// the metrics' settings, the integrator's set-up, and with `analysis` the frequency
-    /// domain (whose `n_star` the row reports).
-    pub fn check_run(&self, run: usize, analysis: bool) -> Result<RunCheck, SweepError> {
+    /// the metrics' settings, the integrator's set-up, and when the sweep asks for it the
+    /// frequency domain (whose `n_star` the row reports).
+    pub fn check_run(&self, run: usize) -> Result<RunCheck, SweepError> {
         let setup = self.setup(run)?;
         let p = &setup.prepared;
         SummaryObserver::new(p).map_err(|e| self.bad_run(run, e.to_string()))?;
         p.simulation()
             .map_err(|e| self.bad_run(run, e.to_string()))?;
-        let n_star = if analysis && self.frequency_domain {
+        let n_star = if self.frequency_domain {
             let omegas =
                 scenario_omegas(&p.loaded).map_err(|e| self.bad_run(run, e.to_string()))?;
             analyze_population(&p.loaded, &p.population, &omegas)
@@ -113,9 +113,6 @@ impl SweepFile {
         } else {
             None
         };
-        Ok(RunCheck {
-            n_star,
-            penetration_cavs: setup.penetration_cavs,
-        })
+        Ok(RunCheck { n_star })
     }
 }

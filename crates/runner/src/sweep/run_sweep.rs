@@ -68,8 +68,11 @@ pub struct SweepReport {
 }
 
 /// Runs the sweep (or `options.shard` of it) into `destination`; `progress(done, total)` is
-/// told the rows of this shard done so far. Every run of the whole sweep is checked before any
-/// starts, so a bad value is refused (bad input) in every shard and nothing is written.
+/// told the rows of this shard done so far. Every run of the shard (also those a resume
+/// skips) is checked before any starts, so a bad value is refused (bad input) with nothing
+/// written. Only the shard's runs: checking the whole sweep in each of N tasks would cost
+/// each task N times its share (`stopgo sweep --check` checks all runs once, before a job
+/// array is submitted).
 /// When `cancel` is set, no new run starts, the rows finished in order are kept, and the
 /// result is [`SweepError::Interrupted`].
 pub fn run_sweep(
@@ -110,15 +113,8 @@ pub fn run_sweep(
     }
 
     let started = Instant::now();
-    let checks = check_all(sweep, options.shard, &pool)?;
+    let checks = check_all(sweep, &runs, &pool, cancel)?;
     report.check_wall_s = started.elapsed().as_secs_f64();
-    if cancel.load(Ordering::Relaxed) {
-        return Err(SweepError::Interrupted {
-            written: 0,
-            total: runs.len(),
-            partial: None,
-        });
-    }
 
     let done = match plan {
         OutputPlan::Resume { rows, .. } => rows,
@@ -185,11 +181,16 @@ pub fn thread_pool(threads: Option<usize>) -> Result<(rayon::ThreadPool, usize),
     Ok((pool, threads))
 }
 
-/// Checks every run as [`run_sweep`] does before running, and runs nothing: the checks of
-/// `options.shard`'s runs.
-pub fn check_sweep(sweep: &SweepFile, options: &SweepOptions) -> Result<Vec<RunCheck>, SweepError> {
+/// Checks the runs of `options.shard` (every run without one) as [`run_sweep`] does before
+/// running, and runs nothing.
+pub fn check_sweep(
+    sweep: &SweepFile,
+    options: &SweepOptions,
+    cancel: &AtomicBool,
+) -> Result<Vec<RunCheck>, SweepError> {
     let (pool, _) = thread_pool(options.threads)?;
-    check_all(sweep, options.shard, &pool)
+    let runs = options.shard.runs(sweep.run_count());
+    check_all(sweep, &runs, &pool, cancel)
 }
 
 fn fill(report: &mut SweepReport, tally: super::execution::Tally) {
@@ -198,25 +199,35 @@ fn fill(report: &mut SweepReport, tally: super::execution::Tally) {
     report.non_finite = tally.non_finite;
 }
 
-/// Checks every run of the sweep (in parallel); returns the checks of `shard`'s runs, in
-/// order. The first bad run in run order is the error, whatever the thread count. Only the
-/// shard's own runs get the frequency-domain analysis.
+/// Runs checked per batch: the first bad run stops the checks soon, and Ctrl-C is seen.
+const CHECK_BATCH: usize = 1024;
+
+/// Checks `runs` (in parallel, in batches) and returns their checks in order. The first bad run
+/// in run order is the error, whatever the thread count; `cancel` stops the checks
+/// ([`SweepError::Interrupted`], nothing written).
 pub fn check_all(
     sweep: &SweepFile,
-    shard: Shard,
+    runs: &[usize],
     pool: &rayon::ThreadPool,
+    cancel: &AtomicBool,
 ) -> Result<Vec<RunCheck>, SweepError> {
-    let results: Vec<Result<RunCheck, Box<SweepError>>> = pool.install(|| {
-        (0..sweep.run_count())
-            .into_par_iter()
-            .map(|run| sweep.check_run(run, shard.contains(run)).map_err(Box::new))
-            .collect()
-    });
-    let mut checks = Vec::with_capacity(results.len() / shard.count + 1);
-    for (run, r) in results.into_iter().enumerate() {
-        let check = r.map_err(|e| *e)?;
-        if shard.contains(run) {
-            checks.push(check);
+    let mut checks = Vec::with_capacity(runs.len());
+    for batch in runs.chunks(CHECK_BATCH) {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(SweepError::Interrupted {
+                written: 0,
+                total: runs.len(),
+                partial: None,
+            });
+        }
+        let results: Vec<Result<RunCheck, Box<SweepError>>> = pool.install(|| {
+            batch
+                .par_iter()
+                .map(|&run| sweep.check_run(run).map_err(Box::new))
+                .collect()
+        });
+        for r in results {
+            checks.push(r.map_err(|e| *e)?);
         }
     }
     Ok(checks)
