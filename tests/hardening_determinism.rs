@@ -75,7 +75,12 @@ fn log_without_wall(path: &Path) -> Value {
     if let Some(end) = log.run_end.as_mut() {
         end.wall_s = None;
     }
-    serde_json::to_value(&log).expect("log JSON")
+    let mut value = serde_json::to_value(&log).expect("log JSON");
+    // The wall time is text in the metadata: its length, and so the file's, varies by a byte.
+    if let Some(obj) = value.as_object_mut() {
+        obj.remove("file_bytes");
+    }
+    value
 }
 
 /// CSV rows keyed by (t as printed, vehicle).

@@ -53,7 +53,7 @@ impl Ring {
 }
 
 /// Where one lag falls at one stage: the interval `[t_{n+j}, t_{n+j+1}]` and the weights at θ.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum LagStage {
     /// Zero delay: read the current stage state.
     Current { extrapolate: HermiteWeights },
@@ -68,6 +68,10 @@ pub(crate) enum LagStage {
 
 impl LagStage {
     /// Where delay `tau_s` falls at the stage `c·dt` into the step.
+    ///
+    /// At the end of a step (c = 1) a lag longer than the step reads the interval that the next
+    /// step's first stage reads, with the same θ: [`LagStage::one_step_later`] gives it from the
+    /// c = 0 entry, bit for bit, so that both stages compute the same delayed value.
     pub(crate) fn new(tau_s: f64, c: f64, dt_s: f64) -> Self {
         let mut s = c - tau_s / dt_s;
         // Delays that are multiples of dt up to rounding must land exactly on grid points,
@@ -90,6 +94,23 @@ impl LagStage {
         }
     }
 
+    /// The c = 0 entry moved one step later (the c = 1 entry of a step), when the delayed
+    /// time stays behind the current grid point (j ≤ −2 at c = 0); `None` otherwise.
+    pub(crate) fn one_step_later(&self) -> Option<Self> {
+        match *self {
+            LagStage::Interval {
+                j,
+                w,
+                interpolates: true,
+            } if j <= -2 => Some(LagStage::Interval {
+                j: j + 1,
+                w,
+                interpolates: true,
+            }),
+            _ => None,
+        }
+    }
+
     /// Rows back (≥ 1) from the current grid point to the interval's left end.
     pub(crate) fn rows_back(&self) -> i64 {
         match *self {
@@ -105,22 +126,93 @@ impl LagStage {
     }
 }
 
+/// Every lag's [`LagStage`] at one of a method's distinct stage times, and which of them are
+/// *settled* (see [`Past::settled`]), as a prefix count so that a range is checked in O(1).
+#[derive(Debug, Clone)]
+pub(crate) struct StageTable {
+    pub(crate) lags: Vec<LagStage>,
+    /// `settled_before[k]`: settled lags among `0..k` (length lags + 1).
+    pub(crate) settled_before: Vec<u32>,
+}
+
+impl StageTable {
+    pub(crate) fn new(lags: Vec<LagStage>, settled: impl Fn(usize, &LagStage) -> bool) -> Self {
+        let mut settled_before = Vec::with_capacity(lags.len() + 1);
+        let mut count = 0u32;
+        settled_before.push(0);
+        for (k, l) in lags.iter().enumerate() {
+            count += u32::from(settled(k, l));
+            settled_before.push(count);
+        }
+        StageTable {
+            lags,
+            settled_before,
+        }
+    }
+}
+
+/// The exact time of a stage, as a key: which integrator, and `2n + 2c` in half steps (c the
+/// stage's fraction of the step). RK4's second and third stages share one; the last stage of a
+/// step shares it with the first stage of the next (and with [`Integrator::derivative`] there).
+///
+/// [`Integrator::derivative`]: crate::Integrator::derivative
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct StageKey {
+    pub(crate) integrator: u64,
+    pub(crate) half_steps: i64,
+}
+
 /// The past as the right-hand side sees it during one stage.
 ///
 /// `past.lag(k)` gives a [`LagView`] for lag *k*; `view.value(c)` is component *c* at
 /// `t − τ_k`. Build it once per vehicle and read several components from it.
+///
+/// Reusing work: two evaluations with the same [`Past::stage_key`] in which lag *k* is
+/// [`Past::settled`] read the same stored data with the same weights, so `lag(k)` gives
+/// bit-identical values and derivatives in both. A system whose output for some components
+/// depends on settled lags only may keep it from the previous evaluation with the same key.
 #[derive(Clone, Copy)]
 pub struct Past<'a> {
     pub(crate) ring: &'a Ring,
     pub(crate) n: i64,
-    pub(crate) table: &'a [LagStage],
+    pub(crate) table: &'a StageTable,
     pub(crate) current: &'a [f64],
+    pub(crate) key: StageKey,
 }
 
 impl<'a> Past<'a> {
     /// Number of declared lags.
     pub fn lags(&self) -> usize {
-        self.table.len()
+        self.table.lags.len()
+    }
+
+    /// The exact time of this evaluation (see [`StageKey`]).
+    #[inline]
+    pub fn stage_key(&self) -> StageKey {
+        self.key
+    }
+
+    /// Whether lag `k` reads, at this stage, only grid points that no later stage changes,
+    /// at an interval and weights fixed by the stage time: then every evaluation with the
+    /// same [`Past::stage_key`] sees the same value for it. True for every nonzero delay at
+    /// RK4's middle stages, and for delays longer than one step at a step's first and last
+    /// stages; never for a zero delay (it reads the current stage state).
+    ///
+    /// # Panics
+    /// If `k` is not a declared lag.
+    #[inline]
+    pub fn settled(&self, k: usize) -> bool {
+        self.table.settled_before[k + 1] > self.table.settled_before[k]
+    }
+
+    /// Whether every lag in `lags` is [`Past::settled`]; O(1).
+    ///
+    /// # Panics
+    /// If the range goes past the declared lags.
+    #[inline]
+    pub fn all_settled(&self, lags: std::ops::Range<usize>) -> bool {
+        let c = &self.table.settled_before;
+        lags.is_empty() || (c[lags.end] - c[lags.start]) as usize == lags.len()
     }
 
     /// The view of the past at lag `k` (the index into the system's `delays_s()`).
@@ -130,35 +222,37 @@ impl<'a> Past<'a> {
     #[inline(always)]
     pub fn lag(&self, k: usize) -> LagView<'a> {
         let ring = self.ring;
-        let dim = ring.dim;
-        match self.table[k] {
-            LagStage::Current { extrapolate } => {
-                let o0 = ring.offset(self.n - 1);
-                let o1 = ring.offset(self.n);
-                LagView {
-                    y0: &ring.y[o0..o0 + dim],
-                    d0: &ring.d[o0..o0 + dim],
-                    y1: &ring.y[o1..o1 + dim],
-                    d1: &ring.d[o1..o1 + dim],
-                    w: extrapolate,
-                    current: Some(self.current),
-                }
-            }
+        let (y, d) = (&ring.y[..], &ring.d[..]);
+        // By reference: a copy of the weights through the stack, re-read at other offsets,
+        // stalls on store forwarding (it was a fifth of a run).
+        match &self.table.lags[k] {
+            LagStage::Current { extrapolate } => LagView {
+                y,
+                d,
+                o0: ring.offset(self.n - 1),
+                o1: ring.offset(self.n),
+                d1: d,
+                w: extrapolate,
+                dim: ring.dim,
+                current: Some(self.current),
+            },
             LagStage::Interval { j, w, interpolates } => {
                 let left = self.n + j;
-                let o0 = ring.offset(left);
                 let o1 = ring.offset(left + 1);
-                let d1 = if left + 1 == 0 && interpolates {
-                    &ring.d_left0[..]
+                // The interval just before t0 ends with the history's own slope (the kink).
+                let (d1, o1_d) = if left + 1 == 0 && *interpolates {
+                    (&ring.d_left0[..], 0)
                 } else {
-                    &ring.d[o1..o1 + dim]
+                    (d, o1)
                 };
                 LagView {
-                    y0: &ring.y[o0..o0 + dim],
-                    d0: &ring.d[o0..o0 + dim],
-                    y1: &ring.y[o1..o1 + dim],
-                    d1,
+                    y,
+                    d,
+                    o0: ring.offset(left),
+                    o1,
+                    d1: &d1[o1_d..],
                     w,
+                    dim: ring.dim,
                     current: None,
                 }
             }
@@ -167,31 +261,123 @@ impl<'a> Past<'a> {
 }
 
 /// The state at one delayed time `t − τ_k`, any component.
+///
+/// It holds the two grid rows around the delayed time as offsets into the ring, so a read
+/// checks its component once against the dimension instead of each of four rows.
 #[derive(Clone, Copy)]
 pub struct LagView<'a> {
-    y0: &'a [f64],
-    d0: &'a [f64],
-    y1: &'a [f64],
+    /// The ring's values and derivatives, all rows.
+    y: &'a [f64],
+    d: &'a [f64],
+    /// First index of the left and right rows (multiples of `dim`, each row inside the ring).
+    o0: usize,
+    o1: usize,
+    /// The right end's derivatives, starting at the row (the ring from `o1`, or the
+    /// history's left derivative at t0).
     d1: &'a [f64],
-    w: HermiteWeights,
+    w: &'a HermiteWeights,
+    dim: usize,
     current: Option<&'a [f64]>,
 }
 
 impl LagView<'_> {
+    /// The four Hermite data of components `c..c + N`.
+    ///
+    /// # Panics
+    /// If `c + N` exceeds the dimension (a programming error of the system).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // one index walks the four rows in step
+    fn data<const N: usize>(&self, c: usize) -> [[f64; N]; 4] {
+        let dim = self.dim;
+        if !(c < dim && N <= dim - c) {
+            out_of_range(c, N, dim);
+        }
+        debug_assert!(self.o0 + self.dim <= self.y.len() && self.o1 + self.dim <= self.y.len());
+        debug_assert!(self.o0 + self.dim <= self.d.len() && self.dim <= self.d1.len());
+        // SAFETY: `o0` and `o1` are row starts from `Ring::offset`, a multiple of `dim` below
+        // `rows · dim`, so `o + c + k < o + dim ≤ len` for both arrays; `d1` holds at least
+        // `dim` values (a ring row onward, or `d_left0`); and `c + k < dim` was just checked.
+        let mut data = [[0.0; N]; 4];
+        for k in 0..N {
+            unsafe {
+                data[0][k] = *self.y.get_unchecked(self.o0 + c + k);
+                data[1][k] = *self.d.get_unchecked(self.o0 + c + k);
+                data[2][k] = *self.y.get_unchecked(self.o1 + c + k);
+                data[3][k] = *self.d1.get_unchecked(c + k);
+            }
+        }
+        data
+    }
+
+    /// Asks the CPU to start loading the data of components `c..c + 4` (a hint: a loop over
+    /// vehicles issues it a few vehicles ahead, so the rows' cache lines arrive in time).
+    #[inline(always)]
+    pub fn prefetch(&self, c: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if self.current.is_none() {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let at = |s: &[f64], o: usize| s.as_ptr().wrapping_add(o + c) as *const i8;
+            // SAFETY: a prefetch never faults, whatever the address.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(at(self.y, self.o0));
+                _mm_prefetch::<_MM_HINT_T0>(at(self.d, self.o0));
+                _mm_prefetch::<_MM_HINT_T0>(at(self.y, self.o1));
+                _mm_prefetch::<_MM_HINT_T0>(at(self.d1, 0));
+            }
+        }
+        let _ = c;
+    }
+
     /// Component `c` at the delayed time (the current stage value for a zero delay).
+    ///
+    /// # Panics
+    /// If `c` is not a component of the system.
     #[inline(always)]
     pub fn value(&self, c: usize) -> f64 {
+        self.values::<1>(c)[0]
+    }
+
+    /// Components `c..c + N` at the delayed time, each exactly as [`LagView::value`] gives it;
+    /// one call for neighbouring components (a vehicle's and its leader's position and speed)
+    /// saves the per-call work.
+    ///
+    /// # Panics
+    /// If `c + N` exceeds the system's dimension.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // one index walks the four rows in step
+    pub fn values<const N: usize>(&self, c: usize) -> [f64; N] {
         match self.current {
-            Some(y) => y[c],
-            None => self.w.eval(self.y0[c], self.d0[c], self.y1[c], self.d1[c]),
+            Some(y) => match y.get(c..).and_then(|y| y.first_chunk::<N>()) {
+                Some(v) => *v,
+                None => out_of_range(c, N, y.len()),
+            },
+            None => {
+                let [y0, d0, y1, d1] = self.data::<N>(c);
+                let mut v = [0.0; N];
+                for k in 0..N {
+                    v[k] = self.w.eval(y0[k], d0[k], y1[k], d1[k]);
+                }
+                v
+            }
         }
     }
 
     /// Derivative of component `c` at the delayed time, from the Hermite cubic (one order
     /// lower than the value). For a zero delay it extrapolates the last completed interval.
+    ///
+    /// # Panics
+    /// If `c` is not a component of the system.
     #[inline(always)]
     pub fn derivative(&self, c: usize) -> f64 {
-        self.w
-            .eval_derivative(self.y0[c], self.d0[c], self.y1[c], self.d1[c])
+        let [[y0], [d0], [y1], [d1]] = self.data::<1>(c);
+        self.w.eval_derivative(y0, d0, y1, d1)
     }
+}
+
+/// The panic of a read past the system's components, kept out of line: formatting it in
+/// place would make the view live in memory instead of registers.
+#[cold]
+#[inline(never)]
+fn out_of_range(c: usize, n: usize, dim: usize) -> ! {
+    panic!("components {c}..{} beyond the system's {dim}", c + n)
 }

@@ -1,13 +1,21 @@
 //! The fixed-step stepping loop.
 
 use crate::error::DdeError;
-use crate::history::{LagStage, Past, Ring};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
+
+use crate::history::{LagStage, Past, Ring, StageKey, StageTable};
 use crate::method::Method;
 use crate::system::{DelaySystem, InitialHistory};
 
 /// Largest history the integrator will allocate (bytes); callers that know the machine's
 /// memory should check [`history_bytes`] against it first.
 const MAX_HISTORY_BYTES: u128 = 1 << 40;
+
+/// Gives each integrator its own [`StageKey`]s, so a system driven by two integrators in turn
+/// never mistakes one's stage for the other's.
+static NEXT_ID: AtomicU64 = AtomicU64::new(0);
 
 /// Settings of an [`Integrator`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,8 +84,11 @@ pub struct Integrator {
     stage_y: Vec<f64>,
     k: [Vec<f64>; 4],
     ring: Ring,
-    /// `tables[i][k]`: where lag k falls at the i-th distinct stage time.
-    tables: Vec<Vec<LagStage>>,
+    /// `tables[i].lags[k]`: where lag k falls at the i-th distinct stage time.
+    tables: Vec<StageTable>,
+    /// The distinct stage times as fractions of the step.
+    fractions: &'static [f64],
+    id: u64,
     /// Some lag lies strictly between 0 and dt.
     first_stage_reads_itself: bool,
     /// `k[0]` already holds f(t_n, y_n) (computed by [`Integrator::derivative`]).
@@ -125,21 +136,45 @@ impl Integrator {
         }
         let rows = rows as usize;
 
-        let tables: Vec<Vec<LagStage>> = method
-            .stage_fractions()
+        let fractions = method.stage_fractions();
+        let first: Vec<LagStage> = delays
+            .iter()
+            .map(|&tau| LagStage::new(tau, 0.0, dt_s))
+            .collect();
+        let tables: Vec<StageTable> = fractions
             .iter()
             .map(|&c| {
-                delays
-                    .iter()
-                    .map(|&tau| LagStage::new(tau, c, dt_s))
-                    .collect()
+                let lags: Vec<LagStage> = if c == 0.0 {
+                    first.clone()
+                } else {
+                    delays
+                        .iter()
+                        .zip(&first)
+                        .map(|(&tau, l0)| match l0.one_step_later() {
+                            Some(l) if c == 1.0 => l,
+                            _ => LagStage::new(tau, c, dt_s),
+                        })
+                        .collect()
+                };
+                // Settled (see `Past::settled`): the data read are final when the stage runs
+                // and the interval and θ depend on the stage time alone. A middle stage
+                // (c = 1/2) runs after the step's first stage has stored the derivative at t_n,
+                // and its time belongs to this step only. A step's first and last stages share
+                // their time with the neighbouring step: there only a lag that stays behind the
+                // current grid point qualifies, and `one_step_later` made both entries equal.
+                StageTable::new(lags, |k, l| match *l {
+                    LagStage::Current { .. } => false,
+                    LagStage::Interval { .. } if c == 0.0 => first[k].one_step_later().is_some(),
+                    LagStage::Interval { .. } if c == 1.0 => first[k].one_step_later() == Some(*l),
+                    LagStage::Interval { .. } => true,
+                })
             })
             .collect();
         debug_assert!(tables
             .iter()
-            .flatten()
+            .flat_map(|t| &t.lags)
             .all(|l| (l.rows_back() as usize) < rows));
-        let first_stage_reads_itself = tables[0].iter().any(LagStage::reads_own_derivative);
+        let first_stage_reads_itself = tables[0].lags.iter().any(LagStage::reads_own_derivative);
 
         let mut ring = Ring::new(dim, rows);
         let mut y = vec![0.0; dim];
@@ -174,6 +209,8 @@ impl Integrator {
             y,
             ring,
             tables,
+            fractions,
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             first_stage_reads_itself,
             k1_ready: false,
             stats: Stats::default(),
@@ -236,45 +273,50 @@ impl Integrator {
         self.first_stage(system);
         self.k1_ready = false;
         let h = self.dt_s;
-        let t = self.t_s();
-        let last = match self.method {
+        let n = self.n + 1;
+        // The new state goes to `y` and to its grid row in one pass, which also notes
+        // whether it is finite.
+        let (finite, last) = match self.method {
             Method::Euler => {
-                axpy(&mut self.y, h, &self.k[0]);
-                0
+                let row = self.ring.y_row_mut(n);
+                let [k1, ..] = &self.k;
+                let finite = advance(&mut self.y, row, [k1], |[a]| h * a);
+                (finite, 0)
             }
             Method::Heun => {
-                self.stage(system, 1, t + h, 1.0, 0, 1);
+                self.stage(system, 1, 0, 1);
+                let row = self.ring.y_row_mut(n);
                 let [k1, k2, ..] = &self.k;
-                for ((y, a), b) in self.y.iter_mut().zip(k1).zip(k2) {
-                    *y += 0.5 * h * (a + b);
-                }
-                1
+                let finite = advance(&mut self.y, row, [k1, k2], |[a, b]| 0.5 * h * (a + b));
+                (finite, 1)
             }
             Method::Rk4 => {
-                self.stage(system, 1, t + 0.5 * h, 0.5, 0, 1);
-                self.stage(system, 1, t + 0.5 * h, 0.5, 1, 2);
-                self.stage(system, 2, t + h, 1.0, 2, 3);
+                self.stage(system, 1, 0, 1);
+                self.stage(system, 1, 1, 2);
+                self.stage(system, 2, 2, 3);
+                let row = self.ring.y_row_mut(n);
                 let [k1, k2, k3, k4] = &self.k;
                 let w = h / 6.0;
-                for i in 0..self.y.len() {
-                    self.y[i] += w * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-                }
-                3
+                let finite = advance(&mut self.y, row, [k1, k2, k3, k4], |[a, b, c, d]| {
+                    w * (a + 2.0 * (b + c) + d)
+                });
+                (finite, 3)
             }
         };
-        self.n += 1;
+        self.n = n;
         self.stats.steps += 1;
         // Until the next first stage computes f(t_{n+1}), the last stage's derivative stands in
         // for it (it is only read with weight zero, or by a lag shorter than dt, which then
         // re-evaluates).
-        let n = self.n;
-        self.ring.y_row_mut(n).copy_from_slice(&self.y);
-        let d = self.ring.d_row_mut(n);
-        d.copy_from_slice(&self.k[last]);
+        for_chunks(self.ring.d_row_mut(n), [&self.k[last]], |d, [k]| {
+            d.copy_from_slice(k)
+        });
 
         let t_s = self.t_s();
-        if let Some(component) = self.y.iter().position(|v| !v.is_finite()) {
-            return StepOutcome::NonFinite { t_s, component };
+        if !finite {
+            if let Some(component) = self.y.iter().position(|v| !v.is_finite()) {
+                return StepOutcome::NonFinite { t_s, component };
+            }
         }
         match system.event(t_s, &self.y) {
             Some(event) => StepOutcome::Event { t_s, event },
@@ -282,12 +324,23 @@ impl Integrator {
         }
     }
 
+    /// The time and key of the stage at fraction `c` of the current step. `t0 + (n + c)·dt`
+    /// rather than `t_n + c·dt`, so the last stage's time is the next step's `t_s()` exactly.
+    fn stage_time(&self, c: f64) -> (f64, StageKey) {
+        let t = self.t0_s + (self.n as f64 + c) * self.dt_s;
+        let key = StageKey {
+            integrator: self.id,
+            half_steps: 2 * self.n + (2.0 * c) as i64,
+        };
+        (t, key)
+    }
+
     /// k1 = f(t_n, y_n), stored as the derivative of grid point n.
     fn first_stage<S: DelaySystem + ?Sized>(&mut self, system: &mut S) {
         if self.k1_ready {
             return;
         }
-        let t = self.t_s();
+        let (t, key) = self.stage_time(0.0);
         let passes = if self.first_stage_reads_itself && self.n > 0 {
             2
         } else {
@@ -299,42 +352,103 @@ impl Integrator {
                 n: self.n,
                 table: &self.tables[0],
                 current: &self.y,
+                key,
             };
             system.rhs(t, &self.y, &past, &mut self.k[0]);
             self.stats.rhs_evals += 1;
             let n = self.n;
-            self.ring.d_row_mut(n).copy_from_slice(&self.k[0]);
+            for_chunks(self.ring.d_row_mut(n), [&self.k[0]], |d, [k]| {
+                d.copy_from_slice(k)
+            });
         }
         self.k1_ready = true;
     }
 
-    /// `k[out] = f(t, y_n + a·h·k[from])` using lag table `table`.
+    /// `k[out] = f(t, y_n + c·h·k[from])` at the `table`-th distinct stage time `t_n + c·h`.
     fn stage<S: DelaySystem + ?Sized>(
         &mut self,
         system: &mut S,
         table: usize,
-        t: f64,
-        a: f64,
         from: usize,
         out: usize,
     ) {
-        let ah = a * self.dt_s;
-        for ((s, y), k) in self.stage_y.iter_mut().zip(&self.y).zip(&self.k[from]) {
-            *s = y + ah * k;
-        }
+        let c = self.fractions[table];
+        let (t, key) = self.stage_time(c);
+        let ah = c * self.dt_s;
+        for_chunks(&mut self.stage_y, [&self.y, &self.k[from]], |s, [y, k]| {
+            for ((s, y), k) in s.iter_mut().zip(y).zip(k) {
+                *s = y + ah * k;
+            }
+        });
         let past = Past {
             ring: &self.ring,
             n: self.n,
             table: &self.tables[table],
             current: &self.stage_y,
+            key,
         };
         system.rhs(t, &self.stage_y, &past, &mut self.k[out]);
         self.stats.rhs_evals += 1;
     }
 }
 
-fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
-    for (y, x) in y.iter_mut().zip(x) {
-        *y += a * x;
+/// Systems at least this large have their element-wise passes (stage states, the update,
+/// copies into the history) split between threads; each element is computed the same way
+/// whatever the split, so the result does not depend on the number of threads.
+const PARALLEL_COMPONENTS: usize = 1 << 15;
+/// Components per parallel chunk.
+const CHUNK: usize = 1 << 13;
+
+/// `f(out_chunk, [input_chunks])` over matching chunks of `out` and `inputs` (all of one
+/// length), in parallel for large systems.
+#[inline]
+fn for_chunks<const S: usize>(
+    out: &mut [f64],
+    inputs: [&[f64]; S],
+    f: impl Fn(&mut [f64], [&[f64]; S]) + Sync + Send,
+) {
+    let len = out.len();
+    let inputs = inputs.map(|x| &x[..len]);
+    if len < PARALLEL_COMPONENTS {
+        f(out, inputs);
+        return;
     }
+    out.par_chunks_mut(CHUNK).enumerate().for_each(|(i, o)| {
+        let lo = i * CHUNK;
+        f(o, inputs.map(|x| &x[lo..lo + o.len()]));
+    });
+}
+
+/// `y[i] += increment(k_1[i], …, k_s[i])` for every component, copied to `row`; whether every
+/// new value is finite.
+#[inline(always)]
+fn advance<const S: usize>(
+    y: &mut [f64],
+    row: &mut [f64],
+    k: [&[f64]; S],
+    increment: impl Fn([f64; S]) -> f64 + Sync + Send,
+) -> bool {
+    let len = y.len();
+    let (row, k) = (&mut row[..len], k.map(|k| &k[..len]));
+    let pass = |y: &mut [f64], row: &mut [f64], k: [&[f64]; S]| {
+        let mut finite = true;
+        for i in 0..y.len() {
+            let v = y[i] + increment(k.map(|k| k[i]));
+            y[i] = v;
+            row[i] = v;
+            finite &= v.is_finite();
+        }
+        finite
+    };
+    if len < PARALLEL_COMPONENTS {
+        return pass(y, row, k);
+    }
+    y.par_chunks_mut(CHUNK)
+        .zip(row.par_chunks_mut(CHUNK))
+        .enumerate()
+        .map(|(i, (y, row))| {
+            let lo = i * CHUNK;
+            pass(y, row, k.map(|k| &k[lo..lo + y.len()]))
+        })
+        .reduce(|| true, |a, b| a && b)
 }

@@ -14,6 +14,12 @@
 //!   t0 is kept apart from the right-hand side's, so the kink at t0 costs no accuracy.
 //! - [`Integrator::step`] reports what happened ([`StepOutcome`]: advanced, an event of the
 //!   system, a non-finite state); [`Integrator::stats`] counts steps and evaluations.
+//! - Reuse: every evaluation carries the exact time of its stage ([`Past::stage_key`]); RK4's
+//!   middle stages share one, and so do a step's last stage and the next step's first. A lag
+//!   that reads only stored data there ([`Past::settled`]) gives the same bits at both, so a
+//!   system can keep what it computed from it (the traffic platoon halves its work that way).
+//! - Large systems (2^15 components and more) have their element-wise passes split between
+//!   rayon's threads; the result does not depend on the number of threads.
 //!
 //! Measured orders (tests in `tests/`): RK4 is 4th order where delays sit on the grid and
 //! on smooth solutions; where a delay is off the grid the solution's kinks (breaking points at
@@ -56,7 +62,7 @@ mod system;
 
 pub use error::DdeError;
 pub use hermite::HermiteWeights;
-pub use history::{LagView, Past};
+pub use history::{LagView, Past, StageKey};
 pub use integrator::{history_bytes, Config, Integrator, Stats, StepOutcome};
 pub use method::Method;
 pub use system::{DelaySystem, FnHistory, InitialHistory};

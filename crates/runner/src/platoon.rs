@@ -2,10 +2,26 @@
 //! components of the state, `x_i' = v_i` (current) and `v_i' = a_i(what driver i sees)`, where
 //! what it sees is read from the integrator's history at the driver's delays.
 //!
-//! Vehicles are grouped into runs of one model type, and each run is evaluated by a loop
-//! specialised for that type: no dispatch per vehicle in the inner loop.
+//! How the right-hand side is evaluated, fastest first (`docs/performance.md` has the figures):
+//! - Vehicles are grouped into runs of one model type ([`Models`]), and each run is evaluated by
+//!   a loop specialised for that type: no dispatch per vehicle.
+//! - Within a run the delayed observations are gathered first into contiguous arrays, then the
+//!   model is evaluated over them in a second loop that the compiler vectorises (the OV models'
+//!   `tanh` is branch-free for that). Models that read the predecessor's acceleration of the
+//!   same pass (CACC without communication delay) are evaluated vehicle by vehicle instead.
+//! - A driver who sees only the past (every input delayed) computes the same acceleration at
+//!   every evaluation at one time: RK4's second and third stages, and a step's last stage and
+//!   the next step's first. The integrator says when that holds ([`Past::settled`]); the
+//!   accelerations of the previous evaluation are then reused, bit for bit, so RK4 evaluates
+//!   those drivers' models twice per step instead of four times.
+//! - Large platoons are cut into units of consecutive vehicles, evaluated in parallel. A unit
+//!   never starts at a vehicle that reads its predecessor's acceleration of the same pass, and
+//!   every vehicle is computed by the same code from the same inputs whatever the units, so the
+//!   result does not depend on the number of threads.
 
-use stopgo_dde::{DelaySystem, LagView, Past};
+use std::ops::Range;
+
+use stopgo_dde::{DelaySystem, LagView, Past, StageKey};
 use stopgo_model::{
     AccParams, CaccMultiParams, CaccParams, CavController, FvdmParams, HdvModel, IdmParams,
     LinearCavParams, LinearHdvParams, Observation, OptimalVelocity, OvmParams,
@@ -14,17 +30,28 @@ use stopgo_model::{
 use crate::leader::Leader;
 use crate::population::{Driver, Population};
 
-/// A run of consecutive followers with one model type.
+/// Followers per unit of parallel work: big enough that a unit's work (tens of microseconds)
+/// dwarfs the cost of handing it to a thread; platoons up to this size run on one thread.
+const UNIT_VEHICLES: usize = 8192;
+
+/// The parameters of a run of consecutive followers with one model type.
 #[derive(Debug, Clone)]
-enum Segment {
-    Ovm(usize, Vec<OvmParams>),
-    Fvdm(usize, Vec<FvdmParams>),
-    Idm(usize, Vec<IdmParams>),
-    LinearHdv(usize, Vec<LinearHdvParams>),
-    LinearCav(usize, Vec<LinearCavParams>),
-    Acc(usize, Vec<AccParams>),
-    Cacc(usize, Vec<CaccParams>),
-    CaccMulti(usize, Vec<CaccMultiParams>),
+enum Models {
+    Ovm(Vec<OvmParams>),
+    Fvdm(Vec<FvdmParams>),
+    Idm(Vec<IdmParams>),
+    LinearHdv(Vec<LinearHdvParams>),
+    LinearCav(Vec<LinearCavParams>),
+    Acc(Vec<AccParams>),
+    Cacc(Vec<CaccParams>),
+    CaccMulti(Vec<CaccMultiParams>),
+}
+
+/// A run of followers `start..start + len` with one model type.
+#[derive(Debug, Clone)]
+struct Segment {
+    start: usize,
+    models: Models,
 }
 
 /// An acceleration override (SPEC §3 `disturbances`).
@@ -36,8 +63,8 @@ pub struct Override {
     pub end_s: f64,
 }
 
-/// The followers of a [`Population`] as a [`DelaySystem`].
-pub struct Platoon {
+/// What every evaluation reads and none changes.
+struct Layout {
     ov: OptimalVelocity,
     leader: Option<Leader>,
     /// Leader's position at t = 0 (open road).
@@ -50,41 +77,116 @@ pub struct Platoon {
     lengths_m: Vec<f64>,
     accel_min: Vec<f64>,
     accel_max: Vec<f64>,
-    /// Per vehicle: lag ids of its own data and of its predecessors' data.
+    /// Per vehicle: lag ids of its own data and of its predecessors' data. Each vehicle has
+    /// its own lags, in vehicle order, so the lags of consecutive vehicles form a range.
     own_lag: Vec<usize>,
     pred_lag: Vec<usize>,
     delays_s: Vec<f64>,
+    /// Ask for the history rows a few vehicles ahead: worth it once the history no longer
+    /// fits the caches (10 % faster at 10⁵ vehicles, 15 % slower at 10³).
+    prefetch: bool,
+}
+
+/// Followers from which the gather loop prefetches (a history of ~2 · 16 rows · 2 · 8 bytes
+/// per follower: 16 MB here, the size of this machine's last-level cache share).
+const PREFETCH_FROM: usize = 1 << 15;
+
+/// Part of a segment inside one unit.
+#[derive(Debug, Clone)]
+struct Piece {
+    segment: usize,
+    vehicles: Range<usize>,
+    /// The lags its vehicles read (own and predecessors').
+    lags: Range<usize>,
+    /// Some vehicle has acceleration bounds (eq. 2); without, the clamp is skipped.
+    bounded: bool,
+}
+
+/// Per-unit work space for the gathered observations (one slot per vehicle of the longest
+/// piece), allocated once.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    spacing_m: Vec<f64>,
+    gap_m: Vec<f64>,
+    speed_mps: Vec<f64>,
+    dv_mps: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(len: usize) -> Self {
+        Scratch {
+            spacing_m: vec![0.0; len],
+            gap_m: vec![0.0; len],
+            speed_mps: vec![0.0; len],
+            dv_mps: vec![0.0; len],
+        }
+    }
+}
+
+/// Consecutive followers evaluated in order by one thread.
+#[derive(Debug, Clone)]
+struct Unit {
+    vehicles: Range<usize>,
+    pieces: Vec<Piece>,
+    scratch: Scratch,
+}
+
+/// The followers of a [`Population`] as a [`DelaySystem`].
+pub struct Platoon {
+    layout: Layout,
     segments: Vec<Segment>,
+    units: Vec<Unit>,
     overrides: Vec<Override>,
+    /// Per follower: the acceleration of the last evaluation (clamped to the bounds, before
+    /// the no-reverse rule and overrides), and that evaluation's time.
+    accel_mps2: Vec<f64>,
+    accel_key: Option<StageKey>,
+    /// Use the AVX2/AVX-512 builds of the inner loops where the CPU has them, and reuse
+    /// accelerations at repeated stage times (tests turn each off to compare).
+    wide: bool,
+    reuse: bool,
 }
 
 impl Platoon {
     pub fn new(pop: &Population, leader: Option<Leader>, overrides: Vec<Override>) -> Self {
+        Self::with_units(pop, leader, overrides, UNIT_VEHICLES)
+    }
+
+    /// As [`Platoon::new`], cut into units of about `unit_vehicles` followers.
+    fn with_units(
+        pop: &Population,
+        leader: Option<Leader>,
+        overrides: Vec<Override>,
+        unit_vehicles: usize,
+    ) -> Self {
         let n = pop.len();
         let offset = usize::from(pop.is_open_road());
-        // Lag 0 is "now" (zero delay), shared; every other delay gets its own lag.
-        let mut delays_s = vec![0.0];
-        let mut lag_of = |d: f64| -> usize {
-            if d == 0.0 {
-                0
-            } else {
-                delays_s.push(d);
-                delays_s.len() - 1
-            }
-        };
+        let mut delays_s = Vec::new();
         let mut own_lag = vec![0; n];
         let mut pred_lag = vec![0; n];
+        // Whether vehicle i reads its predecessor's acceleration computed earlier in the same
+        // pass (a CACC without communication delay; not vehicle 0 on a ring, which reads the
+        // last vehicle's from the history): a unit must not start there.
+        let mut reads_pass_accel = vec![false; n];
         for (i, v) in pop.vehicles.iter().enumerate() {
             let d = match v.driver {
                 Driver::Leader => continue,
                 Driver::Hdv(m) => m.input_delays(),
-                Driver::Cav(c) => c.input_delays(),
+                Driver::Cav(c) => {
+                    reads_pass_accel[i] =
+                        matches!(c, CavController::Cacc(_) | CavController::CaccMulti(_))
+                            && c.input_delays().predecessor_s == 0.0
+                            && i > 0;
+                    c.input_delays()
+                }
             };
-            own_lag[i] = lag_of(d.own_s);
+            delays_s.push(d.own_s);
+            own_lag[i] = delays_s.len() - 1;
             pred_lag[i] = if d.predecessor_s == d.own_s {
                 own_lag[i]
             } else {
-                lag_of(d.predecessor_s)
+                delays_s.push(d.predecessor_s);
+                delays_s.len() - 1
             };
         }
         let mut segments: Vec<Segment> = Vec::new();
@@ -92,8 +194,14 @@ impl Platoon {
             macro_rules! push {
                 ($variant:ident, $p:expr) => {
                     match segments.last_mut() {
-                        Some(Segment::$variant(_, ps)) => ps.push($p),
-                        _ => segments.push(Segment::$variant(i, vec![$p])),
+                        Some(Segment {
+                            models: Models::$variant(ps),
+                            ..
+                        }) => ps.push($p),
+                        _ => segments.push(Segment {
+                            start: i,
+                            models: Models::$variant(vec![$p]),
+                        }),
                     }
                 };
             }
@@ -109,7 +217,7 @@ impl Platoon {
                 Driver::Cav(CavController::CaccMulti(p)) => push!(CaccMulti, p),
             }
         }
-        Platoon {
+        let layout = Layout {
             ov: pop.ov,
             leader,
             leader_x0_m: pop.x0_m[0],
@@ -122,32 +230,95 @@ impl Platoon {
             own_lag,
             pred_lag,
             delays_s,
+            prefetch: n - offset >= PREFETCH_FROM,
+        };
+        let units = Self::units(&layout, &segments, &reads_pass_accel, unit_vehicles);
+        Platoon {
+            accel_mps2: vec![0.0; n - offset],
+            accel_key: None,
+            wide: true,
+            reuse: true,
+            layout,
             segments,
+            units,
             overrides,
         }
+    }
+
+    /// Cuts the followers into units of about `unit_vehicles`, each starting where no
+    /// vehicle reads its predecessor's acceleration of the same pass, and the units into
+    /// pieces of one segment.
+    fn units(
+        layout: &Layout,
+        segments: &[Segment],
+        reads_pass_accel: &[bool],
+        unit_vehicles: usize,
+    ) -> Vec<Unit> {
+        let (offset, n) = (layout.offset, layout.n);
+        let mut bounds = vec![offset];
+        let mut start = offset;
+        for (i, &reads) in reads_pass_accel.iter().enumerate().take(n).skip(offset + 1) {
+            if i - start >= unit_vehicles && !reads {
+                bounds.push(i);
+                start = i;
+            }
+        }
+        bounds.push(n);
+        let lag_end = |i: usize| layout.own_lag[i].max(layout.pred_lag[i]) + 1;
+        bounds
+            .windows(2)
+            .filter(|w| w[0] < w[1])
+            .map(|w| {
+                let vehicles = w[0]..w[1];
+                let pieces: Vec<Piece> = segments
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(s, seg)| {
+                        let seg_end = seg.start + seg.models.len();
+                        let lo = seg.start.max(vehicles.start);
+                        let hi = seg_end.min(vehicles.end);
+                        (lo < hi).then(|| Piece {
+                            segment: s,
+                            vehicles: lo..hi,
+                            lags: layout.own_lag[lo]..lag_end(hi - 1),
+                            bounded: (lo..hi).any(|i| {
+                                layout.accel_min[i] > f64::NEG_INFINITY
+                                    || layout.accel_max[i] < f64::INFINITY
+                            }),
+                        })
+                    })
+                    .collect();
+                let longest = pieces.iter().map(|p| p.vehicles.len()).max().unwrap_or(0);
+                Unit {
+                    vehicles,
+                    pieces,
+                    scratch: Scratch::new(longest),
+                }
+            })
+            .collect()
     }
 
     /// State index of vehicle i's position (its speed follows).
     #[inline(always)]
     pub fn component(&self, vehicle: usize) -> usize {
-        2 * (vehicle - self.offset)
+        2 * (vehicle - self.layout.offset)
     }
 
     /// The vehicle a state component belongs to.
     pub fn vehicle_of(&self, component: usize) -> usize {
-        component / 2 + self.offset
+        component / 2 + self.layout.offset
     }
 
     /// The open-road leader, if any.
     pub fn leader(&self) -> Option<&Leader> {
-        self.leader.as_ref()
+        self.layout.leader.as_ref()
     }
 
     /// Leader position at t (absolute).
     pub fn leader_position_m(&self, t_s: f64) -> Option<(f64, f64, f64)> {
-        self.leader.as_ref().map(|l| {
+        self.layout.leader.as_ref().map(|l| {
             let s = l.state(t_s);
-            (self.leader_x0_m + s.x_m, s.v_mps, s.a_mps2)
+            (self.layout.leader_x0_m + s.x_m, s.v_mps, s.a_mps2)
         })
     }
 
@@ -165,77 +336,48 @@ impl Platoon {
 
     /// Follower count (state components / 2).
     pub fn followers(&self) -> usize {
-        self.n - self.offset
+        self.layout.n - self.layout.offset
     }
+}
 
-    /// Evaluates one segment with a specialised loop.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn eval_segment<P, F, const NEEDS_ACCEL: bool, const MULTI: bool>(
-        &self,
-        start: usize,
-        params: &[P],
-        t: f64,
-        y: &[f64],
-        past: &Past<'_>,
-        dy: &mut [f64],
-        accel: F,
-        predecessors: impl Fn(&P) -> usize,
-    ) where
-        F: Fn(&P, Observation, f64) -> f64,
-    {
-        for (k, p) in params.iter().enumerate() {
-            let i = start + k;
-            let c = 2 * (i - self.offset);
-            let own = past.lag(self.own_lag[i]);
-            let (xi, vi) = (own.value(c), own.value(c + 1));
-            let pl = self.pred_lag[i];
-            let pred: LagView<'_> = if pl == self.own_lag[i] {
-                own
-            } else {
-                past.lag(pl)
-            };
-            let j = if i == 0 { self.n - 1 } else { i - 1 };
-            let (xj, vj, aj) = if self.offset == 1 && j == 0 {
-                self.leader_seen(t - self.delays_s[pl])
-            } else {
-                let cj = 2 * (j - self.offset);
-                let wrap = if i == 0 {
-                    self.ring_length_m.unwrap_or(0.0)
-                } else {
-                    0.0
-                };
-                let aj = if !NEEDS_ACCEL {
-                    0.0
-                } else if pl == 0 && j < i {
-                    dy[cj + 1] // computed earlier in this pass: the predecessor's current accel
-                } else {
-                    pred.derivative(cj + 1)
-                };
-                (pred.value(cj) + wrap, pred.value(cj + 1), aj)
-            };
-            let spacing = xj - xi;
-            let obs = Observation {
-                spacing_m: spacing,
-                gap_m: spacing - self.lengths_m[j],
-                speed_mps: vi,
-                dv_mps: vj - vi,
-                leader_accel_mps2: aj,
-            };
-            let far = if MULTI {
-                self.speed_ahead(i, predecessors(p), t, &pred, pl)
-            } else {
-                0.0
-            };
-            let a = accel(p, obs, far)
-                .max(self.accel_min[i])
-                .min(self.accel_max[i]);
-            dy[c] = y[c + 1];
-            // Vehicles do not reverse: at standstill only acceleration is possible.
-            dy[c + 1] = if y[c + 1] <= 0.0 { a.max(0.0) } else { a };
+impl Models {
+    fn len(&self) -> usize {
+        match self {
+            Models::Ovm(p) => p.len(),
+            Models::Fvdm(p) => p.len(),
+            Models::Idm(p) => p.len(),
+            Models::LinearHdv(p) => p.len(),
+            Models::LinearCav(p) => p.len(),
+            Models::Acc(p) => p.len(),
+            Models::Cacc(p) => p.len(),
+            Models::CaccMulti(p) => p.len(),
         }
     }
+}
 
+/// What one evaluation of a unit writes: its followers' derivatives and accelerations.
+struct UnitOut<'a> {
+    /// `dy` of the unit's followers (components `2·(first − offset)` on).
+    dy: &'a mut [f64],
+    /// Accelerations of the unit's followers.
+    accel_mps2: &'a mut [f64],
+    /// Index of the unit's first follower.
+    first: usize,
+}
+
+/// The inputs of one right-hand-side evaluation.
+#[derive(Clone, Copy)]
+struct Stage<'a> {
+    t: f64,
+    y: &'a [f64],
+    past: &'a Past<'a>,
+    /// The previous evaluation was at this stage's time: settled pieces reuse its accelerations.
+    same_time: bool,
+    /// Use the AVX2 build where the CPU has it.
+    wide: bool,
+}
+
+impl Layout {
     /// The leader as seen at `t_s`: absolute position, speed, acceleration.
     #[inline]
     fn leader_seen(&self, t_s: f64) -> (f64, f64, f64) {
@@ -245,6 +387,28 @@ impl Platoon {
                 (self.leader_x0_m + s.x_m, s.v_mps, s.a_mps2)
             }
             None => (0.0, 0.0, 0.0),
+        }
+    }
+
+    /// Vehicle i's predecessor as it sees it through `pred` (lag `pl`): position (unwrapped on
+    /// a ring), speed, and the predecessor's length; the leader's exact motion on an open road.
+    #[inline(always)]
+    fn predecessor(&self, i: usize, t: f64, pred: &LagView<'_>, pl: usize) -> (f64, f64, f64) {
+        if i > self.offset {
+            let cj = 2 * (i - 1 - self.offset);
+            (pred.value(cj), pred.value(cj + 1), self.lengths_m[i - 1])
+        } else if self.offset == 1 {
+            let (x, v, _) = self.leader_seen(t - self.delays_s[pl]);
+            (x, v, self.lengths_m[0])
+        } else {
+            // Vehicle 0 on a ring follows the last one, a lap ahead.
+            let cj = 2 * (self.n - 1);
+            let wrap = self.ring_length_m.unwrap_or(0.0);
+            (
+                pred.value(cj) + wrap,
+                pred.value(cj + 1),
+                self.lengths_m[self.n - 1],
+            )
         }
     }
 
@@ -259,6 +423,395 @@ impl Platoon {
             self.leader_seen(t - self.delays_s[pl]).1
         } else {
             pred.value(2 * (k - self.offset) + 1)
+        }
+    }
+
+    /// `dy` for vehicle `i` from its acceleration: `x' = v`, `v' = a`, except that a vehicle
+    /// at standstill does not reverse.
+    #[inline(always)]
+    fn write(&self, i: usize, y: &[f64], out: &mut UnitOut<'_>, a: f64) {
+        let v = y[2 * (i - self.offset) + 1];
+        let local = 2 * (i - out.first);
+        out.dy[local] = v;
+        out.dy[local + 1] = if v <= 0.0 { a.max(0.0) } else { a };
+    }
+
+    /// Evaluates the piece `vehicles` of one segment (parameters `params`): gathers what each
+    /// driver sees, then evaluates the model over the gathered arrays.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn eval_piece<P>(
+        &self,
+        params: &[P],
+        vehicles: Range<usize>,
+        bounded: bool,
+        s: Stage<'_>,
+        scratch: &mut Scratch,
+        out: &mut UnitOut<'_>,
+        accel: impl Fn(&P, Observation) -> f64 + Copy,
+    ) {
+        // Two builds of the loop: a test inside it costs the small platoons 5 %.
+        if self.prefetch {
+            self.eval_piece_with::<P, true>(params, vehicles, bounded, s, scratch, out, accel);
+        } else {
+            self.eval_piece_with::<P, false>(params, vehicles, bounded, s, scratch, out, accel);
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn eval_piece_with<P, const PREFETCH: bool>(
+        &self,
+        params: &[P],
+        vehicles: Range<usize>,
+        bounded: bool,
+        s: Stage<'_>,
+        scratch: &mut Scratch,
+        out: &mut UnitOut<'_>,
+        accel: impl Fn(&P, Observation) -> f64,
+    ) {
+        let m = vehicles.len();
+        let Scratch {
+            spacing_m,
+            gap_m,
+            speed_mps,
+            dv_mps,
+        } = scratch;
+        let (spacing_m, gap_m, speed_mps, dv_mps) = (
+            &mut spacing_m[..m],
+            &mut gap_m[..m],
+            &mut speed_mps[..m],
+            &mut dv_mps[..m],
+        );
+        let first = vehicles.start;
+        let (own_lag, pred_lag) = (
+            &self.own_lag[vehicles.clone()],
+            &self.pred_lag[vehicles.clone()],
+        );
+        const AHEAD: usize = 8;
+        for k in 0..m {
+            let i = first + k;
+            let c = 2 * (i - self.offset);
+            if PREFETCH && k + AHEAD < m {
+                s.past.lag(own_lag[k + AHEAD]).prefetch(c + 2 * AHEAD - 2);
+            }
+            let (ol, pl) = (own_lag[k], pred_lag[k]);
+            let own = s.past.lag(ol);
+            let (xj, vj, xi, vi, length_j) = if pl == ol && i > self.offset {
+                // The predecessor's components sit just before the vehicle's, at the same lag.
+                let [xj, vj, xi, vi] = own.values::<4>(c - 2);
+                (xj, vj, xi, vi, self.lengths_m[i - 1])
+            } else {
+                let [xi, vi] = own.values::<2>(c);
+                let pred = if pl == ol { own } else { s.past.lag(pl) };
+                let (xj, vj, length_j) = self.predecessor(i, s.t, &pred, pl);
+                (xj, vj, xi, vi, length_j)
+            };
+            spacing_m[k] = xj - xi;
+            gap_m[k] = xj - xi - length_j;
+            speed_mps[k] = vi;
+            dv_mps[k] = vj - vi;
+        }
+        // The model over contiguous arrays: this loop vectorises.
+        let accel_out = &mut out.accel_mps2[vehicles.start - out.first..][..m];
+        let seen = |k: usize| Observation {
+            spacing_m: spacing_m[k],
+            gap_m: gap_m[k],
+            speed_mps: speed_mps[k],
+            dv_mps: dv_mps[k],
+            leader_accel_mps2: 0.0,
+        };
+        if bounded {
+            let (lo, hi) = (
+                &self.accel_min[vehicles.clone()],
+                &self.accel_max[vehicles.clone()],
+            );
+            for k in 0..m {
+                accel_out[k] = accel(&params[k], seen(k)).max(lo[k]).min(hi[k]);
+            }
+        } else {
+            for k in 0..m {
+                accel_out[k] = accel(&params[k], seen(k));
+            }
+        }
+        self.reuse_piece(vehicles, s.y, out);
+    }
+
+    /// Evaluates a piece vehicle by vehicle, for models that read the predecessor's
+    /// acceleration (computed earlier in this pass when the data are current).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn eval_piece_in_order<P, const NEEDS_ACCEL: bool, const MULTI: bool>(
+        &self,
+        params: &[P],
+        vehicles: Range<usize>,
+        bounded: bool,
+        s: Stage<'_>,
+        out: &mut UnitOut<'_>,
+        accel: impl Fn(&P, Observation, f64) -> f64,
+        predecessors: impl Fn(&P) -> usize,
+    ) {
+        let (m, first) = (vehicles.len(), vehicles.start);
+        let (own_lag, pred_lag) = (
+            &self.own_lag[vehicles.clone()],
+            &self.pred_lag[vehicles.clone()],
+        );
+        let (lo, hi) = (
+            &self.accel_min[vehicles.clone()],
+            &self.accel_max[vehicles.clone()],
+        );
+        let params = &params[..m];
+        for k in 0..m {
+            let (p, i) = (&params[k], first + k);
+            let c = 2 * (i - self.offset);
+            let (ol, pl) = (own_lag[k], pred_lag[k]);
+            let own = s.past.lag(ol);
+            let pred = if pl == ol { own } else { s.past.lag(pl) };
+            let (xj, vj, xi, vi, length_j) = if pl == ol && i > self.offset {
+                let [xj, vj, xi, vi] = own.values::<4>(c - 2);
+                (xj, vj, xi, vi, self.lengths_m[i - 1])
+            } else {
+                let [xi, vi] = own.values::<2>(c);
+                let (xj, vj, length_j) = self.predecessor(i, s.t, &pred, pl);
+                (xj, vj, xi, vi, length_j)
+            };
+            let aj = if !NEEDS_ACCEL {
+                0.0
+            } else if i == self.offset && self.offset == 1 {
+                self.leader_seen(s.t - self.delays_s[pl]).2
+            } else if self.delays_s[pl] == 0.0 && i > 0 {
+                // Computed earlier in this pass: the predecessor's current acceleration (its
+                // unit is this one, see `Platoon::units`).
+                out.dy[2 * (i - 1 - out.first) + 1]
+            } else {
+                let j = if i == 0 { self.n - 1 } else { i - 1 };
+                pred.derivative(2 * (j - self.offset) + 1)
+            };
+            let obs = Observation {
+                spacing_m: xj - xi,
+                gap_m: xj - xi - length_j,
+                speed_mps: vi,
+                dv_mps: vj - vi,
+                leader_accel_mps2: aj,
+            };
+            let far = if MULTI {
+                self.speed_ahead(i, predecessors(p), s.t, &pred, pl)
+            } else {
+                0.0
+            };
+            let mut a = accel(p, obs, far);
+            if bounded {
+                a = a.max(lo[k]).min(hi[k]);
+            }
+            out.accel_mps2[i - out.first] = a;
+            if NEEDS_ACCEL {
+                // The next vehicle may read it.
+                self.write(i, s.y, out, a);
+            }
+        }
+        if !NEEDS_ACCEL {
+            self.reuse_piece(vehicles, s.y, out);
+        }
+    }
+
+    /// Writes `dy` from the accelerations held for `vehicles` (just computed, or those of the
+    /// previous evaluation at the same time), as [`Layout::write`] does.
+    #[inline(always)]
+    fn reuse_piece(&self, vehicles: Range<usize>, y: &[f64], out: &mut UnitOut<'_>) {
+        let c = 2 * (vehicles.start - self.offset)..2 * (vehicles.end - self.offset);
+        let local = vehicles.start - out.first..vehicles.end - out.first;
+        let dy = &mut out.dy[2 * local.start..2 * local.end];
+        let accel = &out.accel_mps2[local];
+        for ((dy, y), &a) in dy.chunks_exact_mut(2).zip(y[c].chunks_exact(2)).zip(accel) {
+            let v = y[1];
+            dy[0] = v;
+            dy[1] = if v <= 0.0 { a.max(0.0) } else { a };
+        }
+    }
+
+    /// Evaluates every piece of a unit, in order.
+    ///
+    /// On x86-64 the same code is also compiled for AVX2 and for AVX-512 and the widest the
+    /// CPU has is chosen at run time: wider vectors for the cubics and the model (AVX2 saves
+    /// 20 % of a run against the baseline's SSE2, AVX-512 10 % more). FMA is not enabled (and
+    /// Rust never fuses on its own), so every operation rounds as in the baseline build and all
+    /// three give the same bits (the test `wide_and_baseline_builds_agree_bit_for_bit`).
+    fn eval_unit(
+        &self,
+        segments: &[Segment],
+        unit: &mut Unit,
+        s: Stage<'_>,
+        out: &mut UnitOut<'_>,
+        wide: bool,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F, just checked.
+                unsafe { self.eval_unit_avx512(segments, unit, s, out) };
+                return;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2, just checked.
+                unsafe { self.eval_unit_avx2(segments, unit, s, out) };
+                return;
+            }
+        }
+        let _ = wide;
+        self.eval_unit_body(segments, unit, s, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn eval_unit_avx2(
+        &self,
+        segments: &[Segment],
+        unit: &mut Unit,
+        s: Stage<'_>,
+        out: &mut UnitOut<'_>,
+    ) {
+        self.eval_unit_body(segments, unit, s, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn eval_unit_avx512(
+        &self,
+        segments: &[Segment],
+        unit: &mut Unit,
+        s: Stage<'_>,
+        out: &mut UnitOut<'_>,
+    ) {
+        self.eval_unit_body(segments, unit, s, out);
+    }
+
+    #[inline(always)]
+    fn eval_unit_body(
+        &self,
+        segments: &[Segment],
+        unit: &mut Unit,
+        s: Stage<'_>,
+        out: &mut UnitOut<'_>,
+    ) {
+        let ov = self.ov;
+        for piece in &unit.pieces {
+            let v = piece.vehicles.clone();
+            if s.same_time && s.past.all_settled(piece.lags.clone()) {
+                self.reuse_piece(v, s.y, out);
+                continue;
+            }
+            let seg = &segments[piece.segment];
+            let local = v.start - seg.start..v.end - seg.start;
+            let sc = &mut unit.scratch;
+            match &seg.models {
+                Models::Ovm(ps) => self.eval_piece(
+                    &ps[local],
+                    v,
+                    piece.bounded,
+                    s,
+                    sc,
+                    out,
+                    |p: &OvmParams, o| p.accel_mps2(&ov, o),
+                ),
+                Models::Fvdm(ps) => self.eval_piece(
+                    &ps[local],
+                    v,
+                    piece.bounded,
+                    s,
+                    sc,
+                    out,
+                    |p: &FvdmParams, o| p.accel_mps2(&ov, o),
+                ),
+                // Vehicle by vehicle: in a vectorised loop the compiler computes the `powf` of
+                // δ ≠ 4 for every driver, also where δ = 4 skips it (five times slower).
+                Models::Idm(ps) => self.eval_piece_in_order::<_, false, false>(
+                    &ps[local],
+                    v,
+                    piece.bounded,
+                    s,
+                    out,
+                    |p: &IdmParams, o, _| p.accel_mps2(o),
+                    one,
+                ),
+                Models::LinearHdv(ps) => self.eval_piece(
+                    &ps[local],
+                    v,
+                    piece.bounded,
+                    s,
+                    sc,
+                    out,
+                    |p: &LinearHdvParams, o| p.accel_mps2(o),
+                ),
+                Models::LinearCav(ps) => self.eval_piece(
+                    &ps[local],
+                    v,
+                    piece.bounded,
+                    s,
+                    sc,
+                    out,
+                    |p: &LinearCavParams, o| p.accel_mps2(o),
+                ),
+                Models::Acc(ps) => self.eval_piece(
+                    &ps[local],
+                    v,
+                    piece.bounded,
+                    s,
+                    sc,
+                    out,
+                    |p: &AccParams, o| p.accel_mps2(o),
+                ),
+                Models::Cacc(ps) => self.eval_piece_in_order::<_, true, false>(
+                    &ps[local],
+                    v,
+                    piece.bounded,
+                    s,
+                    out,
+                    |p: &CaccParams, o, _| p.accel_mps2(o),
+                    one,
+                ),
+                Models::CaccMulti(ps) => self.eval_piece_in_order::<_, true, true>(
+                    &ps[local],
+                    v,
+                    piece.bounded,
+                    s,
+                    out,
+                    |p: &CaccMultiParams, o, far| p.accel_mps2(o, far),
+                    |p: &CaccMultiParams| p.predecessors as usize,
+                ),
+            }
+        }
+    }
+}
+
+/// Evaluates `units` (consecutive, covering `dy` and `accel`), splitting them between threads.
+fn eval_units(
+    layout: &Layout,
+    segments: &[Segment],
+    units: &mut [Unit],
+    s: Stage<'_>,
+    dy: &mut [f64],
+    accel: &mut [f64],
+) {
+    match units {
+        [] => {}
+        [unit] => {
+            let first = unit.vehicles.start;
+            let mut out = UnitOut {
+                dy,
+                accel_mps2: accel,
+                first,
+            };
+            layout.eval_unit(segments, unit, s, &mut out, s.wide);
+        }
+        _ => {
+            let (left, right) = units.split_at_mut(units.len() / 2);
+            let cut = right[0].vehicles.start - left[0].vehicles.start;
+            let (dy_l, dy_r) = dy.split_at_mut(2 * cut);
+            let (a_l, a_r) = accel.split_at_mut(cut);
+            rayon::join(
+                || eval_units(layout, segments, left, s, dy_l, a_l),
+                || eval_units(layout, segments, right, s, dy_r, a_r),
+            );
         }
     }
 }
@@ -276,98 +829,31 @@ impl DelaySystem for Platoon {
     }
 
     fn delays_s(&self) -> &[f64] {
-        &self.delays_s
+        &self.layout.delays_s
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], past: &Past<'_>, dy: &mut [f64]) {
-        let ov = self.ov;
-        for seg in &self.segments {
-            match seg {
-                Segment::Ovm(s, ps) => self.eval_segment::<_, _, false, false>(
-                    *s,
-                    ps,
-                    t,
-                    y,
-                    past,
-                    dy,
-                    |p: &OvmParams, o, _| p.accel_mps2(&ov, o),
-                    one::<_>,
-                ),
-                Segment::Fvdm(s, ps) => self.eval_segment::<_, _, false, false>(
-                    *s,
-                    ps,
-                    t,
-                    y,
-                    past,
-                    dy,
-                    |p: &FvdmParams, o, _| p.accel_mps2(&ov, o),
-                    one::<_>,
-                ),
-                Segment::Idm(s, ps) => self.eval_segment::<_, _, false, false>(
-                    *s,
-                    ps,
-                    t,
-                    y,
-                    past,
-                    dy,
-                    |p: &IdmParams, o, _| p.accel_mps2(o),
-                    one::<_>,
-                ),
-                Segment::LinearHdv(s, ps) => self.eval_segment::<_, _, false, false>(
-                    *s,
-                    ps,
-                    t,
-                    y,
-                    past,
-                    dy,
-                    |p: &LinearHdvParams, o, _| p.accel_mps2(o),
-                    one::<_>,
-                ),
-                Segment::LinearCav(s, ps) => self.eval_segment::<_, _, false, false>(
-                    *s,
-                    ps,
-                    t,
-                    y,
-                    past,
-                    dy,
-                    |p: &LinearCavParams, o, _| p.accel_mps2(o),
-                    one::<_>,
-                ),
-                Segment::Acc(s, ps) => self.eval_segment::<_, _, false, false>(
-                    *s,
-                    ps,
-                    t,
-                    y,
-                    past,
-                    dy,
-                    |p: &AccParams, o, _| p.accel_mps2(o),
-                    one::<_>,
-                ),
-                Segment::Cacc(s, ps) => self.eval_segment::<_, _, true, false>(
-                    *s,
-                    ps,
-                    t,
-                    y,
-                    past,
-                    dy,
-                    |p: &CaccParams, o, _| p.accel_mps2(o),
-                    one::<_>,
-                ),
-                Segment::CaccMulti(s, ps) => self.eval_segment::<_, _, true, true>(
-                    *s,
-                    ps,
-                    t,
-                    y,
-                    past,
-                    dy,
-                    |p: &CaccMultiParams, o, far| p.accel_mps2(o, far),
-                    |p: &CaccMultiParams| p.predecessors as usize,
-                ),
-            }
-        }
+        let key = past.stage_key();
+        let stage = Stage {
+            t,
+            y,
+            past,
+            same_time: self.reuse && self.accel_key == Some(key),
+            wide: self.wide,
+        };
+        self.accel_key = Some(key);
+        eval_units(
+            &self.layout,
+            &self.segments,
+            &mut self.units,
+            stage,
+            dy,
+            &mut self.accel_mps2,
+        );
+        let offset = self.layout.offset;
         for o in &self.overrides {
             if t >= o.start_s && t < o.end_s {
-                let c = 2 * (o.vehicle - self.offset);
+                let c = 2 * (o.vehicle - offset);
                 dy[c + 1] = if y[c + 1] <= 0.0 {
                     o.accel_mps2.max(0.0)
                 } else {
@@ -375,5 +861,157 @@ impl DelaySystem for Platoon {
                 };
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The fast paths against the plain one: reusing accelerations at repeated stage times,
+    //! the AVX2/AVX-512 builds, and units on threads must all give the plain evaluation's
+    //! bits, on a platoon that exercises every model, every kind of delay and the leader.
+
+    use std::path::Path;
+
+    use stopgo_dde::{Config, FnHistory, Integrator, Method};
+
+    use super::*;
+    use crate::prepare::{Overrides, Prepared};
+    use crate::scenario::LoadedScenario;
+
+    /// Every model; FVDM delays longer than, shorter than and between the step and 1.5 steps;
+    /// CACCs without communication delay (they read the predecessor's acceleration of the same
+    /// pass); a braking leader and an acceleration override.
+    const MIXED: &str = r#"{
+      "format": 1, "name": "mixed", "equilibrium_speed_mps": 20.0,
+      "leader": {"perturbation": [
+        {"type": "brake", "decel_mps2": 2.0, "start_s": 1.0, "duration_s": 2.0, "recover_mps2": 1.0},
+        {"type": "sine", "amplitude_mps": 0.5, "omega_rad_s": 0.7}]},
+      "disturbances": [{"vehicle": 9, "accel_mps2": -1.5, "start_s": 2.0, "duration_s": 1.0}],
+      "vehicles": [
+        {"type": "hdv", "count": 4, "model": {"type": "fvdm", "alpha_per_s": [0.5, 0.4, 0.6, 0.5],
+          "beta_per_s": 0.3, "tau_s": [1.0, 0.05, 0.13, 0.1]}},
+        {"type": "cav", "count": 2, "controller": {"type": "cacc", "kv": 0.5, "kp": 0.2, "ka": 0.3}},
+        {"type": "cav", "count": 2, "controller": {"type": "acc", "kv": 0.5, "kp": 0.2,
+          "comm_delay_s": 0.3}},
+        {"type": "hdv", "count": 2, "model": {"type": "idm", "tau_s": 0.5}},
+        {"type": "hdv", "count": 1, "model": {"type": "idm", "delta": 3.0}},
+        {"type": "cav", "count": 2, "controller": {"type": "cacc_multi", "kv": 0.5, "kp": 0.2,
+          "ka": 0.2, "predecessors": 2, "comm_delay_s": 0.2}},
+        {"type": "cav", "count": 1, "controller": {"type": "linear", "k1": 0.1, "k2": 0.5, "k3": 0.5,
+          "lambda2_s": 1.125, "lambda3_m": 2.0}},
+        {"type": "hdv", "count": 2, "model": {"type": "ovm", "alpha_per_s": 0.5, "tau_s": 0.3}},
+        {"type": "hdv", "count": 1, "model": {"type": "linear", "k1": 0.05, "k2": 0.04, "k3": 0.19,
+          "tau_s": 1.0, "spacing_m": 30.0}},
+        {"type": "cav", "count": 3, "controller": {"type": "cacc", "kv": 0.5, "kp": 0.2, "ka": 0.3},
+          "accel_bounds_mps2": [-3.0, 0.05]}
+      ],
+      "time": {"dt_s": 0.1, "duration_s": 8.0}
+    }"#;
+
+    fn prepared(json: &str) -> Prepared {
+        let loaded = LoadedScenario::from_text(json, "test.json", Path::new(".")).unwrap();
+        Prepared::new(loaded, &Overrides::default()).unwrap()
+    }
+
+    /// Every state of `steps` steps of `method`, as bits, with the platoon set up by `setup`.
+    fn run(
+        p: &Prepared,
+        method: Method,
+        unit_vehicles: usize,
+        setup: impl Fn(&mut Platoon),
+    ) -> Vec<u64> {
+        let mut platoon = Platoon::with_units(
+            &p.population,
+            p.leader.clone(),
+            p.overrides.clone(),
+            unit_vehicles,
+        );
+        setup(&mut platoon);
+        let pop = &p.population;
+        let history =
+            FnHistory(|t, y: &mut [f64], dy: &mut [f64]| Platoon::equilibrium_state(pop, t, y, dy));
+        let config = Config {
+            method,
+            dt_s: p.settings.dt_s,
+            t0_s: 0.0,
+        };
+        let mut integrator = Integrator::new(&platoon, &history, config).unwrap();
+        let mut bits = Vec::new();
+        for _ in 0..p.settings.steps {
+            integrator.step(&mut platoon);
+            bits.extend(integrator.state().iter().map(|v| v.to_bits()));
+        }
+        bits
+    }
+
+    fn plain(p: &mut Platoon) {
+        p.reuse = false;
+        p.wide = false;
+    }
+
+    #[test]
+    fn reused_accelerations_are_the_recomputed_ones() {
+        let p = prepared(MIXED);
+        for method in [Method::Euler, Method::Heun, Method::Rk4] {
+            let fast = run(&p, method, UNIT_VEHICLES, |_| {});
+            let slow = run(&p, method, UNIT_VEHICLES, |pl| pl.reuse = false);
+            assert_eq!(fast, slow, "{method:?}");
+        }
+        // The platoon moved: the leader braked and every follower reacted.
+        let bits = run(&p, Method::Rk4, UNIT_VEHICLES, plain);
+        let last = &bits[bits.len() - 2 * (p.population.len() - 1)..];
+        assert!(last
+            .iter()
+            .skip(1)
+            .step_by(2)
+            .all(|&v| (f64::from_bits(v) - 20.0).abs() > 1e-6));
+    }
+
+    #[test]
+    fn wide_and_baseline_builds_agree_bit_for_bit() {
+        let p = prepared(MIXED);
+        let wide = run(&p, Method::Rk4, UNIT_VEHICLES, |pl| pl.reuse = false);
+        let baseline = run(&p, Method::Rk4, UNIT_VEHICLES, plain);
+        assert_eq!(wide, baseline);
+    }
+
+    #[test]
+    fn threads_and_units_do_not_change_results() {
+        let p = prepared(MIXED);
+        let one = run(&p, Method::Rk4, UNIT_VEHICLES, plain);
+        for unit in [1, 2, 3, 5] {
+            let platoon = Platoon::with_units(&p.population, None, Vec::new(), unit);
+            assert!(platoon.units.len() > 1);
+            // No unit starts at a CACC without communication delay (vehicles 5, 6, 18–20):
+            // each reads its predecessor's acceleration of the same pass.
+            for u in &platoon.units {
+                assert!(![5, 6, 18, 19, 20].contains(&u.vehicles.start), "{u:?}");
+            }
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let cut = pool.install(|| run(&p, Method::Rk4, unit, |_| {}));
+                assert_eq!(cut, one, "units of {unit} on {threads} threads");
+            }
+        }
+    }
+
+    #[test]
+    fn a_ring_reuses_and_cuts_the_same_way() {
+        let ring = r#"{"format": 1, "name": "ring", "road": {"type": "ring", "length_m": 1205.0},
+          "vehicles": [{"type": "hdv", "count": 40, "model": {"type": "fvdm",
+            "alpha_per_s": {"normal": {"mean": 0.5, "sd": 0.05}}, "beta_per_s": 0.2,
+            "tau_s": {"uniform": {"min": 0.05, "max": 0.4}}}}],
+          "initial": {"type": "equilibrium", "position_noise_m": 0.5},
+          "time": {"dt_s": 0.1, "duration_s": 5.0}}"#;
+        let p = prepared(ring);
+        let one = run(&p, Method::Rk4, UNIT_VEHICLES, plain);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        assert_eq!(pool.install(|| run(&p, Method::Rk4, 7, |_| {})), one);
     }
 }

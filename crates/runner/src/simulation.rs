@@ -54,6 +54,8 @@ pub struct Simulation {
     spacing: Vec<f64>,
     gap: Vec<f64>,
     colliding: Vec<bool>,
+    /// Some entry of `colliding` is set.
+    any_colliding: bool,
 }
 
 impl Simulation {
@@ -93,6 +95,7 @@ impl Simulation {
             spacing: vec![f64::NAN; n],
             gap: vec![f64::NAN; n],
             colliding: vec![false; n],
+            any_colliding: false,
         })
     }
 
@@ -171,14 +174,13 @@ impl Simulation {
                 }
             }
             // A step can overshoot standstill by a little: vehicles do not reverse.
-            if self
+            // (A fold, not `any`: without the early exit the scan vectorises.)
+            let reversing = self
                 .integrator
                 .state()
-                .iter()
-                .skip(1)
-                .step_by(2)
-                .any(|&v| v < 0.0)
-            {
+                .chunks_exact(2)
+                .fold(false, |r, xv| r | (xv[1] < 0.0));
+            if reversing {
                 self.integrator.project(|y| {
                     for v in y.iter_mut().skip(1).step_by(2) {
                         *v = v.max(0.0);
@@ -210,19 +212,31 @@ impl Simulation {
             self.x[0] = x0;
             self.v[0] = v0;
         }
-        for i in self.offset..self.n {
-            let c = 2 * (i - self.offset);
-            self.x[i] = y[c];
-            self.v[i] = y[c + 1];
+        let off = self.offset;
+        for ((x, v), xv) in self.x[off..]
+            .iter_mut()
+            .zip(&mut self.v[off..])
+            .zip(y.chunks_exact(2))
+        {
+            *x = xv[0];
+            *v = xv[1];
         }
-        for i in self.offset..self.n {
-            let (j, wrap) = if i == 0 {
-                (self.n - 1, self.ring_length_m.unwrap_or(0.0))
-            } else {
-                (i - 1, 0.0)
-            };
-            self.spacing[i] = self.x[j] + wrap - self.x[i];
-            self.gap[i] = self.spacing[i] - self.lengths_m[j];
+        // Vehicle i follows i − 1 …
+        let first = off.max(1);
+        for (((spacing, gap), x), &length) in self.spacing[first..]
+            .iter_mut()
+            .zip(&mut self.gap[first..])
+            .zip(self.x[first - 1..].windows(2))
+            .zip(&self.lengths_m[first - 1..])
+        {
+            *spacing = x[0] - x[1];
+            *gap = *spacing - length;
+        }
+        // … and on a ring vehicle 0 follows the last one, a lap ahead.
+        if off == 0 {
+            let last = self.n - 1;
+            self.spacing[0] = self.x[last] + self.ring_length_m.unwrap_or(0.0) - self.x[0];
+            self.gap[0] = self.spacing[0] - self.lengths_m[last];
         }
     }
 
@@ -232,6 +246,12 @@ impl Simulation {
         t: f64,
         observers: &mut [&mut dyn Observer],
     ) -> Result<bool, ObserverError> {
+        let touching = self.gap[self.offset..]
+            .iter()
+            .fold(false, |t, &g| t | (g <= 0.0));
+        if !touching && !self.any_colliding {
+            return Ok(false);
+        }
         let mut any = false;
         for i in self.offset..self.n {
             let hit = self.gap[i] <= 0.0;
@@ -250,6 +270,7 @@ impl Simulation {
             self.colliding[i] = hit;
             any |= hit;
         }
+        self.any_colliding = any;
         Ok(any)
     }
 
@@ -259,8 +280,8 @@ impl Simulation {
             self.a[0] = a0;
         }
         let d = self.integrator.derivative(&mut self.platoon);
-        for i in self.offset..self.n {
-            self.a[i] = d[2 * (i - self.offset) + 1];
+        for (a, d) in self.a[self.offset..].iter_mut().zip(d.chunks_exact(2)) {
+            *a = d[1];
         }
         let frame = Frame {
             step: self.integrator.steps(),
