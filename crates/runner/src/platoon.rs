@@ -8,7 +8,11 @@
 //! - Within a run the delayed observations are gathered first into contiguous arrays, then the
 //!   model is evaluated over them in a second loop that the compiler vectorises (the OV models'
 //!   `tanh` is branch-free for that). Models that read the predecessor's acceleration of the
-//!   same pass (CACC without communication delay) are evaluated vehicle by vehicle instead.
+//!   same pass (CACC without communication delay), and the IDM (whose `powf` a vectorised loop
+//!   would compute for every driver), are evaluated vehicle by vehicle instead. The model
+//!   equations stay in `stopgo-model`, one file per model; this file only feeds them.
+//! - The inner loops are also compiled for AVX2 and AVX-512 and the widest the CPU has runs;
+//!   without FMA every build rounds alike, so results do not depend on the CPU.
 //! - A driver who sees only the past (every input delayed) computes the same acceleration at
 //!   every evaluation at one time: RK4's second and third stages, and a step's last stage and
 //!   the next step's first. The integrator says when that holds ([`Past::settled`]); the
