@@ -10,7 +10,7 @@ pub struct CsvSink<W: Write> {
     out: W,
     kinds: Vec<VehicleKind>,
     line: Vec<u8>,
-    floats: ryu::Buffer,
+    floats: zmij::Buffer,
 }
 
 impl<W: Write> CsvSink<W> {
@@ -19,7 +19,7 @@ impl<W: Write> CsvSink<W> {
             out,
             kinds: Vec::new(),
             line: Vec::with_capacity(256),
-            floats: ryu::Buffer::new(),
+            floats: zmij::Buffer::new(),
         }
     }
 

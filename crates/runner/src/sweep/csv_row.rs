@@ -125,7 +125,7 @@ fn bool_text(b: bool) -> &'static str {
 /// A number in full precision; NaN and infinities (a blown-up run) are empty cells.
 fn push_f64(line: &mut String, x: Option<f64>) {
     if let Some(x) = x.filter(|x| x.is_finite()) {
-        line.push_str(ryu::Buffer::new().format_finite(x));
+        line.push_str(zmij::Buffer::new().format_finite(x));
     }
 }
 

@@ -2,13 +2,13 @@
 //!
 //! serde_json would build the same text, but the state and scene messages of a large run are
 //! gigabytes of JSON: writing numbers straight into one reused buffer (shortest round-trip
-//! floats from `ryu`, integers from `itoa`) keeps the writer thread ahead of the simulation.
+//! floats from `zmij`, integers from `itoa`) keeps the writer thread ahead of the simulation.
 
 /// JSON text under construction.
 #[derive(Default)]
 pub(crate) struct JsonBuf {
     pub(crate) bytes: Vec<u8>,
-    floats: ryu::Buffer,
+    floats: zmij::Buffer,
     ints: itoa::Buffer,
 }
 
@@ -170,7 +170,9 @@ mod tests {
         assert_eq!(text(|b| b.fixed(0.1234565, 6)), "0.123457");
         assert_eq!(text(|b| b.fixed(7.0, 0)), "7");
         assert_eq!(text(|b| b.fixed(f64::NAN, 3)), "0.0");
-        assert_eq!(text(|b| b.fixed(1e300, 3)), "1e300");
+        // Beyond the fixed form: the plain shortest number (`1e+300`).
+        let huge: f64 = serde_json::from_str(&text(|b| b.fixed(1e300, 3))).unwrap();
+        assert_eq!(huge, 1e300);
         for x in [-1234.5678, 0.0005, 987654.3210, -3.0] {
             let back: f64 = serde_json::from_str(&text(|b| b.fixed(x, 3))).unwrap();
             assert!((back - x).abs() <= 0.0005 + 1e-12, "{x} → {back}");

@@ -1,57 +1,24 @@
-//! The writer thread's side: turns frames and events into MCAP messages.
+//! The writing stage of the MCAP log: formatted frames and events into the file.
 //!
-//! It owns the `mcap` writer (zstd chunks, chunk and message indexes, statistics, summary),
-//! formats every message into one reused buffer and keeps the per-run state (TTC, episodes,
-//! running metrics, the scene's precomputed text).
+//! It owns the `mcap` writer (zstd chunks, chunk and message indexes, statistics, summary)
+//! and the state that runs from frame to frame: unsafe episodes (the `/events` onsets) and
+//! the running metrics. The frames come formatted by [`super::format`].
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
 
 use ::mcap::records::{MessageHeader, Metadata};
 use ::mcap::{Attachment, Compression, WriteOptions};
-use stopgo_metrics::{time_to_collision_s, SafetyConfig, Sample};
+use stopgo_metrics::{SafetyConfig, Sample};
 
 use super::episodes::{Episodes, EventKind, Onset};
 use super::error::McapSinkError;
+use super::format::{Batch, Formatted, FrameBuf, SceneMessages, SceneOptions};
 use super::json_buf::{log_time_ns, JsonBuf};
 use super::running_metrics::RunningMetrics;
-use super::scene::SceneWriter;
 use super::schema::{self, level};
 use super::McapOptions;
 use crate::observer::{EndReason, RunEnd, RunEvent, VehicleKind};
-
-/// A copy of one [`Frame`](crate::observer::Frame), sent to the writer thread and sent back
-/// to be reused.
-#[derive(Debug, Default)]
-pub(crate) struct FrameBuf {
-    pub(crate) step: u64,
-    pub(crate) t_s: f64,
-    n: usize,
-    /// x, v, a, spacing, gap, each `n` long, one after the other.
-    values: Vec<f64>,
-}
-
-impl FrameBuf {
-    pub(crate) fn fill(&mut self, frame: &crate::observer::Frame<'_>) {
-        self.step = frame.step;
-        self.t_s = frame.t_s;
-        self.n = frame.x_m.len();
-        self.values.clear();
-        for slice in [
-            frame.x_m,
-            frame.v_mps,
-            frame.a_mps2,
-            frame.spacing_m,
-            frame.gap_m,
-        ] {
-            self.values.extend_from_slice(slice);
-        }
-    }
-
-    fn slice(&self, k: usize) -> &[f64] {
-        &self.values[k * self.n..(k + 1) * self.n]
-    }
-}
 
 /// What the writer keeps of [`RunInfo`](crate::observer::RunInfo).
 #[derive(Debug, Clone)]
@@ -107,16 +74,9 @@ const METRICS: usize = 4;
 
 struct Run {
     meta: RunMeta,
-    scene: SceneWriter,
     episodes: Episodes,
     metrics: RunningMetrics,
-    /// Per vehicle: `{"id":i,"kind":"…","x":`.
-    state_heads: Vec<String>,
-    ttc_s: Vec<f64>,
     onsets: Vec<Onset>,
-    last_scene_ns: Option<u64>,
-    /// The last frame's positions and speeds when its scene was skipped (drawn at the end).
-    pending_scene: Option<(u64, Vec<f64>, Vec<f64>)>,
 }
 
 pub(crate) struct LogWriter<W: Write + Seek> {
@@ -173,7 +133,23 @@ impl<W: Write + Seek> LogWriter<W> {
         })
     }
 
+    /// What the formatter needs of the options.
+    pub(crate) fn scene_options(&self) -> SceneOptions {
+        SceneOptions {
+            color_by: self.options.color_by,
+            speed_range_mps: self.options.speed_range_mps,
+            min_interval_s: self.options.scene_min_interval_s,
+        }
+    }
+
     fn write_buf(&mut self, slot: usize, ns: u64) -> Result<(), McapSinkError> {
+        let buf = std::mem::take(&mut self.buf);
+        let written = self.write_bytes(slot, ns, &buf.bytes);
+        self.buf = buf;
+        written
+    }
+
+    fn write_bytes(&mut self, slot: usize, ns: u64, bytes: &[u8]) -> Result<(), McapSinkError> {
         let header = MessageHeader {
             channel_id: self.channel_ids[slot],
             sequence: self.sequences[slot],
@@ -181,7 +157,7 @@ impl<W: Write + Seek> LogWriter<W> {
             publish_time: ns,
         };
         self.sequences[slot] = self.sequences[slot].wrapping_add(1);
-        self.mcap.write_to_known_channel(&header, &self.buf.bytes)?;
+        self.mcap.write_to_known_channel(&header, bytes)?;
         Ok(())
     }
 
@@ -226,27 +202,10 @@ impl<W: Write + Seek> LogWriter<W> {
         let o = &self.options;
         let config = SafetyConfig::new(o.ttc_threshold_s, meta.dt_s * meta.record_every as f64)?
             .with_spacing_bounds(o.spacing_min_m, o.spacing_max_m)?;
-        let state_heads = meta
-            .kinds
-            .iter()
-            .enumerate()
-            .map(|(i, kind)| format!("{{\"id\":{i},\"kind\":\"{kind}\",\"x\":"))
-            .collect();
         self.run = Some(Run {
-            scene: SceneWriter::new(
-                &meta.kinds,
-                &meta.lengths_m,
-                meta.ring_length_m,
-                o.color_by,
-                o.speed_range_mps,
-            ),
             episodes: Episodes::new(n, o.ttc_threshold_s, o.spacing_min_m, o.spacing_max_m),
             metrics: RunningMetrics::new(config, n)?,
-            state_heads,
-            ttc_s: vec![f64::NAN; n],
             onsets: Vec::new(),
-            last_scene_ns: None,
-            pending_scene: None,
             meta,
         });
         let text = match &self.run {
@@ -308,92 +267,42 @@ impl<W: Write + Seek> LogWriter<W> {
         self.write_buf(EVENTS, ns)
     }
 
-    pub(crate) fn frame(&mut self, f: &FrameBuf) -> Result<(), McapSinkError> {
-        let Some(run) = self.run.as_mut() else {
-            return Err(McapSinkError::Order("record() called before start()"));
+    /// Writes a batch of consecutive formatted frames (see [`FrameFormatter`]).
+    ///
+    /// [`FrameFormatter`]: super::format::FrameFormatter
+    pub(crate) fn write_batch(&mut self, batch: &Batch) -> Result<(), McapSinkError> {
+        let n = match &self.run {
+            Some(run) => run.meta.kinds.len(),
+            None => return Err(McapSinkError::Order("record() called before start()")),
         };
-        let (x, v, a, spacing, gap) = (f.slice(0), f.slice(1), f.slice(2), f.slice(3), f.slice(4));
-        let n = run.meta.kinds.len();
-        if f.n != n {
-            return Err(McapSinkError::FrameShape {
-                step: f.step,
-                field: "x",
-                got: f.n,
-                expected: n,
-            });
+        for (f, out) in batch.frames.iter().zip(&batch.formatted) {
+            if f.n != n {
+                return Err(McapSinkError::FrameShape {
+                    step: f.step,
+                    field: "x",
+                    got: f.n,
+                    expected: n,
+                });
+            }
+            self.write_frame(f, out)?;
         }
+        Ok(())
+    }
+
+    /// A frame's `/scene` and `/tf`.
+    pub(crate) fn write_scene(&mut self, s: &SceneMessages) -> Result<(), McapSinkError> {
+        self.write_bytes(SCENE, s.ns, &s.scene.bytes)?;
+        self.write_bytes(TF, s.ns, &s.tf.bytes)
+    }
+
+    /// The messages of one formatted frame, then its episodes and running metrics.
+    fn write_frame(&mut self, f: &FrameBuf, out: &Formatted) -> Result<(), McapSinkError> {
         let ns = log_time_ns(f.t_s);
-        let ring = run.meta.ring_length_m.is_some();
-        for i in 0..n {
-            // Vehicle i follows i − 1; on a ring vehicle 0 follows the last one.
-            let predecessor = match i {
-                0 if ring => Some(n - 1),
-                0 => None,
-                _ => Some(i - 1),
-            };
-            run.ttc_s[i] = predecessor
-                .and_then(|p| time_to_collision_s(gap[i], v[i] - v[p]))
-                .unwrap_or(f64::NAN);
+        self.write_bytes(STATE, ns, &out.state.bytes)?;
+        if out.scene_due {
+            self.write_scene(&out.scene)?;
         }
-
-        // /platoon/state
-        let b = &mut self.buf;
-        b.clear();
-        b.raw("{\"t\":");
-        b.f64(f.t_s);
-        b.raw(",\"vehicles\":[");
-        for i in 0..n {
-            if i > 0 {
-                b.raw(",");
-            }
-            b.raw(&run.state_heads[i]);
-            b.f64(x[i]);
-            b.raw(",\"v\":");
-            b.f64(v[i]);
-            b.raw(",\"a\":");
-            b.f64(a[i]);
-            b.raw(",\"spacing\":");
-            b.f64(spacing[i]);
-            b.raw(",\"gap\":");
-            b.f64(gap[i]);
-            b.raw(",\"ttc\":");
-            b.f64(run.ttc_s[i]);
-            b.raw("}");
-        }
-        b.raw("]}");
-        self.write_buf(STATE, ns)?;
-
-        // /scene and /tf, at most every scene_min_interval_s of simulated time.
-        let Some(run) = self.run.as_mut() else {
-            return Ok(());
-        };
-        let interval_ns = log_time_ns(self.options.scene_min_interval_s);
-        // 1 µs of slack: the grid t = k·dt rounds to nanoseconds unevenly.
-        let due = run
-            .last_scene_ns
-            .is_none_or(|last| ns.saturating_add(1_000) >= last.saturating_add(interval_ns));
-        if due {
-            run.last_scene_ns = Some(ns);
-            run.pending_scene = None;
-            self.buf.clear();
-            run.scene.write_scene(&mut self.buf, ns, x, v);
-            self.write_buf(SCENE, ns)?;
-            if let Some(run) = self.run.as_ref() {
-                self.buf.clear();
-                run.scene.write_transform(&mut self.buf, ns, x);
-                self.write_buf(TF, ns)?;
-            }
-        } else {
-            let (mut px, mut pv) = match run.pending_scene.take() {
-                Some((_, px, pv)) => (px, pv),
-                None => (Vec::new(), Vec::new()),
-            };
-            px.clear();
-            px.extend_from_slice(x);
-            pv.clear();
-            pv.extend_from_slice(v);
-            run.pending_scene = Some((ns, px, pv));
-        }
+        let (v, spacing, gap) = (f.v_mps(), f.spacing_m(), f.gap_m());
 
         // Onsets of unsafe episodes, then the running metrics.
         let Some(run) = self.run.as_mut() else {
@@ -401,7 +310,7 @@ impl<W: Write + Seek> LogWriter<W> {
         };
         let mut onsets = std::mem::take(&mut run.onsets);
         onsets.clear();
-        run.episodes.observe(&run.ttc_s, spacing, gap, &mut onsets);
+        run.episodes.observe(&out.ttc_s, spacing, gap, &mut onsets);
         run.metrics.observe(
             f.t_s,
             &Sample {
@@ -494,21 +403,9 @@ impl<W: Write + Seek> LogWriter<W> {
         Ok(())
     }
 
-    /// Closes the log: the last skipped scene, the end-of-run event, the `run_end` metadata,
+    /// Closes the log: the end-of-run event, the `run_end` metadata,
     /// then the summary and footer. `end` is `None` when the sink was dropped unfinished.
     pub(crate) fn finish(mut self, end: Option<&RunEnd>) -> Result<W, McapSinkError> {
-        if let Some((ns, x, v)) = self.run.as_mut().and_then(|r| r.pending_scene.take()) {
-            if let Some(run) = self.run.as_mut() {
-                self.buf.clear();
-                run.scene.write_scene(&mut self.buf, ns, &x, &v);
-            }
-            self.write_buf(SCENE, ns)?;
-            if let Some(run) = self.run.as_ref() {
-                self.buf.clear();
-                run.scene.write_transform(&mut self.buf, ns, &x);
-            }
-            self.write_buf(TF, ns)?;
-        }
         let (reason, lvl, text) = match end.map(|e| &e.reason) {
             Some(EndReason::Completed) => ("completed", level::INFO, "run completed".to_string()),
             Some(EndReason::Collision) => (

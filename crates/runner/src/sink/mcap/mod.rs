@@ -1,11 +1,12 @@
 //! The MCAP log of a run (SPEC §5), for replay in Foxglove and for `stopgo inspect`.
 //!
 //! [`McapSink`] is an [`Observer`]: the simulation loop hands it each recorded frame, it copies
-//! the numbers into a recycled buffer and sends them over a bounded channel to a writer thread,
-//! which computes TTC and the running metrics, formats the JSON messages and writes the MCAP
-//! file (zstd chunks, chunk and message indexes, statistics, summary). The loop pays for a copy
-//! of five slices per frame; when the writer falls behind by more than
-//! [`McapOptions::queue_frames`] frames the loop waits for it.
+//! the numbers into a recycled buffer and sends them over a bounded channel to two threads in
+//! a row: the formatter ([`format`]: TTC and the JSON messages, the frames of a batch in
+//! parallel on rayon's pool) and the writer ([`log_writer`]: unsafe episodes, running
+//! metrics, zstd chunks, indexes, statistics, summary). The loop pays for a copy of five
+//! slices per frame; when the threads fall behind by more than [`McapOptions::queue_frames`]
+//! frames the loop waits for them.
 //!
 //! Topics (schemas in [`schema`]):
 //! - `/platoon/state` (`stopgo.PlatoonState`): every vehicle's id, kind, x, v, a, spacing, gap,
@@ -29,6 +30,7 @@
 
 mod episodes;
 mod error;
+mod format;
 mod json_buf;
 mod log_writer;
 mod running_metrics;
@@ -43,7 +45,8 @@ pub use error::McapSinkError;
 pub use scene::{ColorBy, ROAD_WIDTH_M, VEHICLE_HEIGHT_M, VEHICLE_WIDTH_M};
 
 use crate::observer::{Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo};
-use log_writer::{FrameBuf, LogWriter, RunMeta};
+use format::{batch_frames, Batch, FrameBuf, FrameFormatter, SceneMessages, SceneOptions};
+use log_writer::{LogWriter, RunMeta};
 
 /// What the log holds besides the frames, and how it is written.
 #[derive(Debug, Clone, PartialEq)]
@@ -156,10 +159,21 @@ impl McapOptions {
     }
 }
 
+/// From the simulation to the formatter.
 enum ToWriter {
     Start(Box<RunMeta>),
     Frame(FrameBuf),
     Event(RunEvent),
+    Finish(RunEnd),
+}
+
+/// From the formatter to the writer, in the order of the run.
+enum ToLog {
+    Start(Box<RunMeta>),
+    Batch(Batch),
+    Event(RunEvent),
+    /// The last frame's scene, when its turn was skipped.
+    Scene(Box<SceneMessages>),
     Finish(RunEnd),
 }
 
@@ -171,7 +185,7 @@ enum State<W: Write + Seek + Send + 'static> {
     Running {
         to_writer: SyncSender<ToWriter>,
         recycled: Receiver<FrameBuf>,
-        thread: JoinHandle<WriterResult<W>>,
+        threads: Threads<W>,
         n_vehicles: usize,
     },
     /// Finished; the writer until [`McapSink::into_inner`] takes it.
@@ -242,13 +256,12 @@ impl<W: Write + Seek + Send + 'static> McapSink<W> {
     fn writer_failed(&mut self) -> ObserverError {
         let msg = match std::mem::replace(&mut self.state, State::Failed(String::new())) {
             State::Running {
-                to_writer, thread, ..
+                to_writer, threads, ..
             } => {
                 drop(to_writer);
-                match thread.join() {
-                    Ok(Err(e)) => e.to_string(),
-                    Ok(Ok(_)) => "MCAP log: the writer thread stopped early".to_string(),
-                    Err(_) => McapSinkError::WriterPanicked.to_string(),
+                match threads.join() {
+                    Err(e) => e.to_string(),
+                    Ok(_) => "MCAP log: the writer thread stopped early".to_string(),
                 }
             }
             State::Failed(msg) => msg,
@@ -298,22 +311,113 @@ impl<W: Write + Seek + Send + 'static> McapSink<W> {
     }
 }
 
+/// The formatter and writer threads of a running log.
+struct Threads<W> {
+    formatter: JoinHandle<Result<(), McapSinkError>>,
+    writer: JoinHandle<WriterResult<W>>,
+}
+
+impl<W> Threads<W> {
+    /// Waits for both (the caller has closed their input). The writer's failure comes first:
+    /// the formatter stops when the writer has gone, but the writer's error says why.
+    fn join(self) -> WriterResult<W> {
+        let formatted = self.formatter.join();
+        let written = self.writer.join();
+        match (formatted, written) {
+            (_, Err(_)) | (Err(_), _) => Err(McapSinkError::WriterPanicked),
+            (_, Ok(Err(e))) | (Ok(Err(e)), Ok(Ok(_))) => Err(e),
+            (Ok(Ok(())), Ok(Ok(w))) => Ok(w),
+        }
+    }
+}
+
+/// The formatter thread: batches the frames that are waiting, formats them and hands them on.
+/// Returns early (and fine) when the writer has gone: the writer says why.
+fn formatter_thread(
+    options: SceneOptions,
+    from_sim: Receiver<ToWriter>,
+    to_log: SyncSender<ToLog>,
+    batches: Receiver<Batch>,
+) -> Result<(), McapSinkError> {
+    let mut formatter: Option<FrameFormatter> = None;
+    let mut batch_len = 1;
+    let mut next = from_sim.recv().ok();
+    while let Some(message) = next.take() {
+        let to_send = match message {
+            ToWriter::Start(meta) => {
+                formatter = Some(FrameFormatter::new(&meta, options));
+                batch_len = batch_frames(meta.kinds.len());
+                ToLog::Start(meta)
+            }
+            ToWriter::Frame(frame) => {
+                let Some(formatter) = formatter.as_mut() else {
+                    return Err(McapSinkError::Order("record() called before start()"));
+                };
+                let mut batch = batches.try_recv().unwrap_or_default();
+                batch.frames.push(frame);
+                // The frames already waiting go with this one (a batch of one when the
+                // writer keeps up); a message that is not a frame waits for the batch.
+                while batch.frames.len() < batch_len {
+                    match from_sim.try_recv() {
+                        Ok(ToWriter::Frame(frame)) => batch.frames.push(frame),
+                        Ok(other) => {
+                            next = Some(other);
+                            break;
+                        }
+                        Err(_) => break,
+                    }
+                }
+                formatter.format(&mut batch);
+                ToLog::Batch(batch)
+            }
+            ToWriter::Event(event) => ToLog::Event(event),
+            ToWriter::Finish(end) => {
+                if let Some(scene) = formatter.as_mut().and_then(|f| f.last_skipped_scene()) {
+                    if to_log.send(ToLog::Scene(Box::new(scene))).is_err() {
+                        return Ok(());
+                    }
+                }
+                let _ = to_log.send(ToLog::Finish(end));
+                return Ok(());
+            }
+        };
+        if to_log.send(to_send).is_err() {
+            return Ok(());
+        }
+        if next.is_none() {
+            next = from_sim.recv().ok();
+        }
+    }
+    // The simulation side was dropped mid-run: the writer closes the log as `aborted`, with
+    // the last scene drawn.
+    if let Some(scene) = formatter.as_mut().and_then(|f| f.last_skipped_scene()) {
+        let _ = to_log.send(ToLog::Scene(Box::new(scene)));
+    }
+    Ok(())
+}
+
+/// The writer thread: writes what the formatter sends, in order, and gives the buffers back.
 fn writer_thread<W: Write + Seek>(
     mut log: LogWriter<W>,
-    from_sim: Receiver<ToWriter>,
-    recycle: mpsc::Sender<FrameBuf>,
+    from_formatter: Receiver<ToLog>,
+    frames_back: mpsc::Sender<FrameBuf>,
+    batches_back: mpsc::Sender<Batch>,
 ) -> WriterResult<W> {
     let mut end = None;
-    while let Ok(message) = from_sim.recv() {
+    while let Ok(message) = from_formatter.recv() {
         match message {
-            ToWriter::Start(meta) => log.start(*meta)?,
-            ToWriter::Frame(frame) => {
-                log.frame(&frame)?;
-                // The simulation may have finished already: then nobody needs it back.
-                let _ = recycle.send(frame);
+            ToLog::Start(meta) => log.start(*meta)?,
+            ToLog::Batch(mut batch) => {
+                log.write_batch(&batch)?;
+                // The simulation may have finished already: then nobody needs them back.
+                for frame in batch.frames.drain(..) {
+                    let _ = frames_back.send(frame);
+                }
+                let _ = batches_back.send(batch);
             }
-            ToWriter::Event(event) => log.event(&event)?,
-            ToWriter::Finish(run_end) => {
+            ToLog::Event(event) => log.event(&event)?,
+            ToLog::Scene(scene) => log.write_scene(&scene)?,
+            ToLog::Finish(run_end) => {
                 end = Some(run_end);
                 break;
             }
@@ -350,12 +454,15 @@ impl<W: Write + Seek + Send + 'static> Observer for McapSink<W> {
             return Err(ObserverError(e.to_string()));
         }
         let n_vehicles = meta.kinds.len();
+        let scene_options = log.scene_options();
         let (to_writer, from_sim) = mpsc::sync_channel(self.queue_frames);
-        let (recycle, recycled) = mpsc::channel();
-        let spawned = std::thread::Builder::new()
+        let (to_log, from_formatter) = mpsc::sync_channel(1);
+        let (frames_back, recycled) = mpsc::channel();
+        let (batches_back, batches) = mpsc::channel();
+        let writer = std::thread::Builder::new()
             .name("stopgo-mcap".into())
-            .spawn(move || writer_thread(*log, from_sim, recycle));
-        let thread = match spawned {
+            .spawn(move || writer_thread(*log, from_formatter, frames_back, batches_back));
+        let writer = match writer {
             Ok(thread) => thread,
             Err(e) => {
                 let msg = format!("MCAP log: cannot start the writer thread: {e}");
@@ -363,10 +470,23 @@ impl<W: Write + Seek + Send + 'static> Observer for McapSink<W> {
                 return Err(ObserverError(msg));
             }
         };
+        let formatter = std::thread::Builder::new()
+            .name("stopgo-mcap-format".into())
+            .spawn(move || formatter_thread(scene_options, from_sim, to_log, batches));
+        let formatter = match formatter {
+            Ok(thread) => thread,
+            Err(e) => {
+                // The writer's input closed with the failed spawn: it finishes the log.
+                let _ = writer.join();
+                let msg = format!("MCAP log: cannot start the formatter thread: {e}");
+                self.state = State::Failed(msg.clone());
+                return Err(ObserverError(msg));
+            }
+        };
         self.state = State::Running {
             to_writer,
             recycled,
-            thread,
+            threads: Threads { formatter, writer },
             n_vehicles,
         };
         self.send(ToWriter::Start(Box::new(meta)))
@@ -410,24 +530,19 @@ impl<W: Write + Seek + Send + 'static> Observer for McapSink<W> {
                 }
             },
             State::Running {
-                to_writer, thread, ..
+                to_writer, threads, ..
             } => {
-                // If the thread is gone the send fails; join says why.
+                // If the threads are gone the send fails; join says why.
                 let _ = to_writer.send(ToWriter::Finish(end.clone()));
                 drop(to_writer);
-                match thread.join() {
-                    Ok(Ok(w)) => {
+                match threads.join() {
+                    Ok(w) => {
                         self.state = State::Done(Some(w));
                         Ok(())
                     }
-                    Ok(Err(e)) => {
+                    Err(e) => {
                         self.state = State::Failed(e.to_string());
                         Err(ObserverError(e.to_string()))
-                    }
-                    Err(_) => {
-                        let msg = McapSinkError::WriterPanicked.to_string();
-                        self.state = State::Failed(msg.clone());
-                        Err(ObserverError(msg))
                     }
                 }
             }
@@ -452,10 +567,10 @@ impl<W: Write + Seek + Send + 'static> Drop for McapSink<W> {
                 let _ = log.finish(None);
             }
             State::Running {
-                to_writer, thread, ..
+                to_writer, threads, ..
             } => {
                 drop(to_writer);
-                let _ = thread.join();
+                let _ = threads.join();
             }
             State::Done(_) | State::Failed(_) => {}
         }

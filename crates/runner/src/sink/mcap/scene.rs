@@ -112,7 +112,7 @@ impl SceneWriter {
                 let _ = write!(
                     tail,
                     "}},\"size\":{{\"x\":{},\"y\":{VEHICLE_WIDTH_M},\"z\":{VEHICLE_HEIGHT_M}}},\"color\":",
-                    ryu::Buffer::new().format(length_m)
+                    zmij::Buffer::new().format(length_m)
                 );
                 tail
             })
@@ -142,10 +142,11 @@ impl SceneWriter {
         }
     }
 
-    /// The `/scene` message of one frame: the road entity and the platoon entity.
-    pub(crate) fn write_scene(&mut self, buf: &mut JsonBuf, ns: u64, x_m: &[f64], v_mps: &[f64]) {
+    /// Fixes the speed range of the colour map from the first drawn frame, when none was
+    /// given, so that a colour means the same speed all through the replay. Call it before
+    /// the first [`write_scene`](Self::write_scene).
+    pub(crate) fn fix_speed_range(&mut self, v_mps: &[f64]) {
         if self.color_by == ColorBy::Speed && self.speed_range_mps.is_none() {
-            // Fixed once so that a colour means the same speed all through the replay.
             let top = v_mps
                 .iter()
                 .copied()
@@ -153,6 +154,10 @@ impl SceneWriter {
                 .fold(0.0, f64::max);
             self.speed_range_mps = Some((0.0, if top > 0.0 { 1.5 * top } else { 30.0 }));
         }
+    }
+
+    /// The `/scene` message of one frame: the road entity and the platoon entity.
+    pub(crate) fn write_scene(&self, buf: &mut JsonBuf, ns: u64, x_m: &[f64], v_mps: &[f64]) {
         buf.raw("{\"deletions\":[],\"entities\":[{\"timestamp\":");
         buf.time(ns);
         match self.ring_length_m {
@@ -349,6 +354,7 @@ mod tests {
 
     fn scene(writer: &mut SceneWriter, x: &[f64], v: &[f64]) -> Value {
         let mut buf = JsonBuf::default();
+        writer.fix_speed_range(v);
         writer.write_scene(&mut buf, 1_500_000_000, x, v);
         serde_json::from_slice(&buf.bytes).unwrap()
     }

@@ -1,0 +1,349 @@
+//! The formatting stage of the MCAP log: frames in, JSON messages out.
+//!
+//! Formatting is most of a log's cost (a 1000-vehicle frame is ~160 kB of state and ~175 kB
+//! of scene JSON), so it runs on its own thread, ahead of the thread that compresses and
+//! writes, and the frames of a batch are formatted in parallel on rayon's pool. Everything
+//! here is a function of one frame (TTC, the state message, the scene and transform), except
+//! the choice of which frames draw the scene, which is made in frame order; so the bytes
+//! written do not depend on how frames were batched or on the number of threads.
+
+use rayon::prelude::*;
+use stopgo_metrics::time_to_collision_s;
+
+use super::json_buf::{log_time_ns, JsonBuf};
+use super::log_writer::RunMeta;
+use super::scene::{ColorBy, SceneWriter};
+
+/// Frames in a batch at most, and vehicle-frames at most (~3 MB of JSON): enough for both
+/// cores to share, little enough that the batches in flight stay small.
+const BATCH_FRAMES: usize = 8;
+const BATCH_VEHICLE_FRAMES: usize = 8192;
+
+/// Frames per batch for `n` vehicles.
+pub(crate) fn batch_frames(n: usize) -> usize {
+    (BATCH_VEHICLE_FRAMES / n.max(1)).clamp(1, BATCH_FRAMES)
+}
+
+/// A copy of one [`Frame`](crate::observer::Frame), sent to the writer threads and sent back
+/// to be reused.
+#[derive(Debug, Default)]
+pub(crate) struct FrameBuf {
+    pub(crate) step: u64,
+    pub(crate) t_s: f64,
+    pub(crate) n: usize,
+    /// x, v, a, spacing, gap, each `n` long, one after the other.
+    values: Vec<f64>,
+}
+
+impl FrameBuf {
+    pub(crate) fn fill(&mut self, frame: &crate::observer::Frame<'_>) {
+        self.step = frame.step;
+        self.t_s = frame.t_s;
+        self.n = frame.x_m.len();
+        self.values.clear();
+        for slice in [
+            frame.x_m,
+            frame.v_mps,
+            frame.a_mps2,
+            frame.spacing_m,
+            frame.gap_m,
+        ] {
+            self.values.extend_from_slice(slice);
+        }
+    }
+
+    fn slice(&self, k: usize) -> &[f64] {
+        &self.values[k * self.n..(k + 1) * self.n]
+    }
+
+    pub(crate) fn x_m(&self) -> &[f64] {
+        self.slice(0)
+    }
+    pub(crate) fn v_mps(&self) -> &[f64] {
+        self.slice(1)
+    }
+    pub(crate) fn a_mps2(&self) -> &[f64] {
+        self.slice(2)
+    }
+    pub(crate) fn spacing_m(&self) -> &[f64] {
+        self.slice(3)
+    }
+    pub(crate) fn gap_m(&self) -> &[f64] {
+        self.slice(4)
+    }
+}
+
+/// The `/scene` and `/tf` messages of one frame.
+#[derive(Default)]
+pub(crate) struct SceneMessages {
+    pub(crate) ns: u64,
+    pub(crate) scene: JsonBuf,
+    pub(crate) tf: JsonBuf,
+}
+
+/// One frame's messages.
+#[derive(Default)]
+pub(crate) struct Formatted {
+    /// Per vehicle, NaN when not closing in.
+    pub(crate) ttc_s: Vec<f64>,
+    pub(crate) state: JsonBuf,
+    /// Whether this frame draws the scene (then `scene` holds it).
+    pub(crate) scene_due: bool,
+    pub(crate) scene: SceneMessages,
+}
+
+/// Consecutive frames and their messages; the buffers go back and forth between the threads.
+#[derive(Default)]
+pub(crate) struct Batch {
+    pub(crate) frames: Vec<FrameBuf>,
+    pub(crate) formatted: Vec<Formatted>,
+}
+
+/// How the scene is drawn: the options of [`McapOptions`](super::McapOptions) it needs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SceneOptions {
+    pub(crate) color_by: ColorBy,
+    pub(crate) speed_range_mps: Option<(f64, f64)>,
+    pub(crate) min_interval_s: f64,
+}
+
+/// Turns the frames of one run into messages.
+pub(crate) struct FrameFormatter {
+    ring: bool,
+    scene: SceneWriter,
+    scene_interval_ns: u64,
+    last_scene_ns: Option<u64>,
+    /// Per vehicle: `{"id":i,"kind":"…","x":`.
+    state_heads: Vec<String>,
+    /// The last frame's time, positions and speeds when its scene was skipped: drawn at the
+    /// end, so that the replay ends where the run did.
+    skipped: Option<(u64, Vec<f64>, Vec<f64>)>,
+}
+
+impl FrameFormatter {
+    /// `meta` must have passed [`RunMeta::validate`].
+    pub(crate) fn new(meta: &RunMeta, options: SceneOptions) -> Self {
+        Self {
+            ring: meta.ring_length_m.is_some(),
+            scene: SceneWriter::new(
+                &meta.kinds,
+                &meta.lengths_m,
+                meta.ring_length_m,
+                options.color_by,
+                options.speed_range_mps,
+            ),
+            scene_interval_ns: log_time_ns(options.min_interval_s),
+            last_scene_ns: None,
+            state_heads: meta
+                .kinds
+                .iter()
+                .enumerate()
+                .map(|(i, kind)| format!("{{\"id\":{i},\"kind\":\"{kind}\",\"x\":"))
+                .collect(),
+            skipped: None,
+        }
+    }
+
+    /// Formats every frame of `batch` (whose frames have one value per vehicle each).
+    pub(crate) fn format(&mut self, batch: &mut Batch) {
+        let Batch { frames, formatted } = batch;
+        if formatted.len() < frames.len() {
+            formatted.resize_with(frames.len(), Formatted::default);
+        }
+        let formatted = &mut formatted[..frames.len()];
+        // Which frames draw the scene: at most one per scene_min_interval_s of simulated time.
+        for (f, out) in frames.iter().zip(formatted.iter_mut()) {
+            let ns = log_time_ns(f.t_s);
+            // 1 µs of slack: the grid t = k·dt rounds to nanoseconds unevenly.
+            out.scene_due = self.last_scene_ns.is_none_or(|last| {
+                ns.saturating_add(1_000) >= last.saturating_add(self.scene_interval_ns)
+            });
+            if out.scene_due {
+                if self.last_scene_ns.is_none() {
+                    self.scene.fix_speed_range(f.v_mps());
+                }
+                self.last_scene_ns = Some(ns);
+            }
+        }
+        let this: &Self = self;
+        if frames.len() == 1 {
+            this.format_frame(&frames[0], &mut formatted[0]);
+        } else {
+            frames
+                .par_iter()
+                .zip(formatted.par_iter_mut())
+                .for_each(|(f, out)| this.format_frame(f, out));
+        }
+        if let (Some(f), Some(out)) = (frames.last(), formatted.last()) {
+            if out.scene_due {
+                self.skipped = None;
+            } else {
+                let (mut x, mut v) = self
+                    .skipped
+                    .take()
+                    .map(|(_, x, v)| (x, v))
+                    .unwrap_or_default();
+                x.clear();
+                x.extend_from_slice(f.x_m());
+                v.clear();
+                v.extend_from_slice(f.v_mps());
+                self.skipped = Some((log_time_ns(f.t_s), x, v));
+            }
+        }
+    }
+
+    /// The scene of the last frame, if it was skipped.
+    pub(crate) fn last_skipped_scene(&mut self) -> Option<SceneMessages> {
+        let (ns, x, v) = self.skipped.take()?;
+        let mut out = SceneMessages {
+            ns,
+            ..SceneMessages::default()
+        };
+        self.scene.write_scene(&mut out.scene, ns, &x, &v);
+        self.scene.write_transform(&mut out.tf, ns, &x);
+        Some(out)
+    }
+
+    /// TTC and the `/platoon/state` message of a frame, and its `/scene` and `/tf` when due.
+    fn format_frame(&self, f: &FrameBuf, out: &mut Formatted) {
+        let (x, v, a, spacing, gap) = (f.x_m(), f.v_mps(), f.a_mps2(), f.spacing_m(), f.gap_m());
+        let n = x.len();
+        out.ttc_s.clear();
+        out.ttc_s.extend((0..n).map(|i| {
+            // Vehicle i follows i − 1; on a ring vehicle 0 follows the last one.
+            let predecessor = match i {
+                0 if self.ring => Some(n - 1),
+                0 => None,
+                _ => Some(i - 1),
+            };
+            predecessor
+                .and_then(|p| time_to_collision_s(gap[i], v[i] - v[p]))
+                .unwrap_or(f64::NAN)
+        }));
+
+        let b = &mut out.state;
+        b.clear();
+        b.raw("{\"t\":");
+        b.f64(f.t_s);
+        b.raw(",\"vehicles\":[");
+        for i in 0..n {
+            if i > 0 {
+                b.raw(",");
+            }
+            b.raw(&self.state_heads[i]);
+            b.f64(x[i]);
+            b.raw(",\"v\":");
+            b.f64(v[i]);
+            b.raw(",\"a\":");
+            b.f64(a[i]);
+            b.raw(",\"spacing\":");
+            b.f64(spacing[i]);
+            b.raw(",\"gap\":");
+            b.f64(gap[i]);
+            b.raw(",\"ttc\":");
+            b.f64(out.ttc_s[i]);
+            b.raw("}");
+        }
+        b.raw("]}");
+
+        if out.scene_due {
+            let s = &mut out.scene;
+            s.ns = log_time_ns(f.t_s);
+            s.scene.clear();
+            self.scene.write_scene(&mut s.scene, s.ns, x, v);
+            s.tf.clear();
+            self.scene.write_transform(&mut s.tf, s.ns, x);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observer::{Frame, VehicleKind};
+
+    fn meta(n: usize) -> RunMeta {
+        RunMeta {
+            scenario_name: "t".into(),
+            seed: 1,
+            dt_s: 0.1,
+            steps: 100,
+            record_every: 1,
+            kinds: vec![VehicleKind::Hdv; n],
+            lengths_m: vec![5.0; n],
+            ring_length_m: None,
+        }
+    }
+
+    fn frame_buf(step: u64, n: usize) -> FrameBuf {
+        let t_s = step as f64 * 0.1;
+        let x: Vec<f64> = (0..n)
+            .map(|i| t_s * 20.0 - 30.0 * i as f64 + 0.1 * step as f64)
+            .collect();
+        let v: Vec<f64> = (0..n).map(|i| 20.0 - 0.37 * i as f64).collect();
+        let spacing = vec![30.0; n];
+        let gap = vec![25.0; n];
+        let mut f = FrameBuf::default();
+        f.fill(&Frame {
+            step,
+            t_s,
+            x_m: &x,
+            v_mps: &v,
+            a_mps2: &v,
+            spacing_m: &spacing,
+            gap_m: &gap,
+        });
+        f
+    }
+
+    /// Every message of `steps` frames formatted in batches of `size`, in order.
+    fn messages(steps: u64, size: usize, interval_s: f64) -> (Vec<Vec<u8>>, Option<Vec<u8>>) {
+        let n = 7;
+        let options = SceneOptions {
+            color_by: ColorBy::Speed,
+            speed_range_mps: None,
+            min_interval_s: interval_s,
+        };
+        let mut formatter = FrameFormatter::new(&meta(n), options);
+        let mut out = Vec::new();
+        let frames: Vec<u64> = (0..steps).collect();
+        for chunk in frames.chunks(size) {
+            let mut batch = Batch {
+                frames: chunk.iter().map(|&s| frame_buf(s, n)).collect(),
+                formatted: Vec::new(),
+            };
+            formatter.format(&mut batch);
+            for f in &batch.formatted[..batch.frames.len()] {
+                out.push(f.state.bytes.clone());
+                if f.scene_due {
+                    out.push(f.scene.scene.bytes.clone());
+                    out.push(f.scene.tf.bytes.clone());
+                }
+            }
+        }
+        let last = formatter.last_skipped_scene().map(|s| s.scene.bytes);
+        (out, last)
+    }
+
+    #[test]
+    fn batching_does_not_change_the_bytes() {
+        let one = messages(23, 1, 0.25);
+        for size in [2, 3, 8, 23] {
+            assert!(messages(23, size, 0.25) == one, "batches of {size}");
+        }
+        // Scenes at t = 0, 0.3, 0.6, …, 2.1 s (0.25 s apart at least, on a 0.1 s grid):
+        // 23 states + 8 × (scene + tf).
+        assert_eq!(one.0.len(), 23 + 8 * 2);
+        // The last frame (2.2 s) was skipped: drawn at the end.
+        assert!(one.1.is_some());
+        assert!(messages(22, 4, 0.25).1.is_none());
+    }
+
+    #[test]
+    fn batch_size_keeps_batches_small() {
+        assert_eq!(batch_frames(1000), 8);
+        assert_eq!(batch_frames(4096), 2);
+        assert_eq!(batch_frames(100_000), 1);
+        assert_eq!(batch_frames(0), 8);
+    }
+}
