@@ -1140,9 +1140,6 @@ fn the_allocation_meter_sees_a_large_allocation() {
 }
 
 #[test]
-#[ignore = "pending (crates/runner/src/sweep/axis.rs, sweep engineer): every axis value is \
-            materialised as a JSON value up front, 10^7 per axis allowed, so 60 bytes of \
-            `linspace` allocate ~1 GB before the product is refused"]
 fn sweep_axes_do_not_allocate_beyond_what_the_input_justifies() {
     let text = r#"{"format": 1, "scenario": {"format": 1},
         "axes": [{"pointer": "/seed", "range": [0, 10000000]},
@@ -1154,6 +1151,26 @@ fn sweep_axes_do_not_allocate_beyond_what_the_input_justifies() {
     assert!(
         peak < CASE_PEAK_BYTES,
         "a peak of {peak} bytes for {} bytes",
+        text.len()
+    );
+    // An accepted sweep of the most runs allowed (10^7, one per value of each zipped axis)
+    // costs no memory per value either: a run's values are computed when it asks for them.
+    let text = r#"{"format": 1, "scenario": {"format": 1}, "combine": "zip",
+        "axes": [{"pointer": "/seed", "range": [0, 10000000]},
+                 {"pointer": "/a", "linspace": [0, 1, 10000000]}]}"#;
+    let (sweep, peak) =
+        peak_during(|| SweepFile::from_text(text, "big-sweep.json", Path::new(".")));
+    let sweep = sweep.unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(sweep.run_count(), 10_000_000);
+    let last: Vec<String> = sweep
+        .values(9_999_999)
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
+    assert_eq!(last, ["9999999", "1.0"]);
+    assert!(
+        peak < CASE_PEAK_BYTES,
+        "a peak of {peak} bytes for an accepted sweep of {} bytes",
         text.len()
     );
 }

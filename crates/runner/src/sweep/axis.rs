@@ -9,6 +9,8 @@
 //! {"penetration": {"values": [0, 0.1, 0.2], "controller": {...}, ...}}   see `penetration`
 //! ```
 
+use std::borrow::Cow;
+
 use serde::Deserialize;
 use serde_json::Value;
 use stopgo_model::CavControllerSpec;
@@ -33,7 +35,53 @@ pub enum AxisTarget {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
     pub target: AxisTarget,
-    pub values: Vec<Value>,
+    pub values: AxisValues,
+}
+
+/// The values of an axis, in order. A `range` or a `linspace` keeps its closed form and
+/// computes the value a run asks for: a few bytes of input may ask for 10^7 values per axis,
+/// and the sweep's size is checked from the counts alone, so nothing is allocated per value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AxisValues {
+    /// Listed in the file (its memory is the input's).
+    List(Vec<Value>),
+    /// `start + i·step`, `count` integers.
+    Range { start: i64, step: i64, count: usize },
+    /// `a + (b − a)·i/(n − 1)`, `n` values (see [`linspace_at`]).
+    Linspace { a: f64, b: f64, n: usize },
+}
+
+impl AxisValues {
+    /// Number of values.
+    pub fn len(&self) -> usize {
+        match self {
+            AxisValues::List(v) => v.len(),
+            AxisValues::Range { count, .. } => *count,
+            AxisValues::Linspace { n, .. } => *n,
+        }
+    }
+
+    /// True when the axis has no values (refused by [`Axis::from_raw`]).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Value `i` (`None` past the end).
+    pub fn get(&self, i: usize) -> Option<Cow<'_, Value>> {
+        if i >= self.len() {
+            return None;
+        }
+        Some(match self {
+            AxisValues::List(v) => Cow::Borrowed(&v[i]),
+            // In i128: i·step alone may pass i64::MAX (start −2^63, step 2^62), the sum
+            // never does (it is below the range's end).
+            AxisValues::Range { start, step, .. } => {
+                let x = i128::from(*start) + i as i128 * i128::from(*step);
+                Cow::Owned(Value::from(x as i64))
+            }
+            AxisValues::Linspace { a, b, n } => Cow::Owned(Value::from(linspace_at(*a, *b, *n, i))),
+        })
+    }
 }
 
 impl Axis {
@@ -46,15 +94,13 @@ impl Axis {
     }
 }
 
-/// `n` evenly spaced values from `a` to `b`, both included: `a + (b − a)·i/(n − 1)`
-/// (SPEC §4's `A:B:N`); `n = 1` gives `[a]`.
-pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+/// Value `i` of `n` evenly spaced values from `a` to `b`, both included:
+/// `a + (b − a)·i/(n − 1)` (SPEC §4's `A:B:N`); `n = 1` gives `a`.
+pub fn linspace_at(a: f64, b: f64, n: usize, i: usize) -> f64 {
     if n == 1 {
-        return vec![a];
+        return a;
     }
-    (0..n)
-        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
-        .collect()
+    a + (b - a) * i as f64 / (n - 1) as f64
 }
 
 /// Axis as written in the sweep file (checked by [`Axis::from_raw`]).
@@ -135,14 +181,14 @@ impl Axis {
             ));
         }
         let values = if let Some(v) = raw.values {
-            v
+            AxisValues::List(v)
         } else if let Some(r) = raw.range {
             range_values(&r).map_err(|m| bad("range", m))?
         } else if let Some((a, b, n)) = raw.linspace {
             let n = linspace_count(n).map_err(|m| bad("linspace", m))?;
-            linspace(a, b, n).into_iter().map(Value::from).collect()
+            AxisValues::Linspace { a, b, n }
         } else {
-            Vec::new()
+            AxisValues::List(Vec::new())
         };
         if values.is_empty() {
             return Err(bad("", "the axis has no values".into()));
@@ -167,7 +213,7 @@ fn linspace_count(n: u64) -> Result<usize, String> {
 }
 
 /// `[start, end]` or `[start, end, step]`: the integers start, start + step, ... below end.
-fn range_values(r: &[i64]) -> Result<Vec<Value>, String> {
+fn range_values(r: &[i64]) -> Result<AxisValues, String> {
     let (start, end, step) = match *r {
         [s, e] => (s, e, 1),
         [s, e, st] => (s, e, st),
@@ -193,19 +239,23 @@ fn range_values(r: &[i64]) -> Result<Vec<Value>, String> {
             "{count} values is more than an axis may take ({MAX_AXIS_VALUES})"
         ));
     }
-    Ok((0..count as i64)
-        .map(|i| Value::from(start + i * step))
-        .collect())
+    Ok(AxisValues::Range {
+        start,
+        step,
+        count: count as usize,
+    })
 }
 
 fn penetration_axis(p: RawPenetration, k: usize, file: &str) -> Result<Axis, SweepError> {
     let here = |f: &str| format!("axes[{k}].penetration.{f}");
     let bad = |f: &str, m: String| SweepError::bad(file, here(f), m);
     let shares = match (p.values, p.linspace) {
-        (Some(v), None) => v,
-        (None, Some((a, b, n))) => {
-            linspace(a, b, linspace_count(n).map_err(|m| bad("linspace", m))?)
-        }
+        (Some(v), None) => AxisValues::List(v.into_iter().map(Value::from).collect()),
+        (None, Some((a, b, n))) => AxisValues::Linspace {
+            a,
+            b,
+            n: linspace_count(n).map_err(|m| bad("linspace", m))?,
+        },
         _ => {
             return Err(SweepError::bad(
                 file,
@@ -217,7 +267,12 @@ fn penetration_axis(p: RawPenetration, k: usize, file: &str) -> Result<Axis, Swe
     if shares.is_empty() {
         return Err(bad("values", "the axis has no values".into()));
     }
-    if let Some(s) = shares.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+    // Value by value, as a run will see it (a NaN in the list is `null`, refused too).
+    if let Some(s) = (0..shares.len())
+        .filter_map(|i| shares.get(i))
+        .map(|v| v.as_f64().unwrap_or(f64::NAN))
+        .find(|s| !(0.0..=1.0).contains(s))
+    {
         return Err(bad(
             "values",
             format!("a share of the HDVs is between 0 and 1, got {s}"),
@@ -240,7 +295,7 @@ fn penetration_axis(p: RawPenetration, k: usize, file: &str) -> Result<Axis, Swe
             controller,
             accel_bounds_mps2: p.accel_bounds_mps2,
         })),
-        values: shares.into_iter().map(Value::from).collect(),
+        values: shares,
     })
 }
 
@@ -272,26 +327,43 @@ fn controller_spec(v: &Value) -> Result<CavControllerSpec, (String, String)> {
 mod tests {
     use super::*;
 
+    fn all(v: &AxisValues) -> Vec<Value> {
+        (0..v.len())
+            .map(|i| v.get(i).unwrap().into_owned())
+            .collect()
+    }
+
     #[test]
     fn linspace_is_the_closed_form_with_both_ends() {
-        let v = linspace(0.1, 0.5, 5);
+        let v = AxisValues::Linspace {
+            a: 0.1,
+            b: 0.5,
+            n: 5,
+        };
         assert_eq!(v.len(), 5);
-        assert_eq!(v[0], 0.1);
-        assert_eq!(v[4], 0.5);
-        for (i, x) in v.iter().enumerate() {
-            assert_eq!(*x, 0.1 + 0.4 * i as f64 / 4.0);
+        assert_eq!(v.get(0).unwrap().as_f64(), Some(0.1));
+        assert_eq!(v.get(4).unwrap().as_f64(), Some(0.5));
+        assert_eq!(v.get(5), None);
+        for i in 0..5 {
+            assert_eq!(linspace_at(0.1, 0.5, 5, i), 0.1 + 0.4 * i as f64 / 4.0);
         }
-        assert_eq!(linspace(2.0, 3.0, 1), [2.0]);
+        assert_eq!(linspace_at(2.0, 3.0, 1, 0), 2.0);
     }
 
     #[test]
     fn range_excludes_the_end() {
         let v = range_values(&[0, 10, 3]).unwrap();
-        assert_eq!(v, [0, 3, 6, 9].map(Value::from));
+        assert_eq!(all(&v), [0, 3, 6, 9].map(Value::from));
+        assert_eq!(v.get(4), None);
         assert_eq!(
-            range_values(&[-2, 1]).unwrap(),
+            all(&range_values(&[-2, 1]).unwrap()),
             [-2, -1, 0].map(Value::from)
         );
+        // The last value of a range reaching i64::MAX is computed without overflow.
+        let top = range_values(&[i64::MAX - 4, i64::MAX, 2]).unwrap();
+        assert_eq!(all(&top), [i64::MAX - 4, i64::MAX - 2].map(Value::from));
+        let wide = range_values(&[i64::MIN, i64::MAX, 1 << 62]).unwrap();
+        assert_eq!(wide.get(3), Some(Cow::Owned(Value::from(1_i64 << 62))));
         assert!(range_values(&[3, 3]).is_err());
         assert!(range_values(&[0, 5, 0]).is_err());
         assert!(range_values(&[0]).is_err());

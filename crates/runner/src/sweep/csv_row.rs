@@ -58,7 +58,7 @@ pub fn row_prefix(sweep: &SweepFile, run: usize) -> String {
     let mut line = itoa::Buffer::new().format(run).to_string();
     for v in sweep.values(run) {
         line.push(',');
-        push_value(&mut line, v);
+        push_value(&mut line, &v);
     }
     line.push(',');
     line

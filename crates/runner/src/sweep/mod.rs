@@ -55,7 +55,7 @@ pub mod run_sweep;
 pub mod shard;
 pub mod sweep_file;
 
-pub use axis::{Axis, AxisTarget};
+pub use axis::{Axis, AxisTarget, AxisValues};
 pub use error::SweepError;
 pub use execution::{execute, Job, Tally};
 pub use merge::{merge_files, merge_texts};

@@ -1,6 +1,8 @@
 //! One run of a sweep: the base scenario with the run's axis values, parsed, prepared and
 //! checked like `stopgo run` would — before any run starts.
 
+use std::borrow::Cow;
+
 use serde_json::Value;
 
 use super::axis::AxisTarget;
@@ -30,13 +32,14 @@ pub struct RunCheck {
 }
 
 impl SweepFile {
-    /// The axis values of run `run`, one per axis.
-    pub fn values(&self, run: usize) -> Vec<&Value> {
+    /// The axis values of run `run`, one per axis (`run < run_count()`).
+    pub fn values(&self, run: usize) -> Vec<Cow<'_, Value>> {
         self.runs
             .value_indices(run)
             .into_iter()
             .zip(&self.axes)
-            .map(|(i, a)| &a.values[i])
+            // The run list's indices are below each axis's length.
+            .filter_map(|(i, a)| a.values.get(i))
             .collect()
     }
 
@@ -68,7 +71,7 @@ impl SweepFile {
         let values = self.values(run);
         for (axis, v) in self.axes.iter().zip(&values) {
             if let AxisTarget::Pointer(p) = &axis.target {
-                json_pointer::set(&mut value, p, (*v).clone())
+                json_pointer::set(&mut value, p, v.clone().into_owned())
                     .map_err(|m| self.bad_run(run, format!("\"{p}\" {m}")))?;
             }
         }
