@@ -1129,6 +1129,101 @@ fn the_seeds_are_valid() {
     .unwrap_or_else(|e| panic!("{e}"));
 }
 
+/// A place as serde_path_to_error writes it: `vehicles[0].model`.
+fn path_text(path: &[Step]) -> String {
+    let mut out = String::new();
+    for s in path {
+        match s {
+            Step::Key(k) if out.is_empty() => out.push_str(k),
+            Step::Key(k) => {
+                out.push('.');
+                out.push_str(k);
+            }
+            Step::Index(i) => out.push_str(&format!("[{i}]")),
+        }
+    }
+    out
+}
+
+/// Each object of `doc`: its path, the object, and `doc` with the object replaced by the list
+/// of its values in order — what serde's derive would take as the struct.
+fn objects_as_lists(doc: &Value) -> Vec<(String, Map<String, Value>, Value)> {
+    let mut all = Vec::new();
+    places(doc, &mut Vec::new(), &mut all);
+    all.into_iter()
+        .filter_map(|place| {
+            let obj = at_ref(doc, &place)?.as_object()?.clone();
+            let mut changed = doc.clone();
+            *at_mut(&mut changed, &place)? = Value::Array(obj.values().cloned().collect());
+            Some((path_text(&place), obj, changed))
+        })
+        .collect()
+}
+
+#[test]
+fn a_list_of_fields_is_refused_wherever_an_object_is_expected() {
+    // Every struct and tagged enum the seeds use (each road, model, controller, perturbation,
+    // distribution): given as a list of its fields, refused naming its path.
+    let dir = trace_dir();
+    let mut tried = 0;
+    for seed in seed_scenarios() {
+        for (path, obj, doc) in objects_as_lists(&seed) {
+            tried += 1;
+            // A one-key distribution (`{"normal": {...}}`, `{"c_over_alpha": c}`) or
+            // `{"geomspace": [...]}` stands where a list of numbers is also valid: its list is
+            // another value of the field, refused (or not) for what it holds.
+            let list_valid_here = obj.len() == 1
+                && [
+                    "normal",
+                    "uniform",
+                    "lognormal",
+                    "c_over_alpha",
+                    "geomspace",
+                ]
+                .iter()
+                .any(|k| obj.contains_key(*k));
+            match LoadedScenario::from_text(&doc.to_string(), "list.json", dir.path()) {
+                Ok(_) if list_valid_here => {}
+                Ok(_) => panic!("{path} given as a list was accepted:\n{doc}"),
+                // The whole scenario has its own message (`top-level-list.json`).
+                Err(e) if path.is_empty() => assert!(e.message.contains("got a list"), "{e}"),
+                // serde's own error inside a tagged model names the model, not the field.
+                Err(e) if list_valid_here => assert!(path.starts_with(&e.path), "{e}"),
+                Err(e) => {
+                    assert_eq!(e.path, path, "{e}");
+                    assert_eq!(e.message, stopgo_runner::list_for_object::MESSAGE, "{e}");
+                }
+            }
+        }
+    }
+    for seed in seed_sweeps() {
+        // The base scenario is checked as a scenario (above); here the sweep's own objects.
+        for (path, _, doc) in objects_as_lists(&seed) {
+            if path.starts_with("scenario") {
+                continue;
+            }
+            tried += 1;
+            match SweepFile::from_text(&doc.to_string(), "list-sweep.json", Path::new(".")) {
+                Ok(_) => panic!("{path} given as a list was accepted:\n{doc}"),
+                Err(e) => {
+                    let shown = e.to_string();
+                    let at = if path.is_empty() {
+                        String::new()
+                    } else {
+                        format!("{path}: ")
+                    };
+                    let expected = format!(
+                        "list-sweep.json: {at}{}",
+                        stopgo_runner::list_for_object::MESSAGE
+                    );
+                    assert_eq!(shown, expected);
+                }
+            }
+        }
+    }
+    assert!(tried > 40, "only {tried} objects tried");
+}
+
 #[test]
 fn the_allocation_meter_sees_a_large_allocation() {
     // The meter behind every "no allocation larger than the input justifies" check.

@@ -32,6 +32,7 @@
 pub mod analysis;
 pub mod inspect;
 pub mod leader;
+pub mod list_for_object;
 pub mod observer;
 pub mod platoon;
 pub mod population;

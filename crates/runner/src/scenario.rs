@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use stopgo_model::{CavControllerSpec, HdvModelSpec, OptimalVelocity};
 
+use crate::list_for_object;
+
 /// Why a scenario was refused. Always bad input (exit status 2).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{file}: {}{}", location_prefix(.path, .line_col), shorten_quotes(.message))]
@@ -352,7 +354,13 @@ pub struct Scenario {
 
 /// The JSON Schema of the format, for editors.
 pub fn json_schema() -> Value {
-    serde_json::to_value(schemars::schema_for!(Scenario)).unwrap_or(Value::Null)
+    scenario_schema().clone()
+}
+
+/// The schema, built once: every scenario a sweep checks is walked beside it.
+fn scenario_schema() -> &'static Value {
+    static SCHEMA: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
+    SCHEMA.get_or_init(list_for_object::schema_of::<Scenario>)
 }
 
 /// A parsed scenario with its models parsed too, and where it came from.
@@ -423,13 +431,15 @@ impl LoadedScenario {
             message,
         };
         // serde would also take a struct from a list of its fields in order: a scenario is
-        // an object.
+        // an object, and so is every struct inside it.
         if !value.is_object() {
             return Err(err(
                 String::new(),
                 format!("a scenario is a JSON object, got {}", kind_of(&value)),
             ));
         }
+        list_for_object::check(&value, scenario_schema())
+            .map_err(|e| err(e.path, list_for_object::MESSAGE.into()))?;
         let scenario: Scenario = serde_path_to_error::deserialize(&value).map_err(|e| {
             let path = e.path().to_string();
             err(

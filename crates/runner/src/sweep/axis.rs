@@ -11,6 +11,7 @@
 
 use std::borrow::Cow;
 
+use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::Value;
 use stopgo_model::CavControllerSpec;
@@ -104,7 +105,7 @@ pub fn linspace_at(a: f64, b: f64, n: usize, i: usize) -> f64 {
 }
 
 /// Axis as written in the sweep file (checked by [`Axis::from_raw`]).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawAxis {
     #[serde(default)]
@@ -120,7 +121,7 @@ pub(crate) struct RawAxis {
 }
 
 /// The `penetration` object as written.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawPenetration {
     #[serde(default)]
@@ -133,6 +134,8 @@ pub(crate) struct RawPenetration {
     placement: Placement,
     #[serde(default)]
     seed: Option<u64>,
+    /// Parsed by `controller_spec`; its schema lets the sweep file's shape check see inside.
+    #[schemars(with = "CavControllerSpec")]
     controller: Value,
     #[serde(default)]
     accel_bounds_mps2: Option<[f64; 2]>,

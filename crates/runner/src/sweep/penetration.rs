@@ -28,6 +28,7 @@
 //! `position_noise_m` offsets are kept.
 
 use rand::{RngCore, SeedableRng};
+use schemars::JsonSchema;
 use serde::Deserialize;
 use stopgo_model::{ring_equilibrium, CavControllerSpec, ChaCha8Rng, SampleContext, SteadyStates};
 
@@ -37,7 +38,7 @@ use crate::prepare::Prepared;
 use crate::scenario::{GroupKind, Road};
 
 /// Where the new CAVs go.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Placement {
     /// Evenly spaced, the first at the front of the scope.

@@ -4,6 +4,7 @@
 //! last axis (the last axis varies fastest). `zip`: the k-th value of every axis, all axes the
 //! same length. Runs are numbered from 0.
 
+use schemars::JsonSchema;
 use serde::Deserialize;
 
 /// Most runs a sweep may have. Every run is checked before the first starts, and the checks
@@ -12,7 +13,7 @@ use serde::Deserialize;
 pub const MAX_RUNS: usize = 10_000_000;
 
 /// How the axes combine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Combine {
     /// Every combination, last axis fastest.

@@ -17,6 +17,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
+use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::Value;
 
@@ -25,7 +26,7 @@ use super::error::SweepError;
 use super::json_pointer;
 use super::run_list::{Combine, RunList};
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawSweep {
     format: u32,
@@ -74,6 +75,9 @@ impl SweepFile {
     /// relative to.
     pub fn from_text(text: &str, file: &str, dir: &Path) -> Result<Self, SweepError> {
         let value = parse_json(text, file)?;
+        // serde would take a struct from the list of its fields in order.
+        crate::list_for_object::check(&value, sweep_schema())
+            .map_err(|e| SweepError::bad(file, e.path, crate::list_for_object::MESSAGE))?;
         let raw: RawSweep = serde_path_to_error::deserialize(&value).map_err(|e| {
             let path = e.path().to_string();
             SweepError::bad(
@@ -176,6 +180,12 @@ impl SweepFile {
             .iter()
             .position(|a| matches!(a.target, AxisTarget::Penetration(_)))
     }
+}
+
+/// The sweep file's schema, built once.
+fn sweep_schema() -> &'static Value {
+    static SCHEMA: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
+    SCHEMA.get_or_init(crate::list_for_object::schema_of::<RawSweep>)
 }
 
 fn parse_json(text: &str, file: &str) -> Result<Value, SweepError> {
