@@ -408,6 +408,7 @@ fn a_file_size_limit_mid_run_leaves_no_partial_file_and_finishes_the_log() {
     assert!(log.indexed, "the log was not finished");
     let end = log.run_end.clone().expect("run_end");
     assert!(end.interrupted, "a cut run must not look complete");
+    assert_eq!(end.reason, "output_failed", "nobody interrupted it");
     let frames = end.frames.expect("frames");
     assert!(frames > 0 && frames < 2001, "{frames} frames");
     assert_eq!(
@@ -455,6 +456,45 @@ fn an_output_folder_that_cannot_be_written_exits_1_before_running() {
         let _ = std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755));
     }
     assert_eq!(names(dir.path()), ["ro", "run.json"]);
+}
+
+#[test]
+fn a_csv_failing_mid_run_ends_the_log_as_output_failed_not_interrupted() {
+    // The CSV (2.4 MB if whole) fails once its buffer first reaches /dev/full; the MCAP log is
+    // finished with what was simulated and must say why the run stopped: nobody pressed Ctrl-C.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = write(dir.path(), "run.json", &platoon(30, 100.0));
+    let mcap = dir.path().join("run.mcap");
+    let out = stopgo(&[
+        "run",
+        s(&scenario),
+        "--quiet",
+        "--csv",
+        "/dev/full",
+        "--out",
+        s(&mcap),
+    ]);
+    let err = one_message(&out, 1);
+    assert!(err.contains("No space left on device"), "{err}");
+    let log = inspect_path(&mcap).expect("the log is kept and readable");
+    assert!(log.indexed, "the log was not finished");
+    let end = log.run_end.clone().expect("run_end");
+    assert_eq!(end.reason, "output_failed");
+    assert!(end.interrupted, "a cut run must not look complete");
+    let frames = end.frames.expect("frames");
+    assert!(
+        frames > 0 && frames < 2001,
+        "{frames} frames: not cut mid-run"
+    );
+    let last = log.events.last().expect("the end-of-run event");
+    assert_eq!((last.name.as_str(), last.level), ("run", 4), "{last:?}");
+    assert!(
+        last.message.contains("could not be written")
+            && last.message.contains("No space left on device")
+            && !last.message.contains("interrupted"),
+        "{}",
+        last.message
+    );
 }
 
 #[test]

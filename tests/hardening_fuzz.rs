@@ -803,6 +803,7 @@ fn simulate_briefly(mut p: Prepared, mut summary: SummaryObserver) -> Result<&'s
         EndReason::Collision => "ran to a collision",
         EndReason::NonFinite { .. } => "ran to a blow-up",
         EndReason::Interrupted => "interrupted?",
+        EndReason::OutputFailed { .. } => "an output failed?",
     })
 }
 

@@ -183,6 +183,10 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             "interrupted at t = {} s; the outputs hold what was simulated",
             end.t_end_s
         ))),
+        // `sim.run` returns the observer's error first; kept for completeness.
+        EndReason::OutputFailed { message } => Err(CliError::Failed(format!(
+            "run failed writing an output: {message}"
+        ))),
         EndReason::NonFinite { t_s, vehicle } => Err(CliError::Failed(format!(
             "the state of vehicle {vehicle} became NaN or infinite at t = {t_s} s: the run blew up \
              (try a smaller time.dt_s, or check the model parameters); the outputs hold what came before"

@@ -72,7 +72,7 @@ pub struct ScenarioSummary {
 /// The `run_end` metadata record.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunEndSummary {
-    /// `completed`, `collision`, `interrupted`, `non_finite` or `aborted`.
+    /// `completed`, `collision`, `interrupted`, `non_finite`, `output_failed` or `aborted`.
     pub reason: String,
     /// True unless the run reached its duration.
     pub interrupted: bool,

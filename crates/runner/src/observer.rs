@@ -82,6 +82,22 @@ pub enum EndReason {
     Interrupted,
     /// The state became NaN or infinite: the run failed.
     NonFinite { t_s: f64, vehicle: usize },
+    /// An observer failed (a full disk under the CSV, say): the run failed, and the other
+    /// observers are finished with this reason and the observer's message.
+    OutputFailed { message: String },
+}
+
+impl EndReason {
+    /// The reason as the summary's `end` and the log's `run_end` write it.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            EndReason::Completed => "completed",
+            EndReason::Collision => "collision",
+            EndReason::Interrupted => "interrupted",
+            EndReason::NonFinite { .. } => "non_finite",
+            EndReason::OutputFailed { .. } => "output_failed",
+        }
+    }
 }
 
 /// The end of a run, given to [`Observer::finish`].

@@ -132,8 +132,14 @@ impl Simulation {
         };
         let (reason, err) = match end {
             Ok(reason) => (reason, None),
-            // An observer failed: finish the others with what was simulated, then report.
-            Err(e) => (EndReason::Interrupted, Some(e)),
+            // An observer failed: finish the others with what was simulated and why it
+            // stopped (not "interrupted": nobody stopped it), then report.
+            Err(e) => (
+                EndReason::OutputFailed {
+                    message: e.to_string(),
+                },
+                Some(e),
+            ),
         };
         let run_end = RunEnd {
             reason,

@@ -7,9 +7,7 @@ use stopgo_metrics::{
     SafetyAccumulator, SafetyConfig, SafetyReport, Sample,
 };
 
-use crate::observer::{
-    EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
-};
+use crate::observer::{Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind};
 use crate::population::Driver;
 use crate::prepare::Prepared;
 
@@ -56,7 +54,8 @@ pub struct Summary {
     pub tit_s2: f64,
     pub min_ttc_s: Option<f64>,
     pub min_gap_m: Option<f64>,
-    /// How the run ended: `completed`, `collision`, `interrupted` or `non_finite`.
+    /// How the run ended: `completed`, `collision`, `interrupted`, `non_finite` or
+    /// `output_failed` ([`EndReason::as_str`](crate::observer::EndReason::as_str)).
     pub end: &'static str,
     pub t_end_s: f64,
     pub equilibrium_speed_mps: f64,
@@ -321,12 +320,7 @@ impl Observer for SummaryObserver {
             tit_s2: safety.tit_s2,
             min_ttc_s: safety.min_ttc_s,
             min_gap_m: safety.min_gap_m,
-            end: match end.reason {
-                EndReason::Completed => "completed",
-                EndReason::Collision => "collision",
-                EndReason::Interrupted => "interrupted",
-                EndReason::NonFinite { .. } => "non_finite",
-            },
+            end: end.reason.as_str(),
             t_end_s: end.t_end_s,
             equilibrium_speed_mps: self.v_star_mps,
             collisions: self.collisions.clone(),

@@ -637,7 +637,8 @@ fn interrupted_run_reads_back_and_says_so() {
     );
 }
 
-/// A collision stop and a non-finite state end the log properly too, marked by their reason.
+/// A collision stop, a non-finite state and a failed output end the log properly too, marked
+/// by their reason.
 #[test]
 fn collision_and_failure_endings_are_marked() {
     let syn = Synthetic::new(3, None, 20, 1);
@@ -649,6 +650,12 @@ fn collision_and_failure_endings_are_marked() {
                 vehicle: 1,
             },
             "non_finite",
+        ),
+        (
+            EndReason::OutputFailed {
+                message: "No space left on device".into(),
+            },
+            "output_failed",
         ),
         (EndReason::Completed, "completed"),
     ] {

@@ -58,8 +58,13 @@ fn simulate(
         sim.run(&mut observers, cancel)
             .map_err(|e| failed(e.to_string()))?
     };
-    if end.reason == EndReason::Interrupted {
-        return Ok(None);
+    match end.reason {
+        EndReason::Interrupted => return Ok(None),
+        // Not an interruption: the run failed (exit status 1), and the rows before it stay in
+        // the partial file for --resume. (The summary writes nothing, so `run` reports such a
+        // failure as an error first; this keeps the two apart should a row sink come.)
+        EndReason::OutputFailed { message } => return Err(failed(message)),
+        _ => {}
     }
     let s = summary
         .into_summary()

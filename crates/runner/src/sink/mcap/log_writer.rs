@@ -526,6 +526,11 @@ impl<W: Write + Seek> LogWriter<W> {
                 level::ERROR,
                 format!("run failed: vehicle {vehicle}'s state is not finite at t = {t_s} s"),
             ),
+            Some(EndReason::OutputFailed { message }) => (
+                "output_failed",
+                level::ERROR,
+                format!("run failed: another output could not be written: {message}"),
+            ),
             None => (
                 "aborted",
                 level::ERROR,
