@@ -12,7 +12,9 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use serde_json::Value;
-use stopgo_freq::{gain_search, parse_gain_range, GainSearchInput, GainSearchResult, LinearGains};
+use stopgo_freq::{
+    check_gain_grid, gain_search, parse_gain_range, GainSearchInput, GainSearchResult, LinearGains,
+};
 use stopgo_runner::analysis::{gain_search_chain, linearise_population};
 
 use super::analyze::{analysis_error, grid, load};
@@ -94,6 +96,9 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
         axis("k2", &args.k2)?,
         axis("k3", &args.k3)?,
     );
+    // The grid's size is usage, refused before the scenario is read.
+    check_gain_grid([k1.len(), k2.len(), k3.len()])
+        .map_err(|e| CliError::BadInput(format!("--k1 × --k2 × --k3: {e}")))?;
     let prepared = load(&args.scenario, args.seed)?;
     let loaded = &prepared.loaded;
     let omegas = grid(loaded, &args.omega)?;

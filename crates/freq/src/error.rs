@@ -52,6 +52,19 @@ pub enum FreqError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A gain search of more triples than it may score.
+    #[error(
+        "{} × {} × {} = {points} gain triples is more than a search may score ({max}): use fewer values",
+        .lens[0], .lens[1], .lens[2]
+    )]
+    GainGridTooLarge {
+        /// Values of `k1`, `k2`, `k3`.
+        lens: [usize; 3],
+        /// Their product.
+        points: u128,
+        /// The cap.
+        max: usize,
+    },
     /// A refused vehicle, named by its number in the platoon.
     #[error("vehicle {vehicle}: {source}")]
     Vehicle {

@@ -2,17 +2,44 @@
 
 use crate::FreqError;
 
+/// Most values a gain axis may have, and most `(k1, k2, k3)` triples a search may score, as a
+/// frequency grid is capped at 10^6 points: each triple keeps 28 bytes of scores and writes
+/// about as many of JSON, and `--k1 0:1:100000000` must be refused, not allocated.
+pub const MAX_GAIN_GRID_POINTS: usize = 1_000_000;
+
+/// Value `i` of `A:B:N`: `A + (B − A)·i/(N − 1)` (`A` when `N = 1`). The one formula of every
+/// `A:B:N` (the gain axes here, a sweep's `linspace`).
+pub fn even_value(a: f64, b: f64, n: usize, i: usize) -> f64 {
+    if n == 1 {
+        return a;
+    }
+    a + (b - a) * i as f64 / (n - 1) as f64
+}
+
 /// `A + (B − A)·i/(N − 1)` for `i = 0..N` (`[A]` when `N = 1`).
 pub fn even_values(a: f64, b: f64, n: usize) -> Vec<f64> {
-    if n == 1 {
-        return vec![a];
+    (0..n).map(|i| even_value(a, b, n, i)).collect()
+}
+
+/// The number of triples of gain axes of `lens` values, refused (before anything is
+/// allocated for them) above [`MAX_GAIN_GRID_POINTS`].
+pub fn check_gain_grid(lens: [usize; 3]) -> Result<usize, FreqError> {
+    // Saturating: three usize lengths can pass even u128.
+    let points = lens
+        .iter()
+        .fold(1u128, |acc, &n| acc.saturating_mul(n as u128));
+    if points > MAX_GAIN_GRID_POINTS as u128 {
+        return Err(FreqError::GainGridTooLarge {
+            lens,
+            points,
+            max: MAX_GAIN_GRID_POINTS,
+        });
     }
-    let last = (n - 1) as f64;
-    (0..n).map(|i| a + (b - a) * i as f64 / last).collect()
+    Ok(points as usize)
 }
 
 /// Parse `A:B:N` (e.g. `0:1:21`) into its values. Refuses non-numbers, non-finite ends,
-/// `N = 0`, and `N = 1` with `A ≠ B`.
+/// `N = 0`, `N = 1` with `A ≠ B`, and `N` above [`MAX_GAIN_GRID_POINTS`] (before allocating).
 pub fn parse_gain_range(text: &str) -> Result<Vec<f64>, FreqError> {
     let bad = |reason: &str| FreqError::BadRange {
         text: text.to_string(),
@@ -33,6 +60,11 @@ pub fn parse_gain_range(text: &str) -> Result<Vec<f64>, FreqError> {
     }
     if n == 1 && a != b {
         return Err(bad("N = 1 needs A = B"));
+    }
+    if n > MAX_GAIN_GRID_POINTS {
+        return Err(bad(&format!(
+            "N = {n} is more values than a gain axis may take ({MAX_GAIN_GRID_POINTS})"
+        )));
     }
     Ok(even_values(a, b, n))
 }

@@ -17,6 +17,7 @@ use crate::chain_counts::check_eta;
 use crate::critical_frequency::critical_frequency;
 use crate::feasibility::is_feasible;
 use crate::frequency_grid::check_omegas;
+use crate::gain_range::check_gain_grid;
 use crate::gains_check::check_gains;
 use crate::prefix_count::{count_from_running_max, fractional, running_max};
 use crate::transfer_function::{delay_factor, Parts};
@@ -202,6 +203,8 @@ pub fn gain_search(
             return Err(FreqError::NonFinite { field: name, value });
         }
     }
+    // Before anything per triple is allocated.
+    let total = check_gain_grid([input.k1.len(), input.k2.len(), input.k3.len()])? as u64;
     let mut omega_bar = 0.0_f64;
     for (i, g) in input.hdvs.iter().enumerate() {
         let c = critical_frequency(g).map_err(|e| e.for_vehicle(i + 1))?;
@@ -209,7 +212,6 @@ pub fn gain_search(
     }
     let prepared = Prepared::new(input, omega_bar);
     let (n1, n2, n3) = (input.k1.len(), input.k2.len(), input.k3.len());
-    let total = (n1 * n2 * n3) as u64;
     let done = AtomicU64::new(0);
     let rows: Vec<Vec<Score>> = (0..n1 * n2)
         .into_par_iter()

@@ -58,7 +58,9 @@ pub use eq25_bound::{eq25_bound, Eq25Bound, Eq25Status};
 pub use error::FreqError;
 pub use feasibility::{eq39_lhs, is_feasible};
 pub use frequency_grid::{check_omegas, geomspace, FrequencyGrid};
-pub use gain_range::{even_values, parse_gain_range};
+pub use gain_range::{
+    check_gain_grid, even_value, even_values, parse_gain_range, MAX_GAIN_GRID_POINTS,
+};
 pub use gain_search::{gain_search, BestGains, GainSearchInput, GainSearchResult};
 pub use gains_check::check_gains;
 pub use platoon_analysis::{

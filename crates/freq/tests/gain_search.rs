@@ -2,8 +2,8 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use stopgo_freq::{
-    chain_counts, even_values, gain_search, geomspace, is_feasible, parse_gain_range, FreqError,
-    GainSearchInput, LinearGains,
+    chain_counts, check_gain_grid, even_values, gain_search, geomspace, is_feasible,
+    parse_gain_range, FreqError, GainSearchInput, LinearGains, MAX_GAIN_GRID_POINTS,
 };
 
 fn population() -> Vec<LinearGains> {
@@ -171,4 +171,59 @@ fn ranges_parse_like_the_spec() {
             "{bad}"
         );
     }
+}
+
+#[test]
+fn an_axis_or_a_grid_beyond_the_cap_is_refused_before_it_is_built() {
+    // 10^8 values would be 800 MB for the axis alone, and 7·10^10 scores behind it.
+    match parse_gain_range("0:1:100000000") {
+        Err(FreqError::BadRange { reason, .. }) => {
+            assert!(
+                reason.contains("100000000") && reason.contains("1000000"),
+                "{reason}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(
+        parse_gain_range(&format!("0:1:{MAX_GAIN_GRID_POINTS}"))
+            .expect("at the cap")
+            .len(),
+        MAX_GAIN_GRID_POINTS
+    );
+    assert_eq!(check_gain_grid([100, 100, 100]), Ok(MAX_GAIN_GRID_POINTS));
+    let e = check_gain_grid([1000, 1000, 1000]).expect_err("10^9 triples");
+    assert_eq!(
+        e.to_string(),
+        "1000 × 1000 × 1000 = 1000000000 gain triples is more than a search may score \
+         (1000000): use fewer values"
+    );
+    // No overflow however long the axes a caller builds.
+    assert!(check_gain_grid([usize::MAX, usize::MAX, 2]).is_err());
+    // The library refuses it too, before scoring anything.
+    let hdvs = population();
+    let (k1, k2) = (even_values(0.0, 1.0, 1001), even_values(0.0, 1.0, 1000));
+    let input = GainSearchInput {
+        hdvs: &hdvs,
+        cav: LinearGains {
+            k1: 0.0,
+            k2: 1.0,
+            k3: 0.5,
+            lambda2_s: 1.0,
+            tau_s: 0.0,
+            ka: 0.0,
+        },
+        eta: 2.0,
+        omega_rad_s: &[0.1, 0.2],
+        k1: &k1,
+        k2: &k2,
+        k3: &[0.5],
+    };
+    assert!(matches!(
+        gain_search(&input, None),
+        Err(FreqError::GainGridTooLarge {
+            points: 1_001_000,
+            ..
+        })
+    ));
 }

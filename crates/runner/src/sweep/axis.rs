@@ -14,6 +14,7 @@ use std::borrow::Cow;
 use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::Value;
+use stopgo_freq::even_value;
 use stopgo_model::CavControllerSpec;
 
 use super::error::SweepError;
@@ -48,7 +49,7 @@ pub enum AxisValues {
     List(Vec<Value>),
     /// `start + i·step`, `count` integers.
     Range { start: i64, step: i64, count: usize },
-    /// `a + (b − a)·i/(n − 1)`, `n` values (see [`linspace_at`]).
+    /// `a + (b − a)·i/(n − 1)`, `n` values (SPEC §4's `A:B:N`, [`even_value`]).
     Linspace { a: f64, b: f64, n: usize },
 }
 
@@ -80,7 +81,7 @@ impl AxisValues {
                 let x = i128::from(*start) + i as i128 * i128::from(*step);
                 Cow::Owned(Value::from(x as i64))
             }
-            AxisValues::Linspace { a, b, n } => Cow::Owned(Value::from(linspace_at(*a, *b, *n, i))),
+            AxisValues::Linspace { a, b, n } => Cow::Owned(Value::from(even_value(*a, *b, *n, i))),
         })
     }
 }
@@ -93,15 +94,6 @@ impl Axis {
             AxisTarget::Penetration(_) => "penetration",
         }
     }
-}
-
-/// Value `i` of `n` evenly spaced values from `a` to `b`, both included:
-/// `a + (b − a)·i/(n − 1)` (SPEC §4's `A:B:N`); `n = 1` gives `a`.
-pub fn linspace_at(a: f64, b: f64, n: usize, i: usize) -> f64 {
-    if n == 1 {
-        return a;
-    }
-    a + (b - a) * i as f64 / (n - 1) as f64
 }
 
 /// Axis as written in the sweep file (checked by [`Axis::from_raw`]).
@@ -348,9 +340,14 @@ mod tests {
         assert_eq!(v.get(4).unwrap().as_f64(), Some(0.5));
         assert_eq!(v.get(5), None);
         for i in 0..5 {
-            assert_eq!(linspace_at(0.1, 0.5, 5, i), 0.1 + 0.4 * i as f64 / 4.0);
+            assert_eq!(v.get(i).unwrap().as_f64(), Some(0.1 + 0.4 * i as f64 / 4.0));
         }
-        assert_eq!(linspace_at(2.0, 3.0, 1, 0), 2.0);
+        let one = AxisValues::Linspace {
+            a: 2.0,
+            b: 3.0,
+            n: 1,
+        };
+        assert_eq!(all(&one), [Value::from(2.0)]);
     }
 
     #[test]
