@@ -2,39 +2,15 @@
 //! (`../shared/reference/fig3_recommended.json`): its 60 stored HDVs of each of the four
 //! populations are written into a scenario as per-vehicle lists, behind the paper's CAV.
 
-use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use std::collections::BTreeSet;
+
+use common::{floats, fvdm_group, json_of, stopgo, write_json_str as write};
 use serde_json::{json, Value};
 
-fn stopgo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stopgo"))
-        .args(args)
-        .output()
-        .expect("run stopgo")
-}
-
 fn reference() -> Value {
-    let path: PathBuf = [
-        env!("CARGO_MANIFEST_DIR"),
-        "..",
-        "shared",
-        "reference",
-        "fig3_recommended.json",
-    ]
-    .iter()
-    .collect();
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).expect("reference JSON")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
+    common::reference("fig3_recommended.json")
 }
 
 fn ints(v: &Value) -> Vec<i64> {
@@ -60,7 +36,6 @@ fn has_all(v: &Value, names: &[&str]) {
 /// then the 60 stored drivers as FVDM lists, on the reference's own 500 frequencies.
 fn scenario(r: &Value, population: &str) -> Value {
     let hdvs = r["scenarios"][population]["hdvs"].as_array().expect("hdvs");
-    let list = |k: &str| hdvs.iter().map(|h| h[k].clone()).collect::<Vec<_>>();
     let cav = &r["cav"];
     json!({
         "format": 1,
@@ -69,27 +44,11 @@ fn scenario(r: &Value, population: &str) -> Value {
         "vehicles": [
             {"type": "cav", "count": 1, "controller": {"type": "linear", "k1": cav["k1"], "k2": cav["k2"],
              "k3": cav["k3"], "lambda2_s": cav["lam2"], "lambda3_m": cav["lam3"]}},
-            {"type": "hdv", "count": hdvs.len(), "model": {"type": "fvdm", "alpha_per_s": list("alpha"),
-             "beta_per_s": list("beta"), "tau_s": list("tau"), "spacing_m": list("h_eq")}}
+            fvdm_group(hdvs)
         ],
         "time": {"dt_s": 0.05, "duration_s": 10.0},
         "analysis": {"eta": r["eta"], "omega_rad_s": r["omega"]}
     })
-}
-
-fn write(dir: &Path, name: &str, v: &Value) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, serde_json::to_string_pretty(v).expect("json")).expect("write");
-    path.to_str().expect("utf-8").to_string()
-}
-
-fn json_of(out: &Output) -> Value {
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
 }
 
 fn close(a: f64, b: f64, tol: f64) -> bool {

@@ -9,27 +9,13 @@ use serde_json::{json, Value};
 /// The six reference HDVs as a scenario with per-vehicle lists.
 fn reference_scenario(amplitude: f64) -> (Value, Value) {
     let r = reference("td_hdv_het_delay_w0.2.json");
-    let list = |k: &str| -> Vec<f64> {
-        r["vehicles"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v[k].as_f64().unwrap())
-            .collect()
-    };
-    let n = list("alpha").len();
+    let drivers = r["vehicles"].as_array().unwrap();
     let scenario = json!({
         "format": 1,
         "name": "td_hdv_het_delay_w0.2",
         "equilibrium_speed_mps": r["v_star"],
         "leader": {"perturbation": [{"type": "sine", "amplitude_mps": amplitude, "omega_rad_s": r["omega"]}]},
-        "vehicles": [{"type": "hdv", "count": n, "model": {
-            "type": "fvdm",
-            "alpha_per_s": list("alpha"),
-            "beta_per_s": list("beta"),
-            "tau_s": list("tau"),
-            "spacing_m": list("h_eq"),
-        }}],
+        "vehicles": [fvdm_group(drivers)],
         "time": {"dt_s": r["h"], "duration_s": r["T_end"], "method": "rk4"},
     });
     (scenario, r)

@@ -3,6 +3,8 @@
 //! the penetration axis against explicitly written platoons, n_star against the reference
 //! (fig3_recommended.json), resume after SIGKILL and after Ctrl-C, bad sweeps refused.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -435,14 +437,7 @@ fn n_star_matches_the_reference_populations() {
     let names = ["homo_nodelay", "homo_delay", "het_nodelay", "het_delay"];
     let models: Vec<Value> = names
         .iter()
-        .map(|n| {
-            let hdvs = reference["scenarios"][n]["hdvs"].as_array().expect("hdvs");
-            let list = |key: &str| -> Vec<f64> {
-                hdvs.iter().map(|h| h[key].as_f64().expect(key)).collect()
-            };
-            json!({"type": "fvdm", "alpha_per_s": list("alpha"), "beta_per_s": list("beta"),
-                   "tau_s": list("tau"), "spacing_m": list("h_eq")})
-        })
+        .map(|n| common::fvdm_model(reference["scenarios"][n]["hdvs"].as_array().expect("hdvs")))
         .collect();
     let c = &reference["cav"];
     let base = json!({

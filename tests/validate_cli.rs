@@ -2,67 +2,24 @@
 //! vehicle, on platoons small enough to stay linear, on the oracle's six delayed drivers
 //! (`../shared/reference/td_hdv_het_delay_w0.2.json`), and on bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use common::{floats, fvdm_group, json_of, stopgo, write_json_str as write};
 use serde_json::{json, Value};
 
-fn stopgo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stopgo"))
-        .args(args)
-        .output()
-        .expect("run stopgo")
-}
-
 fn reference() -> Value {
-    let path: PathBuf = [
-        env!("CARGO_MANIFEST_DIR"),
-        "..",
-        "shared",
-        "reference",
-        "td_hdv_het_delay_w0.2.json",
-    ]
-    .iter()
-    .collect();
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).expect("reference JSON")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
-fn write(dir: &Path, name: &str, v: &Value) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, serde_json::to_string_pretty(v).expect("json")).expect("write");
-    path.to_str().expect("utf-8").to_string()
-}
-
-fn json_of(out: &Output) -> Value {
-    assert!(
-        out.status.success(),
-        "status {:?}, stderr: {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+    common::reference("td_hdv_het_delay_w0.2.json")
 }
 
 /// The oracle's first three heterogeneous delayed drivers (τ = 1/(25 α), off the 0.05 s grid)
 /// behind the paper's CAV: 1 CAV + 3 HDVs.
 fn small_platoon(r: &Value) -> Value {
     let v = &r["vehicles"].as_array().expect("vehicles")[..3];
-    let list = |k: &str| v.iter().map(|h| h[k].clone()).collect::<Vec<_>>();
     json!({
         "format": 1, "name": "small", "equilibrium_speed_mps": r["v_star"],
         "vehicles": [
             {"type": "cav", "count": 1, "controller": {"type": "linear", "k1": 0.0, "k2": 1.0, "k3": 0.5}},
-            {"type": "hdv", "count": 3, "model": {"type": "fvdm", "alpha_per_s": list("alpha"),
-             "beta_per_s": list("beta"), "tau_s": list("tau"), "spacing_m": list("h_eq")}}
+            fvdm_group(v)
         ],
         "time": {"dt_s": 0.05, "duration_s": 60.0}
     })
@@ -172,11 +129,9 @@ fn six_delayed_drivers_reproduce_the_oracle() {
     let r = reference();
     let dir = tempfile::tempdir().expect("tempdir");
     let veh = r["vehicles"].as_array().expect("vehicles");
-    let list = |k: &str| veh.iter().map(|h| h[k].clone()).collect::<Vec<_>>();
     let s = json!({
         "format": 1, "name": "oracle-6", "equilibrium_speed_mps": r["v_star"],
-        "vehicles": [{"type": "hdv", "count": veh.len(), "model": {"type": "fvdm", "alpha_per_s": list("alpha"),
-            "beta_per_s": list("beta"), "tau_s": list("tau"), "spacing_m": list("h_eq")}}],
+        "vehicles": [fvdm_group(veh)],
         "time": {"dt_s": r["h"], "duration_s": 60.0}
     });
     let path = write(dir.path(), "oracle.json", &s);

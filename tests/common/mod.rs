@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use serde_json::Value;
+use serde_json::{json, Value};
 
 /// `shared/reference/<name>` beside the repository.
 pub fn reference(name: &str) -> Value {
@@ -28,6 +28,38 @@ pub fn write_json(dir: &Path, name: &str, value: &Value) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, serde_json::to_string_pretty(value).unwrap()).unwrap();
     path
+}
+
+/// [`write_json`], the path as text (for argument lists).
+pub fn write_json_str(dir: &Path, name: &str, value: &Value) -> String {
+    write_json(dir, name, value)
+        .to_str()
+        .expect("utf-8")
+        .to_string()
+}
+
+/// stdout as JSON, asserting success.
+pub fn json_of(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "status {:?}, stderr: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+/// The reference's stored drivers (`alpha`, `beta`, `tau`, `h_eq` each) as one FVDM model
+/// with per-vehicle lists.
+pub fn fvdm_model(drivers: &[Value]) -> Value {
+    let list = |k: &str| drivers.iter().map(|h| h[k].clone()).collect::<Vec<_>>();
+    json!({"type": "fvdm", "alpha_per_s": list("alpha"), "beta_per_s": list("beta"),
+           "tau_s": list("tau"), "spacing_m": list("h_eq")})
+}
+
+/// The same drivers as an HDV group.
+pub fn fvdm_group(drivers: &[Value]) -> Value {
+    json!({"type": "hdv", "count": drivers.len(), "model": fvdm_model(drivers)})
 }
 
 /// Runs a scenario and returns the summary JSON (stdout), asserting success.
