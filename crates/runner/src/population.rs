@@ -113,17 +113,17 @@ impl Population {
         }
         let leader_len = s.leader.as_ref().map_or(5.0, |l| l.length_m);
 
-        // The reference speed of decision A1: the scenario's v*; on a ring without one, the
-        // speed of identical unshifted drivers spread evenly.
-        let v_ref = match (&s.road, s.equilibrium_speed_mps) {
-            (_, Some(v)) => v,
-            (Road::Open, None) => {
-                return Err(loaded.error(
-                    "equilibrium_speed_mps",
-                    "required on an open road (the leader's speed v*)",
-                ))
-            }
-            (Road::Ring { length_m }, None) => ov.v(length_m / total as f64).max(0.0),
+        let ring_length_m = match s.road {
+            Road::Ring { length_m } => Some(length_m),
+            Road::Open => None,
+        };
+        let Some(v_ref) =
+            Self::reference_speed_mps(s.equilibrium_speed_mps, ring_length_m, total, &ov)
+        else {
+            return Err(loaded.error(
+                "equilibrium_speed_mps",
+                "required on an open road (the leader's speed v*)",
+            ));
         };
         if !(v_ref.is_finite() && v_ref >= 0.0) {
             return Err(loaded.error(
@@ -275,10 +275,6 @@ impl Population {
                 *x += normal.sample(&mut rng);
             }
         }
-        let ring_length_m = match s.road {
-            Road::Ring { length_m } => Some(length_m),
-            Road::Open => None,
-        };
         // Nobody may start overlapping the vehicle ahead, nor beyond what a double holds
         // (huge spacings add up to an infinite position, and the overlap test passes on ∞).
         for i in 0..n {
@@ -318,6 +314,23 @@ impl Population {
     }
 
     /// Number of vehicles, the open-road leader included.
+    /// The reference speed of decision A1 (the v* every driver's equilibrium and a CAV's
+    /// sampled settings are built at): the scenario's `equilibrium_speed_mps`; on a ring of
+    /// `vehicles` without one, V(L/N), the speed of identical unshifted drivers spread evenly.
+    /// `None` on an open road without one (the leader's speed is required there).
+    pub fn reference_speed_mps(
+        equilibrium_speed_mps: Option<f64>,
+        ring_length_m: Option<f64>,
+        vehicles: usize,
+        ov: &OptimalVelocity,
+    ) -> Option<f64> {
+        match (equilibrium_speed_mps, ring_length_m) {
+            (Some(v), _) => Some(v),
+            (None, Some(length_m)) => Some(ov.v(length_m / vehicles as f64).max(0.0)),
+            (None, None) => None,
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.vehicles.len()
     }

@@ -144,12 +144,15 @@ impl Penetration {
             Placement::Even => even_positions(n, scope.len()),
             Placement::Seeded => seeded_positions(n, scope.len(), &mut rng),
         };
-        // The v* the scenario's own CAVs are built with (Population::build's reference speed).
-        let v_ref = match (scenario.equilibrium_speed_mps, pop.ring_length_m) {
-            (Some(v), _) => v,
-            (None, Some(length_m)) => pop.ov.v(length_m / pop.len() as f64).max(0.0),
-            (None, None) => pop.v_star_mps,
-        };
+        // The v* the scenario's own CAVs are built with (an open road without one was
+        // refused by Population::build: its v* is the leader's).
+        let v_ref = Population::reference_speed_mps(
+            scenario.equilibrium_speed_mps,
+            pop.ring_length_m,
+            pop.len(),
+            &pop.ov,
+        )
+        .unwrap_or(pop.v_star_mps);
         let (lo, hi) = self
             .accel_bounds_mps2
             .map_or((f64::NEG_INFINITY, f64::INFINITY), |[a, b]| (a, b));
