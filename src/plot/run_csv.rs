@@ -4,10 +4,10 @@
 
 use std::collections::HashMap;
 use std::fs::File;
-use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-use stopgo_metrics::{TrajectoryError, TrajectoryReader, TrajectoryStep};
+use stopgo_metrics::{clean_cell, last_time_s, TrajectoryError, TrajectoryReader, TrajectoryStep};
 
 use super::common::PlotError;
 
@@ -151,36 +151,6 @@ pub fn ring_length_from(step: &TrajectoryStep<'_>) -> Option<f64> {
     (spacing0.is_finite() && length_m.is_finite() && length_m > 0.0).then_some(length_m)
 }
 
-/// The time in the last non-blank line, read from the end of the file (the whole file can be
-/// hundreds of megabytes); `None` if that line has no number in the time column.
-fn last_time_s(input: &mut (impl Read + Seek), time_column: usize) -> std::io::Result<Option<f64>> {
-    let len = input.seek(SeekFrom::End(0))?;
-    let mut window = 4096u64;
-    loop {
-        let start = len.saturating_sub(window);
-        input.seek(SeekFrom::Start(start))?;
-        let mut bytes = Vec::new();
-        input.by_ref().take(len - start).read_to_end(&mut bytes)?;
-        let text = String::from_utf8_lossy(&bytes);
-        let mut lines = text.split('\n');
-        if start > 0 {
-            // The first line of the chunk is probably cut.
-            lines.next();
-        }
-        if let Some(last) = lines.rfind(|l| !l.trim().is_empty()) {
-            return Ok(last
-                .split(',')
-                .nth(time_column)
-                .and_then(|c| clean(c).parse::<f64>().ok())
-                .filter(|t| t.is_finite()));
-        }
-        if start == 0 {
-            return Ok(None);
-        }
-        window = window.saturating_mul(8);
-    }
-}
-
 /// `vehicle → kind` from the rows of the first time step (the kind of a vehicle does not
 /// change). Anything the numeric reader would refuse is left to it: this only looks for text.
 fn read_kinds(mut input: impl BufRead) -> std::io::Result<HashMap<u64, String>> {
@@ -199,7 +169,7 @@ fn read_kinds(mut input: impl BufRead) -> std::io::Result<HashMap<u64, String>> 
     let position = |name: &str| {
         header
             .split(',')
-            .position(|c| clean(c).eq_ignore_ascii_case(name))
+            .position(|c| clean_cell(c).eq_ignore_ascii_case(name))
     };
     let (Some(t_col), Some(id_col), Some(kind_col)) =
         (position("t"), position("vehicle"), position("kind"))
@@ -215,7 +185,7 @@ fn read_kinds(mut input: impl BufRead) -> std::io::Result<HashMap<u64, String>> 
         if line.trim().is_empty() {
             continue;
         }
-        let cells: Vec<&str> = line.split(',').map(clean).collect();
+        let cells: Vec<&str> = line.split(',').map(clean_cell).collect();
         let (Some(t), Some(id), Some(kind)) =
             (cells.get(t_col), cells.get(id_col), cells.get(kind_col))
         else {
@@ -231,13 +201,6 @@ fn read_kinds(mut input: impl BufRead) -> std::io::Result<HashMap<u64, String>> 
         }
     }
     Ok(kinds)
-}
-
-fn clean(cell: &str) -> &str {
-    let cell = cell.trim();
-    cell.strip_prefix('"')
-        .and_then(|c| c.strip_suffix('"'))
-        .map_or(cell, str::trim)
 }
 
 #[cfg(test)]
@@ -272,22 +235,6 @@ mod tests {
         let mut r = TrajectoryReader::new(Cursor::new(text.as_bytes().to_vec())).unwrap();
         let step = r.next_step().unwrap().unwrap();
         assert_eq!(ring_length_from(&step), None);
-    }
-
-    #[test]
-    fn last_time_from_the_tail() {
-        let mut long = String::from("t,vehicle,x,v\n");
-        for k in 0..3000 {
-            long.push_str(&format!("{k},0,{k},1\n"));
-        }
-        long.push_str("\n\n");
-        assert_eq!(
-            last_time_s(&mut Cursor::new(long.into_bytes()), 0).unwrap(),
-            Some(2999.0)
-        );
-        let text = "x,t\n1,0.5\n";
-        assert_eq!(last_time_s(&mut Cursor::new(text), 1).unwrap(), Some(0.5));
-        assert_eq!(last_time_s(&mut Cursor::new("t,x\n"), 0).unwrap(), None);
     }
 
     #[test]

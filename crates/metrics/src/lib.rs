@@ -81,6 +81,6 @@ pub use trajectory_metrics::{
     TrajectoryMetricsConfig, VehicleSummary,
 };
 pub use trajectory_reader::{
-    TrajectoryReader, TrajectoryStep, DEFAULT_LENGTH_M, SAMPLING_TOLERANCE,
+    clean_cell, last_time_s, TrajectoryReader, TrajectoryStep, DEFAULT_LENGTH_M, SAMPLING_TOLERANCE,
 };
 pub use ttc::time_to_collision_s;

@@ -172,7 +172,8 @@ struct TimeCache {
 }
 
 /// Strips spaces (and `\r`) and one pair of surrounding double quotes.
-fn clean_cell(cell: &str) -> &str {
+/// A CSV cell as the reader reads it: trimmed, and unquoted when it is one quoted field.
+pub fn clean_cell(cell: &str) -> &str {
     let cell = cell.trim();
     cell.strip_prefix('"')
         .and_then(|c| c.strip_suffix('"'))
@@ -539,10 +540,12 @@ impl<R: BufRead> TrajectoryReader<R> {
     }
 }
 
-/// The time of the last non-blank line, read from the end of the input without parsing the
-/// rest; `None` when that line has no readable time (the full read then reports why). The
-/// input is left at an unspecified position.
-pub(crate) fn last_time_s<R: Read + Seek>(
+/// The time of a trajectory CSV's last non-blank line, read from the end of the input without
+/// parsing the rest (the file can be hundreds of megabytes): what a reader needs to know the
+/// run's length before reading it. `time_column` is the index of `t`
+/// ([`TrajectoryReader::time_column`]). `None` when that line has no finite number there (the
+/// full read then reports why). The input is left at an unspecified position.
+pub fn last_time_s<R: Read + Seek>(
     input: &mut R,
     time_column: usize,
 ) -> std::io::Result<Option<f64>> {
@@ -785,5 +788,10 @@ mod tests {
         assert_eq!(last_time_s(&mut c, 0).unwrap(), Some(1999.0));
         let mut c = Cursor::new(b"t,vehicle,x,v\n".to_vec());
         assert_eq!(last_time_s(&mut c, 0).unwrap(), None);
+        // Blank lines at the end, another time column, a quoted cell.
+        let mut c = Cursor::new(b"x,t\n1,0.5\n\n\n".to_vec());
+        assert_eq!(last_time_s(&mut c, 1).unwrap(), Some(0.5));
+        let mut c = Cursor::new(b"t,x\n\" 2.5 \",1\n".to_vec());
+        assert_eq!(last_time_s(&mut c, 0).unwrap(), Some(2.5));
     }
 }
