@@ -335,7 +335,14 @@ fn a_numerical_blow_up_exits_1_naming_vehicle_and_time_with_the_outputs_whole() 
     );
     let log = inspect_path(&mcap).expect("MCAP");
     assert!(log.indexed);
-    assert_eq!(log.run_end.expect("run_end").reason, "non_finite");
+    assert_eq!(log.run_end.clone().expect("run_end").reason, "non_finite");
+    // The end-of-run event names the vehicle and says the time once.
+    let last = log.events.last().expect("the end-of-run event");
+    assert!(
+        last.message.contains("vehicle") && last.message.matches("at t = ").count() == 1,
+        "{}",
+        last.message
+    );
 }
 
 #[test]
@@ -495,6 +502,35 @@ fn a_csv_failing_mid_run_ends_the_log_as_output_failed_not_interrupted() {
         "{}",
         last.message
     );
+}
+
+#[test]
+fn a_csv_failing_only_at_its_last_write_still_ends_the_log_as_output_failed() {
+    // 41 frames of 4 vehicles: the whole CSV sits in its 1 MB buffer until the run is over,
+    // so /dev/full refuses it only when it is flushed. That is before the log is finished,
+    // which must then not say `completed`.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = write(dir.path(), "run.json", &platoon(3, 2.0));
+    let mcap = dir.path().join("run.mcap");
+    let out = stopgo(&[
+        "run",
+        s(&scenario),
+        "--quiet",
+        "--csv",
+        "/dev/full",
+        "--out",
+        s(&mcap),
+    ]);
+    let err = one_message(&out, 1);
+    assert!(err.contains("/dev/full: No space left on device"), "{err}");
+    assert!(
+        !err.contains("run.mcap"),
+        "only the failed output is named: {err}"
+    );
+    let log = inspect_path(&mcap).expect("the log is kept and readable");
+    let end = log.run_end.clone().expect("run_end");
+    assert_eq!(end.reason, "output_failed");
+    assert_eq!(end.frames, Some(41), "every frame was logged");
 }
 
 #[test]

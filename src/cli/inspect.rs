@@ -103,8 +103,9 @@ fn render(file: &std::path::Path, s: &LogSummary) -> String {
                 out,
                 "run         {}{} at t = {} s, {} steps, {} frames{}",
                 end.reason,
-                if end.interrupted {
-                    " (interrupted)"
+                // The log's `interrupted` means "not completed"; the reason says how.
+                if end.interrupted && end.reason != "interrupted" {
+                    " (cut short)"
                 } else {
                     ""
                 },

@@ -1,9 +1,11 @@
 //! `stopgo run SCENARIO [--out FILE.mcap] [--csv FILE.csv] [--summary FILE.json] ...`
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use stopgo_runner::observer::{EndReason, Observer};
+use stopgo_runner::observer::{
+    EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
+};
 use stopgo_runner::prepare::{Overrides, Prepared};
 use stopgo_runner::scenario::LoadedScenario;
 use stopgo_runner::sink::csv::CsvSink;
@@ -66,6 +68,52 @@ pub enum Colour {
 /// Set by Ctrl-C / SIGTERM: the loop stops at the next step and the outputs are finished.
 pub static CANCEL: AtomicBool = AtomicBool::new(false);
 
+/// An output sink whose failures name its file: with several outputs, "No space left on
+/// device" alone does not say which one filled the disk.
+struct Named<O> {
+    path: String,
+    inner: O,
+}
+
+impl<O: Observer> Named<O> {
+    fn new(path: &Path, inner: O) -> Self {
+        Self {
+            path: path.display().to_string(),
+            inner,
+        }
+    }
+
+    fn name(&self, r: Result<(), ObserverError>) -> Result<(), ObserverError> {
+        r.map_err(|e| ObserverError(format!("{}: {}", self.path, e.0)))
+    }
+}
+
+impl<O: Observer> Observer for Named<O> {
+    fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
+        let r = self.inner.start(info);
+        self.name(r)
+    }
+    fn record(&mut self, frame: &Frame<'_>) -> Result<(), ObserverError> {
+        let r = self.inner.record(frame);
+        self.name(r)
+    }
+    fn event(&mut self, event: &RunEvent) -> Result<(), ObserverError> {
+        let r = self.inner.event(event);
+        self.name(r)
+    }
+    fn progress(&mut self, step: u64, steps: u64) {
+        self.inner.progress(step, steps);
+    }
+    fn flush(&mut self) -> Result<(), ObserverError> {
+        let r = self.inner.flush();
+        self.name(r)
+    }
+    fn finish(&mut self, end: &RunEnd) -> Result<(), ObserverError> {
+        let r = self.inner.finish(end);
+        self.name(r)
+    }
+}
+
 struct ProgressObserver(Progress);
 
 impl Observer for ProgressObserver {
@@ -100,11 +148,11 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     let mut summary = SummaryObserver::new(&prepared)
         .map_err(|e| CliError::BadInput(format!("{}: {e}", args.scenario.display())))?;
     let mut csv = match &csv_file {
-        Some(f) => Some(CsvSink::new(f.writer()?)),
+        Some(f) => Some(Named::new(f.target(), CsvSink::new(f.writer()?))),
         None => None,
     };
     let mut mcap = match &mcap_file {
-        Some(f) => Some(mcap_sink(f, &prepared, &args)?),
+        Some(f) => Some(Named::new(f.target(), mcap_sink(f, &prepared, &args)?)),
         None => None,
     };
     let mut progress =
@@ -129,7 +177,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     // The log was finished with what was simulated, whatever happened: keep it if it is whole.
     if let (Some(sink), Some(file)) = (mcap, mcap_file) {
         let shown = file.target().display().to_string();
-        match sink.into_inner() {
+        match sink.inner.into_inner() {
             Ok(mut w) => {
                 std::io::Write::flush(&mut w)
                     .map_err(|e| CliError::Failed(format!("{shown}: {e}")))?;
@@ -140,18 +188,13 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             Err(_) => {}
         }
     }
-    let end = end.map_err(|e| {
-        let outputs: Vec<String> = [&args.csv, &args.out]
-            .into_iter()
-            .flatten()
-            .map(|p| p.display().to_string())
-            .collect();
-        CliError::Failed(format!("run failed writing {}: {e}", outputs.join(", ")))
-    })?;
+    // The error names the output that failed (see `Named`).
+    let end = end.map_err(|e| CliError::Failed(format!("run failed writing {e}")))?;
 
     // Outputs are whole: the sinks have flushed; now put them in place.
     if let (Some(sink), Some(file)) = (csv, csv_file) {
-        sink.into_inner()
+        sink.inner
+            .into_inner()
             .map_err(|e| CliError::Failed(format!("{}: {e}", file.target().display())))?;
         file.commit()?;
     }

@@ -136,6 +136,12 @@ pub trait Observer {
     }
     /// After every step (cheap: for progress reporting).
     fn progress(&mut self, _step: u64, _steps: u64) {}
+    /// After the last step, before any observer is finished: push buffered output to where
+    /// it goes, so that a failure there (a full disk at the last write) is known in time
+    /// for the others to be finished with [`EndReason::OutputFailed`].
+    fn flush(&mut self) -> Result<(), ObserverError> {
+        Ok(())
+    }
     /// After the last step, whatever the reason.
     fn finish(&mut self, _end: &RunEnd) -> Result<(), ObserverError> {
         Ok(())

@@ -130,6 +130,13 @@ impl Simulation {
             Ok(()) => self.run_steps(observers, cancel),
             Err(e) => Err(e),
         };
+        let end = end.and_then(|reason| {
+            let mut flushed = Ok(());
+            for o in observers.iter_mut() {
+                flushed = flushed.and(o.flush());
+            }
+            flushed.map(|()| reason)
+        });
         let (reason, err) = match end {
             Ok(reason) => (reason, None),
             // An observer failed: finish the others with what was simulated and why it

@@ -71,6 +71,11 @@ impl<W: Write> Observer for CsvSink<W> {
         Ok(())
     }
 
+    fn flush(&mut self) -> Result<(), ObserverError> {
+        self.out.flush()?;
+        Ok(())
+    }
+
     fn finish(&mut self, _end: &RunEnd) -> Result<(), ObserverError> {
         self.out.flush()?;
         Ok(())

@@ -418,10 +418,11 @@ impl<W: Write + Seek> LogWriter<W> {
                 level::WARNING,
                 "run interrupted from outside (Ctrl-C)".to_string(),
             ),
-            Some(EndReason::NonFinite { t_s, vehicle }) => (
+            Some(EndReason::NonFinite { vehicle, .. }) => (
                 "non_finite",
                 level::ERROR,
-                format!("run failed: vehicle {vehicle}'s state is not finite at t = {t_s} s"),
+                // The time follows, as for every ending.
+                format!("run failed: vehicle {vehicle}'s state is not finite"),
             ),
             Some(EndReason::OutputFailed { message }) => (
                 "output_failed",

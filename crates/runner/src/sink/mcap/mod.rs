@@ -21,7 +21,8 @@
 //! `interrupted`, `steps`, `t_end_s`, `frames`, `wall_s`) are written when the log is
 //! finished, and the scenario text is attached as `scenario.json` when it is opened.
 //! `interrupted` is `true` for every ending but `completed` (Ctrl-C, a collision stop, a
-//! non-finite state, a sink dropped unfinished); `reason` says which. Every `log_time` and
+//! non-finite state, another output failing, a sink dropped unfinished); `reason` says which
+//! (`interrupted`, `collision`, `non_finite`, `output_failed`, `aborted`). Every `log_time` and
 //! `publish_time` is round(t · 1e9) ns.
 //!
 //! The file is finished properly (summary and footer) whatever ends the run: `finish` with any
