@@ -1,21 +1,22 @@
 //! The formatting stage of the MCAP log: frames in, JSON messages out.
 //!
-//! Formatting is most of a log's cost (a 1000-vehicle frame is ~160 kB of state and ~175 kB
-//! of scene JSON), so it runs on its own thread, ahead of the thread that compresses and
-//! writes, and the frames of a batch are formatted in parallel on rayon's pool. Everything
-//! here is a function of one frame (TTC, the state message, the scene and transform), except
-//! the choice of which frames draw the scene, which is made in frame order; so the bytes
-//! written do not depend on how frames were batched or on the number of threads.
+//! Formatting is half of a log's cost (a 1000-vehicle frame is ~160 kB of state and ~175 kB
+//! of scene JSON) and zstd the other half, so formatting runs on its own thread, ahead of the
+//! thread that compresses and writes: on two cores each has one. (Formatting the frames of a
+//! batch in parallel as well was measured no faster: the writer is the slower stage, and
+//! rayon's idle workers spin on the core it needs.) Frames travel in batches, so the threads
+//! meet once per batch rather than once per frame. Everything here is a function of one frame
+//! (TTC, the state message, the scene and transform), except the choice of which frames draw
+//! the scene, which is made in frame order; so the bytes written do not depend on batching.
 
-use rayon::prelude::*;
 use stopgo_metrics::time_to_collision_s;
 
 use super::json_buf::{log_time_ns, JsonBuf};
 use super::log_writer::RunMeta;
 use super::scene::{ColorBy, SceneWriter};
 
-/// Frames in a batch at most, and vehicle-frames at most (~3 MB of JSON): enough for both
-/// cores to share, little enough that the batches in flight stay small.
+/// Frames in a batch at most, and vehicle-frames at most (~3 MB of JSON): few meetings of
+/// the threads, little memory in flight.
 const BATCH_FRAMES: usize = 8;
 const BATCH_VEHICLE_FRAMES: usize = 8192;
 
@@ -165,14 +166,8 @@ impl FrameFormatter {
                 self.last_scene_ns = Some(ns);
             }
         }
-        let this: &Self = self;
-        if frames.len() == 1 {
-            this.format_frame(&frames[0], &mut formatted[0]);
-        } else {
-            frames
-                .par_iter()
-                .zip(formatted.par_iter_mut())
-                .for_each(|(f, out)| this.format_frame(f, out));
+        for (f, out) in frames.iter().zip(formatted.iter_mut()) {
+            self.format_frame(f, out);
         }
         if let (Some(f), Some(out)) = (frames.last(), formatted.last()) {
             if out.scene_due {

@@ -2,9 +2,9 @@
 //!
 //! [`McapSink`] is an [`Observer`]: the simulation loop hands it each recorded frame, it copies
 //! the numbers into a recycled buffer and sends them over a bounded channel to two threads in
-//! a row: the formatter ([`format`]: TTC and the JSON messages, the frames of a batch in
-//! parallel on rayon's pool) and the writer ([`log_writer`]: unsafe episodes, running
-//! metrics, zstd chunks, indexes, statistics, summary). The loop pays for a copy of five
+//! a row: the formatter ([`format`]: TTC and the JSON messages) and the writer
+//! ([`log_writer`]: unsafe episodes, running metrics, zstd chunks, indexes, statistics,
+//! summary). The loop pays for a copy of five
 //! slices per frame; when the threads fall behind by more than [`McapOptions::queue_frames`]
 //! frames the loop waits for them.
 //!
