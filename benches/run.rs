@@ -11,7 +11,8 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use serde_json::Value;
-use stopgo_runner::observer::Observer;
+use stopgo_metrics::{SafetyAccumulator, SafetyConfig, Sample};
+use stopgo_runner::observer::{Frame, Observer, ObserverError};
 use stopgo_runner::prepare::{Overrides, Prepared};
 use stopgo_runner::scenario::LoadedScenario;
 use stopgo_runner::summary::SummaryObserver;
@@ -53,6 +54,33 @@ fn run(p: &Prepared, summary: bool) -> u64 {
     end.steps * p.population.len() as u64
 }
 
+/// The streaming TTC/TET/TIT alone (issue 9's "safety metrics ≤ 10 % of a run"), fed every
+/// step as the summary feeds it.
+struct SafetyOnly(SafetyAccumulator);
+
+impl Observer for SafetyOnly {
+    fn record(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
+        let sample = Sample {
+            speed_mps: f.v_mps,
+            spacing_m: f.spacing_m,
+            gap_m: f.gap_m,
+        };
+        self.0
+            .observe(f.t_s, &sample)
+            .map_err(|e| ObserverError(e.to_string()))
+    }
+}
+
+fn run_safety_only(p: &Prepared) -> u64 {
+    let mut sim = p.simulation().expect("simulation");
+    let config = SafetyConfig::new(3.0, p.settings.dt_s).expect("safety config");
+    let mut safety = SafetyOnly(SafetyAccumulator::new(config, p.population.len()).expect("n"));
+    let cancel = AtomicBool::new(false);
+    let end = sim.run(&mut [&mut safety], &cancel).expect("run");
+    std::hint::black_box(safety.0.totals());
+    end.steps * p.population.len() as u64
+}
+
 fn vehicle_steps(p: &Prepared) -> u64 {
     let followers = p.population.len() - usize::from(p.population.is_open_road());
     followers as u64 * p.settings.steps
@@ -84,6 +112,10 @@ fn bench_goals(c: &mut Criterion) {
             b.iter(|| run(&p, on))
         });
     }
+    // The safety metrics alone, against `summary_share/without`.
+    g.bench_function(BenchmarkId::new("safety_share", "with"), |b| {
+        b.iter(|| run_safety_only(&p))
+    });
     g.finish();
 }
 

@@ -18,7 +18,8 @@ struct Platoon {
 
 fn platoon() -> impl Strategy<Value = Platoon> {
     (
-        2usize..6,
+        // Up to 20 vehicles: several screened runs of 8 followers and a partial one.
+        2usize..20,
         2usize..25,
         prop_oneof![Just(0.05), Just(0.1), Just(0.5)],
     )
@@ -174,7 +175,7 @@ proptest! {
     #[test]
     fn relabelling_changes_nothing(
         p in platoon(),
-        offsets in prop::collection::vec(1u64..1000, 6),
+        offsets in prop::collection::vec(1u64..1000, 20),
         seed in any::<u64>(),
     ) {
         let n = p.speed[0].len();
