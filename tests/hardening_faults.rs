@@ -465,12 +465,11 @@ fn an_output_folder_that_cannot_be_written_exits_1_before_running() {
     assert_eq!(names(dir.path()), ["ro", "run.json"]);
 }
 
-#[test]
-fn a_csv_failing_mid_run_ends_the_log_as_output_failed_not_interrupted() {
-    // The CSV (2.4 MB if whole) fails once its buffer first reaches /dev/full; the MCAP log is
-    // finished with what was simulated and must say why the run stopped: nobody pressed Ctrl-C.
+/// `stopgo run` of `scenario` with `--csv /dev/full --out run.mcap`: its one message (exit
+/// 1) and the log it kept.
+fn csv_on_dev_full_beside_a_log(scenario: &Value) -> (String, stopgo_runner::inspect::LogSummary) {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scenario = write(dir.path(), "run.json", &platoon(30, 100.0));
+    let scenario = write(dir.path(), "run.json", scenario);
     let mcap = dir.path().join("run.mcap");
     let out = stopgo(&[
         "run",
@@ -482,8 +481,16 @@ fn a_csv_failing_mid_run_ends_the_log_as_output_failed_not_interrupted() {
         s(&mcap),
     ]);
     let err = one_message(&out, 1);
-    assert!(err.contains("No space left on device"), "{err}");
     let log = inspect_path(&mcap).expect("the log is kept and readable");
+    (err, log)
+}
+
+#[test]
+fn a_csv_failing_mid_run_ends_the_log_as_output_failed_not_interrupted() {
+    // The CSV (2.4 MB if whole) fails once its buffer first reaches /dev/full; the MCAP log is
+    // finished with what was simulated and must say why the run stopped: nobody pressed Ctrl-C.
+    let (err, log) = csv_on_dev_full_beside_a_log(&platoon(30, 100.0));
+    assert!(err.contains("No space left on device"), "{err}");
     assert!(log.indexed, "the log was not finished");
     let end = log.run_end.clone().expect("run_end");
     assert_eq!(end.reason, "output_failed");
@@ -509,25 +516,12 @@ fn a_csv_failing_only_at_its_last_write_still_ends_the_log_as_output_failed() {
     // 41 frames of 4 vehicles: the whole CSV sits in its 1 MB buffer until the run is over,
     // so /dev/full refuses it only when it is flushed. That is before the log is finished,
     // which must then not say `completed`.
-    let dir = tempfile::tempdir().expect("tempdir");
-    let scenario = write(dir.path(), "run.json", &platoon(3, 2.0));
-    let mcap = dir.path().join("run.mcap");
-    let out = stopgo(&[
-        "run",
-        s(&scenario),
-        "--quiet",
-        "--csv",
-        "/dev/full",
-        "--out",
-        s(&mcap),
-    ]);
-    let err = one_message(&out, 1);
+    let (err, log) = csv_on_dev_full_beside_a_log(&platoon(3, 2.0));
     assert!(err.contains("/dev/full: No space left on device"), "{err}");
     assert!(
         !err.contains("run.mcap"),
         "only the failed output is named: {err}"
     );
-    let log = inspect_path(&mcap).expect("the log is kept and readable");
     let end = log.run_end.clone().expect("run_end");
     assert_eq!(end.reason, "output_failed");
     assert_eq!(end.frames, Some(41), "every frame was logged");
