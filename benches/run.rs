@@ -12,6 +12,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use serde_json::Value;
 use stopgo_metrics::{SafetyAccumulator, SafetyConfig, Sample};
+use stopgo_runner::background::Background;
 use stopgo_runner::observer::{Frame, Observer, ObserverError};
 use stopgo_runner::prepare::{Overrides, Prepared};
 use stopgo_runner::scenario::LoadedScenario;
@@ -71,6 +72,16 @@ impl Observer for SafetyOnly {
     }
 }
 
+fn run_background_summary(p: &Prepared) -> u64 {
+    let mut sim = p.simulation().expect("simulation");
+    let summary = SummaryObserver::new(p).expect("summary");
+    let mut s = Background::spawn(summary).expect("thread");
+    let cancel = AtomicBool::new(false);
+    let end = sim.run(&mut [&mut s], &cancel).expect("run");
+    std::hint::black_box(s.into_inner().expect("finished").into_summary());
+    end.steps * p.population.len() as u64
+}
+
 fn run_safety_only(p: &Prepared) -> u64 {
     let mut sim = p.simulation().expect("simulation");
     let config = SafetyConfig::new(3.0, p.settings.dt_s).expect("safety config");
@@ -112,6 +123,10 @@ fn bench_goals(c: &mut Criterion) {
             b.iter(|| run(&p, on))
         });
     }
+    // The summary on a thread of its own, as `stopgo run` has it.
+    g.bench_function(BenchmarkId::new("summary_share", "background"), |b| {
+        b.iter(|| run_background_summary(&p))
+    });
     // The safety metrics alone, against `summary_share/without`.
     g.bench_function(BenchmarkId::new("safety_share", "with"), |b| {
         b.iter(|| run_safety_only(&p))

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use stopgo_runner::background::Background;
 use stopgo_runner::observer::{
     EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
 };
@@ -145,8 +146,10 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     let summary_file = pending(&args.summary)?;
     let summary_to_stdout = args.out.is_none() && args.csv.is_none() && args.summary.is_none();
 
-    let mut summary = SummaryObserver::new(&prepared)
+    let summary = SummaryObserver::new(&prepared)
         .map_err(|e| CliError::BadInput(format!("{}: {e}", args.scenario.display())))?;
+    // The summary's metrics on a thread of their own: on two cores they overlap the run.
+    let mut summary = Background::spawn(summary).map_err(|e| CliError::Failed(e.to_string()))?;
     let mut csv = match &csv_file {
         Some(f) => Some(Named::new(f.target(), CsvSink::new(f.writer()?))),
         None => None,
@@ -199,6 +202,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         file.commit()?;
     }
     let summary = summary
+        .into_inner()
+        .map_err(|e| CliError::Failed(e.to_string()))?
         .into_summary()
         .ok_or_else(|| CliError::Failed("the run produced no summary".into()))?;
     let text =

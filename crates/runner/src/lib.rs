@@ -30,6 +30,7 @@
 //! ```
 
 pub mod analysis;
+pub mod background;
 pub mod inspect;
 pub mod leader;
 pub mod list_for_object;

@@ -423,11 +423,13 @@ fn read_trace(path: &Path) -> Result<Trace, String> {
 }
 
 /// Memory a vehicle takes besides its delay history, bytes: population, platoon, integrator
-/// stages, metric accumulators, and the recording (the MCAP sink's per-frame JSON). Measured
-/// (peak RSS, 200 000 FVDM drivers, history subtracted): 1.6 kB for the run with a CSV, plus
-/// 0.95 kB with an MCAP log; rounded up. The CSV and the log stream to disk: a longer run
-/// needs no more memory.
-pub const BYTES_PER_VEHICLE: u128 = 3072;
+/// stages, metric accumulators, and the recording (the frames in flight to the summary's and
+/// the MCAP log's threads, the log's per-frame JSON). Measured (peak RSS, 200 000 FVDM
+/// drivers, history subtracted): 1.6 kB for the run with a CSV, plus 0.95 kB with an MCAP
+/// log; with the log's formatter thread and the summary's thread, 2.9 kB in all at 50 000
+/// drivers (`hardening_faults::the_memory_estimate_bounds_…`); rounded up. The CSV and the
+/// log stream to disk: a longer run needs no more memory.
+pub const BYTES_PER_VEHICLE: u128 = 3584;
 
 /// Where the system does not say how much memory is free, the most a run may ask for (the
 /// integrator's own ceiling on its history).
