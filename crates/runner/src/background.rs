@@ -34,7 +34,7 @@ use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use crate::observer::{Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind};
+use crate::observer::{Frame, Observer, ObserverError, OwnedRunInfo, RunEnd, RunEvent, RunInfo};
 
 /// Frames handed over together at most, and vehicle-frames at most: few meetings, and
 /// little memory in flight for a large platoon (a frame is 40 bytes per vehicle).
@@ -84,22 +84,10 @@ impl FrameCopy {
     }
 }
 
-/// An owned copy of a [`RunInfo`].
-struct InfoCopy {
-    scenario_name: String,
-    seed: u64,
-    dt_s: f64,
-    steps: u64,
-    record_every: u64,
-    kinds: Vec<VehicleKind>,
-    lengths_m: Vec<f64>,
-    ring_length_m: Option<f64>,
-}
-
 type Reply = SyncSender<Result<(), ObserverError>>;
 
 enum Message {
-    Start(Box<InfoCopy>, Reply),
+    Start(Box<OwnedRunInfo>, Reply),
     Frames(Vec<FrameCopy>),
     Event(RunEvent),
     Flush(Reply),
@@ -224,17 +212,7 @@ fn observe<O: Observer>(
     while let Ok(message) = from_sim.recv() {
         match message {
             Message::Start(info, reply) => {
-                let info = RunInfo {
-                    scenario_name: &info.scenario_name,
-                    seed: info.seed,
-                    dt_s: info.dt_s,
-                    steps: info.steps,
-                    record_every: info.record_every,
-                    kinds: &info.kinds,
-                    lengths_m: &info.lengths_m,
-                    ring_length_m: info.ring_length_m,
-                };
-                note(observer.start(&info), &mut error);
+                note(observer.start(&info.info()), &mut error);
                 let _ = reply.send(
                     error
                         .as_ref()
@@ -280,17 +258,8 @@ fn observe<O: Observer>(
 impl<O: Observer + Send + 'static> Observer for Background<O> {
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
         self.batch_frames = (BATCH_VEHICLE_FRAMES / info.kinds.len().max(1)).clamp(1, BATCH_FRAMES);
-        let copy = InfoCopy {
-            scenario_name: info.scenario_name.to_string(),
-            seed: info.seed,
-            dt_s: info.dt_s,
-            steps: info.steps,
-            record_every: info.record_every,
-            kinds: info.kinds.to_vec(),
-            lengths_m: info.lengths_m.to_vec(),
-            ring_length_m: info.ring_length_m,
-        };
-        self.ask(|reply| Message::Start(Box::new(copy), reply))
+        let copy = Box::new(OwnedRunInfo::new(info));
+        self.ask(|reply| Message::Start(copy, reply))
     }
 
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), ObserverError> {

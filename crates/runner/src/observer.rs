@@ -46,6 +46,48 @@ pub struct RunInfo<'a> {
     pub ring_length_m: Option<f64>,
 }
 
+/// An owned copy of a [`RunInfo`], for an observer that keeps it or hands it to a thread.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OwnedRunInfo {
+    pub scenario_name: String,
+    pub seed: u64,
+    pub dt_s: f64,
+    pub steps: u64,
+    pub record_every: u64,
+    pub kinds: Vec<VehicleKind>,
+    pub lengths_m: Vec<f64>,
+    pub ring_length_m: Option<f64>,
+}
+
+impl OwnedRunInfo {
+    pub fn new(info: &RunInfo<'_>) -> Self {
+        Self {
+            scenario_name: info.scenario_name.to_string(),
+            seed: info.seed,
+            dt_s: info.dt_s,
+            steps: info.steps,
+            record_every: info.record_every,
+            kinds: info.kinds.to_vec(),
+            lengths_m: info.lengths_m.to_vec(),
+            ring_length_m: info.ring_length_m,
+        }
+    }
+
+    /// Borrowed again, as the observer methods take it.
+    pub fn info(&self) -> RunInfo<'_> {
+        RunInfo {
+            scenario_name: &self.scenario_name,
+            seed: self.seed,
+            dt_s: self.dt_s,
+            steps: self.steps,
+            record_every: self.record_every,
+            kinds: &self.kinds,
+            lengths_m: &self.lengths_m,
+            ring_length_m: self.ring_length_m,
+        }
+    }
+}
+
 /// The platoon at one recorded step. Per-vehicle slices are indexed by vehicle number.
 /// `spacing_m` and `gap_m` are NaN for vehicle 0 on an open road (it follows nobody).
 #[derive(Debug, Clone, Copy)]

@@ -18,20 +18,10 @@ use super::json_buf::{log_time_ns, JsonBuf};
 use super::running_metrics::RunningMetrics;
 use super::schema::{self, level};
 use super::McapOptions;
-use crate::observer::{EndReason, RunEnd, RunEvent, VehicleKind};
+use crate::observer::{EndReason, RunEnd, RunEvent};
 
 /// What the writer keeps of [`RunInfo`](crate::observer::RunInfo).
-#[derive(Debug, Clone)]
-pub(crate) struct RunMeta {
-    pub(crate) scenario_name: String,
-    pub(crate) seed: u64,
-    pub(crate) dt_s: f64,
-    pub(crate) steps: u64,
-    pub(crate) record_every: u64,
-    pub(crate) kinds: Vec<VehicleKind>,
-    pub(crate) lengths_m: Vec<f64>,
-    pub(crate) ring_length_m: Option<f64>,
-}
+pub(crate) type RunMeta = crate::observer::OwnedRunInfo;
 
 impl RunMeta {
     pub(crate) fn validate(&self) -> Result<(), McapSinkError> {

@@ -439,16 +439,7 @@ impl<W: Write + Seek + Send + 'static> Observer for McapSink<W> {
                 ));
             }
         };
-        let meta = RunMeta {
-            scenario_name: info.scenario_name.to_string(),
-            seed: info.seed,
-            dt_s: info.dt_s,
-            steps: info.steps,
-            record_every: info.record_every,
-            kinds: info.kinds.to_vec(),
-            lengths_m: info.lengths_m.to_vec(),
-            ring_length_m: info.ring_length_m,
-        };
+        let meta = RunMeta::new(info);
         if let Err(e) = meta.validate() {
             // The log stays open: finish() still closes it properly.
             self.state = State::Ready(log);
