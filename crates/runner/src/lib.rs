@@ -5,6 +5,8 @@
 //!
 //! The loop ([`simulation`]) knows nothing of files, MCAP, progress bars or the command line:
 //! it calls [`observer::Observer`]s, and the sinks in [`sink`] implement that trait.
+//! [`background::Background`] runs any observer on a thread of its own (`stopgo run` puts the
+//! summary there), and the MCAP sink formats and writes on threads of its own.
 //!
 //! # Example: simulate a scenario and read its summary
 //!
