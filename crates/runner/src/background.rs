@@ -34,61 +34,19 @@ use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-use crate::observer::{Frame, Observer, ObserverError, OwnedRunInfo, RunEnd, RunEvent, RunInfo};
+use crate::observer::{
+    batch_frames, Frame, Observer, ObserverError, OwnedFrame, OwnedRunInfo, RunEnd, RunEvent,
+    RunInfo,
+};
 
-/// Frames handed over together at most, and vehicle-frames at most: few meetings, and
-/// little memory in flight for a large platoon (a frame is 40 bytes per vehicle).
-const BATCH_FRAMES: usize = 8;
-const BATCH_VEHICLE_FRAMES: usize = 8192;
 /// Batches the simulation may run ahead of the observer.
 const QUEUE_BATCHES: usize = 2;
-
-/// An owned copy of a [`Frame`].
-#[derive(Debug, Default)]
-struct FrameCopy {
-    step: u64,
-    t_s: f64,
-    x_m: Vec<f64>,
-    v_mps: Vec<f64>,
-    a_mps2: Vec<f64>,
-    spacing_m: Vec<f64>,
-    gap_m: Vec<f64>,
-}
-
-impl FrameCopy {
-    fn fill(&mut self, f: &Frame<'_>) {
-        self.step = f.step;
-        self.t_s = f.t_s;
-        for (to, from) in [
-            (&mut self.x_m, f.x_m),
-            (&mut self.v_mps, f.v_mps),
-            (&mut self.a_mps2, f.a_mps2),
-            (&mut self.spacing_m, f.spacing_m),
-            (&mut self.gap_m, f.gap_m),
-        ] {
-            to.clear();
-            to.extend_from_slice(from);
-        }
-    }
-
-    fn frame(&self) -> Frame<'_> {
-        Frame {
-            step: self.step,
-            t_s: self.t_s,
-            x_m: &self.x_m,
-            v_mps: &self.v_mps,
-            a_mps2: &self.a_mps2,
-            spacing_m: &self.spacing_m,
-            gap_m: &self.gap_m,
-        }
-    }
-}
 
 type Reply = SyncSender<Result<(), ObserverError>>;
 
 enum Message {
     Start(Box<OwnedRunInfo>, Reply),
-    Frames(Vec<FrameCopy>),
+    Frames(Vec<OwnedFrame>),
     Event(RunEvent),
     Flush(Reply),
     Finish(RunEnd, Reply),
@@ -100,12 +58,12 @@ pub struct Background<O: Observer + Send + 'static> {
     thread: Option<JoinHandle<O>>,
     /// Set by the thread when the observer has failed.
     failed: Arc<AtomicBool>,
-    batch: Vec<FrameCopy>,
+    batch: Vec<OwnedFrame>,
     batch_frames: usize,
     /// Batches the thread has given back: their frames are reused, then the empty vectors.
-    recycled: Receiver<Vec<FrameCopy>>,
-    spare_frames: Vec<FrameCopy>,
-    spare_batches: Vec<Vec<FrameCopy>>,
+    recycled: Receiver<Vec<OwnedFrame>>,
+    spare_frames: Vec<OwnedFrame>,
+    spare_batches: Vec<Vec<OwnedFrame>>,
     done: Option<O>,
 }
 
@@ -124,8 +82,8 @@ impl<O: Observer + Send + 'static> Background<O> {
             to_thread: Some(to_thread),
             thread: Some(thread),
             failed,
-            batch: Vec::with_capacity(BATCH_FRAMES),
-            batch_frames: BATCH_FRAMES,
+            batch: Vec::new(),
+            batch_frames: 1,
             recycled,
             spare_frames: Vec::new(),
             spare_batches: Vec::new(),
@@ -153,7 +111,7 @@ impl<O: Observer + Send + 'static> Background<O> {
     }
 
     /// A frame buffer, reused when the thread has given one back.
-    fn spare_frame(&mut self) -> FrameCopy {
+    fn spare_frame(&mut self) -> OwnedFrame {
         if self.spare_frames.is_empty() {
             while let Ok(mut batch) = self.recycled.try_recv() {
                 self.spare_frames.append(&mut batch);
@@ -171,7 +129,7 @@ impl<O: Observer + Send + 'static> Background<O> {
         let next = self
             .spare_batches
             .pop()
-            .unwrap_or_else(|| Vec::with_capacity(BATCH_FRAMES));
+            .unwrap_or_else(|| Vec::with_capacity(self.batch_frames));
         let full = std::mem::replace(&mut self.batch, next);
         self.send(Message::Frames(full))
     }
@@ -199,7 +157,7 @@ impl<O: Observer + Send + 'static> Background<O> {
 fn observe<O: Observer>(
     mut observer: O,
     from_sim: Receiver<Message>,
-    recycle: Sender<Vec<FrameCopy>>,
+    recycle: Sender<Vec<OwnedFrame>>,
     failed: Arc<AtomicBool>,
 ) -> O {
     let mut error: Option<ObserverError> = None;
@@ -257,7 +215,7 @@ fn observe<O: Observer>(
 
 impl<O: Observer + Send + 'static> Observer for Background<O> {
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
-        self.batch_frames = (BATCH_VEHICLE_FRAMES / info.kinds.len().max(1)).clamp(1, BATCH_FRAMES);
+        self.batch_frames = batch_frames(info.kinds.len());
         let copy = Box::new(OwnedRunInfo::new(info));
         self.ask(|reply| Message::Start(copy, reply))
     }

@@ -101,6 +101,57 @@ pub struct Frame<'a> {
     pub gap_m: &'a [f64],
 }
 
+/// An owned copy of a [`Frame`], for an observer that hands frames to another thread.
+/// [`fill`](Self::fill) reuses the allocation: one vector for the five slices.
+#[derive(Debug, Default, Clone)]
+pub struct OwnedFrame {
+    step: u64,
+    t_s: f64,
+    /// x, v, a, spacing, gap one after the other; `ends[k]` is where slice `k` ends.
+    values: Vec<f64>,
+    ends: [usize; 5],
+}
+
+impl OwnedFrame {
+    pub fn fill(&mut self, frame: &Frame<'_>) {
+        self.step = frame.step;
+        self.t_s = frame.t_s;
+        self.values.clear();
+        let slices = [
+            frame.x_m,
+            frame.v_mps,
+            frame.a_mps2,
+            frame.spacing_m,
+            frame.gap_m,
+        ];
+        for (end, slice) in self.ends.iter_mut().zip(slices) {
+            self.values.extend_from_slice(slice);
+            *end = self.values.len();
+        }
+    }
+
+    /// Borrowed again, as the observer methods take it.
+    pub fn frame(&self) -> Frame<'_> {
+        let e = self.ends;
+        Frame {
+            step: self.step,
+            t_s: self.t_s,
+            x_m: &self.values[..e[0]],
+            v_mps: &self.values[e[0]..e[1]],
+            a_mps2: &self.values[e[1]..e[2]],
+            spacing_m: &self.values[e[2]..e[3]],
+            gap_m: &self.values[e[3]..e[4]],
+        }
+    }
+}
+
+/// Frames of `n` vehicles an observer's thread should be handed at once: up to 8, and up to
+/// 8192 vehicle-frames (~330 kB of copies), so threads meet once per batch rather than once
+/// per frame (waking a thread costs microseconds) and little memory is in flight.
+pub fn batch_frames(n_vehicles: usize) -> usize {
+    (8192 / n_vehicles.max(1)).clamp(1, 8)
+}
+
 /// Something that happened during the run.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunEvent {
@@ -187,5 +238,45 @@ pub trait Observer {
     /// After the last step, whatever the reason.
     fn finish(&mut self, _end: &RunEnd) -> Result<(), ObserverError> {
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_owned_frame_gives_back_the_frame_it_copied() {
+        let (x, v, a, h, g) = ([1.0, 2.0], [3.0, 4.0], [5.0, 6.0], [f64::NAN, 7.0], [8.0]);
+        let frame = Frame {
+            step: 9,
+            t_s: 0.9,
+            x_m: &x,
+            v_mps: &v,
+            a_mps2: &a,
+            spacing_m: &h,
+            gap_m: &g,
+        };
+        let mut owned = OwnedFrame::default();
+        // Filled twice: the second copy replaces the first.
+        owned.fill(&Frame { step: 1, ..frame });
+        owned.fill(&frame);
+        let back = owned.frame();
+        assert_eq!((back.step, back.t_s), (9, 0.9));
+        assert_eq!(
+            (back.x_m, back.v_mps, back.a_mps2),
+            (&x[..], &v[..], &a[..])
+        );
+        assert!(back.spacing_m[0].is_nan() && back.spacing_m[1] == 7.0);
+        // Slices of different lengths stay apart.
+        assert_eq!(back.gap_m, &g[..]);
+    }
+
+    #[test]
+    fn batches_stay_small() {
+        assert_eq!(batch_frames(1000), 8);
+        assert_eq!(batch_frames(4096), 2);
+        assert_eq!(batch_frames(100_000), 1);
+        assert_eq!(batch_frames(0), 8);
     }
 }

@@ -14,65 +14,7 @@ use stopgo_metrics::time_to_collision_s;
 use super::json_buf::{log_time_ns, JsonBuf};
 use super::log_writer::RunMeta;
 use super::scene::{ColorBy, SceneWriter};
-
-/// Frames in a batch at most, and vehicle-frames at most (~3 MB of JSON): few meetings of
-/// the threads, little memory in flight.
-const BATCH_FRAMES: usize = 8;
-const BATCH_VEHICLE_FRAMES: usize = 8192;
-
-/// Frames per batch for `n` vehicles.
-pub(crate) fn batch_frames(n: usize) -> usize {
-    (BATCH_VEHICLE_FRAMES / n.max(1)).clamp(1, BATCH_FRAMES)
-}
-
-/// A copy of one [`Frame`](crate::observer::Frame), sent to the writer threads and sent back
-/// to be reused.
-#[derive(Debug, Default)]
-pub(crate) struct FrameBuf {
-    pub(crate) step: u64,
-    pub(crate) t_s: f64,
-    pub(crate) n: usize,
-    /// x, v, a, spacing, gap, each `n` long, one after the other.
-    values: Vec<f64>,
-}
-
-impl FrameBuf {
-    pub(crate) fn fill(&mut self, frame: &crate::observer::Frame<'_>) {
-        self.step = frame.step;
-        self.t_s = frame.t_s;
-        self.n = frame.x_m.len();
-        self.values.clear();
-        for slice in [
-            frame.x_m,
-            frame.v_mps,
-            frame.a_mps2,
-            frame.spacing_m,
-            frame.gap_m,
-        ] {
-            self.values.extend_from_slice(slice);
-        }
-    }
-
-    fn slice(&self, k: usize) -> &[f64] {
-        &self.values[k * self.n..(k + 1) * self.n]
-    }
-
-    pub(crate) fn x_m(&self) -> &[f64] {
-        self.slice(0)
-    }
-    pub(crate) fn v_mps(&self) -> &[f64] {
-        self.slice(1)
-    }
-    pub(crate) fn a_mps2(&self) -> &[f64] {
-        self.slice(2)
-    }
-    pub(crate) fn spacing_m(&self) -> &[f64] {
-        self.slice(3)
-    }
-    pub(crate) fn gap_m(&self) -> &[f64] {
-        self.slice(4)
-    }
-}
+use crate::observer::OwnedFrame;
 
 /// The `/scene` and `/tf` messages of one frame.
 #[derive(Default)]
@@ -96,7 +38,7 @@ pub(crate) struct Formatted {
 /// Consecutive frames and their messages; the buffers go back and forth between the threads.
 #[derive(Default)]
 pub(crate) struct Batch {
-    pub(crate) frames: Vec<FrameBuf>,
+    pub(crate) frames: Vec<OwnedFrame>,
     pub(crate) formatted: Vec<Formatted>,
 }
 
@@ -154,6 +96,7 @@ impl FrameFormatter {
         let formatted = &mut formatted[..frames.len()];
         // Which frames draw the scene: at most one per scene_min_interval_s of simulated time.
         for (f, out) in frames.iter().zip(formatted.iter_mut()) {
+            let f = f.frame();
             let ns = log_time_ns(f.t_s);
             // 1 µs of slack: the grid t = k·dt rounds to nanoseconds unevenly.
             out.scene_due = self.last_scene_ns.is_none_or(|last| {
@@ -161,7 +104,7 @@ impl FrameFormatter {
             });
             if out.scene_due {
                 if self.last_scene_ns.is_none() {
-                    self.scene.fix_speed_range(f.v_mps());
+                    self.scene.fix_speed_range(f.v_mps);
                 }
                 self.last_scene_ns = Some(ns);
             }
@@ -169,7 +112,7 @@ impl FrameFormatter {
         for (f, out) in frames.iter().zip(formatted.iter_mut()) {
             self.format_frame(f, out);
         }
-        if let (Some(f), Some(out)) = (frames.last(), formatted.last()) {
+        if let (Some(f), Some(out)) = (frames.last().map(OwnedFrame::frame), formatted.last()) {
             if out.scene_due {
                 self.skipped = None;
             } else {
@@ -179,9 +122,9 @@ impl FrameFormatter {
                     .map(|(_, x, v)| (x, v))
                     .unwrap_or_default();
                 x.clear();
-                x.extend_from_slice(f.x_m());
+                x.extend_from_slice(f.x_m);
                 v.clear();
-                v.extend_from_slice(f.v_mps());
+                v.extend_from_slice(f.v_mps);
                 self.skipped = Some((log_time_ns(f.t_s), x, v));
             }
         }
@@ -200,8 +143,9 @@ impl FrameFormatter {
     }
 
     /// TTC and the `/platoon/state` message of a frame, and its `/scene` and `/tf` when due.
-    fn format_frame(&self, f: &FrameBuf, out: &mut Formatted) {
-        let (x, v, a, spacing, gap) = (f.x_m(), f.v_mps(), f.a_mps2(), f.spacing_m(), f.gap_m());
+    fn format_frame(&self, f: &OwnedFrame, out: &mut Formatted) {
+        let f = f.frame();
+        let (x, v, a, spacing, gap) = (f.x_m, f.v_mps, f.a_mps2, f.spacing_m, f.gap_m);
         let n = x.len();
         out.ttc_s.clear();
         out.ttc_s.extend((0..n).map(|i| {
@@ -270,7 +214,7 @@ mod tests {
         }
     }
 
-    fn frame_buf(step: u64, n: usize) -> FrameBuf {
+    fn frame_buf(step: u64, n: usize) -> OwnedFrame {
         let t_s = step as f64 * 0.1;
         let x: Vec<f64> = (0..n)
             .map(|i| t_s * 20.0 - 30.0 * i as f64 + 0.1 * step as f64)
@@ -278,7 +222,7 @@ mod tests {
         let v: Vec<f64> = (0..n).map(|i| 20.0 - 0.37 * i as f64).collect();
         let spacing = vec![30.0; n];
         let gap = vec![25.0; n];
-        let mut f = FrameBuf::default();
+        let mut f = OwnedFrame::default();
         f.fill(&Frame {
             step,
             t_s,
@@ -332,13 +276,5 @@ mod tests {
         // The last frame (2.2 s) was skipped: drawn at the end.
         assert!(one.1.is_some());
         assert!(messages(22, 4, 0.25).1.is_none());
-    }
-
-    #[test]
-    fn batch_size_keeps_batches_small() {
-        assert_eq!(batch_frames(1000), 8);
-        assert_eq!(batch_frames(4096), 2);
-        assert_eq!(batch_frames(100_000), 1);
-        assert_eq!(batch_frames(0), 8);
     }
 }

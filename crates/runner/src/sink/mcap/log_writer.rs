@@ -13,12 +13,12 @@ use stopgo_metrics::{SafetyConfig, Sample};
 
 use super::episodes::{Episodes, EventKind, Onset};
 use super::error::McapSinkError;
-use super::format::{Batch, Formatted, FrameBuf, SceneMessages, SceneOptions};
+use super::format::{Batch, Formatted, SceneMessages, SceneOptions};
 use super::json_buf::{log_time_ns, JsonBuf};
 use super::running_metrics::RunningMetrics;
 use super::schema::{self, level};
 use super::McapOptions;
-use crate::observer::{EndReason, RunEnd, RunEvent};
+use crate::observer::{EndReason, Frame, RunEnd, RunEvent};
 
 /// What the writer keeps of [`RunInfo`](crate::observer::RunInfo).
 pub(crate) type RunMeta = crate::observer::OwnedRunInfo;
@@ -266,15 +266,16 @@ impl<W: Write + Seek> LogWriter<W> {
             None => return Err(McapSinkError::Order("record() called before start()")),
         };
         for (f, out) in batch.frames.iter().zip(&batch.formatted) {
-            if f.n != n {
+            let f = f.frame();
+            if f.x_m.len() != n {
                 return Err(McapSinkError::FrameShape {
                     step: f.step,
                     field: "x",
-                    got: f.n,
+                    got: f.x_m.len(),
                     expected: n,
                 });
             }
-            self.write_frame(f, out)?;
+            self.write_frame(&f, out)?;
         }
         Ok(())
     }
@@ -286,13 +287,13 @@ impl<W: Write + Seek> LogWriter<W> {
     }
 
     /// The messages of one formatted frame, then its episodes and running metrics.
-    fn write_frame(&mut self, f: &FrameBuf, out: &Formatted) -> Result<(), McapSinkError> {
+    fn write_frame(&mut self, f: &Frame<'_>, out: &Formatted) -> Result<(), McapSinkError> {
         let ns = log_time_ns(f.t_s);
         self.write_bytes(STATE, ns, &out.state.bytes)?;
         if out.scene_due {
             self.write_scene(&out.scene)?;
         }
-        let (v, spacing, gap) = (f.v_mps(), f.spacing_m(), f.gap_m());
+        let (v, spacing, gap) = (f.v_mps, f.spacing_m, f.gap_m);
 
         // Onsets of unsafe episodes, then the running metrics.
         let Some(run) = self.run.as_mut() else {

@@ -45,8 +45,10 @@ use std::thread::JoinHandle;
 pub use error::McapSinkError;
 pub use scene::{ColorBy, ROAD_WIDTH_M, VEHICLE_HEIGHT_M, VEHICLE_WIDTH_M};
 
-use crate::observer::{Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo};
-use format::{batch_frames, Batch, FrameBuf, FrameFormatter, SceneMessages, SceneOptions};
+use crate::observer::{
+    batch_frames, Frame, Observer, ObserverError, OwnedFrame, RunEnd, RunEvent, RunInfo,
+};
+use format::{Batch, FrameFormatter, SceneMessages, SceneOptions};
 use log_writer::{LogWriter, RunMeta};
 
 /// What the log holds besides the frames, and how it is written.
@@ -163,7 +165,7 @@ impl McapOptions {
 /// From the simulation to the formatter.
 enum ToWriter {
     Start(Box<RunMeta>),
-    Frame(FrameBuf),
+    Frame(OwnedFrame),
     Event(RunEvent),
     Finish(RunEnd),
 }
@@ -185,7 +187,7 @@ enum State<W: Write + Seek + Send + 'static> {
     Ready(Box<LogWriter<W>>),
     Running {
         to_writer: SyncSender<ToWriter>,
-        recycled: Receiver<FrameBuf>,
+        recycled: Receiver<OwnedFrame>,
         threads: Threads<W>,
         n_vehicles: usize,
     },
@@ -342,6 +344,7 @@ fn formatter_thread(
 ) -> Result<(), McapSinkError> {
     let mut formatter: Option<FrameFormatter> = None;
     let mut batch_len = 1;
+    let mut end = None;
     let mut next = from_sim.recv().ok();
     while let Some(message) = next.take() {
         let to_send = match message {
@@ -372,14 +375,9 @@ fn formatter_thread(
                 ToLog::Batch(batch)
             }
             ToWriter::Event(event) => ToLog::Event(event),
-            ToWriter::Finish(end) => {
-                if let Some(scene) = formatter.as_mut().and_then(|f| f.last_skipped_scene()) {
-                    if to_log.send(ToLog::Scene(Box::new(scene))).is_err() {
-                        return Ok(());
-                    }
-                }
-                let _ = to_log.send(ToLog::Finish(end));
-                return Ok(());
+            ToWriter::Finish(run_end) => {
+                end = Some(run_end);
+                break;
             }
         };
         if to_log.send(to_send).is_err() {
@@ -389,10 +387,15 @@ fn formatter_thread(
             next = from_sim.recv().ok();
         }
     }
-    // The simulation side was dropped mid-run: the writer closes the log as `aborted`, with
-    // the last scene drawn.
+    // The last scene, then the end; without one (the simulation side was dropped mid-run)
+    // the writer closes the log as `aborted`.
     if let Some(scene) = formatter.as_mut().and_then(|f| f.last_skipped_scene()) {
-        let _ = to_log.send(ToLog::Scene(Box::new(scene)));
+        if to_log.send(ToLog::Scene(Box::new(scene))).is_err() {
+            return Ok(());
+        }
+    }
+    if let Some(end) = end {
+        let _ = to_log.send(ToLog::Finish(end));
     }
     Ok(())
 }
@@ -401,7 +404,7 @@ fn formatter_thread(
 fn writer_thread<W: Write + Seek>(
     mut log: LogWriter<W>,
     from_formatter: Receiver<ToLog>,
-    frames_back: mpsc::Sender<FrameBuf>,
+    frames_back: mpsc::Sender<OwnedFrame>,
     batches_back: mpsc::Sender<Batch>,
 ) -> WriterResult<W> {
     let mut end = None;
