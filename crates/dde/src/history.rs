@@ -8,6 +8,7 @@
 //! lookup reads a vehicle and its leader at the same delay: both sit in one row.
 
 use crate::hermite::HermiteWeights;
+use crate::lag_rows::LagRows;
 
 /// The ring buffer of grid points.
 #[derive(Debug, Clone)]
@@ -128,25 +129,55 @@ impl LagStage {
 
 /// Every lag's [`LagStage`] at one of a method's distinct stage times, and which of them are
 /// *settled* (see [`Past::settled`]), as a prefix count so that a range is checked in O(1).
+///
+/// The same lags are also kept flat (interval and value weights in two arrays) for
+/// [`Past::rows`]: a loop over many lags then reads 40 bytes per lag instead of matching an
+/// enum and building a view (the enum path spilled registers: half the cost of a run).
 #[derive(Debug, Clone)]
 pub(crate) struct StageTable {
     pub(crate) lags: Vec<LagStage>,
     /// `settled_before[k]`: settled lags among `0..k` (length lags + 1).
     pub(crate) settled_before: Vec<u32>,
+    /// `interval_before[k]`: lags among `0..k` that read a past interval (not a zero delay).
+    interval_before: Vec<u32>,
+    /// Per lag: the interval's left end `j` (rows from the current grid point) and the value
+    /// weights; zeros for a zero delay.
+    pub(crate) j: Vec<i64>,
+    pub(crate) w: Vec<[f64; 4]>,
+    /// The earliest interval any lag reads (0 if none): once `n + j_min ≥ 0`, no interval
+    /// ends at t0, where the history's left derivative applies.
+    j_min: i64,
 }
 
 impl StageTable {
     pub(crate) fn new(lags: Vec<LagStage>, settled: impl Fn(usize, &LagStage) -> bool) -> Self {
-        let mut settled_before = Vec::with_capacity(lags.len() + 1);
-        let mut count = 0u32;
-        settled_before.push(0);
-        for (k, l) in lags.iter().enumerate() {
-            count += u32::from(settled(k, l));
-            settled_before.push(count);
-        }
+        let prefix = |count: &dyn Fn(usize, &LagStage) -> bool| {
+            let mut before = Vec::with_capacity(lags.len() + 1);
+            let mut total = 0u32;
+            before.push(0);
+            for (k, l) in lags.iter().enumerate() {
+                total += u32::from(count(k, l));
+                before.push(total);
+            }
+            before
+        };
+        let settled_before = prefix(&settled);
+        let interval_before = prefix(&|_, l| matches!(l, LagStage::Interval { .. }));
+        let (j, w): (Vec<i64>, Vec<[f64; 4]>) = lags
+            .iter()
+            .map(|l| match *l {
+                LagStage::Interval { j, w, .. } => (j, w.value),
+                LagStage::Current { .. } => (0, [0.0; 4]),
+            })
+            .unzip();
+        let j_min = j.iter().copied().min().unwrap_or(0);
         StageTable {
             lags,
             settled_before,
+            interval_before,
+            j,
+            w,
+            j_min,
         }
     }
 }
@@ -213,6 +244,28 @@ impl<'a> Past<'a> {
     pub fn all_settled(&self, lags: std::ops::Range<usize>) -> bool {
         let c = &self.table.settled_before;
         lags.is_empty() || (c[lags.end] - c[lags.start]) as usize == lags.len()
+    }
+
+    /// The lags `lags` as one flat table, for a loop that reads many of them: `Some` when every
+    /// one reads a past interval (no zero delay) and none ends at t0 (true after the first
+    /// `τmax/dt` steps). [`LagRows`] then gives what [`LagView::values`] gives, bit for
+    /// bit.
+    ///
+    /// # Panics
+    /// If the range goes past the declared lags.
+    #[inline]
+    pub fn rows(&self, lags: std::ops::Range<usize>) -> Option<LagRows<'a>> {
+        let t = self.table;
+        let intervals = (t.interval_before[lags.end] - t.interval_before[lags.start]) as usize;
+        if intervals != lags.len() || self.n + t.j_min < 0 {
+            return None;
+        }
+        Some(LagRows::new(
+            self.ring,
+            self.n,
+            &t.j[lags.clone()],
+            &t.w[lags],
+        ))
     }
 
     /// The view of the past at lag `k` (the index into the system's `delays_s()`).
@@ -378,6 +431,6 @@ impl LagView<'_> {
 /// place would make the view live in memory instead of registers.
 #[cold]
 #[inline(never)]
-fn out_of_range(c: usize, n: usize, dim: usize) -> ! {
+pub(crate) fn out_of_range(c: usize, n: usize, dim: usize) -> ! {
     panic!("components {c}..{} beyond the system's {dim}", c + n)
 }

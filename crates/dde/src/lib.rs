@@ -57,6 +57,7 @@ mod error;
 mod hermite;
 mod history;
 mod integrator;
+mod lag_rows;
 mod method;
 mod system;
 
@@ -64,5 +65,6 @@ pub use error::DdeError;
 pub use hermite::HermiteWeights;
 pub use history::{LagView, Past, StageKey};
 pub use integrator::{history_bytes, Config, Integrator, Stats, StepOutcome};
+pub use lag_rows::{GatherOptions, LagRows};
 pub use method::Method;
 pub use system::{DelaySystem, FnHistory, InitialHistory};

@@ -25,7 +25,7 @@
 
 use std::ops::Range;
 
-use stopgo_dde::{DelaySystem, LagView, Past, StageKey};
+use stopgo_dde::{DelaySystem, GatherOptions, LagView, Past, StageKey};
 use stopgo_model::{
     AccParams, CaccMultiParams, CaccParams, CavController, FvdmParams, HdvModel, IdmParams,
     LinearCavParams, LinearHdvParams, Observation, OptimalVelocity, OvmParams,
@@ -79,6 +79,8 @@ struct Layout {
     /// 1 on an open road (vehicle 0 is not in the state), 0 on a ring.
     offset: usize,
     lengths_m: Vec<f64>,
+    /// Per vehicle: its predecessor's length (the last vehicle's for vehicle 0 on a ring).
+    pred_length_m: Vec<f64>,
     accel_min: Vec<f64>,
     accel_max: Vec<f64>,
     /// Per vehicle: lag ids of its own data and of its predecessors' data. Each vehicle has
@@ -104,25 +106,28 @@ struct Piece {
     lags: Range<usize>,
     /// Some vehicle has acceleration bounds (eq. 2); without, the clamp is skipped.
     bounded: bool,
+    /// Each vehicle reads its own and its predecessor's data at one lag, the k-th vehicle
+    /// the k-th lag of `lags`: the gather can then use the flat [`Past::rows`].
+    one_lag_each: bool,
 }
 
-/// Per-unit work space for the gathered observations (one slot per vehicle of the longest
-/// piece), allocated once.
+/// Per-unit work space for the gathered delayed states (one slot per vehicle of the longest
+/// piece: its predecessor's position and speed and its own, as it sees them), allocated once.
 #[derive(Debug, Clone, Default)]
 struct Scratch {
-    spacing_m: Vec<f64>,
-    gap_m: Vec<f64>,
-    speed_mps: Vec<f64>,
-    dv_mps: Vec<f64>,
+    pred_x_m: Vec<f64>,
+    pred_v_mps: Vec<f64>,
+    x_m: Vec<f64>,
+    v_mps: Vec<f64>,
 }
 
 impl Scratch {
     fn new(len: usize) -> Self {
         Scratch {
-            spacing_m: vec![0.0; len],
-            gap_m: vec![0.0; len],
-            speed_mps: vec![0.0; len],
-            dv_mps: vec![0.0; len],
+            pred_x_m: vec![0.0; len],
+            pred_v_mps: vec![0.0; len],
+            x_m: vec![0.0; len],
+            v_mps: vec![0.0; len],
         }
     }
 }
@@ -145,10 +150,12 @@ pub struct Platoon {
     /// the no-reverse rule and overrides), and that evaluation's time.
     accel_mps2: Vec<f64>,
     accel_key: Option<StageKey>,
-    /// Use the AVX2/AVX-512 builds of the inner loops where the CPU has them, and reuse
-    /// accelerations at repeated stage times (tests turn each off to compare).
+    /// Use the AVX2/AVX-512 builds of the inner loops where the CPU has them, reuse
+    /// accelerations at repeated stage times, and gather through the flat table
+    /// ([`Past::rows`]) where it applies (tests turn each off to compare).
     wide: bool,
     reuse: bool,
+    flat: bool,
 }
 
 impl Platoon {
@@ -229,6 +236,9 @@ impl Platoon {
             n,
             offset,
             lengths_m: pop.vehicles.iter().map(|v| v.length_m).collect(),
+            pred_length_m: (0..n)
+                .map(|i| pop.vehicles[(i + n - 1) % n].length_m)
+                .collect(),
             accel_min: pop.vehicles.iter().map(|v| v.accel_min_mps2).collect(),
             accel_max: pop.vehicles.iter().map(|v| v.accel_max_mps2).collect(),
             own_lag,
@@ -242,6 +252,7 @@ impl Platoon {
             accel_key: None,
             wide: true,
             reuse: true,
+            flat: true,
             layout,
             segments,
             units,
@@ -288,6 +299,10 @@ impl Platoon {
                             bounded: (lo..hi).any(|i| {
                                 layout.accel_min[i] > f64::NEG_INFINITY
                                     || layout.accel_max[i] < f64::INFINITY
+                            }),
+                            one_lag_each: (lo..hi).all(|i| {
+                                layout.pred_lag[i] == layout.own_lag[i]
+                                    && layout.own_lag[i] == layout.own_lag[lo] + (i - lo)
                             }),
                         })
                     })
@@ -379,6 +394,8 @@ struct Stage<'a> {
     same_time: bool,
     /// Use the AVX2 build where the CPU has it.
     wide: bool,
+    /// Gather through the flat table where it applies.
+    flat: bool,
 }
 
 impl Layout {
@@ -447,8 +464,7 @@ impl Layout {
     fn eval_piece<P>(
         &self,
         params: &[P],
-        vehicles: Range<usize>,
-        bounded: bool,
+        piece: &Piece,
         s: Stage<'_>,
         scratch: &mut Scratch,
         out: &mut UnitOut<'_>,
@@ -456,36 +472,35 @@ impl Layout {
     ) {
         // Two builds of the loop: a test inside it costs the small platoons 5 %.
         if self.prefetch {
-            self.eval_piece_with::<P, true>(params, vehicles, bounded, s, scratch, out, accel);
+            self.eval_piece_with::<P, true>(params, piece, s, scratch, out, accel);
         } else {
-            self.eval_piece_with::<P, false>(params, vehicles, bounded, s, scratch, out, accel);
+            self.eval_piece_with::<P, false>(params, piece, s, scratch, out, accel);
         }
     }
 
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn eval_piece_with<P, const PREFETCH: bool>(
         &self,
         params: &[P],
-        vehicles: Range<usize>,
-        bounded: bool,
+        piece: &Piece,
         s: Stage<'_>,
         scratch: &mut Scratch,
         out: &mut UnitOut<'_>,
         accel: impl Fn(&P, Observation) -> f64,
     ) {
+        let (vehicles, bounded) = (piece.vehicles.clone(), piece.bounded);
         let m = vehicles.len();
         let Scratch {
-            spacing_m,
-            gap_m,
-            speed_mps,
-            dv_mps,
+            pred_x_m,
+            pred_v_mps,
+            x_m,
+            v_mps,
         } = scratch;
-        let (spacing_m, gap_m, speed_mps, dv_mps) = (
-            &mut spacing_m[..m],
-            &mut gap_m[..m],
-            &mut speed_mps[..m],
-            &mut dv_mps[..m],
+        let (pred_x_m, pred_v_mps, x_m, v_mps) = (
+            &mut pred_x_m[..m],
+            &mut pred_v_mps[..m],
+            &mut x_m[..m],
+            &mut v_mps[..m],
         );
         let first = vehicles.start;
         let (own_lag, pred_lag) = (
@@ -493,7 +508,37 @@ impl Layout {
             &self.pred_lag[vehicles.clone()],
         );
         const AHEAD: usize = 8;
-        for k in 0..m {
+        // Where every vehicle reads one lag and its predecessor's components sit just before
+        // its own (all but the first follower, who reads the leader or the ring's last
+        // vehicle), the flat table gathers them in one pass; the general loop does the rest.
+        let skip = usize::from(first == self.offset);
+        let rows = match s.flat && piece.one_lag_each && skip < m {
+            true => s.past.rows(piece.lags.start + skip..piece.lags.end),
+            false => None,
+        };
+        let general = match rows {
+            Some(rows) => {
+                let opts = GatherOptions {
+                    simd: s.wide,
+                    prefetch: PREFETCH,
+                };
+                let c = 2 * (first + skip - self.offset) - 2;
+                rows.gather4(
+                    c,
+                    2,
+                    [
+                        &mut pred_x_m[skip..],
+                        &mut pred_v_mps[skip..],
+                        &mut x_m[skip..],
+                        &mut v_mps[skip..],
+                    ],
+                    opts,
+                );
+                0..skip
+            }
+            None => 0..m,
+        };
+        for k in general {
             let i = first + k;
             let c = 2 * (i - self.offset);
             if PREFETCH && k + AHEAD < m {
@@ -501,29 +546,29 @@ impl Layout {
             }
             let (ol, pl) = (own_lag[k], pred_lag[k]);
             let own = s.past.lag(ol);
-            let (xj, vj, xi, vi, length_j) = if pl == ol && i > self.offset {
+            let [xj, vj, xi, vi] = if pl == ol && i > self.offset {
                 // The predecessor's components sit just before the vehicle's, at the same lag.
-                let [xj, vj, xi, vi] = own.values::<4>(c - 2);
-                (xj, vj, xi, vi, self.lengths_m[i - 1])
+                own.values::<4>(c - 2)
             } else {
                 let [xi, vi] = own.values::<2>(c);
                 let pred = if pl == ol { own } else { s.past.lag(pl) };
-                let (xj, vj, length_j) = self.predecessor(i, s.t, &pred, pl);
-                (xj, vj, xi, vi, length_j)
+                let (xj, vj, _) = self.predecessor(i, s.t, &pred, pl);
+                [xj, vj, xi, vi]
             };
-            spacing_m[k] = xj - xi;
-            gap_m[k] = xj - xi - length_j;
-            speed_mps[k] = vi;
-            dv_mps[k] = vj - vi;
+            (pred_x_m[k], pred_v_mps[k], x_m[k], v_mps[k]) = (xj, vj, xi, vi);
         }
         // The model over contiguous arrays: this loop vectorises.
         let accel_out = &mut out.accel_mps2[vehicles.start - out.first..][..m];
-        let seen = |k: usize| Observation {
-            spacing_m: spacing_m[k],
-            gap_m: gap_m[k],
-            speed_mps: speed_mps[k],
-            dv_mps: dv_mps[k],
-            leader_accel_mps2: 0.0,
+        let pred_length_m = &self.pred_length_m[vehicles.clone()];
+        let seen = |k: usize| {
+            let spacing_m = pred_x_m[k] - x_m[k];
+            Observation {
+                spacing_m,
+                gap_m: spacing_m - pred_length_m[k],
+                speed_mps: v_mps[k],
+                dv_mps: pred_v_mps[k] - v_mps[k],
+                leader_accel_mps2: 0.0,
+            }
         };
         if bounded {
             let (lo, hi) = (
@@ -708,24 +753,16 @@ impl Layout {
             let local = v.start - seg.start..v.end - seg.start;
             let sc = &mut unit.scratch;
             match &seg.models {
-                Models::Ovm(ps) => self.eval_piece(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    sc,
-                    out,
-                    |p: &OvmParams, o| p.accel_mps2(&ov, o),
-                ),
-                Models::Fvdm(ps) => self.eval_piece(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    sc,
-                    out,
-                    |p: &FvdmParams, o| p.accel_mps2(&ov, o),
-                ),
+                Models::Ovm(ps) => {
+                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &OvmParams, o| {
+                        p.accel_mps2(&ov, o)
+                    })
+                }
+                Models::Fvdm(ps) => {
+                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &FvdmParams, o| {
+                        p.accel_mps2(&ov, o)
+                    })
+                }
                 // Vehicle by vehicle: in a vectorised loop the compiler computes the `powf` of
                 // δ ≠ 4 for every driver, also where δ = 4 skips it (five times slower).
                 Models::Idm(ps) => self.eval_piece_in_order::<_, false, false>(
@@ -737,33 +774,21 @@ impl Layout {
                     |p: &IdmParams, o, _| p.accel_mps2(o),
                     one,
                 ),
-                Models::LinearHdv(ps) => self.eval_piece(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    sc,
-                    out,
-                    |p: &LinearHdvParams, o| p.accel_mps2(o),
-                ),
-                Models::LinearCav(ps) => self.eval_piece(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    sc,
-                    out,
-                    |p: &LinearCavParams, o| p.accel_mps2(o),
-                ),
-                Models::Acc(ps) => self.eval_piece(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    sc,
-                    out,
-                    |p: &AccParams, o| p.accel_mps2(o),
-                ),
+                Models::LinearHdv(ps) => {
+                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &LinearHdvParams, o| {
+                        p.accel_mps2(o)
+                    })
+                }
+                Models::LinearCav(ps) => {
+                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &LinearCavParams, o| {
+                        p.accel_mps2(o)
+                    })
+                }
+                Models::Acc(ps) => {
+                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &AccParams, o| {
+                        p.accel_mps2(o)
+                    })
+                }
                 Models::Cacc(ps) => self.eval_piece_in_order::<_, true, false>(
                     &ps[local],
                     v,
@@ -844,6 +869,7 @@ impl DelaySystem for Platoon {
             past,
             same_time: self.reuse && self.accel_key == Some(key),
             wide: self.wide,
+            flat: self.flat,
         };
         self.accel_key = Some(key);
         eval_units(
@@ -951,6 +977,7 @@ mod tests {
     fn plain(p: &mut Platoon) {
         p.reuse = false;
         p.wide = false;
+        p.flat = false;
     }
 
     #[test]
@@ -977,6 +1004,28 @@ mod tests {
         let wide = run(&p, Method::Rk4, UNIT_VEHICLES, |pl| pl.reuse = false);
         let baseline = run(&p, Method::Rk4, UNIT_VEHICLES, plain);
         assert_eq!(wide, baseline);
+    }
+
+    #[test]
+    fn the_flat_gather_gives_the_bits_of_the_lag_views() {
+        // FVDM drivers with their own delays, some shorter than the step: after the first
+        // τmax/dt steps every piece but the first vehicle's goes through `Past::rows`.
+        let ring = r#"{"format": 1, "name": "ring", "road": {"type": "ring", "length_m": 3012.5},
+          "vehicles": [{"type": "hdv", "count": 101, "model": {"type": "fvdm",
+            "alpha_per_s": {"normal": {"mean": 0.5, "sd": 0.05}}, "beta_per_s": 0.2,
+            "tau_s": {"uniform": {"min": 0.05, "max": 1.4}}}}],
+          "initial": {"type": "equilibrium", "position_noise_m": 0.5},
+          "time": {"dt_s": 0.1, "duration_s": 6.0}}"#;
+        for json in [ring, MIXED] {
+            let p = prepared(json);
+            for method in [Method::Euler, Method::Rk4] {
+                let views = run(&p, method, UNIT_VEHICLES, |pl| pl.flat = false);
+                for wide in [false, true] {
+                    let flat = run(&p, method, UNIT_VEHICLES, |pl| pl.wide = wide);
+                    assert_eq!(flat, views, "{method:?}, wide {wide}");
+                }
+            }
+        }
     }
 
     #[test]
