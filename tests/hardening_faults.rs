@@ -599,3 +599,32 @@ fn the_memory_estimate_bounds_what_a_recorded_run_really_uses() {
         "the estimate {estimate} is more than twice the real {peak}"
     );
 }
+
+#[test]
+fn a_reader_that_leaves_early_is_no_failure() {
+    use std::io::Read;
+    // `stopgo run big.json | head`: the summary of 2000 vehicles (~900 kB) is far more than a
+    // pipe holds, so the writer meets the closed pipe.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = write(dir.path(), "big.json", &platoon(2000, 0.1));
+    for args in [vec!["run", s(&scenario), "--quiet"], vec!["schema"]] {
+        let mut child = bin()
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        let mut head = [0u8; 16];
+        child
+            .stdout
+            .take()
+            .expect("stdout")
+            .read_exact(&mut head)
+            .expect("the first bytes");
+        // The pipe's read end is closed here.
+        let out = child.wait_with_output().expect("wait");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.is_empty(), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+    }
+}

@@ -5,7 +5,6 @@
 //! `stopgo_runner::analysis` and `stopgo_freq`; this module maps arguments, errors and text.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::PathBuf;
 
 use serde_json::Value;
@@ -78,11 +77,7 @@ pub fn run(args: AnalyzeArgs) -> Result<(), CliError> {
     } else {
         table(loaded, pop, &vehicles, &analysis)
     };
-    let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-        .map_err(|e| CliError::Failed(format!("cannot write to stdout: {e}")))
+    super::write_stdout(&text)
 }
 
 fn json(

@@ -2,7 +2,6 @@
 //! events. `--json` prints the same as one JSON object on stdout.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::PathBuf;
 
 use stopgo_runner::inspect::{inspect_path, InspectError, LogSummary};
@@ -33,14 +32,7 @@ pub fn run(args: InspectArgs) -> Result<(), CliError> {
     } else {
         render(&args.file, &summary)
     };
-    let mut stdout = std::io::stdout().lock();
-    match writeln!(stdout, "{text}").and_then(|()| stdout.flush()) {
-        // `stopgo inspect run.mcap | head`: the reader left, which is no failure.
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(CliError::Failed(format!("cannot write to stdout: {e}")))
-        }
-        _ => Ok(()),
-    }
+    super::write_stdout(&(text + "\n"))
 }
 
 fn level_name(level: u32) -> &'static str {

@@ -3,7 +3,7 @@
 //! `stopgo_metrics::trajectory_metrics`; this module maps arguments and errors.
 
 use std::fs::File;
-use std::io::{BufReader, Write};
+use std::io::BufReader;
 use std::path::PathBuf;
 
 use stopgo_metrics::{trajectory_metrics, AmplitudeSpec, TrajectoryError, TrajectoryMetricsConfig};
@@ -84,9 +84,5 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
     } else {
         metrics.table()
     };
-    let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-        .map_err(|e| CliError::Failed(format!("cannot write to stdout: {e}")))
+    super::write_stdout(&text)
 }

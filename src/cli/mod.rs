@@ -68,6 +68,22 @@ pub enum Command {
     Metrics(metrics::MetricsArgs),
 }
 
+/// Writes `text` to stdout. A reader that leaves early (`stopgo run x.json | head`) is no
+/// failure: the rest is dropped quietly; any other write error is a failed run.
+pub fn write_stdout(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::Failed(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Ctrl-C and SIGTERM set `flag`; long work checks it and finishes its outputs.
 pub fn install_interrupt_handler(flag: &'static std::sync::atomic::AtomicBool) {
     // A second handler cannot be installed in the same process: ignoring that is right.

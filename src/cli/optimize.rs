@@ -6,7 +6,6 @@
 //! picture of `stopgo plot optimize` (`crate::plot::optimize`), so both draw the same figure.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -191,11 +190,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
             wall_s,
         )
     };
-    let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-        .map_err(|e| CliError::Failed(format!("cannot write to stdout: {e}")))
+    super::write_stdout(&text)
 }
 
 fn summary(

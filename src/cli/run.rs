@@ -212,7 +212,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         file.write_and_commit(text.as_bytes())?;
     }
     if summary_to_stdout {
-        print!("{text}");
+        super::write_stdout(&text)?;
     }
     match end.reason {
         EndReason::Completed => Ok(()),

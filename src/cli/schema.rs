@@ -10,6 +10,5 @@ pub fn run(_args: SchemaArgs) -> Result<(), CliError> {
     let schema = stopgo_runner::scenario::json_schema();
     let text =
         serde_json::to_string_pretty(&schema).map_err(|e| CliError::Failed(e.to_string()))?;
-    println!("{text}");
-    Ok(())
+    super::write_stdout(&(text + "\n"))
 }

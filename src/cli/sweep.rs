@@ -109,13 +109,13 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
             Some(s) => format!(", {} in shard {s}", checks.len()),
             None => String::new(),
         };
-        println!(
-            "{}: {} runs{shard}, every one checked",
+        let text = format!(
+            "{}: {} runs{shard}, every one checked\n{}",
             path.display(),
-            sweep.run_count()
+            sweep.run_count(),
+            header(&sweep)
         );
-        print!("{}", header(&sweep));
-        return Ok(());
+        return super::write_stdout(&text);
     }
     super::install_interrupt_handler(&CANCEL);
     let mut bar: Option<Progress> = None;
@@ -204,10 +204,7 @@ fn merge(args: &SweepArgs, inputs: &[PathBuf]) -> Result<(), CliError> {
     match pending {
         Some(file) => file.write_and_commit(text.as_bytes())?,
         None => {
-            let mut out = std::io::stdout().lock();
-            out.write_all(text.as_bytes())
-                .and_then(|_| out.flush())
-                .map_err(|e| CliError::Failed(format!("<stdout>: {e}")))?;
+            super::write_stdout(&text)?;
         }
     }
     if !args.quiet {

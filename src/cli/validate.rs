@@ -5,7 +5,6 @@
 //! errors. The work is in `stopgo_runner::analysis::validate`.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -124,11 +123,7 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
     } else {
         table(&v, why, verdict)
     };
-    let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-        .map_err(|e| CliError::Failed(format!("cannot write to stdout: {e}")))?;
+    super::write_stdout(&text)?;
     match verdict {
         Some((e, false)) => Err(CliError::Failed(match worst {
             Some(w) => {
