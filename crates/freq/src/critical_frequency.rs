@@ -15,10 +15,10 @@
 //! So no band is missed, whatever `τ`, and each edge is exact to 1e-12 rad/s.
 
 use crate::gains_check::check_gains;
-use crate::root_finding::brent;
 use crate::stability_margin::{curvature_bound, scan_upper_bound_rad_s, stability_margin};
 use crate::FreqError;
 use serde::{Deserialize, Serialize};
+use stopgo_model::root_finding::brent;
 use stopgo_model::LinearGains;
 
 /// Where `|T(jω)| > 1`.

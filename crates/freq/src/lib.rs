@@ -47,7 +47,6 @@ pub mod gain_search;
 pub mod gains_check;
 pub mod platoon_analysis;
 pub mod prefix_count;
-mod root_finding;
 pub mod stability_margin;
 pub mod transfer_function;
 

@@ -4,9 +4,10 @@
 //! ring of length L the speed is the v that closes the ring, `Σ_i h_i*(v) = L`. Every model
 //! here with non-negative gains has an h_i*(v) that increases with v, so there is at most one
 //! such v; [`ring_equilibrium`] brackets it on the speeds all vehicles admit (and v ≥ 0) and
-//! bisects to 1e-12 m/s, or says why none exists.
+//! finds it to 1e-12 m/s (bisection, then Brent's method), or says why none exists.
 
 use crate::error::{ModelError, RingError};
+use crate::root_finding::brent;
 
 /// The equilibrium spacing of one vehicle as a function of speed, on an open speed interval.
 pub struct SpacingCurve {
@@ -66,7 +67,7 @@ pub struct RingEquilibrium {
     pub spacings_m: Vec<f64>,
 }
 
-/// Speed tolerance of the bisection, m/s.
+/// Speed tolerance of the root, m/s.
 const SPEED_TOL_MPS: f64 = 1e-12;
 
 /// Solves `Σ_i h_i*(v) = length_m` for the common speed v ≥ 0 (MODEL.md §1).
@@ -220,17 +221,24 @@ pub fn ring_equilibrium(
             total_spacing_m: f_b + length_m,
         });
     }
-    let mut a = lo;
-    while b - a > SPEED_TOL_MPS {
+    // Bisect while an end is infinite (a vehicle at the end of its speed range), then Brent's
+    // method on the finite bracket: a handful of passes over the vehicles instead of the 45 of
+    // bisection to 1e-12 (a second of start-up at 10⁶ vehicles).
+    let (mut a, mut f_a) = (lo, f_lo);
+    while b - a > SPEED_TOL_MPS && !(f_a.is_finite() && f_b.is_finite()) {
         let m = 0.5 * (a + b);
         if m <= a || m >= b {
             break;
         }
-        if excess(m) > 0.0 {
-            b = m;
+        let f_m = excess(m);
+        if f_m > 0.0 {
+            (b, f_b) = (m, f_m);
         } else {
-            a = m;
+            (a, f_a) = (m, f_m);
         }
+    }
+    if b - a > SPEED_TOL_MPS && f_a.is_finite() && f_b.is_finite() {
+        return finish(brent(excess, a, b, f_a, f_b, SPEED_TOL_MPS));
     }
     finish(0.5 * (a + b))
 }

@@ -65,6 +65,7 @@ pub mod linear_gains;
 pub mod observation;
 pub mod ov;
 pub mod param_spec;
+pub mod root_finding;
 pub mod sampling;
 pub mod split_delay_gains;
 

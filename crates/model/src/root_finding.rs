@@ -1,11 +1,12 @@
-//! Brent's method (van Wijngaarden–Dekker–Brent) on a bracketing interval.
+//! Brent's method (van Wijngaarden–Dekker–Brent) on a bracketing interval: the ring
+//! equilibrium's speed here, the critical frequencies of `stopgo-freq`.
 
 /// A root of `f` in `[a, b]` to within `x_tol` (plus a few ulps of the root), given
 /// `f(a) = fa` and `f(b) = fb` of opposite sign (or one of them zero).
 ///
 /// Bisection guarantees progress; inverse quadratic interpolation makes it fast on the
 /// smooth functions used here.
-pub(crate) fn brent(
+pub fn brent(
     f: impl Fn(f64) -> f64,
     mut a: f64,
     mut b: f64,
