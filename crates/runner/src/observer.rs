@@ -214,7 +214,10 @@ impl From<std::io::Error> for ObserverError {
 }
 
 /// Watches a run. Every method has a default that does nothing.
-pub trait Observer {
+///
+/// `Send`, because the loop that calls it runs on a thread of rayon's pool (see
+/// [`Simulation::run`](crate::simulation::Simulation::run)).
+pub trait Observer: Send {
     /// Before the first step.
     fn start(&mut self, _info: &RunInfo<'_>) -> Result<(), ObserverError> {
         Ok(())

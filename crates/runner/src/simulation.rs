@@ -126,8 +126,12 @@ impl Simulation {
         for o in observers.iter_mut() {
             result = result.and(o.start(&info));
         }
+        // The loop runs on a thread of rayon's pool: a large platoon's parallel passes (a dozen
+        // per step) are then forks of the running worker, not jobs handed to the pool and
+        // waited for from outside at the cost of a wake-up each (10⁵ drivers on 2 threads:
+        // 1.14× of 1 thread without this, 1.35× with). On a worker already, it runs in place.
         let end = match result {
-            Ok(()) => self.run_steps(observers, cancel),
+            Ok(()) => rayon::scope(|_| self.run_steps(observers, cancel)),
             Err(e) => Err(e),
         };
         let end = end.and_then(|reason| {

@@ -38,7 +38,7 @@ impl<W: Write> CsvSink<W> {
     }
 }
 
-impl<W: Write> Observer for CsvSink<W> {
+impl<W: Write + Send> Observer for CsvSink<W> {
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
         self.kinds = info.kinds.to_vec();
         self.out.write_all(b"t,vehicle,kind,x,v,a,spacing,gap\n")?;
