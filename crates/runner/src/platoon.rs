@@ -7,10 +7,15 @@
 //!   a loop specialised for that type: no dispatch per vehicle.
 //! - Within a run the delayed observations are gathered first into contiguous arrays, then the
 //!   model is evaluated over them in a second loop that the compiler vectorises (the OV models'
-//!   `tanh` is branch-free for that). Models that read the predecessor's acceleration of the
-//!   same pass (CACC without communication delay), and the IDM (whose `powf` a vectorised loop
-//!   would compute for every driver), are evaluated vehicle by vehicle instead. The model
-//!   equations stay in `stopgo-model`, one file per model; this file only feeds them.
+//!   `tanh` is branch-free for that; the IDM with δ = 4 has a form without the test of δ).
+//!   Models that read the predecessor's acceleration of the same pass (CACC without
+//!   communication delay), and IDM drivers with δ ≠ 4 (whose `powf` a vectorised loop would
+//!   compute for every driver), are evaluated vehicle by vehicle instead. The model equations
+//!   stay in `stopgo-model`, one file per model; this file only feeds them.
+//! - Where every driver of a run reads one lag of its own, the gather goes through the
+//!   integrator's flat table ([`Past::rows`]): each driver's four delayed components (its
+//!   predecessor's position and speed, its own) in one 256-bit register. Zero delays read the
+//!   current stage state directly. Both give the lag views' bits.
 //! - The inner loops are also compiled for AVX2 and AVX-512 and the widest the CPU has runs;
 //!   without FMA every build rounds alike, so results do not depend on the CPU.
 //! - A driver who sees only the past (every input delayed) computes the same acceleration at
@@ -109,6 +114,10 @@ struct Piece {
     /// Each vehicle reads its own and its predecessor's data at one lag, the k-th vehicle
     /// the k-th lag of `lags`: the gather can then use the flat [`Past::rows`].
     one_lag_each: bool,
+    /// Every delay of the piece is zero: what the drivers see is the current stage state.
+    zero_delay: bool,
+    /// An IDM piece whose drivers all have δ = 4: evaluated by the vectorised loop.
+    idm_delta4: bool,
 }
 
 /// Per-unit work space for the gathered delayed states (one slot per vehicle of the longest
@@ -304,6 +313,16 @@ impl Platoon {
                                 layout.pred_lag[i] == layout.own_lag[i]
                                     && layout.own_lag[i] == layout.own_lag[lo] + (i - lo)
                             }),
+                            zero_delay: (lo..hi).all(|i| {
+                                layout.delays_s[layout.own_lag[i]] == 0.0
+                                    && layout.delays_s[layout.pred_lag[i]] == 0.0
+                            }),
+                            idm_delta4: match &seg.models {
+                                Models::Idm(ps) => ps[lo - seg.start..hi - seg.start]
+                                    .iter()
+                                    .all(|p| p.delta == 4.0),
+                                _ => false,
+                            },
                         })
                     })
                     .collect();
@@ -512,11 +531,22 @@ impl Layout {
         // its own (all but the first follower, who reads the leader or the ring's last
         // vehicle), the flat table gathers them in one pass; the general loop does the rest.
         let skip = usize::from(first == self.offset);
-        let rows = match s.flat && piece.one_lag_each && skip < m {
+        let flat = s.flat && piece.one_lag_each && skip < m;
+        let rows = match flat {
             true => s.past.rows(piece.lags.start + skip..piece.lags.end),
             false => None,
         };
         let general = match rows {
+            // Zero delays read the current stage state, as the lag views do.
+            None if flat && piece.zero_delay => {
+                let c = 2 * (first - self.offset);
+                for (k, y) in s.y[c..c + 2 * m].chunks_exact(2).enumerate().skip(skip) {
+                    pred_x_m[k] = s.y[c + 2 * k - 2];
+                    pred_v_mps[k] = s.y[c + 2 * k - 1];
+                    (x_m[k], v_mps[k]) = (y[0], y[1]);
+                }
+                0..skip
+            }
             Some(rows) => {
                 let opts = GatherOptions {
                     simd: s.wide,
@@ -761,6 +791,12 @@ impl Layout {
                 Models::Fvdm(ps) => {
                     self.eval_piece(&ps[local], piece, s, sc, out, |p: &FvdmParams, o| {
                         p.accel_mps2(&ov, o)
+                    })
+                }
+                // All δ = 4: the vectorised loop, without the test of δ.
+                Models::Idm(ps) if piece.idm_delta4 && s.flat => {
+                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &IdmParams, o| {
+                        p.accel_mps2_delta4(o)
                     })
                 }
                 // Vehicle by vehicle: in a vectorised loop the compiler computes the `powf` of
@@ -1016,7 +1052,21 @@ mod tests {
             "tau_s": {"uniform": {"min": 0.05, "max": 1.4}}}}],
           "initial": {"type": "equilibrium", "position_noise_m": 0.5},
           "time": {"dt_s": 0.1, "duration_s": 6.0}}"#;
-        for json in [ring, MIXED] {
+        // IDM drivers (δ = 4: the vectorised loop) without delay: they read the current stage
+        // state; and with a delay.
+        let idm = |tau: f64| {
+            format!(
+                r#"{{"format": 1, "name": "idm", "equilibrium_speed_mps": 20.0,
+                  "leader": {{"perturbation": [{{"type": "sine", "amplitude_mps": 1.0,
+                    "omega_rad_s": 0.2}}]}},
+                  "vehicles": [{{"type": "hdv", "count": 60, "model": {{"type": "idm",
+                    "time_headway_s": {{"uniform": {{"min": 0.9, "max": 1.5}}}},
+                    "tau_s": {tau}}}}}],
+                  "time": {{"dt_s": 0.1, "duration_s": 6.0}}}}"#
+            )
+        };
+        let (idm0, idm1) = (idm(0.0), idm(0.4));
+        for json in [ring, MIXED, &idm0, &idm1] {
             let p = prepared(json);
             for method in [Method::Euler, Method::Rk4] {
                 let views = run(&p, method, UNIT_VEHICLES, |pl| pl.flat = false);

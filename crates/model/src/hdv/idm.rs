@@ -92,6 +92,18 @@ impl IdmParams {
         self.a_mps2 * (1.0 - self.free_road_term(obs.speed_mps) - r * r)
     }
 
+    /// [`IdmParams::accel_mps2`] for δ = 4, without the test of δ: a loop over drivers then
+    /// vectorises (with the test, the compiler computes the `powf` for every driver). The
+    /// same operations in the same order, so the same bits; for δ ≠ 4 it is wrong.
+    #[inline]
+    pub fn accel_mps2_delta4(&self, obs: Observation) -> f64 {
+        debug_assert!(self.delta == 4.0);
+        let r = self.desired_gap_m(obs.speed_mps, obs.dv_mps) / obs.gap_m;
+        let q = obs.speed_mps.max(0.0) / self.v0_mps;
+        let q2 = q * q;
+        self.a_mps2 * (1.0 - q2 * q2 - r * r)
+    }
+
     /// Every input τ late.
     pub fn input_delays(&self) -> InputDelays {
         InputDelays::uniform(self.tau_s)
