@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use stopgo_runner::background::Background;
 use stopgo_runner::observer::{
-    EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
+    EndReason, Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
 };
 use stopgo_runner::prepare::{Overrides, Prepared};
 use stopgo_runner::scenario::LoadedScenario;
@@ -97,6 +97,9 @@ impl<O: Observer> Observer for Named<O> {
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), ObserverError> {
         let r = self.inner.record(frame);
         self.name(r)
+    }
+    fn reads(&self) -> FrameFields {
+        self.inner.reads()
     }
     fn event(&mut self, event: &RunEvent) -> Result<(), ObserverError> {
         let r = self.inner.event(event);

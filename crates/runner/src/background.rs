@@ -1,7 +1,7 @@
 //! An observer on a thread of its own, so that its work overlaps the simulation's.
 //!
 //! [`Background`] wraps any [`Observer`]: the simulation loop only copies each recorded frame
-//! into a recycled buffer, and every few frames hands the batch to the observer's thread (one
+//! (the slices the observer [`reads`](Observer::reads)) into a recycled buffer, and every few frames hands the batch to the observer's thread (one
 //! meeting per batch, not per frame: waking a thread costs microseconds). On two cores the
 //! summary's metrics then cost the run a copy instead of their arithmetic. The observer sees
 //! the same calls in the same order as it would inline, so its results are the same; only
@@ -35,8 +35,8 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use crate::observer::{
-    batch_frames, Frame, Observer, ObserverError, OwnedFrame, OwnedRunInfo, RunEnd, RunEvent,
-    RunInfo,
+    batch_frames, Frame, FrameFields, Observer, ObserverError, OwnedFrame, OwnedRunInfo, RunEnd,
+    RunEvent, RunInfo,
 };
 
 /// Batches the simulation may run ahead of the observer.
@@ -64,12 +64,15 @@ pub struct Background<O: Observer + Send + 'static> {
     recycled: Receiver<Vec<OwnedFrame>>,
     spare_frames: Vec<OwnedFrame>,
     spare_batches: Vec<Vec<OwnedFrame>>,
+    /// What the observer reads of a frame: all that is copied.
+    fields: FrameFields,
     done: Option<O>,
 }
 
 impl<O: Observer + Send + 'static> Background<O> {
     /// Moves `observer` to a thread of its own.
     pub fn spawn(observer: O) -> Result<Self, ObserverError> {
+        let fields = observer.reads();
         let (to_thread, from_sim) = mpsc::sync_channel(QUEUE_BATCHES);
         let (recycle, recycled) = mpsc::channel();
         let failed = Arc::new(AtomicBool::new(false));
@@ -87,6 +90,7 @@ impl<O: Observer + Send + 'static> Background<O> {
             recycled,
             spare_frames: Vec::new(),
             spare_batches: Vec::new(),
+            fields,
             done: None,
         })
     }
@@ -214,6 +218,10 @@ fn observe<O: Observer>(
 }
 
 impl<O: Observer + Send + 'static> Observer for Background<O> {
+    fn reads(&self) -> FrameFields {
+        self.fields
+    }
+
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
         self.batch_frames = batch_frames(info.kinds.len());
         let copy = Box::new(OwnedRunInfo::new(info));
@@ -225,7 +233,7 @@ impl<O: Observer + Send + 'static> Observer for Background<O> {
             return Err(self.failure());
         }
         let mut copy = self.spare_frame();
-        copy.fill(frame);
+        copy.fill_only(frame, self.fields);
         self.batch.push(copy);
         if self.batch.len() >= self.batch_frames {
             self.send_batch()?;

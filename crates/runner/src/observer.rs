@@ -101,6 +101,27 @@ pub struct Frame<'a> {
     pub gap_m: &'a [f64],
 }
 
+/// Which per-vehicle slices of a [`Frame`] an observer reads ([`Observer::reads`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameFields {
+    pub x: bool,
+    pub v: bool,
+    pub a: bool,
+    pub spacing: bool,
+    pub gap: bool,
+}
+
+impl FrameFields {
+    /// Every slice.
+    pub const ALL: Self = FrameFields {
+        x: true,
+        v: true,
+        a: true,
+        spacing: true,
+        gap: true,
+    };
+}
+
 /// An owned copy of a [`Frame`], for an observer that hands frames to another thread.
 /// [`fill`](Self::fill) reuses the allocation: one vector for the five slices.
 #[derive(Debug, Default, Clone)]
@@ -114,18 +135,26 @@ pub struct OwnedFrame {
 
 impl OwnedFrame {
     pub fn fill(&mut self, frame: &Frame<'_>) {
+        self.fill_only(frame, FrameFields::ALL);
+    }
+
+    /// As [`fill`](Self::fill), copying only the slices in `fields`; the others come back
+    /// empty from [`frame`](Self::frame).
+    pub fn fill_only(&mut self, frame: &Frame<'_>, fields: FrameFields) {
         self.step = frame.step;
         self.t_s = frame.t_s;
         self.values.clear();
         let slices = [
-            frame.x_m,
-            frame.v_mps,
-            frame.a_mps2,
-            frame.spacing_m,
-            frame.gap_m,
+            (fields.x, frame.x_m),
+            (fields.v, frame.v_mps),
+            (fields.a, frame.a_mps2),
+            (fields.spacing, frame.spacing_m),
+            (fields.gap, frame.gap_m),
         ];
-        for (end, slice) in self.ends.iter_mut().zip(slices) {
-            self.values.extend_from_slice(slice);
+        for (end, (wanted, slice)) in self.ends.iter_mut().zip(slices) {
+            if wanted {
+                self.values.extend_from_slice(slice);
+            }
             *end = self.values.len();
         }
     }
@@ -226,6 +255,12 @@ pub trait Observer: Send {
     fn record(&mut self, _frame: &Frame<'_>) -> Result<(), ObserverError> {
         Ok(())
     }
+    /// The slices of [`Frame`] that [`record`](Self::record) reads: an observer on another
+    /// thread ([`Background`](crate::background::Background)) is handed copies of these
+    /// only, the others empty. Every slice unless said otherwise.
+    fn reads(&self) -> FrameFields {
+        FrameFields::ALL
+    }
     /// When something happens.
     fn event(&mut self, _event: &RunEvent) -> Result<(), ObserverError> {
         Ok(())
@@ -273,6 +308,22 @@ mod tests {
         assert!(back.spacing_m[0].is_nan() && back.spacing_m[1] == 7.0);
         // Slices of different lengths stay apart.
         assert_eq!(back.gap_m, &g[..]);
+
+        // Only some slices: the others come back empty.
+        let fields = FrameFields {
+            x: false,
+            v: true,
+            a: false,
+            spacing: false,
+            gap: true,
+        };
+        owned.fill_only(&frame, fields);
+        let back = owned.frame();
+        assert_eq!(
+            (back.x_m, back.a_mps2, back.spacing_m),
+            (&[][..], &[][..], &[][..])
+        );
+        assert_eq!((back.v_mps, back.gap_m), (&v[..], &g[..]));
     }
 
     #[test]

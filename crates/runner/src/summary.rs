@@ -7,7 +7,9 @@ use stopgo_metrics::{
     SafetyAccumulator, SafetyConfig, SafetyReport, Sample,
 };
 
-use crate::observer::{Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind};
+use crate::observer::{
+    Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
+};
 use crate::population::Driver;
 use crate::prepare::Prepared;
 
@@ -201,6 +203,16 @@ impl SummaryObserver {
 }
 
 impl Observer for SummaryObserver {
+    fn reads(&self) -> FrameFields {
+        FrameFields {
+            x: false,
+            v: true,
+            a: false,
+            spacing: true,
+            gap: true,
+        }
+    }
+
     fn record(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
         let sample = Sample {
             speed_mps: f.v_mps,
