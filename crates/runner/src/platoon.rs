@@ -1010,6 +1010,20 @@ mod tests {
         bits
     }
 
+    /// `count` FVDM drivers 30.125 m apart on a ring, delays uniform from 0.05 s (shorter
+    /// than the step) to `tau_max_s`, a little position noise.
+    fn fvdm_ring(count: usize, tau_max_s: f64, duration_s: f64) -> String {
+        format!(
+            r#"{{"format": 1, "name": "ring", "road": {{"type": "ring", "length_m": {}}},
+              "vehicles": [{{"type": "hdv", "count": {count}, "model": {{"type": "fvdm",
+                "alpha_per_s": {{"normal": {{"mean": 0.5, "sd": 0.05}}}}, "beta_per_s": 0.2,
+                "tau_s": {{"uniform": {{"min": 0.05, "max": {tau_max_s}}}}}}}}}],
+              "initial": {{"type": "equilibrium", "position_noise_m": 0.5}},
+              "time": {{"dt_s": 0.1, "duration_s": {duration_s}}}}}"#,
+            30.125 * count as f64
+        )
+    }
+
     fn plain(p: &mut Platoon) {
         p.reuse = false;
         p.wide = false;
@@ -1046,12 +1060,7 @@ mod tests {
     fn the_flat_gather_gives_the_bits_of_the_lag_views() {
         // FVDM drivers with their own delays, some shorter than the step: after the first
         // τmax/dt steps every piece but the first vehicle's goes through `Past::rows`.
-        let ring = r#"{"format": 1, "name": "ring", "road": {"type": "ring", "length_m": 3012.5},
-          "vehicles": [{"type": "hdv", "count": 101, "model": {"type": "fvdm",
-            "alpha_per_s": {"normal": {"mean": 0.5, "sd": 0.05}}, "beta_per_s": 0.2,
-            "tau_s": {"uniform": {"min": 0.05, "max": 1.4}}}}],
-          "initial": {"type": "equilibrium", "position_noise_m": 0.5},
-          "time": {"dt_s": 0.1, "duration_s": 6.0}}"#;
+        let ring = fvdm_ring(101, 1.4, 6.0);
         // IDM drivers (δ = 4: the vectorised loop) without delay: they read the current stage
         // state; and with a delay.
         let idm = |tau: f64| {
@@ -1066,7 +1075,7 @@ mod tests {
             )
         };
         let (idm0, idm1) = (idm(0.0), idm(0.4));
-        for json in [ring, MIXED, &idm0, &idm1] {
+        for json in [&ring, MIXED, &idm0, &idm1] {
             let p = prepared(json);
             for method in [Method::Euler, Method::Rk4] {
                 let views = run(&p, method, UNIT_VEHICLES, |pl| pl.flat = false);
@@ -1103,13 +1112,7 @@ mod tests {
 
     #[test]
     fn a_ring_reuses_and_cuts_the_same_way() {
-        let ring = r#"{"format": 1, "name": "ring", "road": {"type": "ring", "length_m": 1205.0},
-          "vehicles": [{"type": "hdv", "count": 40, "model": {"type": "fvdm",
-            "alpha_per_s": {"normal": {"mean": 0.5, "sd": 0.05}}, "beta_per_s": 0.2,
-            "tau_s": {"uniform": {"min": 0.05, "max": 0.4}}}}],
-          "initial": {"type": "equilibrium", "position_noise_m": 0.5},
-          "time": {"dt_s": 0.1, "duration_s": 5.0}}"#;
-        let p = prepared(ring);
+        let p = prepared(&fvdm_ring(40, 0.4, 5.0));
         let one = run(&p, Method::Rk4, UNIT_VEHICLES, plain);
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
