@@ -18,6 +18,9 @@
 //!   middle stages share one, and so do a step's last stage and the next step's first. A lag
 //!   that reads only stored data there ([`Past::settled`]) gives the same bits at both, so a
 //!   system can keep what it computed from it (the traffic platoon halves its work that way).
+//! - Many lags in one loop: [`Past::rows`] hands a range of lags out as a flat table
+//!   ([`LagRows`]), whose [`LagRows::gather4`] reads four neighbouring components per lag with
+//!   256-bit vectors where the CPU has AVX, bit for bit what the views give.
 //! - Large systems (2^15 components and more) have their element-wise passes split between
 //!   rayon's threads; the result does not depend on the number of threads.
 //!
