@@ -177,22 +177,33 @@ impl Integrator {
         let first_stage_reads_itself = tables[0].lags.iter().any(LagStage::reads_own_derivative);
 
         let mut ring = Ring::new(dim, rows);
-        let mut y = vec![0.0; dim];
-        let mut dy = vec![0.0; dim];
-        for back in 0..rows as i64 {
+        // Each grid point t0 − back·dt is written straight into its row (row `−back & mask`),
+        // on several threads for a large system: filling a history of a gigabyte is mostly
+        // first touches of memory. The error reported is the latest bad time, as one thread
+        // going back from t0 would find it.
+        let fill = |row: usize, y: &mut [f64], d: &mut [f64]| {
+            let back = (rows - row) % rows;
             let t_s = t0_s - back as f64 * dt_s;
-            history.state(t_s, &mut y, &mut dy);
-            if let Some(component) = y.iter().chain(&dy).position(|v| !v.is_finite()) {
-                return Err(DdeError::NonFiniteHistory {
-                    t_s,
-                    component: component % dim,
-                });
-            }
-            ring.y_row_mut(-back).copy_from_slice(&y);
-            ring.d_row_mut(-back).copy_from_slice(&dy);
+            history.state(t_s, y, d);
+            let bad = y.iter().chain(&*d).position(|v| !v.is_finite());
+            bad.map(|c| (back, t_s, c % dim))
+        };
+        let bad = if dim < PARALLEL_COMPONENTS {
+            let rows = ring.y.chunks_mut(dim).zip(ring.d.chunks_mut(dim));
+            rows.enumerate()
+                .filter_map(|(row, (y, d))| fill(row, y, d))
+                .min_by_key(|&(back, ..)| back)
+        } else {
+            let rows = ring.y.par_chunks_mut(dim).zip(ring.d.par_chunks_mut(dim));
+            rows.enumerate()
+                .filter_map(|(row, (y, d))| fill(row, y, d))
+                .min_by_key(|&(back, ..)| back)
+        };
+        if let Some((_, t_s, component)) = bad {
+            return Err(DdeError::NonFiniteHistory { t_s, component });
         }
-        history.state(t0_s, &mut y, &mut dy);
-        ring.d_left0.copy_from_slice(&dy);
+        let mut y = vec![0.0; dim];
+        history.state(t0_s, &mut y, &mut ring.d_left0);
 
         Ok(Integrator {
             method,

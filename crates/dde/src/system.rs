@@ -32,7 +32,9 @@ pub trait DelaySystem {
 }
 
 /// The solution before the start time: value and derivative of every component at `t_s ≤ t0`.
-pub trait InitialHistory {
+///
+/// `Sync`: a large system's history rows are filled on several threads at once.
+pub trait InitialHistory: Sync {
     /// Writes `y(t_s)` and `y'(t_s)` (the derivative from the left at `t0`).
     fn state(&self, t_s: f64, y: &mut [f64], dy: &mut [f64]);
 }
@@ -40,7 +42,7 @@ pub trait InitialHistory {
 /// An [`InitialHistory`] from a closure `|t_s, y, dy|`.
 pub struct FnHistory<F>(pub F);
 
-impl<F: Fn(f64, &mut [f64], &mut [f64])> InitialHistory for FnHistory<F> {
+impl<F: Fn(f64, &mut [f64], &mut [f64]) + Sync> InitialHistory for FnHistory<F> {
     fn state(&self, t_s: f64, y: &mut [f64], dy: &mut [f64]) {
         (self.0)(t_s, y, dy)
     }

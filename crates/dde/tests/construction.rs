@@ -176,3 +176,30 @@ fn asking_for_the_derivative_costs_nothing_extra() {
     }
     assert_eq!(i.stats().rhs_evals, 40);
 }
+
+#[test]
+fn a_bad_history_is_reported_at_its_latest_time_whatever_the_size() {
+    // Non-finite before t = −0.25 in the last component: the grid points −0.3, −0.4, … are
+    // bad, and the one nearest t0 is named, also when the rows are filled on several threads
+    // (40 000 components).
+    for dim in [3, 40_000] {
+        let history = FnHistory(move |t: f64, y: &mut [f64], dy: &mut [f64]| {
+            y.fill(1.0);
+            dy.fill(0.0);
+            if t < -0.25 {
+                y[dim - 1] = f64::NAN;
+            }
+        });
+        let system = Sys {
+            dim,
+            ..sys(vec![1.0])
+        };
+        match Integrator::new(&system, &history, cfg(0.1)).err() {
+            Some(DdeError::NonFiniteHistory { t_s, component }) => {
+                assert!((t_s + 0.3).abs() < 1e-12, "dim {dim}: t = {t_s}");
+                assert_eq!(component, dim - 1);
+            }
+            other => panic!("dim {dim}: {other:?}"),
+        }
+    }
+}
