@@ -604,27 +604,27 @@ fn the_memory_estimate_bounds_what_a_recorded_run_really_uses() {
 fn a_reader_that_leaves_early_is_no_failure() {
     use std::io::Read;
     // `stopgo run big.json | head`: the summary of 2000 vehicles (~900 kB) is far more than a
-    // pipe holds, so the writer meets the closed pipe.
+    // pipe holds, so the writer meets the closed pipe. (`stopgo schema`, 30 kB, fits in the
+    // pipe and could not fail this way.)
     let dir = tempfile::tempdir().expect("temp dir");
     let scenario = write(dir.path(), "big.json", &platoon(2000, 0.1));
-    for args in [vec!["run", s(&scenario), "--quiet"], vec!["schema"]] {
-        let mut child = bin()
-            .args(&args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn");
-        let mut head = [0u8; 16];
-        child
-            .stdout
-            .take()
-            .expect("stdout")
-            .read_exact(&mut head)
-            .expect("the first bytes");
-        // The pipe's read end is closed here.
-        let out = child.wait_with_output().expect("wait");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.is_empty(), "{args:?}: {err}");
-        assert_eq!(out.status.code(), Some(0), "{args:?}");
-    }
+    let args = ["run", s(&scenario), "--quiet"];
+    let mut child = bin()
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let mut head = [0u8; 16];
+    child
+        .stdout
+        .take()
+        .expect("stdout")
+        .read_exact(&mut head)
+        .expect("the first bytes");
+    // The pipe's read end is closed here.
+    let out = child.wait_with_output().expect("wait");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.is_empty(), "{args:?}: {err}");
+    assert_eq!(out.status.code(), Some(0), "{args:?}");
 }

@@ -132,7 +132,8 @@ impl LagStage {
 ///
 /// The same lags are also kept flat (interval and value weights in two arrays) for
 /// [`Past::rows`]: a loop over many lags then reads 40 bytes per lag instead of matching an
-/// enum and building a view (the enum path spilled registers: half the cost of a run).
+/// enum and building a view (the enum path spilled registers: two thirds of the platoon's
+/// right-hand side).
 #[derive(Debug, Clone)]
 pub(crate) struct StageTable {
     pub(crate) lags: Vec<LagStage>,

@@ -356,15 +356,10 @@ mod tests {
             unreachable!()
         };
         // Lag 4's components would be 8..12 of 8.
-        rows.gather4(0, 2, [a, b, c, e], GatherOptions::default_for_tests());
-    }
-
-    impl GatherOptions {
-        fn default_for_tests() -> Self {
-            GatherOptions {
-                simd: true,
-                prefetch: false,
-            }
-        }
+        let opts = GatherOptions {
+            simd: true,
+            prefetch: false,
+        };
+        rows.gather4(0, 2, [a, b, c, e], opts);
     }
 }

@@ -83,7 +83,6 @@ struct Layout {
     n: usize,
     /// 1 on an open road (vehicle 0 is not in the state), 0 on a ring.
     offset: usize,
-    lengths_m: Vec<f64>,
     /// Per vehicle: its predecessor's length (the last vehicle's for vehicle 0 on a ring).
     pred_length_m: Vec<f64>,
     accel_min: Vec<f64>,
@@ -244,7 +243,6 @@ impl Platoon {
             ring_length_m: pop.ring_length_m,
             n,
             offset,
-            lengths_m: pop.vehicles.iter().map(|v| v.length_m).collect(),
             pred_length_m: (0..n)
                 .map(|i| pop.vehicles[(i + n - 1) % n].length_m)
                 .collect(),
@@ -430,26 +428,38 @@ impl Layout {
         }
     }
 
-    /// Vehicle i's predecessor as it sees it through `pred` (lag `pl`): position (unwrapped on
-    /// a ring), speed, and the predecessor's length; the leader's exact motion on an open road.
+    /// What vehicle i sees, `[x_j, v_j, x_i, v_i]` (its predecessor j's position and speed,
+    /// unwrapped on a ring, then its own), through the views of its own lag and its
+    /// predecessor's lag `pl`; the leader's exact motion on an open road.
     #[inline(always)]
-    fn predecessor(&self, i: usize, t: f64, pred: &LagView<'_>, pl: usize) -> (f64, f64, f64) {
-        if i > self.offset {
-            let cj = 2 * (i - 1 - self.offset);
-            (pred.value(cj), pred.value(cj + 1), self.lengths_m[i - 1])
+    fn delayed_states(
+        &self,
+        i: usize,
+        t: f64,
+        own: &LagView<'_>,
+        pred: &LagView<'_>,
+        one_lag: bool,
+        pl: usize,
+    ) -> [f64; 4] {
+        let c = 2 * (i - self.offset);
+        if one_lag && i > self.offset {
+            // The predecessor's components sit just before the vehicle's, at the same lag.
+            return own.values::<4>(c - 2);
+        }
+        let [xi, vi] = own.values::<2>(c);
+        let (xj, vj) = if i > self.offset {
+            let cj = c - 2;
+            (pred.value(cj), pred.value(cj + 1))
         } else if self.offset == 1 {
             let (x, v, _) = self.leader_seen(t - self.delays_s[pl]);
-            (x, v, self.lengths_m[0])
+            (x, v)
         } else {
             // Vehicle 0 on a ring follows the last one, a lap ahead.
             let cj = 2 * (self.n - 1);
             let wrap = self.ring_length_m.unwrap_or(0.0);
-            (
-                pred.value(cj) + wrap,
-                pred.value(cj + 1),
-                self.lengths_m[self.n - 1],
-            )
-        }
+            (pred.value(cj) + wrap, pred.value(cj + 1))
+        };
+        [xj, vj, xi, vi]
     }
 
     /// Speed of the vehicle `n` ahead of `i` (clamped at the leader on an open road).
@@ -576,15 +586,8 @@ impl Layout {
             }
             let (ol, pl) = (own_lag[k], pred_lag[k]);
             let own = s.past.lag(ol);
-            let [xj, vj, xi, vi] = if pl == ol && i > self.offset {
-                // The predecessor's components sit just before the vehicle's, at the same lag.
-                own.values::<4>(c - 2)
-            } else {
-                let [xi, vi] = own.values::<2>(c);
-                let pred = if pl == ol { own } else { s.past.lag(pl) };
-                let (xj, vj, _) = self.predecessor(i, s.t, &pred, pl);
-                [xj, vj, xi, vi]
-            };
+            let pred = if pl == ol { own } else { s.past.lag(pl) };
+            let [xj, vj, xi, vi] = self.delayed_states(i, s.t, &own, &pred, pl == ol, pl);
             (pred_x_m[k], pred_v_mps[k], x_m[k], v_mps[k]) = (xj, vj, xi, vi);
         }
         // The model over contiguous arrays: this loop vectorises.
@@ -642,18 +645,10 @@ impl Layout {
         let params = &params[..m];
         for k in 0..m {
             let (p, i) = (&params[k], first + k);
-            let c = 2 * (i - self.offset);
             let (ol, pl) = (own_lag[k], pred_lag[k]);
             let own = s.past.lag(ol);
             let pred = if pl == ol { own } else { s.past.lag(pl) };
-            let (xj, vj, xi, vi, length_j) = if pl == ol && i > self.offset {
-                let [xj, vj, xi, vi] = own.values::<4>(c - 2);
-                (xj, vj, xi, vi, self.lengths_m[i - 1])
-            } else {
-                let [xi, vi] = own.values::<2>(c);
-                let (xj, vj, length_j) = self.predecessor(i, s.t, &pred, pl);
-                (xj, vj, xi, vi, length_j)
-            };
+            let [xj, vj, xi, vi] = self.delayed_states(i, s.t, &own, &pred, pl == ol, pl);
             let aj = if !NEEDS_ACCEL {
                 0.0
             } else if i == self.offset && self.offset == 1 {
@@ -668,7 +663,7 @@ impl Layout {
             };
             let obs = Observation {
                 spacing_m: xj - xi,
-                gap_m: xj - xi - length_j,
+                gap_m: xj - xi - self.pred_length_m[i],
                 speed_mps: vi,
                 dv_mps: vj - vi,
                 leader_accel_mps2: aj,
