@@ -118,6 +118,28 @@ impl<O: Observer> Observer for Named<O> {
     }
 }
 
+/// The summary observer, inline or on a thread of its own.
+enum SummaryRun {
+    Inline(SummaryObserver),
+    Thread(Background<SummaryObserver>),
+}
+
+impl SummaryRun {
+    fn observer(&mut self) -> &mut dyn Observer {
+        match self {
+            SummaryRun::Inline(s) => s,
+            SummaryRun::Thread(s) => s,
+        }
+    }
+
+    fn into_inner(self) -> Result<SummaryObserver, CliError> {
+        match self {
+            SummaryRun::Inline(s) => Ok(s),
+            SummaryRun::Thread(s) => s.into_inner().map_err(|e| CliError::Failed(e.to_string())),
+        }
+    }
+}
+
 struct ProgressObserver(Progress);
 
 impl Observer for ProgressObserver {
@@ -151,8 +173,13 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
 
     let summary = SummaryObserver::new(&prepared)
         .map_err(|e| CliError::BadInput(format!("{}: {e}", args.scenario.display())))?;
-    // The summary's metrics on a thread of their own: on two cores they overlap the run.
-    let mut summary = Background::spawn(summary).map_err(|e| CliError::Failed(e.to_string()))?;
+    // A small platoon's metrics on a thread of their own: on two cores they overlap the run.
+    // A large one's are split between the pool's threads inline (`wants_thread`).
+    let mut summary = if summary.wants_thread() {
+        SummaryRun::Thread(Background::spawn(summary).map_err(|e| CliError::Failed(e.to_string()))?)
+    } else {
+        SummaryRun::Inline(summary)
+    };
     let mut csv = match &csv_file {
         Some(f) => Some(Named::new(f.target(), CsvSink::new(f.writer()?))),
         None => None,
@@ -169,7 +196,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         .simulation()
         .map_err(|e| CliError::BadInput(e.to_string()))?;
     let end = {
-        let mut observers: Vec<&mut dyn Observer> = vec![&mut summary, &mut progress];
+        let mut observers: Vec<&mut dyn Observer> = vec![summary.observer(), &mut progress];
         if let Some(c) = csv.as_mut() {
             observers.push(c);
         }
@@ -204,13 +231,14 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::Failed(format!("{}: {e}", file.target().display())))?;
         file.commit()?;
     }
-    let summary = summary
-        .into_inner()
-        .map_err(|e| CliError::Failed(e.to_string()))?
+    let mut summary = summary
+        .into_inner()?
         .into_summary()
         .ok_or_else(|| CliError::Failed("the run produced no summary".into()))?;
-    let text =
-        serde_json::to_string_pretty(&summary).map_err(|e| CliError::Failed(e.to_string()))? + "\n";
+    let text = summary
+        .to_json_pretty()
+        .map_err(|e| CliError::Failed(e.to_string()))?
+        + "\n";
     if let Some(file) = summary_file {
         file.write_and_commit(text.as_bytes())?;
     }

@@ -3,6 +3,7 @@
 use crate::amplitude_config::{AmplitudeConfig, AmplitudeMethod};
 use crate::amplitude_report::{AmplitudeKind, AmplitudeReport, VehicleAmplitude};
 use crate::error::{check_len, MetricsError};
+use crate::parallel::for_vehicle_chunks;
 use crate::phasor::Phasor;
 use crate::string_stability::StringStability;
 
@@ -150,29 +151,31 @@ impl AmplitudeAccumulator {
         self.last_sample_s = t_s;
         match &mut self.state {
             State::Dft { phasor, gram, sums } => {
-                if first {
-                    for (acc, &v) in sums.iter_mut().zip(speed_mps) {
-                        acc.reference_mps = v;
-                    }
-                }
                 let (c, s) = phasor.next(t_s);
                 gram.c += c;
                 gram.s += s;
                 gram.cc += c * c;
                 gram.ss += s * s;
                 gram.cs += c * s;
-                for (acc, &v) in sums.iter_mut().zip(speed_mps) {
-                    let u = v - acc.reference_mps;
-                    acc.u += u;
-                    acc.uc += u * c;
-                    acc.us += u * s;
-                }
+                for_vehicle_chunks(sums, speed_mps, |sums, speed_mps| {
+                    for (acc, &v) in sums.iter_mut().zip(speed_mps) {
+                        if first {
+                            acc.reference_mps = v;
+                        }
+                        let u = v - acc.reference_mps;
+                        acc.u += u;
+                        acc.uc += u * c;
+                        acc.us += u * s;
+                    }
+                });
             }
             State::PeakToPeak { ranges } => {
-                for (r, &v) in ranges.iter_mut().zip(speed_mps) {
-                    r.min_mps = r.min_mps.min(v);
-                    r.max_mps = r.max_mps.max(v);
-                }
+                for_vehicle_chunks(ranges, speed_mps, |ranges, speed_mps| {
+                    for (r, &v) in ranges.iter_mut().zip(speed_mps) {
+                        r.min_mps = r.min_mps.min(v);
+                        r.max_mps = r.max_mps.max(v);
+                    }
+                });
             }
         }
         Ok(())
@@ -410,5 +413,43 @@ mod tests {
         ));
         let mut acc = AmplitudeAccumulator::new(AmplitudeConfig::dft(w, 0.1), 2).unwrap();
         assert!(acc.observe(0.0, &[1.0]).is_err());
+    }
+
+    /// Above `PARALLEL_VEHICLES` the speeds are taken in parallel chunks: each vehicle's
+    /// amplitude must be the one it has observed alone, by either method.
+    #[test]
+    fn a_large_platoon_observed_in_parallel_is_each_vehicle_observed_alone() {
+        use crate::parallel::{PARALLEL_VEHICLES, VEHICLE_CHUNK};
+        let n = PARALLEL_VEHICLES + VEHICLE_CHUNK + 5;
+        let (omega, dt) = (FRAC_PI_2, 1.0);
+        let w = DftWindow::new(omega, 0.0, 8.0).unwrap();
+        for config in [
+            AmplitudeConfig::dft(w, dt),
+            AmplitudeConfig::peak_to_peak(2.0, dt),
+        ] {
+            let speed = |k: usize, i: usize| {
+                let t = k as f64 * dt;
+                20.0 + (i % 11) as f64 * 0.01 * (omega * t + i as f64).sin()
+            };
+            let mut big = AmplitudeAccumulator::new(config, n).unwrap();
+            for k in 0..10 {
+                let v: Vec<f64> = (0..n).map(|i| speed(k, i)).collect();
+                big.observe(k as f64 * dt, &v).unwrap();
+            }
+            let big = big.finish();
+            for i in (0..n).step_by(101).chain([VEHICLE_CHUNK, n - 1]) {
+                let mut alone = AmplitudeAccumulator::new(config, 1).unwrap();
+                for k in 0..10 {
+                    alone.observe(k as f64 * dt, &[speed(k, i)]).unwrap();
+                }
+                let alone = alone.finish().vehicles[0];
+                let b = big.vehicles[i];
+                assert_eq!(
+                    b.speed_amplitude_mps, alone.speed_amplitude_mps,
+                    "vehicle {i}"
+                );
+                assert_eq!(b.phase_rad, alone.phase_rad, "vehicle {i}");
+            }
+        }
     }
 }

@@ -1,6 +1,9 @@
 //! TTC, TET, TIT, DRAC, gaps, spacing bounds and collisions, accumulated sample by sample.
 
+use rayon::prelude::*;
+
 use crate::error::{check_len, MetricsError};
+use crate::parallel::{PARALLEL_VEHICLES, VEHICLE_CHUNK};
 use crate::safety_config::SafetyConfig;
 use crate::safety_report::{Collision, SafetyReport, SafetyTotals, VehicleSafety};
 use crate::sample::Sample;
@@ -166,24 +169,39 @@ impl SafetyAccumulator {
             lo,
             hi,
         );
-        // Zipped iterators: no bounds checks in the loop.
-        let followers = self.vehicles[1..]
-            .iter_mut()
-            .zip(&mut self.first_collision_s[1..])
-            .zip(v.windows(2))
-            .zip(&sample.spacing_m[1..])
-            .zip(&sample.gap_m[1..]);
-        for ((((state, collision), pair), &spacing_m), &gap_m) in followers {
-            state.update(
-                collision,
-                t_s,
-                pair[1] - pair[0],
-                spacing_m,
-                gap_m,
-                thr,
-                lo,
-                hi,
-            );
+        // Followers 1..n, each on its own: in parallel chunks for a large platoon, with the
+        // same result whatever the split.
+        let followers = |states: &mut [VehicleState], collisions: &mut [f64], first: usize| {
+            let end = first + states.len();
+            // Zipped iterators: no bounds checks in the loop.
+            let rows = states
+                .iter_mut()
+                .zip(collisions)
+                .zip(v[first - 1..end].windows(2))
+                .zip(&sample.spacing_m[first..end])
+                .zip(&sample.gap_m[first..end]);
+            for ((((state, collision), pair), &spacing_m), &gap_m) in rows {
+                state.update(
+                    collision,
+                    t_s,
+                    pair[1] - pair[0],
+                    spacing_m,
+                    gap_m,
+                    thr,
+                    lo,
+                    hi,
+                );
+            }
+        };
+        let (states, collisions) = (&mut self.vehicles[1..], &mut self.first_collision_s[1..]);
+        if n < PARALLEL_VEHICLES {
+            followers(states, collisions, 1);
+        } else {
+            states
+                .par_chunks_mut(VEHICLE_CHUNK)
+                .zip(collisions.par_chunks_mut(VEHICLE_CHUNK))
+                .enumerate()
+                .for_each(|(k, (s, c))| followers(s, c, 1 + k * VEHICLE_CHUNK));
         }
         Ok(())
     }
@@ -451,5 +469,62 @@ mod tests {
         };
         empty.observe(0.0, &none).unwrap();
         assert_eq!(empty.finish().min_ttc_s, None);
+    }
+
+    /// A platoon above `PARALLEL_VEHICLES` is observed in parallel chunks: every vehicle
+    /// must come out as it would alone behind its predecessor (a 2-vehicle accumulator fed the
+    /// same pair), whatever the chunk it fell in; on a ring vehicle 0 follows the last one.
+    #[test]
+    fn a_large_platoon_observed_in_parallel_is_each_pair_observed_alone() {
+        let n = PARALLEL_VEHICLES + 3 * VEHICLE_CHUNK + 17;
+        let config = SafetyConfig::new(3.0, 0.1)
+            .unwrap()
+            .with_spacing_bounds(Some(7.0), Some(30.0))
+            .unwrap();
+        // Speeds, spacings and gaps that vary by vehicle and sample: closing and opening
+        // pairs, gaps from −1 m (a collision) to 40 m, every branch of the update.
+        let value = |k: usize, i: usize, scale: f64| {
+            let x = ((i as f64) * 0.754_877 + (k as f64) * 0.569_84).sin();
+            scale * x
+        };
+        let samples: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = (0..4)
+            .map(|k| {
+                let v: Vec<f64> = (0..n).map(|i| 20.0 + value(k, i, 3.0)).collect();
+                let g: Vec<f64> = (0..n).map(|i| 19.5 + value(k, i + 7, 20.5)).collect();
+                let h: Vec<f64> = g.iter().map(|g| g + 5.0).collect();
+                (v, h, g)
+            })
+            .collect();
+        let mut big = SafetyAccumulator::new(config, n).unwrap();
+        for (k, (v, h, g)) in samples.iter().enumerate() {
+            let sample = Sample {
+                speed_mps: v,
+                spacing_m: h,
+                gap_m: g,
+            };
+            big.observe(k as f64 * 0.1, &sample).unwrap();
+        }
+        let big = big.finish();
+        assert!(big.collided && big.tet_s > 0.0 && big.spacing_violations_s > 0.0);
+        for i in (0..n)
+            .step_by(97)
+            .chain([1, VEHICLE_CHUNK, VEHICLE_CHUNK + 1, n - 1])
+        {
+            let pred = if i == 0 { n - 1 } else { i - 1 };
+            let mut pair = SafetyAccumulator::new(config, 2).unwrap();
+            for (k, (v, h, g)) in samples.iter().enumerate() {
+                let sample = Sample {
+                    speed_mps: &[v[pred], v[i]],
+                    spacing_m: &[NAN, h[i]],
+                    gap_m: &[NAN, g[i]],
+                };
+                pair.observe(k as f64 * 0.1, &sample).unwrap();
+            }
+            let alone = VehicleSafety {
+                vehicle: i,
+                ..pair.finish().vehicles[1].clone()
+            };
+            assert_eq!(big.vehicles[i], alone, "vehicle {i}");
+        }
     }
 }

@@ -6,6 +6,8 @@
 //! such v; [`ring_equilibrium`] brackets it on the speeds all vehicles admit (and v ≥ 0) and
 //! finds it to 1e-12 m/s (bisection, then Brent's method), or says why none exists.
 
+use rayon::prelude::*;
+
 use crate::error::{ModelError, RingError};
 use crate::root_finding::brent;
 
@@ -70,6 +72,24 @@ pub struct RingEquilibrium {
 /// Speed tolerance of the root, m/s.
 const SPEED_TOL_MPS: f64 = 1e-12;
 
+/// Rings at least this large have their spacings summed on rayon's threads, in chunks of
+/// [`SUM_CHUNK`] whose sums are added in order: the same bits whatever the number of threads
+/// (not those of one running sum, which is kept below the size).
+const PARALLEL_VEHICLES: usize = 1 << 15;
+const SUM_CHUNK: usize = 1 << 12;
+
+/// `Σ f(item)` over `items`: one running sum for a small ring, fixed chunks for a large one.
+fn sum_over<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
+    if items.len() < PARALLEL_VEHICLES {
+        return items.iter().map(&f).sum();
+    }
+    let chunks: Vec<f64> = items
+        .par_chunks(SUM_CHUNK)
+        .map(|c| c.iter().map(&f).sum::<f64>())
+        .collect();
+    chunks.iter().sum()
+}
+
 /// Solves `Σ_i h_i*(v) = length_m` for the common speed v ≥ 0 (MODEL.md §1).
 ///
 /// Vehicles whose spacing is free at one speed fix the ring's speed to it, and share the length
@@ -106,17 +126,19 @@ pub fn ring_equilibrium(
         }
     }
     let spacings_at = |speed: f64| -> Result<Vec<Option<f64>>, RingError> {
-        vehicles
-            .iter()
-            .enumerate()
-            .map(|(i, v)| match v {
-                SteadyStates::Curve(c) => c
-                    .spacing_m(speed)
-                    .map(Some)
-                    .map_err(|source| RingError::Model { vehicle: i, source }),
-                SteadyStates::AnySpacing { .. } => Ok(None),
-            })
-            .collect()
+        let spacing = |(i, v): (usize, &SteadyStates)| match v {
+            SteadyStates::Curve(c) => c
+                .spacing_m(speed)
+                .map(Some)
+                .map_err(|source| RingError::Model { vehicle: i, source }),
+            SteadyStates::AnySpacing { .. } => Ok(None),
+        };
+        if vehicles.len() < PARALLEL_VEHICLES {
+            return vehicles.iter().enumerate().map(spacing).collect();
+        }
+        // In order afterwards, so that the error reported is the first vehicle's.
+        let all: Vec<_> = vehicles.par_iter().enumerate().map(spacing).collect();
+        all.into_iter().collect()
     };
     let finish = |speed: f64| -> Result<RingEquilibrium, RingError> {
         let fixed = spacings_at(speed)?;
@@ -173,21 +195,18 @@ pub fn ring_equilibrium(
     // Σ h(v) − L; a vehicle outside its (open) range counts as ±∞ by the side of the range it
     // is on, which is where its spacing diverges.
     let excess = |speed: f64| -> f64 {
-        curves
-            .iter()
-            .map(|c| match c.spacing_m(speed) {
-                Ok(h) => h,
-                Err(_) => {
-                    let (a, b) = c.speed_range_mps;
-                    if speed >= 0.5 * (a + b) {
-                        f64::INFINITY
-                    } else {
-                        f64::NEG_INFINITY
-                    }
+        let spacing = |c: &&SpacingCurve| match c.spacing_m(speed) {
+            Ok(h) => h,
+            Err(_) => {
+                let (a, b) = c.speed_range_mps;
+                if speed >= 0.5 * (a + b) {
+                    f64::INFINITY
+                } else {
+                    f64::NEG_INFINITY
                 }
-            })
-            .sum::<f64>()
-            - length_m
+            }
+        };
+        sum_over(&curves, spacing) - length_m
     };
     let f_lo = excess(lo);
     if f_lo > 0.0 {
@@ -321,5 +340,63 @@ mod tests {
             ring_equilibrium(&disjoint, 10.0),
             Err(RingError::NoCommonSpeed { .. })
         ));
+    }
+
+    /// A ring above `PARALLEL_VEHICLES` of heterogeneous lines h_i = a_i + b_i v.
+    fn large_ring() -> (Vec<SteadyStates>, f64, f64) {
+        let n = PARALLEL_VEHICLES + 7000;
+        let (a, b): (Vec<f64>, Vec<f64>) = (0..n)
+            .map(|i| (5.0 + (i % 13) as f64 * 0.37, 0.8 + (i % 7) as f64 * 0.09))
+            .unzip();
+        let exact_v = 17.25;
+        let length_m: f64 = a.iter().zip(&b).map(|(a, b)| a + b * exact_v).sum();
+        let vs = a.iter().zip(&b).map(|(&a, &b)| line(a, b)).collect();
+        (vs, length_m, exact_v)
+    }
+
+    #[test]
+    fn a_large_ring_sums_in_parallel_to_the_same_bits_on_any_number_of_threads() {
+        let (vs, length_m, exact_v) = large_ring();
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| ring_equilibrium(&vs, length_m).unwrap())
+        };
+        let (one, two, three) = (on(1), on(2), on(3));
+        assert_eq!(one.speed_mps.to_bits(), two.speed_mps.to_bits());
+        assert_eq!(one.speed_mps.to_bits(), three.speed_mps.to_bits());
+        assert_eq!(one.spacings_m, two.spacings_m);
+        // And it is the ring's equilibrium: Σ h = L at the exact speed (to the rounding of a
+        // sum of 4·10⁴ terms of ~20 m, relative to Σb ≈ 4·10⁴).
+        assert!((one.speed_mps - exact_v).abs() < 1e-9, "{}", one.speed_mps);
+    }
+
+    #[test]
+    fn a_large_ring_reports_its_first_bad_vehicle() {
+        // A free vehicle sets the speed; two curves fail there: the first is the one told.
+        let n = PARALLEL_VEHICLES + 7000;
+        let bad = |i: usize| i == n - 10 || i == PARALLEL_VEHICLES + 5;
+        let vs: Vec<SteadyStates> = (0..n)
+            .map(|i| match i {
+                0 => SteadyStates::AnySpacing {
+                    speed_mps: Some(10.0),
+                },
+                i if bad(i) => SteadyStates::Curve(SpacingCurve::new((0.0, 1.0), |v| {
+                    Err(ModelError::SpeedOutsideIdmRange {
+                        speed_mps: v,
+                        v0_mps: 1.0,
+                    })
+                })),
+                _ => line(5.0, 1.0),
+            })
+            .collect();
+        for _ in 0..5 {
+            match ring_equilibrium(&vs, 1e9) {
+                Err(RingError::Model { vehicle, .. }) => assert_eq!(vehicle, PARALLEL_VEHICLES + 5),
+                other => panic!("{other:?}"),
+            }
+        }
     }
 }

@@ -4,6 +4,8 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use stopgo_dde::{Config, FnHistory, Integrator, Method, StepOutcome};
 
 use crate::leader::Leader;
@@ -36,6 +38,30 @@ pub enum RunError {
     /// An observer failed (a full disk, say).
     #[error("{0}")]
     Observer(#[from] ObserverError),
+}
+
+/// Platoons at least this large have the per-step passes over every vehicle (positions,
+/// spacings, the frame's accelerations) split between rayon's threads, in chunks of
+/// [`VEHICLE_CHUNK`]: at 10⁵ vehicles a serial pass costs a third of a millisecond a step.
+const PARALLEL_VEHICLES: usize = 1 << 15;
+const VEHICLE_CHUNK: usize = 1 << 12;
+
+/// What [`Simulation::sync`] saw on its way.
+#[derive(Debug, Default, Clone, Copy)]
+struct Synced {
+    /// Some vehicle's speed is below 0.
+    reversing: bool,
+    /// Some follower's gap is ≤ 0.
+    touching: bool,
+}
+
+impl Synced {
+    fn or(self, other: Self) -> Self {
+        Synced {
+            reversing: self.reversing | other.reversing,
+            touching: self.touching | other.touching,
+        }
+    }
 }
 
 /// A prepared run.
@@ -190,23 +216,18 @@ impl Simulation {
                     });
                 }
             }
+            let t = self.integrator.t_s();
+            let mut synced = self.sync(t);
             // A step can overshoot standstill by a little: vehicles do not reverse.
-            // (A fold, not `any`: without the early exit the scan vectorises.)
-            let reversing = self
-                .integrator
-                .state()
-                .chunks_exact(2)
-                .fold(false, |r, xv| r | (xv[1] < 0.0));
-            if reversing {
+            if synced.reversing {
                 self.integrator.project(|y| {
                     for v in y.iter_mut().skip(1).step_by(2) {
                         *v = v.max(0.0);
                     }
                 });
+                synced = self.sync(t);
             }
-            let t = self.integrator.t_s();
-            self.sync(t);
-            let collided = self.collisions(t, observers)?;
+            let collided = self.collisions(t, synced.touching, observers)?;
             if step % every == 0 {
                 self.record(observers)?;
             }
@@ -222,50 +243,89 @@ impl Simulation {
         Ok(EndReason::Completed)
     }
 
-    /// Positions and speeds of every vehicle at `t`, spacing and gap of every follower.
-    fn sync(&mut self, t: f64) {
+    /// Positions and speeds of every vehicle at `t`, spacing and gap of every follower; in
+    /// parallel chunks for a large platoon (each value is computed alike in any chunk).
+    fn sync(&mut self, t: f64) -> Synced {
         let y = self.integrator.state();
         if let Some((x0, v0, _)) = self.platoon.leader_position_m(t) {
             self.x[0] = x0;
             self.v[0] = v0;
         }
-        let off = self.offset;
-        for ((x, v), xv) in self.x[off..]
-            .iter_mut()
-            .zip(&mut self.v[off..])
-            .zip(y.chunks_exact(2))
-        {
-            *x = xv[0];
-            *v = xv[1];
-        }
-        // Vehicle i follows i − 1 …
-        let first = off.max(1);
-        for (((spacing, gap), x), &length) in self.spacing[first..]
-            .iter_mut()
-            .zip(&mut self.gap[first..])
-            .zip(self.x[first - 1..].windows(2))
-            .zip(&self.lengths_m[first - 1..])
-        {
-            *spacing = x[0] - x[1];
-            *gap = *spacing - length;
-        }
+        let (off, x0) = (self.offset, self.x[0]);
+        let lengths_m = &self.lengths_m;
+        // Vehicles `lo..lo + x.len()` (all ≥ off). Vehicle i follows i − 1: a chunk's first
+        // follows the last of the chunk before (or the leader); the ring's vehicle 0 is done
+        // below. Folds, not `any`: without the early exit the scans vectorise.
+        let pass = |lo: usize, x: &mut [f64], v: &mut [f64], h: &mut [f64], g: &mut [f64]| {
+            let ys = &y[2 * (lo - off)..2 * (lo - off + x.len())];
+            let mut synced = Synced::default();
+            for ((x, v), xv) in x.iter_mut().zip(v.iter_mut()).zip(ys.chunks_exact(2)) {
+                *x = xv[0];
+                *v = xv[1];
+                synced.reversing |= xv[1] < 0.0;
+            }
+            let first = usize::from(lo == 0);
+            if first >= x.len() {
+                return synced;
+            }
+            let ahead = if first == 1 {
+                x[0]
+            } else if lo > off {
+                y[2 * (lo - 1 - off)]
+            } else {
+                x0
+            };
+            h[first] = ahead - x[first];
+            g[first] = h[first] - lengths_m[lo + first - 1];
+            synced.touching |= g[first] <= 0.0;
+            let rows = h[first + 1..]
+                .iter_mut()
+                .zip(&mut g[first + 1..])
+                .zip(x[first..].windows(2))
+                .zip(&lengths_m[lo + first..]);
+            for (((h, g), x), &length) in rows {
+                *h = x[0] - x[1];
+                *g = *h - length;
+                synced.touching |= *g <= 0.0;
+            }
+            synced
+        };
+        let n = self.n;
+        let (x, v, h, g) = (
+            &mut self.x[off..],
+            &mut self.v[off..],
+            &mut self.spacing[off..],
+            &mut self.gap[off..],
+        );
+        let mut synced = if n < PARALLEL_VEHICLES {
+            pass(off, x, v, h, g)
+        } else {
+            x.par_chunks_mut(VEHICLE_CHUNK)
+                .zip(v.par_chunks_mut(VEHICLE_CHUNK))
+                .zip(h.par_chunks_mut(VEHICLE_CHUNK))
+                .zip(g.par_chunks_mut(VEHICLE_CHUNK))
+                .enumerate()
+                .map(|(k, (((x, v), h), g))| pass(off + k * VEHICLE_CHUNK, x, v, h, g))
+                .reduce(Synced::default, Synced::or)
+        };
         // … and on a ring vehicle 0 follows the last one, a lap ahead.
         if off == 0 {
-            let last = self.n - 1;
+            let last = n - 1;
             self.spacing[0] = self.x[last] + self.ring_length_m.unwrap_or(0.0) - self.x[0];
             self.gap[0] = self.spacing[0] - self.lengths_m[last];
+            synced.touching |= self.gap[0] <= 0.0;
         }
+        synced
     }
 
-    /// Reports collision onsets; true if any follower's gap is ≤ 0 now.
+    /// Reports collision onsets; true if any follower's gap is ≤ 0 now (`touching`, from
+    /// [`sync`](Self::sync)).
     fn collisions(
         &mut self,
         t: f64,
+        touching: bool,
         observers: &mut [&mut dyn Observer],
     ) -> Result<bool, ObserverError> {
-        let touching = self.gap[self.offset..]
-            .iter()
-            .fold(false, |t, &g| t | (g <= 0.0));
         if !touching && !self.any_colliding {
             return Ok(false);
         }
@@ -297,8 +357,18 @@ impl Simulation {
             self.a[0] = a0;
         }
         let d = self.integrator.derivative(&mut self.platoon);
-        for (a, d) in self.a[self.offset..].iter_mut().zip(d.chunks_exact(2)) {
-            *a = d[1];
+        let copy = |a: &mut [f64], d: &[f64]| {
+            for (a, d) in a.iter_mut().zip(d.chunks_exact(2)) {
+                *a = d[1];
+            }
+        };
+        let a = &mut self.a[self.offset..];
+        if self.n < PARALLEL_VEHICLES {
+            copy(a, d);
+        } else {
+            a.par_chunks_mut(VEHICLE_CHUNK)
+                .zip(d.par_chunks(2 * VEHICLE_CHUNK))
+                .for_each(|(a, d)| copy(a, d));
         }
         let frame = Frame {
             step: self.integrator.steps(),

@@ -1,10 +1,11 @@
 //! The run summary of SPEC §5: an observer that feeds the streaming safety and amplitude
 //! accumulators of stopgo-metrics and, at the end, writes what a researcher looks at first.
 
+use rayon::prelude::*;
 use serde::Serialize;
 use stopgo_metrics::{
     AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow, MetricsError,
-    SafetyAccumulator, SafetyConfig, SafetyReport, Sample,
+    SafetyAccumulator, SafetyConfig, SafetyReport, Sample, PARALLEL_VEHICLES,
 };
 
 use crate::observer::{
@@ -71,6 +72,61 @@ pub struct Summary {
     /// whether a wave is still there at the end (a ring's stop-and-go wave) or has died out.
     pub late_speed_amplitude_mps: Option<f64>,
     pub vehicles: Vec<VehicleSummary>,
+}
+
+impl Summary {
+    /// The summary as `serde_json::to_string_pretty` writes it, byte for byte, with the
+    /// vehicles' lines formatted in parallel: at 10⁵ vehicles the 48 MB of them took longer
+    /// than the start-up on one thread. `vehicles` is taken out for the head and put back.
+    pub fn to_json_pretty(&mut self) -> Result<String, serde_json::Error> {
+        // The vehicles' array sits at depth 1: its elements start at depth 2, four spaces.
+        const INDENT: &[u8] = b"    ";
+        let vehicles = std::mem::take(&mut self.vehicles);
+        let head = serde_json::to_vec_pretty(&*self);
+        let pieces: Result<Vec<Vec<u8>>, serde_json::Error> = vehicles
+            .par_chunks(1 << 10)
+            .map(|chunk| {
+                let mut out = Vec::with_capacity(chunk.len() * 512);
+                let mut one = Vec::with_capacity(512);
+                for v in chunk {
+                    one.clear();
+                    serde_json::to_writer_pretty(&mut one, v)?;
+                    // A string's newlines are escaped: every raw one is a line break.
+                    out.extend_from_slice(b",\n");
+                    out.extend_from_slice(INDENT);
+                    for line in one.split_inclusive(|&b| b == b'\n') {
+                        out.extend_from_slice(line);
+                        if line.ends_with(b"\n") {
+                            out.extend_from_slice(INDENT);
+                        }
+                    }
+                }
+                Ok(out)
+            })
+            .collect();
+        self.vehicles = vehicles;
+        let (head, pieces) = (head?, pieces?);
+        // One allocation of the whole (a caller's final newline included): growing a 48 MB
+        // buffer would copy it and fault in fresh pages at each doubling.
+        let size = head.len() + pieces.iter().map(Vec::len).sum::<usize>() + 8;
+        let mut out = Vec::with_capacity(size);
+        // `… "vehicles": []\n}` becomes `… "vehicles": [\n    {…},\n    {…}\n  ]\n}`.
+        let tail = b"[]\n}";
+        match head.strip_suffix(tail) {
+            Some(start) if !self.vehicles.is_empty() => {
+                out.extend_from_slice(start);
+                out.push(b'[');
+                for (k, piece) in pieces.iter().enumerate() {
+                    // Every element starts with ",\n": the first without its comma.
+                    out.extend_from_slice(if k == 0 { &piece[1..] } else { piece });
+                }
+                out.extend_from_slice(b"\n  ]\n}");
+            }
+            _ => out = head,
+        }
+        // serde_json writes UTF-8, and only ASCII was added.
+        String::from_utf8(out).map_err(serde::ser::Error::custom)
+    }
 }
 
 /// What the summary says of a vehicle that does not change during the run.
@@ -191,6 +247,16 @@ impl SummaryObserver {
         })
     }
 
+    /// Whether the summary is best run on a thread of its own
+    /// ([`Background`](crate::background::Background)). Below
+    /// [`PARALLEL_VEHICLES`] its metrics are serial arithmetic that another core can overlap
+    /// with the run. From there on the accumulators split each sample between rayon's threads,
+    /// where the run has just left the data; a thread of its own would add a copy of every
+    /// frame and a third thread to share two cores (docs/performance.md has the figures).
+    pub fn wants_thread(&self) -> bool {
+        self.n < PARALLEL_VEHICLES
+    }
+
     /// The summary, once the run has finished.
     pub fn summary(&self) -> Option<&Summary> {
         self.summary.as_ref()
@@ -227,10 +293,21 @@ impl Observer for SummaryObserver {
                 .map_err(|e| ObserverError(e.to_string()))?;
         }
         if f.t_s >= self.late_from_s {
-            let late = self.late_min.iter_mut().zip(&mut self.late_max);
-            for ((lo, hi), &v) in late.zip(f.v_mps) {
-                *lo = lo.min(v);
-                *hi = hi.max(v);
+            let late = |lo: &mut [f64], hi: &mut [f64], v: &[f64]| {
+                for ((lo, hi), &v) in lo.iter_mut().zip(hi).zip(v) {
+                    *lo = lo.min(v);
+                    *hi = hi.max(v);
+                }
+            };
+            if self.n < PARALLEL_VEHICLES {
+                late(&mut self.late_min, &mut self.late_max, f.v_mps);
+            } else {
+                const CHUNK: usize = 1 << 12;
+                self.late_min
+                    .par_chunks_mut(CHUNK)
+                    .zip(self.late_max.par_chunks_mut(CHUNK))
+                    .zip(f.v_mps.par_chunks(CHUNK))
+                    .for_each(|((lo, hi), v)| late(lo, hi, v));
             }
         }
         Ok(())
@@ -358,5 +435,48 @@ impl Observer for SummaryObserver {
 
     fn start(&mut self, _info: &RunInfo<'_>) -> Result<(), ObserverError> {
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::prepare::{Overrides, Prepared};
+    use crate::scenario::LoadedScenario;
+    use std::sync::atomic::AtomicBool;
+
+    fn summary_of(text: &str) -> Summary {
+        let loaded =
+            LoadedScenario::from_text(text, "t.json", std::path::Path::new(".")).expect("scenario");
+        let prepared = Prepared::new(loaded, &Overrides::default()).expect("prepared");
+        let mut observer = SummaryObserver::new(&prepared).expect("observer");
+        prepared
+            .simulation()
+            .expect("simulation")
+            .run(&mut [&mut observer], &AtomicBool::new(false))
+            .expect("run");
+        observer.into_summary().expect("finished")
+    }
+
+    #[test]
+    fn the_parallel_json_is_serde_jsons_byte_for_byte() {
+        // A brake on a ring with a collision-free mix of models: Some and None fields, a
+        // string with characters to escape in the scenario's name.
+        let mut summary = summary_of(
+            r#"{"format": 1, "name": "a \"quoted\" name\nand a line", "road": {"type": "ring", "length_m": 700.0},
+              "vehicles": [{"type": "hdv", "count": 20, "model": {"type": "fvdm", "alpha_per_s": 0.6,
+                "beta_per_s": 0.9, "tau_s": 0.3}}],
+              "disturbances": [{"vehicle": 3, "start_s": 1.0, "duration_s": 2.0, "accel_mps2": -2.0}],
+              "time": {"dt_s": 0.1, "duration_s": 10.0}}"#,
+        );
+        let rows = summary.vehicles.clone();
+        // 0, 1, 20 vehicles, and more than one parallel chunk (1024) with a partial last one.
+        for n in [0, 1, 20, 2500] {
+            summary.vehicles = rows.iter().cycle().take(n).cloned().collect();
+            let serde = serde_json::to_string_pretty(&summary).expect("serde");
+            let ours = summary.to_json_pretty().expect("ours");
+            assert_eq!(ours, serde, "{n} vehicles");
+            assert_eq!(summary.vehicles.len(), n, "the vehicles are put back");
+        }
     }
 }

@@ -1,0 +1,30 @@
+//! When the accumulators split a sample between threads.
+//!
+//! Every vehicle's metrics are updated from its own values alone, so a split changes nothing
+//! of the result: only how many cores share the work. Below [`PARALLEL_VEHICLES`] a sample
+//! is too small to be worth a fork (a few microseconds of arithmetic against the wake-up).
+
+/// Platoons at least this large have each sample observed in parallel chunks on rayon's pool.
+pub const PARALLEL_VEHICLES: usize = 1 << 15;
+
+/// Vehicles per parallel chunk: 4096 safety states are 256 kB, an L2's worth.
+pub(crate) const VEHICLE_CHUNK: usize = 1 << 12;
+
+/// `f(states_chunk, values_chunk)` over matching chunks of one state and one value per
+/// vehicle, in parallel for a large platoon.
+pub(crate) fn for_vehicle_chunks<T: Send>(
+    states: &mut [T],
+    values: &[f64],
+    f: impl Fn(&mut [T], &[f64]) + Sync,
+) {
+    use rayon::prelude::*;
+    let values = &values[..states.len()];
+    if states.len() < PARALLEL_VEHICLES {
+        f(states, values);
+        return;
+    }
+    states
+        .par_chunks_mut(VEHICLE_CHUNK)
+        .zip(values.par_chunks(VEHICLE_CHUNK))
+        .for_each(|(s, v)| f(s, v));
+}
