@@ -14,7 +14,9 @@
 //!   [`TrajectoryReader`], [`trajectory_metrics`] (behind `stopgo metrics`).
 //!
 //! The accumulators stream: O(vehicles) memory, a few nanoseconds per vehicle per sample, no
-//! allocation after construction, so the runner can feed them every recorded step.
+//! allocation after construction, so the runner can feed them every recorded step. From
+//! [`PARALLEL_VEHICLES`] on they split each sample between rayon's threads, with the same
+//! result (each vehicle's metrics depend on its own values alone).
 //!
 //! ```
 //! use stopgo_metrics::{

@@ -5,8 +5,10 @@
 //!
 //! The loop ([`simulation`]) knows nothing of files, MCAP, progress bars or the command line:
 //! it calls [`observer::Observer`]s, and the sinks in [`sink`] implement that trait.
-//! [`background::Background`] runs any observer on a thread of its own (`stopgo run` puts the
-//! summary there), and the MCAP sink formats and writes on threads of its own.
+//! [`background::Background`] runs any observer on a thread of its own (`stopgo run` puts a
+//! platoon's summary there below 2¹⁵ vehicles; above, the summary's accumulators split each
+//! frame between rayon's threads inline), and the MCAP sink formats and writes on threads of
+//! its own.
 //!
 //! # Example: simulate a scenario and read its summary
 //!

@@ -42,7 +42,7 @@ pub enum RunError {
 
 /// Platoons at least this large have the per-step passes over every vehicle (positions,
 /// spacings, the frame's accelerations) split between rayon's threads, in chunks of
-/// [`VEHICLE_CHUNK`]: at 10⁵ vehicles a serial pass costs a third of a millisecond a step.
+/// [`VEHICLE_CHUNK`]: at 10⁵ vehicles the serial passes took half a millisecond a step.
 const PARALLEL_VEHICLES: usize = 1 << 15;
 const VEHICLE_CHUNK: usize = 1 << 12;
 

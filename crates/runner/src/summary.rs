@@ -76,8 +76,9 @@ pub struct Summary {
 
 impl Summary {
     /// The summary as `serde_json::to_string_pretty` writes it, byte for byte, with the
-    /// vehicles' lines formatted in parallel: at 10⁵ vehicles the 48 MB of them took longer
-    /// than the start-up on one thread. `vehicles` is taken out for the head and put back.
+    /// vehicles' lines formatted in parallel: at 10⁵ vehicles the 48 MB of them are otherwise
+    /// a serial 0.15 s at the end of the run. `vehicles` is taken out for the head and put
+    /// back.
     pub fn to_json_pretty(&mut self) -> Result<String, serde_json::Error> {
         // The vehicles' array sits at depth 1: its elements start at depth 2, four spaces.
         const INDENT: &[u8] = b"    ";
@@ -111,18 +112,19 @@ impl Summary {
         let size = head.len() + pieces.iter().map(Vec::len).sum::<usize>() + 8;
         let mut out = Vec::with_capacity(size);
         // `… "vehicles": []\n}` becomes `… "vehicles": [\n    {…},\n    {…}\n  ]\n}`.
-        let tail = b"[]\n}";
-        match head.strip_suffix(tail) {
-            Some(start) if !self.vehicles.is_empty() => {
-                out.extend_from_slice(start);
-                out.push(b'[');
-                for (k, piece) in pieces.iter().enumerate() {
-                    // Every element starts with ",\n": the first without its comma.
-                    out.extend_from_slice(if k == 0 { &piece[1..] } else { piece });
-                }
-                out.extend_from_slice(b"\n  ]\n}");
+        if self.vehicles.is_empty() {
+            out = head;
+        } else {
+            let start = head.strip_suffix(b"[]\n}").ok_or_else(|| {
+                serde::ser::Error::custom("the summary's head does not end in its vehicles")
+            })?;
+            out.extend_from_slice(start);
+            out.push(b'[');
+            for (k, piece) in pieces.iter().enumerate() {
+                // Every element starts with ",\n": the first without its comma.
+                out.extend_from_slice(if k == 0 { &piece[1..] } else { piece });
             }
-            _ => out = head,
+            out.extend_from_slice(b"\n  ]\n}");
         }
         // serde_json writes UTF-8, and only ASCII was added.
         String::from_utf8(out).map_err(serde::ser::Error::custom)
