@@ -1,13 +1,14 @@
 //! When the accumulators split a sample between threads.
 //!
 //! Every vehicle's metrics are updated from its own values alone, so a split changes nothing
-//! of the result: only how many cores share the work. Below [`PARALLEL_VEHICLES`] a sample
-//! is too small to be worth a fork (a few microseconds of arithmetic against the wake-up).
+//! of the result: only how many cores share the work. The threshold is the integrator's
+//! (2¹⁵ components), not tuned here: below it `stopgo run` gives the summary a thread of its
+//! own instead.
 
 /// Platoons at least this large have each sample observed in parallel chunks on rayon's pool.
 pub const PARALLEL_VEHICLES: usize = 1 << 15;
 
-/// Vehicles per parallel chunk: 4096 safety states are 256 kB, an L2's worth.
+/// Vehicles per parallel chunk: 4096 safety states are 256 kB, well within a core's L2.
 pub(crate) const VEHICLE_CHUNK: usize = 1 << 12;
 
 /// `f(states_chunk, values_chunk)` over matching chunks of one state and one value per
