@@ -583,9 +583,9 @@ fn the_memory_estimate_bounds_what_a_recorded_run_really_uses() {
     }
     let _ = child.kill();
     let _ = child.wait();
-    // τ = 0.2 s at dt = 0.05 s: ceil(τ/dt) + 2 = 6 rows, 8 as a power of two, of 2 states
-    // per follower, value and derivative, 8 bytes each.
-    let history = n * 8 * 2 * 2 * 8;
+    // τ = 0.2 s at dt = 0.05 s: ceil(τ/dt) + 2 = 6 rows of 2 states per follower, value and
+    // derivative, 8 bytes each.
+    let history = n * 6 * 2 * 2 * 8;
     let estimate = stopgo_runner::prepare::BYTES_PER_VEHICLE as u64 * (n + 1) + history;
     // The program itself (code, allocator, thread stacks) costs some 20 MB whatever the run.
     let fixed = 32 << 20;

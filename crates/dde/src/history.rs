@@ -2,9 +2,10 @@
 //!
 //! Every grid point `t_n = t0 + n·dt` stores each component's value and derivative (one row
 //! of `dim` values each), so the cubic Hermite interpolant between two grid points is known
-//! without re-evaluating anything. The ring keeps as many rows as the longest delay needs
-//! (rounded up to a power of two so the row index is a mask, not a division): memory is
-//! O(components × τmax/dt). Rows hold all components side by side because a car-following
+//! without re-evaluating anything. The ring keeps exactly as many rows as the longest delay
+//! needs: memory is O(components × τmax/dt). A stage finds the current point's row once (one
+//! division); every lag's rows are then that row minus the lag's offset, wrapped with a
+//! comparison, not a division. Rows hold all components side by side because a car-following
 //! lookup reads a vehicle and its leader at the same delay: both sit in one row.
 
 use crate::hermite::HermiteWeights;
@@ -14,7 +15,8 @@ use crate::lag_rows::LagRows;
 #[derive(Debug, Clone)]
 pub(crate) struct Ring {
     pub(crate) dim: usize,
-    pub(crate) mask: usize,
+    /// Grid points held: the current one and as many back as the longest delay reads.
+    pub(crate) rows: usize,
     pub(crate) y: Vec<f64>,
     pub(crate) d: Vec<f64>,
     /// The history's derivative at t0 from the left. At t0 the solution usually has a kink
@@ -25,21 +27,38 @@ pub(crate) struct Ring {
 
 impl Ring {
     pub(crate) fn new(dim: usize, rows: usize) -> Self {
-        debug_assert!(rows.is_power_of_two());
+        debug_assert!(rows >= 2 && i64::try_from(rows).is_ok());
         Ring {
             dim,
-            mask: rows - 1,
+            rows,
             y: vec![0.0; rows * dim],
             d: vec![0.0; rows * dim],
             d_left0: vec![0.0; dim],
         }
     }
 
-    /// First index of grid point `n`'s row (n may be negative: history before t0).
+    /// The row of grid point `n` (n may be negative: history before t0).
+    #[inline]
+    pub(crate) fn row(&self, n: i64) -> usize {
+        n.rem_euclid(self.rows as i64) as usize
+    }
+
+    /// The row of grid point `n + j`, given `row_n`, the row of `n`, for |j| < rows: the
+    /// lookups of a stage, without a division each.
     #[inline(always)]
+    pub(crate) fn row_at(&self, row_n: usize, j: i64) -> usize {
+        let rows = self.rows as i64;
+        debug_assert!(row_n < self.rows && j.abs() < rows);
+        // Masks, not branches (see `LagRows::row_starts`).
+        let r = row_n as i64 + j;
+        let r = r + (rows & (r >> 63));
+        let r = r - (rows & -((r >= rows) as i64));
+        r as usize
+    }
+
+    /// First index of grid point `n`'s row.
     pub(crate) fn offset(&self, n: i64) -> usize {
-        // Two's complement wrap keeps this right for negative n: the row count divides 2^64.
-        ((n as usize) & self.mask) * self.dim
+        self.row(n) * self.dim
     }
 
     pub(crate) fn y_row_mut(&mut self, n: i64) -> &mut [f64] {
@@ -207,6 +226,8 @@ pub struct StageKey {
 pub struct Past<'a> {
     pub(crate) ring: &'a Ring,
     pub(crate) n: i64,
+    /// `ring.row(n)`, found once per stage.
+    pub(crate) row_n: usize,
     pub(crate) table: &'a StageTable,
     pub(crate) current: &'a [f64],
     pub(crate) key: StageKey,
@@ -263,7 +284,7 @@ impl<'a> Past<'a> {
         }
         Some(LagRows::new(
             self.ring,
-            self.n,
+            self.row_n,
             &t.j[lags.clone()],
             &t.w[lags],
         ))
@@ -283,16 +304,18 @@ impl<'a> Past<'a> {
             LagStage::Current { extrapolate } => LagView {
                 y,
                 d,
-                o0: ring.offset(self.n - 1),
-                o1: ring.offset(self.n),
-                d1: d,
+                o0: ring.row_at(self.row_n, -1) * ring.dim,
+                o1: self.row_n * ring.dim,
+                // The current row's derivatives (the whole ring here read row 0's, a past
+                // point's: the derivative of a zero-delay lag was wrong until 2026-12-17).
+                d1: &d[self.row_n * ring.dim..],
                 w: extrapolate,
                 dim: ring.dim,
                 current: Some(self.current),
             },
             LagStage::Interval { j, w, interpolates } => {
                 let left = self.n + j;
-                let o1 = ring.offset(left + 1);
+                let o1 = ring.row_at(self.row_n, j + 1) * ring.dim;
                 // The interval just before t0 ends with the history's own slope (the kink).
                 let (d1, o1_d) = if left + 1 == 0 && *interpolates {
                     (&ring.d_left0[..], 0)
@@ -302,7 +325,7 @@ impl<'a> Past<'a> {
                 LagView {
                     y,
                     d,
-                    o0: ring.offset(left),
+                    o0: ring.row_at(self.row_n, *j) * ring.dim,
                     o1,
                     d1: &d1[o1_d..],
                     w,

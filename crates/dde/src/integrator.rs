@@ -58,12 +58,11 @@ fn history_rows(max_delay_s: f64, dt_s: f64) -> u128 {
     // The longest lag reaches ceil(τ/dt) + 1 rows back from the current one at the first
     // stage; one more row holds the current point.
     let back = (max_delay_s / dt_s).ceil().max(0.0);
-    let need = if back.is_finite() && back < 1e30 {
+    if back.is_finite() && back < 1e30 {
         back as u128 + 2
     } else {
         u128::MAX / 64
-    };
-    need.checked_next_power_of_two().unwrap_or(u128::MAX / 64)
+    }
 }
 
 /// Fixed-step explicit integrator (Euler, Heun, RK4) for a [`DelaySystem`].
@@ -177,7 +176,7 @@ impl Integrator {
         let first_stage_reads_itself = tables[0].lags.iter().any(LagStage::reads_own_derivative);
 
         let mut ring = Ring::new(dim, rows);
-        // Each grid point t0 − back·dt is written straight into its row (row `−back & mask`),
+        // Each grid point t0 − back·dt is written straight into its row (row `−back mod rows`),
         // on several threads for a large system: filling a history of a gigabyte is mostly
         // first touches of memory. The error reported is the latest bad time, as one thread
         // going back from t0 would find it.
@@ -260,7 +259,7 @@ impl Integrator {
 
     /// Grid points the history ring holds.
     pub fn history_rows(&self) -> usize {
-        self.ring.mask + 1
+        self.ring.rows
     }
 
     /// Changes the current state in place (a projection onto a constraint, say speeds ≥ 0);
@@ -361,6 +360,7 @@ impl Integrator {
             let past = Past {
                 ring: &self.ring,
                 n: self.n,
+                row_n: self.ring.row(self.n),
                 table: &self.tables[0],
                 current: &self.y,
                 key,
@@ -394,6 +394,7 @@ impl Integrator {
         let past = Past {
             ring: &self.ring,
             n: self.n,
+            row_n: self.ring.row(self.n),
             table: &self.tables[table],
             current: &self.stage_y,
             key,

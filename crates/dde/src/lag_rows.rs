@@ -22,8 +22,9 @@ pub struct LagRows<'a> {
     d: &'a [f64],
     j: &'a [i64],
     w: &'a [[f64; 4]],
-    n: i64,
-    mask: usize,
+    /// The row of the current grid point; every `j` is in `−(rows − 1)..=−1`.
+    row_n: usize,
+    rows: usize,
     dim: usize,
 }
 
@@ -41,15 +42,17 @@ pub struct GatherOptions {
 const AHEAD: usize = 8;
 
 impl<'a> LagRows<'a> {
-    pub(crate) fn new(ring: &'a Ring, n: i64, j: &'a [i64], w: &'a [[f64; 4]]) -> Self {
+    pub(crate) fn new(ring: &'a Ring, row_n: usize, j: &'a [i64], w: &'a [[f64; 4]]) -> Self {
         debug_assert_eq!(j.len(), w.len());
+        debug_assert!(row_n < ring.rows);
+        debug_assert!(j.iter().all(|&j| j < 0 && -j < ring.rows as i64));
         LagRows {
             y: &ring.y,
             d: &ring.d,
             j,
             w,
-            n,
-            mask: ring.mask,
+            row_n,
+            rows: ring.rows,
             dim: ring.dim,
         }
     }
@@ -79,11 +82,15 @@ impl<'a> LagRows<'a> {
     /// First indices of the k-th lag's left and right rows.
     #[inline(always)]
     fn row_starts(&self, k: usize) -> (usize, usize) {
-        let left = (self.n + self.j[k]) as usize;
-        (
-            (left & self.mask) * self.dim,
-            (left.wrapping_add(1) & self.mask) * self.dim,
-        )
+        // The interval's left end lies 1..rows rows back, so one wrap each (no division);
+        // its right end is the next row, at most the current one. Masks, not branches: the
+        // lags of one stage wrap or not as their delays fall, which no predictor follows.
+        let rows = self.rows as i64;
+        let left = self.row_n as i64 + self.j[k];
+        let left = left + (rows & (left >> 63));
+        let right = left + 1;
+        let right = right & -((right != rows) as i64);
+        (left as usize * self.dim, right as usize * self.dim)
     }
 
     /// Components `c..c + N` at the k-th lag's delayed time: what
@@ -213,27 +220,33 @@ impl<'a> LagRows<'a> {
         use std::arch::x86_64::*;
         let len = self.len();
         let (y, d) = (self.y.as_ptr(), self.d.as_ptr());
-        let one = |k: usize| {
-            let c = first + stride * k;
-            if prefetch {
-                self.prefetch(k + AHEAD, c + stride * AHEAD);
-            }
-            let (r0, r1) = self.row_starts(k);
-            let w = &self.w[k];
-            // SAFETY: row starts are below `rows · dim` in multiples of `dim`, and
-            // `c + 4 ≤ dim` (the caller's contract), so all four reads stay inside a row.
-            unsafe {
-                let p = _mm256_mul_pd(_mm256_set1_pd(w[0]), _mm256_loadu_pd(y.add(r0 + c)));
-                let q = _mm256_mul_pd(_mm256_set1_pd(w[1]), _mm256_loadu_pd(d.add(r0 + c)));
-                let r = _mm256_mul_pd(_mm256_set1_pd(w[2]), _mm256_loadu_pd(y.add(r1 + c)));
-                let s = _mm256_mul_pd(_mm256_set1_pd(w[3]), _mm256_loadu_pd(d.add(r1 + c)));
-                _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(p, q), r), s)
-            }
-        };
+        // A macro, not a closure: the compiler stopped inlining the closure once the row
+        // lookup wrapped by comparison (the exact-length ring), and the call cost a third
+        // of the gather.
+        macro_rules! one {
+            ($k:expr) => {{
+                let k: usize = $k;
+                let c = first + stride * k;
+                if prefetch {
+                    self.prefetch(k + AHEAD, c + stride * AHEAD);
+                }
+                let (r0, r1) = self.row_starts(k);
+                let w = &self.w[k];
+                // SAFETY: row starts are below `rows · dim` in multiples of `dim`, and
+                // `c + 4 ≤ dim` (the caller's contract), so all four reads stay inside a row.
+                unsafe {
+                    let p = _mm256_mul_pd(_mm256_set1_pd(w[0]), _mm256_loadu_pd(y.add(r0 + c)));
+                    let q = _mm256_mul_pd(_mm256_set1_pd(w[1]), _mm256_loadu_pd(d.add(r0 + c)));
+                    let r = _mm256_mul_pd(_mm256_set1_pd(w[2]), _mm256_loadu_pd(y.add(r1 + c)));
+                    let s = _mm256_mul_pd(_mm256_set1_pd(w[3]), _mm256_loadu_pd(d.add(r1 + c)));
+                    _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(p, q), r), s)
+                }
+            }};
+        }
         let [o0, o1, o2, o3] = out;
         let whole = len - len % 4;
         for k in (0..whole).step_by(4) {
-            let (v0, v1, v2, v3) = (one(k), one(k + 1), one(k + 2), one(k + 3));
+            let (v0, v1, v2, v3) = (one!(k), one!(k + 1), one!(k + 2), one!(k + 3));
             // Transpose: lane i of lag k + l goes to out[i][k + l].
             let t0 = _mm256_unpacklo_pd(v0, v1); // v0[0] v1[0] v0[2] v1[2]
             let t1 = _mm256_unpackhi_pd(v0, v1); // v0[1] v1[1] v0[3] v1[3]
@@ -283,6 +296,7 @@ mod tests {
         Past {
             ring,
             n,
+            row_n: ring.row(n),
             table,
             current,
             key: StageKey {
@@ -337,6 +351,68 @@ mod tests {
                                 let got = [out[0][k], out[1][k], out[2][k], out[3][k]];
                                 assert_eq!(got.map(f64::to_bits), w.map(f64::to_bits));
                             }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The ring holds exactly the rows the longest delay needs, any number of them: whatever
+    /// the length and wherever the current row sits in it, every lag reads the grid points of
+    /// its own delayed time. The stored past is a quadratic, t² + 100·c for component c,
+    /// which the cubic Hermite interpolant reproduces exactly, so a wrong row shows as an
+    /// error of at least 2·dt² rather than a rounding.
+    #[test]
+    fn a_ring_of_any_length_reads_the_rows_of_the_delayed_time() {
+        let dt = 0.1;
+        let dim = 4;
+        let exact = |t: f64, c: usize| (t * t + 100.0 * c as f64, 2.0 * t);
+        for rows in (2..=9).chain([20, 27]) {
+            let mut ring = Ring::new(dim, rows);
+            for n in -(rows as i64)..(4 * rows as i64) {
+                // Grid point n written as the integrator writes it, the oldest overwritten.
+                let t = n as f64 * dt;
+                for c in 0..dim {
+                    ring.y_row_mut(n)[c] = exact(t, c).0;
+                    ring.d_row_mut(n)[c] = exact(t, c).1;
+                }
+                if n < 2 {
+                    continue;
+                }
+                for c_frac in [0.0, 0.5, 1.0] {
+                    let t_stage = (n as f64 + c_frac) * dt;
+                    let current: Vec<f64> = (0..dim).map(|c| exact(t_stage, c).0).collect();
+                    // Delays from zero to the longest this ring holds, on and off the grid.
+                    let taus = (0..4 * rows).map(|i| i as f64 * 0.25 * dt);
+                    let stages: Vec<LagStage> = taus
+                        .clone()
+                        .map(|tau| LagStage::new(tau, c_frac, dt))
+                        .collect();
+                    let fits: Vec<bool> = stages
+                        .iter()
+                        .map(|l| (l.rows_back() as usize) < rows && n + 1 - l.rows_back() > 0)
+                        .collect();
+                    let table = StageTable::new(stages, |_, _| false);
+                    let p = past(&ring, &table, n, &current);
+                    for (k, tau) in taus.enumerate().filter(|&(k, _)| fits[k]) {
+                        let at = t_stage - tau;
+                        let view = p.lag(k);
+                        for c in 0..dim {
+                            let (want, want_d) = exact(at, c);
+                            let got = view.value(c);
+                            assert!(
+                                (got - want).abs() < 1e-9,
+                                "rows {rows}, n {n}, c {c_frac}, tau {tau}: {got} != {want}"
+                            );
+                            let got_d = view.derivative(c);
+                            assert!(
+                                (got_d - want_d).abs() < 1e-9,
+                                "rows {rows}, n {n}, c {c_frac}, tau {tau}: {got_d} != {want_d}"
+                            );
+                        }
+                        if let Some(flat) = p.rows(k..k + 1) {
+                            assert_eq!(flat.values::<4>(0, 0), view.values::<4>(0));
                         }
                     }
                 }

@@ -116,10 +116,17 @@ fn bad_inputs_are_typed_errors() {
 
 #[test]
 fn history_is_sized_from_the_longest_delay() {
-    // τ = 0.7 at dt 0.05: 14 rows back + 2 = 16 rows, already a power of two.
+    // τ = 0.7 at dt 0.05: 14 rows back + 2 = 16 rows.
     let i = Integrator::new(&sys(vec![0.3, 0.7]), &ones(), cfg(0.05)).unwrap();
     assert_eq!(i.history_rows(), 16);
     assert_eq!(stopgo_dde::history_bytes(1000, 0.7, 0.05), 16 * 1000 * 16);
+    // τ = 1.8 at dt 0.1: 18 + 2 = 20 rows, exactly (not rounded up to 32).
+    let i = Integrator::new(&sys(vec![1.8, 0.0]), &ones(), cfg(0.1)).unwrap();
+    assert_eq!(i.history_rows(), 20);
+    assert_eq!(stopgo_dde::history_bytes(1000, 1.8, 0.1), 20 * 1000 * 16);
+    // No delay at all: the current point and the one before it (the extrapolated cubic).
+    let i = Integrator::new(&sys(vec![0.0]), &ones(), cfg(0.1)).unwrap();
+    assert_eq!(i.history_rows(), 2);
 }
 
 #[test]

@@ -1115,4 +1115,66 @@ mod tests {
             .unwrap();
         assert_eq!(pool.install(|| run(&p, Method::Rk4, 7, |_| {})), one);
     }
+
+    /// A ring of IDM drivers and one CACC without communication delay, the CACC listed first
+    /// or second: the same traffic, each vehicle one place further round. Listed first, the
+    /// CACC follows the ring's last vehicle, whose acceleration of the pass is not computed
+    /// yet: it reads the extrapolated cubic of its speed instead, listed second the
+    /// predecessor's exact acceleration of the same pass. So the two runs differ by the
+    /// extrapolation alone, which falls with the step's third power: 5.0e-7 m/s at dt 0.1 s,
+    /// 5.9e-8 at 0.05. (Until 2026-12-17 the extrapolation read the derivative of the wrong
+    /// grid point, and the runs differed by 4.6 mm/s.)
+    #[test]
+    fn a_cacc_first_on_a_ring_reads_its_predecessors_acceleration() {
+        fn ring(cacc_first: bool, dt_s: f64) -> String {
+            let cacc = r#"{"type": "cav", "count": 1, "length_m": 5.0, "controller": {"type": "cacc",
+                "kv": 0.5, "kp": 0.2, "ka": 0.6, "lambda1": 1.0, "lambda2_s": 1.2, "lambda3_m": 2.0}}"#;
+            let idm = |count: usize| {
+                format!(
+                    r#"{{"type": "hdv", "count": {count}, "length_m": 5.0, "model": {{"type": "idm",
+                    "v0_mps": 30.0, "time_headway_s": 1.0, "a_mps2": 1.0, "b_mps2": 1.5,
+                    "s0_m": 2.0, "delta": 4.0}}}}"#
+                )
+            };
+            let (vehicles, braking) = if cacc_first {
+                (format!("{cacc}, {}", idm(21)), 5)
+            } else {
+                (format!("{}, {cacc}, {}", idm(1), idm(20)), 6)
+            };
+            format!(
+                r#"{{"format": 1, "name": "ring", "road": {{"type": "ring", "length_m": 230.0}},
+                  "equilibrium_speed_mps": 3.0, "vehicles": [{vehicles}],
+                  "disturbances": [{{"vehicle": {braking}, "accel_mps2": -2.0, "start_s": 5.0,
+                    "duration_s": 1.0}}],
+                  "time": {{"dt_s": {dt_s}, "duration_s": 30.0}}}}"#
+            )
+        }
+        let n = 22;
+        let worst = |dt_s: f64| {
+            let [first, second] = [true, false].map(|cacc_first| {
+                let p = prepared(&ring(cacc_first, dt_s));
+                run(&p, Method::Rk4, 8192, |_| {})
+            });
+            assert_eq!(first.len(), second.len());
+            let speed = |state: &[u64], k: usize| f64::from_bits(state[2 * k + 1]);
+            let start = &first[..2 * n];
+            let mut worst: f64 = 0.0;
+            let mut swing: f64 = 0.0;
+            for (a, b) in first.chunks(2 * n).zip(second.chunks(2 * n)) {
+                for k in 0..n {
+                    worst = worst.max((speed(a, k) - speed(b, (k + 1) % n)).abs());
+                    swing = swing.max((speed(a, k) - speed(start, k)).abs());
+                }
+            }
+            // The wave is there to be followed: speeds swing by more than a metre per second.
+            assert!(swing > 1.0, "swing {swing}");
+            worst
+        };
+        let (coarse, fine) = (worst(0.1), worst(0.05));
+        assert!(coarse < 1e-5, "{coarse} m/s apart at dt 0.1 s");
+        assert!(
+            coarse / fine > 6.0,
+            "{coarse} -> {fine} m/s: not third order"
+        );
+    }
 }
