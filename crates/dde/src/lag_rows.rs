@@ -82,9 +82,10 @@ impl<'a> LagRows<'a> {
     /// First indices of the k-th lag's left and right rows.
     #[inline(always)]
     fn row_starts(&self, k: usize) -> (usize, usize) {
-        // The interval's left end lies 1..rows rows back, so one wrap each (no division);
-        // its right end is the next row, at most the current one. Masks, not branches: the
-        // lags of one stage wrap or not as their delays fall, which no predictor follows.
+        // The interval's left end lies 1 to rows − 1 rows back, so one wrap each (no
+        // division); its right end is the next row, at most the current one. Masks rather
+        // than branches: whether a lag wraps depends on its delay, which varies from lag to
+        // lag.
         let rows = self.rows as i64;
         let left = self.row_n as i64 + self.j[k];
         let left = left + (rows & (left >> 63));
@@ -221,8 +222,8 @@ impl<'a> LagRows<'a> {
         let len = self.len();
         let (y, d) = (self.y.as_ptr(), self.d.as_ptr());
         // A macro, not a closure: the compiler stopped inlining the closure once the row
-        // lookup wrapped by comparison (the exact-length ring), and the call cost a third
-        // of the gather.
+        // lookup wrapped by comparison (the exact-length ring), and the 1000-driver ring ran
+        // 30 % slower.
         macro_rules! one {
             ($k:expr) => {{
                 let k: usize = $k;
