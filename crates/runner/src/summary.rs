@@ -107,17 +107,17 @@ impl Summary {
             .collect();
         self.vehicles = vehicles;
         let (head, pieces) = (head?, pieces?);
-        // One allocation of the whole (a caller's final newline included): growing a 48 MB
-        // buffer would copy it and fault in fresh pages at each doubling.
-        let size = head.len() + pieces.iter().map(Vec::len).sum::<usize>() + 8;
-        let mut out = Vec::with_capacity(size);
         // `… "vehicles": []\n}` becomes `… "vehicles": [\n    {…},\n    {…}\n  ]\n}`.
-        if self.vehicles.is_empty() {
-            out = head;
+        let out = if self.vehicles.is_empty() {
+            head
         } else {
             let start = head.strip_suffix(b"[]\n}").ok_or_else(|| {
                 serde::ser::Error::custom("the summary's head does not end in its vehicles")
             })?;
+            // One allocation of the whole (a caller's final newline included): growing a
+            // 48 MB buffer would copy it and fault in fresh pages at each doubling.
+            let size = head.len() + pieces.iter().map(Vec::len).sum::<usize>() + 8;
+            let mut out = Vec::with_capacity(size);
             out.extend_from_slice(start);
             out.push(b'[');
             for (k, piece) in pieces.iter().enumerate() {
@@ -125,7 +125,8 @@ impl Summary {
                 out.extend_from_slice(if k == 0 { &piece[1..] } else { piece });
             }
             out.extend_from_slice(b"\n  ]\n}");
-        }
+            out
+        };
         // serde_json writes UTF-8, and only ASCII was added.
         String::from_utf8(out).map_err(serde::ser::Error::custom)
     }
