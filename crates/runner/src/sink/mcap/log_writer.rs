@@ -1,24 +1,22 @@
 //! The writing stage of the MCAP log: formatted frames and events into the file.
 //!
-//! It owns the `mcap` writer (zstd chunks, chunk and message indexes, statistics, summary)
-//! and the state that runs from frame to frame: unsafe episodes (the `/events` onsets) and
-//! the running metrics. The frames come formatted by [`super::format`].
+//! It owns the `mcap` writer (zstd chunks, chunk and message indexes, statistics, summary).
+//! The frames, their events and metrics come formatted by [`super::format`].
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
 
 use ::mcap::records::{MessageHeader, Metadata};
 use ::mcap::{Attachment, Compression, WriteOptions};
-use stopgo_metrics::{SafetyConfig, Sample};
 
-use super::episodes::{Episodes, EventKind, Onset};
 use super::error::McapSinkError;
-use super::format::{Batch, Formatted, SceneMessages, SceneOptions};
+use super::format::{
+    Batch, FormatOptions, Formatted, LogEvent, SafetyOptions, SceneMessages, SceneOptions,
+};
 use super::json_buf::{log_time_ns, JsonBuf};
-use super::running_metrics::RunningMetrics;
 use super::schema::{self, level};
 use super::McapOptions;
-use crate::observer::{EndReason, Frame, RunEnd, RunEvent};
+use crate::observer::{EndReason, Frame, RunEnd};
 
 /// What the writer keeps of [`RunInfo`](crate::observer::RunInfo).
 pub(crate) type RunMeta = crate::observer::OwnedRunInfo;
@@ -62,20 +60,13 @@ const TF: usize = 2;
 const EVENTS: usize = 3;
 const METRICS: usize = 4;
 
-struct Run {
-    meta: RunMeta,
-    episodes: Episodes,
-    metrics: RunningMetrics,
-    onsets: Vec<Onset>,
-}
-
 pub(crate) struct LogWriter<W: Write + Seek> {
     mcap: ::mcap::Writer<BufWriter<W>>,
     options: McapOptions,
     channel_ids: [u16; 5],
     sequences: [u32; 5],
     buf: JsonBuf,
-    run: Option<Run>,
+    run: Option<RunMeta>,
     frames: u64,
     last_frame: Option<(u64, f64)>,
 }
@@ -124,11 +115,19 @@ impl<W: Write + Seek> LogWriter<W> {
     }
 
     /// What the formatter needs of the options.
-    pub(crate) fn scene_options(&self) -> SceneOptions {
-        SceneOptions {
-            color_by: self.options.color_by,
-            speed_range_mps: self.options.speed_range_mps,
-            min_interval_s: self.options.scene_min_interval_s,
+    pub(crate) fn format_options(&self) -> FormatOptions {
+        let o = &self.options;
+        FormatOptions {
+            scene: SceneOptions {
+                color_by: o.color_by,
+                speed_range_mps: o.speed_range_mps,
+                min_interval_s: o.scene_min_interval_s,
+            },
+            safety: SafetyOptions {
+                ttc_threshold_s: o.ttc_threshold_s,
+                spacing_min_m: o.spacing_min_m,
+                spacing_max_m: o.spacing_max_m,
+            },
         }
     }
 
@@ -158,8 +157,7 @@ impl<W: Write + Seek> LogWriter<W> {
         if let Some(file) = &self.options.scenario_file {
             m.insert("file".into(), file.clone());
         }
-        if let Some(run) = &self.run {
-            let meta = &run.meta;
+        if let Some(meta) = &self.run {
             m.insert("name".into(), meta.scenario_name.clone());
             m.insert("seed".into(), meta.seed.to_string());
             m.insert("dt_s".into(), meta.dt_s.to_string());
@@ -188,19 +186,9 @@ impl<W: Write + Seek> LogWriter<W> {
             return Err(McapSinkError::Order("start() called twice"));
         }
         meta.validate()?;
-        let n = meta.kinds.len();
-        let o = &self.options;
-        let config = SafetyConfig::new(o.ttc_threshold_s, meta.dt_s * meta.record_every as f64)?
-            .with_spacing_bounds(o.spacing_min_m, o.spacing_max_m)?;
-        self.run = Some(Run {
-            episodes: Episodes::new(n, o.ttc_threshold_s, o.spacing_min_m, o.spacing_max_m),
-            metrics: RunningMetrics::new(config, n)?,
-            onsets: Vec::new(),
-            meta,
-        });
+        self.run = Some(meta);
         let text = match &self.run {
-            Some(run) => {
-                let m = &run.meta;
+            Some(m) => {
                 format!(
                     "run started: scenario '{}', seed {}, {} vehicles on {}, dt {} s, {} steps, \
                      every {} recorded",
@@ -219,6 +207,11 @@ impl<W: Write + Seek> LogWriter<W> {
             None => String::new(),
         };
         self.write_event(0.0, level::INFO, "run", None, f64::NAN, &text)
+    }
+
+    /// An `/events` message made by the formatter.
+    pub(crate) fn write_log_event(&mut self, e: &LogEvent) -> Result<(), McapSinkError> {
+        self.write_event(e.t_s, e.level, e.name, e.vehicle, e.value, &e.message)
     }
 
     /// One `/events` message (`foxglove.Log` plus stopgo's fields).
@@ -262,7 +255,7 @@ impl<W: Write + Seek> LogWriter<W> {
     /// [`FrameFormatter`]: super::format::FrameFormatter
     pub(crate) fn write_batch(&mut self, batch: &Batch) -> Result<(), McapSinkError> {
         let n = match &self.run {
-            Some(run) => run.meta.kinds.len(),
+            Some(meta) => meta.kinds.len(),
             None => return Err(McapSinkError::Order("record() called before start()")),
         };
         for (f, out) in batch.frames.iter().zip(&batch.formatted) {
@@ -286,111 +279,20 @@ impl<W: Write + Seek> LogWriter<W> {
         self.write_bytes(TF, s.ns, &s.tf.bytes)
     }
 
-    /// The messages of one formatted frame, then its episodes and running metrics.
+    /// The messages of one formatted frame: state, scene, the onsets of unsafe episodes and
+    /// the running metrics.
     fn write_frame(&mut self, f: &Frame<'_>, out: &Formatted) -> Result<(), McapSinkError> {
         let ns = log_time_ns(f.t_s);
         self.write_bytes(STATE, ns, &out.state.bytes)?;
         if out.scene_due {
             self.write_scene(&out.scene)?;
         }
-        let (v, spacing, gap) = (f.v_mps, f.spacing_m, f.gap_m);
-
-        // Onsets of unsafe episodes, then the running metrics.
-        let Some(run) = self.run.as_mut() else {
-            return Ok(());
-        };
-        let mut onsets = std::mem::take(&mut run.onsets);
-        onsets.clear();
-        run.episodes.observe(&out.ttc_s, spacing, gap, &mut onsets);
-        run.metrics.observe(
-            f.t_s,
-            &Sample {
-                speed_mps: v,
-                spacing_m: spacing,
-                gap_m: gap,
-            },
-        )?;
-        for onset in &onsets {
-            let text = self.onset_text(onset, gap[onset.vehicle], f.t_s);
-            self.write_event(
-                f.t_s,
-                level::WARNING,
-                onset.kind.name(),
-                Some(onset.vehicle),
-                onset.value,
-                &text,
-            )?;
+        for event in &out.events {
+            self.write_log_event(event)?;
         }
-        let Some(run) = self.run.as_mut() else {
-            return Ok(());
-        };
-        run.onsets = onsets;
-        self.buf.clear();
-        run.metrics.write(&mut self.buf, f.t_s);
-        self.write_buf(METRICS, ns)?;
+        self.write_bytes(METRICS, ns, &out.metrics.bytes)?;
         self.frames += 1;
         self.last_frame = Some((f.step, f.t_s));
-        Ok(())
-    }
-
-    fn vehicle_label(&self, i: usize) -> String {
-        match self.run.as_ref().and_then(|r| r.meta.kinds.get(i)) {
-            Some(kind) => format!("vehicle {i} ({kind})"),
-            None => format!("vehicle {i}"),
-        }
-    }
-
-    fn onset_text(&self, onset: &Onset, gap_m: f64, t_s: f64) -> String {
-        let who = self.vehicle_label(onset.vehicle);
-        let o = &self.options;
-        match onset.kind {
-            EventKind::TtcBelowThreshold => format!(
-                "t = {t_s:.3} s: {who}: TTC {:.3} s at or below {} s (gap {gap_m:.3} m)",
-                onset.value, o.ttc_threshold_s
-            ),
-            EventKind::SpacingBelowMin => format!(
-                "t = {t_s:.3} s: {who}: spacing {:.3} m below the bound {} m",
-                onset.value,
-                o.spacing_min_m.unwrap_or(f64::NAN)
-            ),
-            EventKind::SpacingAboveMax => format!(
-                "t = {t_s:.3} s: {who}: spacing {:.3} m above the bound {} m",
-                onset.value,
-                o.spacing_max_m.unwrap_or(f64::NAN)
-            ),
-            EventKind::Collision => format!("t = {t_s:.3} s: {who} collided"),
-        }
-    }
-
-    pub(crate) fn event(&mut self, event: &RunEvent) -> Result<(), McapSinkError> {
-        match *event {
-            RunEvent::Collision {
-                t_s,
-                follower,
-                leader,
-                gap_m,
-            } => {
-                let onset = match self.run.as_mut() {
-                    Some(run) => run.episodes.collision_onset(follower),
-                    None => true,
-                };
-                if onset {
-                    let text = format!(
-                        "t = {t_s:.3} s: {} collided with {} (gap {gap_m:.3} m)",
-                        self.vehicle_label(follower),
-                        self.vehicle_label(leader)
-                    );
-                    self.write_event(
-                        t_s,
-                        level::ERROR,
-                        EventKind::Collision.name(),
-                        Some(follower),
-                        gap_m,
-                        &text,
-                    )?;
-                }
-            }
-        }
         Ok(())
     }
 

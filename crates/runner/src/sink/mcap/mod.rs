@@ -2,9 +2,9 @@
 //!
 //! [`McapSink`] is an [`Observer`]: the simulation loop hands it each recorded frame, it copies
 //! the numbers into a recycled buffer and sends them over a bounded channel to two threads in
-//! a row: the formatter ([`format`]: TTC and the JSON messages) and the writer
-//! ([`log_writer`]: unsafe episodes, running metrics, zstd chunks, indexes, statistics,
-//! summary). The loop pays for a copy of five
+//! a row: the formatter ([`format`]: TTC, unsafe episodes, running metrics and the JSON
+//! messages) and the writer ([`log_writer`]: zstd chunks, indexes, statistics, summary). The
+//! loop pays for a copy of five
 //! slices per frame; when the threads fall behind by more than [`McapOptions::queue_frames`]
 //! frames the loop waits for them.
 //!
@@ -48,7 +48,7 @@ pub use scene::{ColorBy, ROAD_WIDTH_M, VEHICLE_HEIGHT_M, VEHICLE_WIDTH_M};
 use crate::observer::{
     batch_frames, Frame, Observer, ObserverError, OwnedFrame, RunEnd, RunEvent, RunInfo,
 };
-use format::{Batch, FrameFormatter, SceneMessages, SceneOptions};
+use format::{collision_event, Batch, FormatOptions, FrameFormatter, LogEvent, SceneMessages};
 use log_writer::{LogWriter, RunMeta};
 
 /// What the log holds besides the frames, and how it is written.
@@ -174,7 +174,7 @@ enum ToWriter {
 enum ToLog {
     Start(Box<RunMeta>),
     Batch(Batch),
-    Event(RunEvent),
+    Event(Box<LogEvent>),
     /// The last frame's scene, when its turn was skipped.
     Scene(Box<SceneMessages>),
     Finish(RunEnd),
@@ -337,7 +337,7 @@ impl<W> Threads<W> {
 /// The formatter thread: batches the frames that are waiting, formats them and hands them on.
 /// Returns early (and fine) when the writer has gone: the writer says why.
 fn formatter_thread(
-    options: SceneOptions,
+    options: FormatOptions,
     from_sim: Receiver<ToWriter>,
     to_log: SyncSender<ToLog>,
     batches: Receiver<Batch>,
@@ -349,9 +349,9 @@ fn formatter_thread(
     while let Some(message) = next.take() {
         let to_send = match message {
             ToWriter::Start(meta) => {
-                formatter = Some(FrameFormatter::new(&meta, options));
+                formatter = Some(FrameFormatter::new(&meta, options)?);
                 batch_len = batch_frames(meta.kinds.len());
-                ToLog::Start(meta)
+                Some(ToLog::Start(meta))
             }
             ToWriter::Frame(frame) => {
                 let Some(formatter) = formatter.as_mut() else {
@@ -371,17 +371,24 @@ fn formatter_thread(
                         Err(_) => break,
                     }
                 }
-                formatter.format(&mut batch);
-                ToLog::Batch(batch)
+                formatter.format(&mut batch)?;
+                Some(ToLog::Batch(batch))
             }
-            ToWriter::Event(event) => ToLog::Event(event),
+            // A collision is logged once per episode; before the start, always.
+            ToWriter::Event(event) => match formatter.as_mut() {
+                Some(formatter) => formatter.collision(&event),
+                None => Some(collision_event(&[], &event)),
+            }
+            .map(|e| ToLog::Event(Box::new(e))),
             ToWriter::Finish(run_end) => {
                 end = Some(run_end);
                 break;
             }
         };
-        if to_log.send(to_send).is_err() {
-            return Ok(());
+        if let Some(to_send) = to_send {
+            if to_log.send(to_send).is_err() {
+                return Ok(());
+            }
         }
         if next.is_none() {
             next = from_sim.recv().ok();
@@ -419,7 +426,7 @@ fn writer_thread<W: Write + Seek>(
                 }
                 let _ = batches_back.send(batch);
             }
-            ToLog::Event(event) => log.event(&event)?,
+            ToLog::Event(event) => log.write_log_event(&event)?,
             ToLog::Scene(scene) => log.write_scene(&scene)?,
             ToLog::Finish(run_end) => {
                 end = Some(run_end);
@@ -449,7 +456,7 @@ impl<W: Write + Seek + Send + 'static> Observer for McapSink<W> {
             return Err(ObserverError(e.to_string()));
         }
         let n_vehicles = meta.kinds.len();
-        let scene_options = log.scene_options();
+        let format_options = log.format_options();
         let (to_writer, from_sim) = mpsc::sync_channel(self.queue_frames);
         let (to_log, from_formatter) = mpsc::sync_channel(1);
         let (frames_back, recycled) = mpsc::channel();
@@ -467,7 +474,7 @@ impl<W: Write + Seek + Send + 'static> Observer for McapSink<W> {
         };
         let formatter = std::thread::Builder::new()
             .name("stopgo-mcap-format".into())
-            .spawn(move || formatter_thread(scene_options, from_sim, to_log, batches));
+            .spawn(move || formatter_thread(format_options, from_sim, to_log, batches));
         let formatter = match formatter {
             Ok(thread) => thread,
             Err(e) => {
