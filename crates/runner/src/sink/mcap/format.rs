@@ -10,8 +10,8 @@
 //! unsafe episodes (the `/events` onsets) and the running metrics (`/metrics`) run from frame
 //! to frame, in frame order; so the bytes written do not depend on batching. The episodes and
 //! metrics are here rather than on the writer's thread because the writer, busy with zstd, is
-//! the slower of the two: moved here they cut the log's wall time by about 6 % (see
-//! docs/performance.md).
+//! the slower of the two: moved here they cut the log's wall time by 4–7 % (see
+//! docs/performance.md, item 20).
 
 use stopgo_metrics::{time_to_collision_s, SafetyConfig, Sample};
 
