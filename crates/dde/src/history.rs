@@ -25,6 +25,21 @@ pub(crate) struct Ring {
     pub(crate) d_left0: Vec<f64>,
 }
 
+/// `r` wrapped into the ring from at most one ring below: `r + rows` for `r` in
+/// `−rows..0`, `r` for `r` in `0..rows`. With masks, not a branch: whether a lag's rows wrap
+/// depends on its delay, which varies from lag to lag, so a branch would be mispredicted.
+#[inline(always)]
+pub(crate) fn wrap_below(r: i64, rows: i64) -> i64 {
+    r + (rows & (r >> 63))
+}
+
+/// `r` wrapped into the ring from at most one ring above: `r − rows` for `r` in
+/// `rows..2·rows`, `r` for `r` in `0..rows`.
+#[inline(always)]
+pub(crate) fn wrap_above(r: i64, rows: i64) -> i64 {
+    r - (rows & -((r >= rows) as i64))
+}
+
 impl Ring {
     pub(crate) fn new(dim: usize, rows: usize) -> Self {
         debug_assert!(rows >= 2 && i64::try_from(rows).is_ok());
@@ -49,11 +64,7 @@ impl Ring {
     pub(crate) fn row_at(&self, row_n: usize, j: i64) -> usize {
         let rows = self.rows as i64;
         debug_assert!(row_n < self.rows && j.abs() < rows);
-        // Masks, not branches (see `LagRows::row_starts`).
-        let r = row_n as i64 + j;
-        let r = r + (rows & (r >> 63));
-        let r = r - (rows & -((r >= rows) as i64));
-        r as usize
+        wrap_above(wrap_below(row_n as i64 + j, rows), rows) as usize
     }
 
     /// First index of grid point `n`'s row.

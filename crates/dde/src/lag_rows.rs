@@ -12,7 +12,7 @@
 
 use std::ops::Range;
 
-use crate::history::{out_of_range, Ring};
+use crate::history::{out_of_range, wrap_above, wrap_below, Ring};
 
 /// Lags `0..len()` of a range, each reading a past interval away from t0 (see
 /// [`Past::rows`](crate::Past::rows)). Index `k` is the k-th lag of the range.
@@ -83,14 +83,10 @@ impl<'a> LagRows<'a> {
     #[inline(always)]
     fn row_starts(&self, k: usize) -> (usize, usize) {
         // The interval's left end lies 1 to rows − 1 rows back, so one wrap each (no
-        // division); its right end is the next row, at most the current one. Masks rather
-        // than branches: whether a lag wraps depends on its delay, which varies from lag to
-        // lag.
+        // division); its right end is the next row, at most the current one.
         let rows = self.rows as i64;
-        let left = self.row_n as i64 + self.j[k];
-        let left = left + (rows & (left >> 63));
-        let right = left + 1;
-        let right = right & -((right != rows) as i64);
+        let left = wrap_below(self.row_n as i64 + self.j[k], rows);
+        let right = wrap_above(left + 1, rows);
         (left as usize * self.dim, right as usize * self.dim)
     }
 

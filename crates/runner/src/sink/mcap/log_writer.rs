@@ -66,7 +66,8 @@ pub(crate) struct LogWriter<W: Write + Seek> {
     channel_ids: [u16; 5],
     sequences: [u32; 5],
     buf: JsonBuf,
-    run: Option<RunMeta>,
+    /// The run's description, from `start`.
+    meta: Option<RunMeta>,
     frames: u64,
     last_frame: Option<(u64, f64)>,
 }
@@ -108,7 +109,7 @@ impl<W: Write + Seek> LogWriter<W> {
             channel_ids,
             sequences: [0; 5],
             buf: JsonBuf::with_capacity(1 << 16),
-            run: None,
+            meta: None,
             frames: 0,
             last_frame: None,
         })
@@ -157,7 +158,7 @@ impl<W: Write + Seek> LogWriter<W> {
         if let Some(file) = &self.options.scenario_file {
             m.insert("file".into(), file.clone());
         }
-        if let Some(meta) = &self.run {
+        if let Some(meta) = &self.meta {
             m.insert("name".into(), meta.scenario_name.clone());
             m.insert("seed".into(), meta.seed.to_string());
             m.insert("dt_s".into(), meta.dt_s.to_string());
@@ -182,12 +183,12 @@ impl<W: Write + Seek> LogWriter<W> {
     }
 
     pub(crate) fn start(&mut self, meta: RunMeta) -> Result<(), McapSinkError> {
-        if self.run.is_some() {
+        if self.meta.is_some() {
             return Err(McapSinkError::Order("start() called twice"));
         }
         meta.validate()?;
-        self.run = Some(meta);
-        let text = match &self.run {
+        self.meta = Some(meta);
+        let text = match &self.meta {
             Some(m) => {
                 format!(
                     "run started: scenario '{}', seed {}, {} vehicles on {}, dt {} s, {} steps, \
@@ -254,7 +255,7 @@ impl<W: Write + Seek> LogWriter<W> {
     ///
     /// [`FrameFormatter`]: super::format::FrameFormatter
     pub(crate) fn write_batch(&mut self, batch: &Batch) -> Result<(), McapSinkError> {
-        let n = match &self.run {
+        let n = match &self.meta {
             Some(meta) => meta.kinds.len(),
             None => return Err(McapSinkError::Order("record() called before start()")),
         };
