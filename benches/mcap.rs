@@ -10,10 +10,10 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use stopgo_runner::observer::Observer;
-use stopgo_runner::prepare::{Overrides, Prepared};
-use stopgo_runner::scenario::LoadedScenario;
-use stopgo_runner::sink::mcap::{McapOptions, McapSink};
+use stopgo_scenario::format::LoadedScenario;
+use stopgo_scenario::prepare::{Overrides, Prepared};
+use stopgo_sim::observer::Observer;
+use stopgo_sinks::mcap::{McapOptions, McapSink};
 
 fn scenario_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenarios/idm-platoon-1000.json")

@@ -12,11 +12,10 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use serde_json::Value;
 use stopgo_metrics::{SafetyAccumulator, SafetyConfig, Sample};
-use stopgo_runner::background::Background;
-use stopgo_runner::observer::{Frame, Observer, ObserverError};
-use stopgo_runner::prepare::{Overrides, Prepared};
-use stopgo_runner::scenario::LoadedScenario;
-use stopgo_runner::summary::SummaryObserver;
+use stopgo_scenario::format::LoadedScenario;
+use stopgo_scenario::prepare::{Overrides, Prepared};
+use stopgo_sim::background::Background;
+use stopgo_sim::observer::{Frame, Observer, ObserverError};
 
 fn scenarios_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenarios")
@@ -45,7 +44,7 @@ fn ring(n: usize, method: &str, steps: u64) -> Prepared {
 /// One whole run; the summary observer on or off. Returns the vehicle-steps simulated.
 fn run(p: &Prepared, summary: bool) -> u64 {
     let mut sim = p.simulation().expect("simulation");
-    let mut s = SummaryObserver::new(p).expect("summary");
+    let mut s = p.summary_observer().expect("summary");
     let cancel = AtomicBool::new(false);
     let mut observers: Vec<&mut dyn Observer> = Vec::new();
     if summary {
@@ -66,15 +65,13 @@ impl Observer for SafetyOnly {
             spacing_m: f.spacing_m,
             gap_m: f.gap_m,
         };
-        self.0
-            .observe(f.t_s, &sample)
-            .map_err(|e| ObserverError(e.to_string()))
+        self.0.observe(f.t_s, &sample).map_err(ObserverError::from)
     }
 }
 
 fn run_background_summary(p: &Prepared) -> u64 {
     let mut sim = p.simulation().expect("simulation");
-    let summary = SummaryObserver::new(p).expect("summary");
+    let summary = p.summary_observer().expect("summary");
     let mut s = Background::spawn(summary).expect("thread");
     let cancel = AtomicBool::new(false);
     let end = sim.run(&mut [&mut s], &cancel).expect("run");

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use serde_json::{json, Value};
-use stopgo_runner::inspect::inspect_path;
+use stopgo_sinks::inspect::inspect_path;
 
 fn stopgo(args: &[&str], threads: &str) -> Output {
     Command::new(env!("CARGO_BIN_EXE_stopgo"))

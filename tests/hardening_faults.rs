@@ -1,7 +1,7 @@
 //! Faults while stopgo writes or runs (issue 10): an output folder that cannot be written, a
 //! full disk, SIGINT and SIGTERM during a run and during a sweep, a run that blows up
 //! numerically. Each: the exit status of SPEC §4, one message on stderr, no partial file, and
-//! an MCAP log finished with what was simulated (read back with `stopgo_runner::inspect`).
+//! an MCAP log finished with what was simulated (read back with `stopgo_sinks::inspect`).
 //!
 //! Bad input (exit 2) is the corpus's (`hardening_corpus.rs`); this file is about exit 1.
 
@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 use stopgo_metrics::{trajectory_metrics_file, TrajectoryMetricsConfig};
-use stopgo_runner::inspect::inspect_path;
+use stopgo_sinks::inspect::inspect_path;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_stopgo"))
@@ -467,7 +467,7 @@ fn an_output_folder_that_cannot_be_written_exits_1_before_running() {
 
 /// `stopgo run` of `scenario` with `--csv /dev/full --out run.mcap`: its one message (exit
 /// 1) and the log it kept.
-fn csv_on_dev_full_beside_a_log(scenario: &Value) -> (String, stopgo_runner::inspect::LogSummary) {
+fn csv_on_dev_full_beside_a_log(scenario: &Value) -> (String, stopgo_sinks::inspect::LogSummary) {
     let dir = tempfile::tempdir().expect("tempdir");
     let scenario = write(dir.path(), "run.json", scenario);
     let mcap = dir.path().join("run.mcap");
@@ -586,7 +586,7 @@ fn the_memory_estimate_bounds_what_a_recorded_run_really_uses() {
     // τ = 0.2 s at dt = 0.05 s: ceil(τ/dt) + 2 = 6 rows of 2 states per follower, value and
     // derivative, 8 bytes each.
     let history = n * 6 * 2 * 2 * 8;
-    let estimate = stopgo_runner::prepare::BYTES_PER_VEHICLE as u64 * (n + 1) + history;
+    let estimate = stopgo_scenario::memory::BYTES_PER_VEHICLE as u64 * (n + 1) + history;
     // The program itself (code, allocator, thread stacks) costs some 20 MB whatever the run.
     let fixed = 32 << 20;
     eprintln!("peak RSS {peak} bytes, estimate {estimate} bytes");

@@ -30,13 +30,13 @@ use stopgo_metrics::{
     trajectory_metrics, AmplitudeSpec, TrajectoryMetricsConfig, TrajectoryReader,
 };
 
-use stopgo_runner::observer::{EndReason, Observer};
-use stopgo_runner::population::Driver;
-use stopgo_runner::prepare::{Overrides, Prepared};
-use stopgo_runner::scenario::LoadedScenario;
-use stopgo_runner::sink::csv::CsvSink;
-use stopgo_runner::summary::SummaryObserver;
-use stopgo_runner::sweep::SweepFile;
+use stopgo_scenario::format::LoadedScenario;
+use stopgo_scenario::prepare::{Overrides, Prepared};
+use stopgo_sim::observer::{EndReason, Observer};
+use stopgo_sim::population::Driver;
+use stopgo_sim::summary::SummaryObserver;
+use stopgo_sinks::csv::CsvSink;
+use stopgo_sweep::SweepFile;
 
 // ---------------------------------------------------------------------------------------------
 // Measuring allocations: per thread, so parallel tests do not disturb each other.
@@ -728,7 +728,8 @@ fn check_scenario(text: &[u8], dir: &Path) -> Result<&'static str, String> {
     };
     match Prepared::new(loaded, &Overrides::default()) {
         Ok(p) => {
-            let summary = SummaryObserver::new(&p)
+            let summary = p
+                .summary_observer()
                 .map_err(|e| format!("summary refused a prepared run: {e}"))?;
             simulate_briefly(p, summary)
         }
@@ -923,7 +924,7 @@ fn leader_trace_csv_from_arbitrary_bytes() {
                 .map_err(|e| format!("the seed must parse: {e}"))?;
             match Prepared::new(loaded, &Overrides::default()) {
                 Ok(p) => {
-                    let summary = SummaryObserver::new(&p).map_err(|e| e.to_string())?;
+                    let summary = p.summary_observer().map_err(|e| e.to_string())?;
                     simulate_briefly(p, summary)
                 }
                 Err(e)
@@ -1192,7 +1193,7 @@ fn a_list_of_fields_is_refused_wherever_an_object_is_expected() {
                 Err(e) if list_valid_here => assert!(path.starts_with(&e.path), "{e}"),
                 Err(e) => {
                     assert_eq!(e.path, path, "{e}");
-                    assert_eq!(e.message, stopgo_runner::list_for_object::MESSAGE, "{e}");
+                    assert_eq!(e.message, stopgo_scenario::list_for_object::MESSAGE, "{e}");
                 }
             }
         }
@@ -1215,7 +1216,7 @@ fn a_list_of_fields_is_refused_wherever_an_object_is_expected() {
                     };
                     let expected = format!(
                         "list-sweep.json: {at}{}",
-                        stopgo_runner::list_for_object::MESSAGE
+                        stopgo_scenario::list_for_object::MESSAGE
                     );
                     assert_eq!(shown, expected);
                 }

@@ -2,19 +2,19 @@
 //! SPEC §5 — per HDV its gains, delay, exact critical frequency, the eq. 25 bound and its peak
 //! |T|; per CAV its feasibility (eq. 39); n_stable, n_safe and n* of the first CAV and the
 //! HDVs behind it, with the frequencies that limit them. The work is in
-//! `stopgo_runner::analysis` and `stopgo_freq`; this module maps arguments, errors and text.
+//! `stopgo_analysis` and `stopgo_freq`; this module maps arguments, errors and text.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use serde_json::Value;
-use stopgo_freq::{check_omegas, PlatoonAnalysis};
-use stopgo_runner::analysis::{
+use stopgo_analysis::{
     analyze_vehicles, linearise_population, scenario_omegas, AnalysisError, LinearisedVehicle,
 };
-use stopgo_runner::population::Population;
-use stopgo_runner::prepare::{Overrides, Prepared};
-use stopgo_runner::scenario::LoadedScenario;
+use stopgo_freq::{check_omegas, PlatoonAnalysis};
+use stopgo_scenario::format::LoadedScenario;
+use stopgo_scenario::prepare::{Overrides, Prepared};
+use stopgo_sim::population::Population;
 
 use super::CliError;
 

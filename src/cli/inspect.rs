@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use stopgo_runner::inspect::{inspect_path, InspectError, LogSummary};
+use stopgo_sinks::inspect::{inspect_path, InspectError, LogSummary};
 
 use super::CliError;
 

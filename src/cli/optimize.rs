@@ -11,10 +11,10 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use serde_json::Value;
+use stopgo_analysis::{gain_search_chain, linearise_population};
 use stopgo_freq::{
     check_gain_grid, gain_search, parse_gain_range, GainSearchInput, GainSearchResult, LinearGains,
 };
-use stopgo_runner::analysis::{gain_search_chain, linearise_population};
 
 use super::analyze::{analysis_error, grid, load};
 use super::CliError;

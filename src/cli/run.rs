@@ -3,15 +3,15 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use stopgo_runner::background::Background;
-use stopgo_runner::observer::{
+use stopgo_scenario::format::LoadedScenario;
+use stopgo_scenario::prepare::{Overrides, Prepared};
+use stopgo_sim::background::Background;
+use stopgo_sim::observer::{
     EndReason, Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
 };
-use stopgo_runner::prepare::{Overrides, Prepared};
-use stopgo_runner::scenario::LoadedScenario;
-use stopgo_runner::sink::csv::CsvSink;
-use stopgo_runner::sink::mcap::{ColorBy, McapOptions, McapSink};
-use stopgo_runner::summary::SummaryObserver;
+use stopgo_sim::summary::SummaryObserver;
+use stopgo_sinks::csv::CsvSink;
+use stopgo_sinks::mcap::{ColorBy, McapOptions, McapSink};
 
 use super::CliError;
 use crate::output::PendingFile;
@@ -85,7 +85,7 @@ impl<O: Observer> Named<O> {
     }
 
     fn name(&self, r: Result<(), ObserverError>) -> Result<(), ObserverError> {
-        r.map_err(|e| ObserverError(format!("{}: {}", self.path, e.0)))
+        r.map_err(|e| e.in_file(&self.path))
     }
 }
 
@@ -171,7 +171,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     let summary_file = pending(&args.summary)?;
     let summary_to_stdout = args.out.is_none() && args.csv.is_none() && args.summary.is_none();
 
-    let summary = SummaryObserver::new(&prepared)
+    let summary = prepared
+        .summary_observer()
         .map_err(|e| CliError::BadInput(format!("{}: {e}", args.scenario.display())))?;
     // A small platoon's metrics on a thread of their own: on two cores they overlap the run.
     // A large one's are split between the pool's threads inline (`wants_thread`).

@@ -7,7 +7,7 @@ use super::CliError;
 pub struct SchemaArgs {}
 
 pub fn run(_args: SchemaArgs) -> Result<(), CliError> {
-    let schema = stopgo_runner::scenario::json_schema();
+    let schema = stopgo_scenario::format::json_schema();
     let text =
         serde_json::to_string_pretty(&schema).map_err(|e| CliError::Failed(e.to_string()))?;
     super::write_stdout(&(text + "\n"))

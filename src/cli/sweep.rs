@@ -5,8 +5,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use stopgo_runner::sweep::csv_row::header;
-use stopgo_runner::sweep::{
+use stopgo_sweep::csv_row::header;
+use stopgo_sweep::{
     check_sweep, merge_files, run_sweep, Destination, Shard, SweepError, SweepFile, SweepOptions,
 };
 

@@ -2,14 +2,14 @@
 //! scenario's leader with `v* + A sin ωt`, simulates long enough for the onset transient to
 //! die, measures every vehicle's speed amplitude and phase by the DFT bin over the last whole
 //! periods, and prints them beside `|T_i(jω)|`, `arg T_i(jω)` and `Π|T_j|` with the relative
-//! errors. The work is in `stopgo_runner::analysis::validate`.
+//! errors. The work is in `stopgo_analysis::validate`.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde_json::Value;
-use stopgo_runner::analysis::{
+use stopgo_analysis::{
     analyze_vehicles, linearise_population, most_unfavourable_omega, scenario_omegas, validate,
     Validation, ValidationEnd, ValidationSettings,
 };
@@ -148,7 +148,7 @@ fn fix(x: Option<f64>, d: usize) -> String {
 /// The vehicle where `f` is largest in magnitude.
 fn argmax(
     v: &Validation,
-    f: impl Fn(&stopgo_runner::analysis::VehicleValidation) -> Option<f64>,
+    f: impl Fn(&stopgo_analysis::VehicleValidation) -> Option<f64>,
 ) -> Option<usize> {
     v.vehicles
         .iter()

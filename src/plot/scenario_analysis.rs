@@ -3,10 +3,9 @@
 
 use std::path::Path;
 
+use stopgo_analysis::{analyze_population, scenario_omegas};
 use stopgo_freq::PlatoonAnalysis;
-use stopgo_runner::analysis::{analyze_population, scenario_omegas};
-use stopgo_runner::population::Population;
-use stopgo_runner::scenario::LoadedScenario;
+use stopgo_scenario::format::LoadedScenario;
 
 use super::common::PlotError;
 
@@ -22,7 +21,7 @@ impl ScenarioAnalysis {
     pub fn from_file(path: &Path) -> Result<Self, PlotError> {
         let bad = |e: &dyn std::fmt::Display| PlotError::BadInput(e.to_string());
         let loaded = LoadedScenario::from_file(path).map_err(|e| bad(&e))?;
-        let pop = Population::build(&loaded).map_err(|e| bad(&e))?;
+        let pop = stopgo_scenario::build_population(&loaded).map_err(|e| bad(&e))?;
         let analysed =
             scenario_omegas(&loaded).and_then(|omegas| analyze_population(&loaded, &pop, &omegas));
         let analysis = analysed.map_err(|e| {

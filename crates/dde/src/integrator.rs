@@ -407,7 +407,7 @@ impl Integrator {
 /// Systems at least this large have their element-wise passes (stage states, the update,
 /// copies into the history) split between threads; each element is computed the same way
 /// whatever the split, so the result does not depend on the number of threads.
-const PARALLEL_COMPONENTS: usize = 1 << 15;
+const PARALLEL_COMPONENTS: usize = stopgo_parallel::PARALLEL_FROM;
 /// Components per parallel chunk.
 const CHUNK: usize = 1 << 13;
 

@@ -1,12 +1,12 @@
 //! When the accumulators split a sample between threads.
 //!
 //! Every vehicle's metrics are updated from its own values alone, so a split changes nothing
-//! of the result: only how many cores share the work. The threshold is the integrator's
-//! (2¹⁵ components), not tuned here: below it `stopgo run` gives the summary a thread of its
-//! own instead.
+//! of the result: only how many cores share the work. The threshold is stopgo-parallel's, the
+//! one every split pass uses: below it `stopgo run` gives the summary a thread of its own
+//! instead.
 
 /// Platoons at least this large have each sample observed in parallel chunks on rayon's pool.
-pub const PARALLEL_VEHICLES: usize = 1 << 15;
+pub const PARALLEL_VEHICLES: usize = stopgo_parallel::PARALLEL_FROM;
 
 /// Vehicles per parallel chunk: 4096 safety states are 256 kB, well within a core's L2.
 pub(crate) const VEHICLE_CHUNK: usize = 1 << 12;

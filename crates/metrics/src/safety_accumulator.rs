@@ -510,7 +510,7 @@ mod tests {
             .step_by(97)
             .chain([1, VEHICLE_CHUNK, VEHICLE_CHUNK + 1, n - 1])
         {
-            let pred = if i == 0 { n - 1 } else { i - 1 };
+            let pred = stopgo_model::ring_predecessor(i, n);
             let mut pair = SafetyAccumulator::new(config, 2).unwrap();
             for (k, (v, h, g)) in samples.iter().enumerate() {
                 let sample = Sample {

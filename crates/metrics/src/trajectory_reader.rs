@@ -4,6 +4,7 @@ use std::io::{BufRead, Read, Seek, SeekFrom};
 
 use crate::sample::Sample;
 use crate::trajectory_error::TrajectoryError;
+use stopgo_model::ring_predecessor;
 
 /// Length of a vehicle when the file has no `length` column (or an empty cell), m.
 pub const DEFAULT_LENGTH_M: f64 = 5.0;
@@ -520,7 +521,7 @@ impl<R: BufRead> TrajectoryReader<R> {
     fn derive_spacing_and_gap(&mut self) {
         let n = self.ids.len();
         for i in 0..n {
-            let pred = if i == 0 { n - 1 } else { i - 1 };
+            let pred = ring_predecessor(i, n);
             let cell = self.spacing_cell_m[i];
             let spacing = if !cell.is_nan() {
                 cell

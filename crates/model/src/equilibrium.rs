@@ -75,7 +75,7 @@ const SPEED_TOL_MPS: f64 = 1e-12;
 /// Rings at least this large have their spacings summed on rayon's threads, in chunks of
 /// [`SUM_CHUNK`] whose sums are added in order: the same bits whatever the number of threads
 /// (not those of one running sum, which is kept below the size).
-const PARALLEL_VEHICLES: usize = 1 << 15;
+const PARALLEL_VEHICLES: usize = stopgo_parallel::PARALLEL_FROM;
 const SUM_CHUNK: usize = 1 << 12;
 
 /// `Σ f(item)` over `items`: one running sum for a small ring, fixed chunks for a large one.

@@ -1,0 +1,786 @@
+//! The scenario file, format 1 (SPEC §3): its serde types, parsing with the JSON path of every
+//! error, and the checks of everything a user can get wrong before anything runs.
+
+use std::path::{Path, PathBuf};
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use stopgo_model::{CavControllerSpec, HdvModelSpec, OptimalVelocity};
+
+use crate::list_for_object;
+
+/// Why a scenario was refused. Always bad input (exit status 2).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}: {}{}", location_prefix(.path, .line_col), shorten_quotes(.message))]
+pub struct ScenarioError {
+    /// The file (or `<inline>`).
+    pub file: String,
+    /// JSON path of the field, e.g. `vehicles[1].model.alpha_per_s` (empty: the whole file).
+    pub path: String,
+    /// Line and column of a syntax error.
+    pub line_col: Option<(usize, usize)>,
+    pub message: String,
+}
+
+/// Longest quoted piece of the input a message repeats, in characters.
+const MAX_QUOTED_CHARS: usize = 60;
+
+/// serde quotes the offending input (`unknown variant `…``, `invalid type: string "…"`):
+/// a megabyte-long string must not become a megabyte-long message.
+fn shorten_quotes(message: &str) -> std::borrow::Cow<'_, str> {
+    if message.len() <= 2 * MAX_QUOTED_CHARS {
+        return message.into();
+    }
+    let mut out = String::with_capacity(4 * MAX_QUOTED_CHARS);
+    let mut open: Option<char> = None;
+    let mut inside = 0usize;
+    for c in message.chars() {
+        match open {
+            Some(q) if c == q => {
+                if inside > MAX_QUOTED_CHARS {
+                    out.push_str(&format!("… ({inside} characters)"));
+                }
+                out.push(c);
+                open = None;
+            }
+            Some(_) => {
+                inside += 1;
+                if inside <= MAX_QUOTED_CHARS {
+                    out.push(c);
+                }
+            }
+            None => {
+                out.push(c);
+                if c == '`' || c == '"' {
+                    open = Some(c);
+                    inside = 0;
+                }
+            }
+        }
+    }
+    if inside > MAX_QUOTED_CHARS && open.is_some() {
+        out.push_str(&format!("… ({inside} characters)"));
+    }
+    out.into()
+}
+
+fn location_prefix(path: &str, line_col: &Option<(usize, usize)>) -> String {
+    match (path.is_empty(), line_col) {
+        (_, Some((l, c))) => format!("line {l}, column {c}: "),
+        (true, None) => String::new(),
+        (false, None) => format!("{path}: "),
+    }
+}
+
+/// The road.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Road {
+    /// Vehicle 0 is the leader, driven by `leader.perturbation`.
+    #[default]
+    Open,
+    /// A circle: every vehicle follows its predecessor, vehicle 0 follows the last.
+    Ring { length_m: f64 },
+}
+
+/// One change of the open-road leader's speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PerturbationSpec {
+    /// `A sin(ω (t − start))` while `start ≤ t < end` (end null: forever).
+    Sine {
+        amplitude_mps: f64,
+        omega_rad_s: f64,
+        #[serde(default)]
+        start_s: f64,
+        #[serde(default)]
+        end_s: Option<f64>,
+    },
+    /// Brake at `decel_mps2` for `duration_s`, then recover at `recover_mps2` (default 1).
+    Brake {
+        decel_mps2: f64,
+        start_s: f64,
+        duration_s: f64,
+        #[serde(default = "one")]
+        recover_mps2: f64,
+    },
+    /// A jump of the speed by `delta_mps` at `start_s`.
+    Step {
+        delta_mps: f64,
+        #[serde(default)]
+        start_s: f64,
+    },
+    /// A measured speed trace: CSV with columns `t,v` (absolute speed, m/s), path relative to
+    /// the scenario file; it replaces v* as the base speed, other perturbations add to it.
+    Trace { csv: PathBuf },
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn five() -> f64 {
+    5.0
+}
+fn three() -> f64 {
+    3.0
+}
+fn two() -> f64 {
+    2.0
+}
+fn one_u64() -> u64 {
+    1
+}
+
+/// The open-road leader.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LeaderSpec {
+    #[serde(default = "five")]
+    pub length_m: f64,
+    #[serde(default)]
+    pub perturbation: Vec<PerturbationSpec>,
+}
+
+impl Default for LeaderSpec {
+    fn default() -> Self {
+        LeaderSpec {
+            length_m: 5.0,
+            perturbation: Vec::new(),
+        }
+    }
+}
+
+/// Overrides one vehicle's acceleration for a while (any road).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Disturbance {
+    pub vehicle: usize,
+    pub accel_mps2: f64,
+    pub start_s: f64,
+    pub duration_s: f64,
+}
+
+/// Human-driven or automated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GroupKind {
+    Hdv,
+    Cav,
+}
+
+/// A group of consecutive vehicles sharing a model (parameters may vary per vehicle).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleGroup {
+    #[serde(rename = "type")]
+    pub kind: GroupKind,
+    pub count: usize,
+    #[serde(default = "five")]
+    pub length_m: f64,
+    /// HDV groups: the driver model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Option<HdvModelSpec>")]
+    pub model: Option<Value>,
+    /// CAV groups: the controller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Option<CavControllerSpec>")]
+    pub controller: Option<Value>,
+    /// `[a_min, a_max]` of eq. 2, m/s²; null: unbounded.
+    #[serde(default)]
+    pub accel_bounds_mps2: Option<[f64; 2]>,
+    /// CAV groups: age of the predecessor data, s (may also be given in the controller).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comm_delay_s: Option<f64>,
+}
+
+/// The initial state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Initial {
+    /// Every vehicle at its equilibrium spacing and speed; the history before t = 0 is the
+    /// equilibrium motion. On a ring, `position_noise_m` adds a seeded normal offset (sd, m).
+    Equilibrium {
+        #[serde(default)]
+        position_noise_m: Option<f64>,
+    },
+}
+
+impl Default for Initial {
+    fn default() -> Self {
+        Initial::Equilibrium {
+            position_noise_m: None,
+        }
+    }
+}
+
+pub use stopgo_sim::OnCollision;
+
+/// Integration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodSpec {
+    Euler,
+    Heun,
+    #[default]
+    Rk4,
+}
+
+impl From<MethodSpec> for stopgo_dde::Method {
+    fn from(m: MethodSpec) -> Self {
+        match m {
+            MethodSpec::Euler => stopgo_dde::Method::Euler,
+            MethodSpec::Heun => stopgo_dde::Method::Heun,
+            MethodSpec::Rk4 => stopgo_dde::Method::Rk4,
+        }
+    }
+}
+
+/// Time grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    pub dt_s: f64,
+    pub duration_s: f64,
+    #[serde(default)]
+    pub method: MethodSpec,
+    #[serde(default = "one_u64")]
+    pub record_every: u64,
+}
+
+/// Safety thresholds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SafetySpec {
+    #[serde(default = "three")]
+    pub ttc_threshold_s: f64,
+    #[serde(default)]
+    pub spacing_min_m: Option<f64>,
+    #[serde(default)]
+    pub spacing_max_m: Option<f64>,
+}
+
+impl Default for SafetySpec {
+    fn default() -> Self {
+        SafetySpec {
+            ttc_threshold_s: 3.0,
+            spacing_min_m: None,
+            spacing_max_m: None,
+        }
+    }
+}
+
+/// Most frequencies `{"geomspace": [lo, hi, n]}` may ask for (8 MB per array over the grid).
+pub const MAX_GEOMSPACE_POINTS: usize = 1_000_000;
+
+/// A frequency grid: a list, or `{"geomspace": [lo, hi, n]}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum OmegaGrid {
+    List(Vec<f64>),
+    Geomspace { geomspace: (f64, f64, usize) },
+}
+
+impl Default for OmegaGrid {
+    fn default() -> Self {
+        OmegaGrid::Geomspace {
+            geomspace: (0.001, 2.0, 500),
+        }
+    }
+}
+
+/// Frequency-domain settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSpec {
+    /// η = allowed spacing deviation / disturbance position amplitude (MODEL.md §5).
+    #[serde(default = "two")]
+    pub eta: f64,
+    #[serde(default)]
+    pub omega_rad_s: OmegaGrid,
+}
+
+impl Default for AnalysisSpec {
+    fn default() -> Self {
+        AnalysisSpec {
+            eta: 2.0,
+            omega_rad_s: OmegaGrid::default(),
+        }
+    }
+}
+
+/// A scenario file, format 1 (SPEC §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Always 1.
+    pub format: u32,
+    pub name: String,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub road: Road,
+    #[serde(default)]
+    pub optimal_velocity: OptimalVelocity,
+    /// v*: required on an open road; on a ring it follows from the spacing unless given.
+    #[serde(default)]
+    pub equilibrium_speed_mps: Option<f64>,
+    /// Open road only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leader: Option<LeaderSpec>,
+    #[serde(default)]
+    pub disturbances: Vec<Disturbance>,
+    /// Groups, in order from the front.
+    pub vehicles: Vec<VehicleGroup>,
+    #[serde(default)]
+    pub initial: Initial,
+    #[serde(default)]
+    pub on_collision: OnCollision,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub safety: SafetySpec,
+    #[serde(default)]
+    pub analysis: AnalysisSpec,
+}
+
+/// The JSON Schema of the format, for editors.
+pub fn json_schema() -> Value {
+    scenario_schema().clone()
+}
+
+/// The schema, built once: every scenario a sweep checks is walked beside it.
+fn scenario_schema() -> &'static Value {
+    static SCHEMA: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
+    SCHEMA.get_or_init(list_for_object::schema_of::<Scenario>)
+}
+
+/// A parsed scenario with its models parsed too, and where it came from.
+#[derive(Debug, Clone)]
+pub struct LoadedScenario {
+    pub scenario: Scenario,
+    /// Per group, the HDV model or CAV controller.
+    pub groups: Vec<GroupModel>,
+    /// The scenario text as read (for logs that explain themselves).
+    pub text: String,
+    /// Name used in messages.
+    pub file: String,
+    /// Folder that relative paths (a trace) are read from.
+    pub base_dir: PathBuf,
+}
+
+/// A group's parsed model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GroupModel {
+    Hdv(HdvModelSpec),
+    Cav(CavControllerSpec),
+}
+
+impl LoadedScenario {
+    /// Reads and parses a scenario file (a regular file or a pipe such as `/dev/stdin`; a
+    /// device such as `/dev/zero` would never end, and is refused).
+    pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
+        let file = path.display().to_string();
+        let fail = |message: String| ScenarioError {
+            file: file.clone(),
+            path: String::new(),
+            line_col: None,
+            message,
+        };
+        let text = read_text_file(path, MAX_SCENARIO_BYTES).map_err(fail)?;
+        let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_text(&text, &file, &base_dir)
+    }
+
+    /// Parses scenario text; `file` names it in messages. A leading byte-order mark (editors
+    /// on Windows write one) is skipped; a key given twice in one object is refused.
+    pub fn from_text(text: &str, file: &str, base_dir: &Path) -> Result<Self, ScenarioError> {
+        let value = parse_json_strict(text).map_err(|e| ScenarioError {
+            file: file.to_string(),
+            path: String::new(),
+            line_col: Some((e.line(), e.column())),
+            message: e
+                .to_string()
+                .split(" at line ")
+                .next()
+                .unwrap_or_default()
+                .to_string(),
+        })?;
+        Self::from_value(value, text.to_string(), file, base_dir)
+    }
+
+    /// Parses an already decoded JSON value (sweeps edit scenarios as values).
+    pub fn from_value(
+        value: Value,
+        text: String,
+        file: &str,
+        base_dir: &Path,
+    ) -> Result<Self, ScenarioError> {
+        let err = |path: String, message: String| ScenarioError {
+            file: file.to_string(),
+            path,
+            line_col: None,
+            message,
+        };
+        // serde would also take a struct from a list of its fields in order: a scenario is
+        // an object, and so is every struct inside it.
+        if !value.is_object() {
+            return Err(err(
+                String::new(),
+                format!("a scenario is a JSON object, got {}", kind_of(&value)),
+            ));
+        }
+        list_for_object::check(&value, scenario_schema())
+            .map_err(|e| err(e.path, list_for_object::MESSAGE.into()))?;
+        let scenario: Scenario = serde_path_to_error::deserialize(&value).map_err(|e| {
+            let path = e.path().to_string();
+            err(
+                if path == "." { String::new() } else { path },
+                e.into_inner().to_string(),
+            )
+        })?;
+        if scenario
+            .vehicles
+            .iter()
+            .try_fold(0usize, |n, g| n.checked_add(g.count))
+            .is_none()
+        {
+            return Err(err(
+                "vehicles".into(),
+                "the counts add up to more vehicles than can be counted".into(),
+            ));
+        }
+        if let OmegaGrid::Geomspace {
+            geomspace: (_, _, n),
+        } = scenario.analysis.omega_rad_s
+        {
+            // The grid is allocated (and analysed per vehicle) whole: a typo such as 1e12 is
+            // refused here, not attempted.
+            if n > MAX_GEOMSPACE_POINTS {
+                return Err(err(
+                    "analysis.omega_rad_s.geomspace".into(),
+                    format!(
+                        "{n} frequencies is more than a grid may hold ({MAX_GEOMSPACE_POINTS})"
+                    ),
+                ));
+            }
+        }
+        let mut groups = Vec::with_capacity(scenario.vehicles.len());
+        for (i, g) in scenario.vehicles.iter().enumerate() {
+            let here = format!("vehicles[{i}]");
+            let model = match (g.kind, &g.model, &g.controller) {
+                (GroupKind::Hdv, Some(m), None) => {
+                    GroupModel::Hdv(tagged::<HdvModelSpec>(m, &format!("{here}.model"), file)?)
+                }
+                (GroupKind::Cav, None, Some(c)) => {
+                    let mut c = c.clone();
+                    if let Some(d) = g.comm_delay_s {
+                        match c.as_object_mut() {
+                            Some(obj) if obj.contains_key("comm_delay_s") => {
+                                return Err(err(
+                                    format!("{here}.comm_delay_s"),
+                                    "given both here and in the controller: keep one".into(),
+                                ))
+                            }
+                            Some(obj) => {
+                                obj.insert("comm_delay_s".into(), Value::from(d));
+                            }
+                            None => {}
+                        }
+                    }
+                    GroupModel::Cav(tagged::<CavControllerSpec>(
+                        &c,
+                        &format!("{here}.controller"),
+                        file,
+                    )?)
+                }
+                (GroupKind::Hdv, None, _) => {
+                    return Err(err(here, "an hdv group needs a \"model\"".into()))
+                }
+                (GroupKind::Hdv, Some(_), Some(_)) => {
+                    return Err(err(
+                        format!("{here}.controller"),
+                        "an hdv group has a \"model\", not a \"controller\"".into(),
+                    ))
+                }
+                (GroupKind::Cav, _, None) => {
+                    return Err(err(here, "a cav group needs a \"controller\"".into()))
+                }
+                (GroupKind::Cav, Some(_), Some(_)) => {
+                    return Err(err(
+                        format!("{here}.model"),
+                        "a cav group has a \"controller\", not a \"model\"".into(),
+                    ))
+                }
+            };
+            if g.kind == GroupKind::Hdv && g.comm_delay_s.is_some() {
+                return Err(err(
+                    format!("{here}.comm_delay_s"),
+                    "only CAVs communicate; a human's delay is the model's tau_s".into(),
+                ));
+            }
+            groups.push(model);
+        }
+        Ok(LoadedScenario {
+            scenario,
+            groups,
+            text,
+            file: file.to_string(),
+            base_dir: base_dir.to_path_buf(),
+        })
+    }
+
+    /// A ScenarioError for this file.
+    pub fn error(&self, path: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+        ScenarioError {
+            file: self.file.clone(),
+            path: path.into(),
+            line_col: None,
+            message: message.into(),
+        }
+    }
+}
+
+/// Deserialises an internally tagged value with the path of the error kept: serde's tagged
+/// enums buffer their content and lose the path, so the tag is read here and the variant
+/// deserialised through a tagged wrapper with path tracking.
+fn tagged<T: serde::de::DeserializeOwned>(
+    v: &Value,
+    here: &str,
+    file: &str,
+) -> Result<T, ScenarioError> {
+    let fail = |path: String, message: String| ScenarioError {
+        file: file.to_string(),
+        path,
+        line_col: None,
+        message,
+    };
+    let Some(obj) = v.as_object() else {
+        return Err(fail(
+            here.to_string(),
+            format!("expected an object with a \"type\", got {}", kind_of(v)),
+        ));
+    };
+    if !obj.contains_key("type") {
+        return Err(fail(format!("{here}.type"), "missing field `type`".into()));
+    }
+    // Deserialise the object with the tag removed into the variant through the enum: the
+    // enum's error then names the field, and path_to_error gives its path within the object.
+    match serde_path_to_error::deserialize::<_, T>(v) {
+        Ok(t) => Ok(t),
+        Err(e) => {
+            let inner = e.path().to_string();
+            let message = e.into_inner().to_string();
+            // Tagged enums report field errors without a path: find the field named in the
+            // message to say where it is.
+            let field = field_in_message(&message);
+            let path = match (inner.as_str(), field) {
+                (".", Some(f)) if obj.contains_key(&f) => format!("{here}.{f}"),
+                (".", _) => here.to_string(),
+                (p, _) => format!("{here}.{p}"),
+            };
+            Err(fail(path, message))
+        }
+    }
+}
+
+/// The field a serde message is about (`unknown field `x``, `missing field `x``, or a parameter
+/// error that starts with the field name).
+fn field_in_message(message: &str) -> Option<String> {
+    if let Some(start) = message.find('`') {
+        let rest = &message[start + 1..];
+        if let Some(end) = rest.find('`') {
+            return Some(rest[..end].to_string());
+        }
+    }
+    let word: String = message
+        .chars()
+        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+        .collect();
+    (!word.is_empty()).then_some(word)
+}
+
+fn kind_of(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "a list",
+        Value::Object(_) => "an object",
+    }
+}
+
+/// Largest scenario file read, bytes (per-vehicle lists of a million vehicles fit easily).
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 30;
+
+/// Reads a whole text file of at most `max_bytes`; refuses folders and devices up front.
+pub(crate) fn read_text_file(path: &Path, max_bytes: u64) -> Result<String, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if meta.is_dir() {
+        return Err("cannot read: is a directory, not a file".into());
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let kind = meta.file_type();
+        if kind.is_char_device() || kind.is_block_device() || kind.is_socket() {
+            return Err("cannot read: is a device, not a file".into());
+        }
+    }
+    let f = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let mut bytes = Vec::new();
+    f.take(max_bytes + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(format!(
+            "cannot read: larger than {} MiB, more than any such file needs",
+            max_bytes >> 20
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "cannot read: not UTF-8 text (byte {} is not valid)",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
+/// Parses JSON text like `serde_json::from_str::<Value>`, but skips a leading byte-order mark
+/// and refuses a key that appears twice in one object: `Value` would keep the last silently,
+/// and a typo must not be silently ignored (SPEC §3). The error carries the line and column
+/// of the second key. For every file stopgo reads as JSON (scenarios, sweeps).
+pub fn parse_json_strict(text: &str) -> Result<Value, serde_json::Error> {
+    use serde::de::DeserializeSeed;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = StrictValue {
+        at: &JsonPath::Root,
+    }
+    .deserialize(&mut de)?;
+    de.end()?;
+    Ok(value)
+}
+
+/// Where a value sits, built only as deep as the parser is, rendered only for a message.
+enum JsonPath<'a> {
+    Root,
+    Key(&'a JsonPath<'a>, &'a str),
+    Index(&'a JsonPath<'a>, usize),
+}
+
+impl std::fmt::Display for JsonPath<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            JsonPath::Root => Ok(()),
+            JsonPath::Key(JsonPath::Root, k) => write!(f, "{k}"),
+            JsonPath::Key(parent, k) => write!(f, "{parent}.{k}"),
+            JsonPath::Index(parent, i) => write!(f, "{parent}[{i}]"),
+        }
+    }
+}
+
+/// A `Value` seed that checks for duplicate keys on the way.
+struct StrictValue<'a> {
+    at: &'a JsonPath<'a>,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for StrictValue<'_> {
+    type Value = Value;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for StrictValue<'_> {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("any JSON value")
+    }
+    fn visit_bool<E>(self, b: bool) -> Result<Value, E> {
+        Ok(Value::Bool(b))
+    }
+    fn visit_i64<E>(self, x: i64) -> Result<Value, E> {
+        Ok(Value::from(x))
+    }
+    fn visit_u64<E>(self, x: u64) -> Result<Value, E> {
+        Ok(Value::from(x))
+    }
+    fn visit_f64<E>(self, x: f64) -> Result<Value, E> {
+        // serde_json never hands over a non-finite number; Null mirrors `Value::from`.
+        Ok(serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number))
+    }
+    fn visit_str<E>(self, s: &str) -> Result<Value, E> {
+        Ok(Value::String(s.to_owned()))
+    }
+    fn visit_string<E>(self, s: String) -> Result<Value, E> {
+        Ok(Value::String(s))
+    }
+    fn visit_unit<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        let mut items = Vec::new();
+        loop {
+            let at = JsonPath::Index(self.at, items.len());
+            match seq.next_element_seed(StrictValue { at: &at })? {
+                Some(v) => items.push(v),
+                None => return Ok(Value::Array(items)),
+            }
+        }
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+        let mut obj = serde_json::Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if obj.contains_key(&key) {
+                let at = JsonPath::Key(self.at, &key);
+                return Err(serde::de::Error::custom(format_args!(
+                    "`{at}` is given twice (the first value would be silently ignored)"
+                )));
+            }
+            let value = {
+                let at = JsonPath::Key(self.at, &key);
+                map.next_value_seed(StrictValue { at: &at })?
+            };
+            obj.insert(key, value);
+        }
+        Ok(Value::Object(obj))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_key_given_twice_is_refused_with_its_path_and_place() {
+        let text = "{\"a\": 1,\n \"vehicles\": [{}, {\"model\": {\"tau_s\": 1, \"tau_s\": 2}}]}";
+        let e = parse_json_strict(text).unwrap_err();
+        let shown = e.to_string();
+        assert!(
+            shown.contains("`vehicles[1].model.tau_s` is given twice"),
+            "{shown}"
+        );
+        // The second `"tau_s"` spans columns 42 to 48 of line 2: the error points at its end.
+        assert_eq!((e.line(), e.column()), (2, 48));
+        // Same value as serde_json otherwise, numbers included.
+        let ok = "\u{feff}{\"x\": [1, -2, 0.5, 1e300, null, true, \"s\", {}]}";
+        let expected: Value = serde_json::from_str(&ok[3..]).unwrap();
+        assert_eq!(parse_json_strict(ok).unwrap(), expected);
+    }
+
+    #[test]
+    fn long_quoted_input_is_shortened_in_messages() {
+        let short = "unknown field `dt`, expected one of `dt_s`";
+        assert_eq!(shorten_quotes(short), short);
+        let long = format!("unknown variant `{}`, expected `rk4`", "r".repeat(1000));
+        let shown = shorten_quotes(&long);
+        assert!(shown.len() < 150, "{shown}");
+        assert!(
+            shown.contains("… (1000 characters)`, expected `rk4`"),
+            "{shown}"
+        );
+    }
+}

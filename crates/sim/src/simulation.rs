@@ -1,0 +1,409 @@
+//! The simulation loop: steps the platoon, detects collisions, and tells observers. It knows
+//! nothing of files, MCAP, progress bars or the command line.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use stopgo_dde::{Config, FnHistory, Integrator, Method, StepOutcome};
+use stopgo_model::ring_predecessor;
+
+use crate::leader::Leader;
+use crate::observer::{
+    EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
+};
+use crate::platoon::{Override, Platoon};
+use crate::population::Population;
+
+/// What a collision (gap ≤ 0) does to the run.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum OnCollision {
+    /// End the run at that step.
+    #[default]
+    Stop,
+    /// Report it and go on.
+    Continue,
+}
+
+/// How to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSettings {
+    pub method: Method,
+    pub dt_s: f64,
+    /// Steps to take.
+    pub steps: u64,
+    pub record_every: u64,
+    pub on_collision: OnCollision,
+    pub scenario_name: String,
+    pub seed: u64,
+}
+
+/// A run that could not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The integrator refused the system (should have been caught as bad input).
+    #[error("cannot start the integration: {0}")]
+    Integrator(#[from] stopgo_dde::DdeError),
+    /// An observer failed (a full disk, say).
+    #[error("{0}")]
+    Observer(#[from] ObserverError),
+}
+
+/// Platoons at least this large have the per-step passes over every vehicle (positions,
+/// spacings, the frame's accelerations) split between rayon's threads, in chunks of
+/// [`VEHICLE_CHUNK`]: serial, they would take a large platoon's step as long as its
+/// integration.
+const PARALLEL_VEHICLES: usize = stopgo_parallel::PARALLEL_FROM;
+const VEHICLE_CHUNK: usize = 1 << 12;
+
+/// What [`Simulation::sync`] saw on its way.
+#[derive(Debug, Default, Clone, Copy)]
+struct Synced {
+    /// Some vehicle's speed is below 0.
+    reversing: bool,
+    /// Some follower's gap is ≤ 0.
+    touching: bool,
+}
+
+impl Synced {
+    fn or(self, other: Self) -> Self {
+        Synced {
+            reversing: self.reversing | other.reversing,
+            touching: self.touching | other.touching,
+        }
+    }
+}
+
+/// A prepared run.
+pub struct Simulation {
+    platoon: Platoon,
+    integrator: Integrator,
+    settings: RunSettings,
+    kinds: Vec<VehicleKind>,
+    lengths_m: Vec<f64>,
+    ring_length_m: Option<f64>,
+    n: usize,
+    offset: usize,
+    x: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    spacing: Vec<f64>,
+    gap: Vec<f64>,
+    colliding: Vec<bool>,
+    /// Some entry of `colliding` is set.
+    any_colliding: bool,
+}
+
+impl Simulation {
+    /// Sets the population up in equilibrium (history = equilibrium motion).
+    pub fn new(
+        pop: &Population,
+        leader: Option<Leader>,
+        overrides: Vec<Override>,
+        settings: RunSettings,
+    ) -> Result<Self, RunError> {
+        let platoon = Platoon::new(pop, leader, overrides);
+        let history = FnHistory(|t: f64, y: &mut [f64], dy: &mut [f64]| {
+            Platoon::equilibrium_state(pop, t, y, dy)
+        });
+        let integrator = Integrator::new(
+            &platoon,
+            &history,
+            Config {
+                method: settings.method,
+                dt_s: settings.dt_s,
+                t0_s: 0.0,
+            },
+        )?;
+        let n = pop.len();
+        Ok(Simulation {
+            platoon,
+            integrator,
+            settings,
+            kinds: pop.vehicles.iter().map(|v| v.kind).collect(),
+            lengths_m: pop.vehicles.iter().map(|v| v.length_m).collect(),
+            ring_length_m: pop.ring_length_m,
+            n,
+            offset: usize::from(pop.is_open_road()),
+            x: vec![0.0; n],
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            spacing: vec![f64::NAN; n],
+            gap: vec![f64::NAN; n],
+            colliding: vec![false; n],
+            any_colliding: false,
+        })
+    }
+
+    /// The work counters of the integrator (steps, right-hand-side evaluations).
+    pub fn stats(&self) -> stopgo_dde::Stats {
+        self.integrator.stats()
+    }
+
+    /// Runs to the end, a collision stop, a non-finite state or `cancel`; observers see every
+    /// recorded step and are always finished.
+    pub fn run(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        cancel: &AtomicBool,
+    ) -> Result<RunEnd, RunError> {
+        let wall = Instant::now();
+        let info = RunInfo {
+            scenario_name: &self.settings.scenario_name,
+            seed: self.settings.seed,
+            dt_s: self.settings.dt_s,
+            steps: self.settings.steps,
+            record_every: self.settings.record_every,
+            kinds: &self.kinds,
+            lengths_m: &self.lengths_m,
+            ring_length_m: self.ring_length_m,
+        };
+        let mut result = Ok(());
+        for o in observers.iter_mut() {
+            result = result.and(o.start(&info));
+        }
+        // The loop runs on a thread of rayon's pool: a large platoon's parallel passes (a dozen
+        // per step) are then forks of the running worker, not jobs handed to the pool and
+        // waited for from outside at the cost of a wake-up each (10⁵ drivers on 2 threads:
+        // 1.14× of 1 thread without this, 1.35× with). On a worker already, it runs in place.
+        let end = match result {
+            Ok(()) => rayon::scope(|_| self.run_steps(observers, cancel)),
+            Err(e) => Err(e),
+        };
+        let end = end.and_then(|reason| {
+            let mut flushed = Ok(());
+            for o in observers.iter_mut() {
+                flushed = flushed.and(o.flush());
+            }
+            flushed.map(|()| reason)
+        });
+        let (reason, err) = match end {
+            Ok(reason) => (reason, None),
+            // An observer failed: finish the others with what was simulated and why it
+            // stopped (not "interrupted": nobody stopped it), then report.
+            Err(e) => (
+                EndReason::OutputFailed {
+                    message: e.to_string(),
+                },
+                Some(e),
+            ),
+        };
+        let run_end = RunEnd {
+            reason,
+            steps: self.integrator.steps(),
+            t_end_s: self.integrator.t_s(),
+            wall_s: wall.elapsed().as_secs_f64(),
+        };
+        let mut finish = Ok(());
+        for o in observers.iter_mut() {
+            finish = finish.and(o.finish(&run_end));
+        }
+        match (err, finish) {
+            (Some(e), _) | (None, Err(e)) => Err(RunError::Observer(e)),
+            (None, Ok(())) => Ok(run_end),
+        }
+    }
+
+    fn run_steps(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        cancel: &AtomicBool,
+    ) -> Result<EndReason, ObserverError> {
+        let steps = self.settings.steps;
+        let every = self.settings.record_every.max(1);
+        self.sync(0.0);
+        self.record(observers)?;
+        for step in 1..=steps {
+            if cancel.load(Ordering::Relaxed) {
+                return Ok(EndReason::Interrupted);
+            }
+            match self.integrator.step(&mut self.platoon) {
+                StepOutcome::Advanced { .. } | StepOutcome::Event { .. } => {}
+                StepOutcome::NonFinite { t_s, component } => {
+                    return Ok(EndReason::NonFinite {
+                        t_s,
+                        vehicle: self.platoon.vehicle_of(component),
+                    });
+                }
+            }
+            let t = self.integrator.t_s();
+            let mut synced = self.sync(t);
+            // A step can overshoot standstill by a little: vehicles do not reverse.
+            if synced.reversing {
+                self.integrator.project(|y| {
+                    for v in y.iter_mut().skip(1).step_by(2) {
+                        *v = v.max(0.0);
+                    }
+                });
+                synced = self.sync(t);
+            }
+            let collided = self.collisions(t, synced.touching, observers)?;
+            if step % every == 0 {
+                self.record(observers)?;
+            }
+            if step % 64 == 0 || step == steps {
+                for o in observers.iter_mut() {
+                    o.progress(step, steps);
+                }
+            }
+            if collided && self.settings.on_collision == OnCollision::Stop {
+                return Ok(EndReason::Collision);
+            }
+        }
+        Ok(EndReason::Completed)
+    }
+
+    /// Positions and speeds of every vehicle at `t`, spacing and gap of every follower; in
+    /// parallel chunks for a large platoon (each value is computed alike in any chunk).
+    fn sync(&mut self, t: f64) -> Synced {
+        let y = self.integrator.state();
+        if let Some((x0, v0, _)) = self.platoon.leader_position_m(t) {
+            self.x[0] = x0;
+            self.v[0] = v0;
+        }
+        let (off, x0) = (self.offset, self.x[0]);
+        let lengths_m = &self.lengths_m;
+        // Vehicles `lo..lo + x.len()` (all ≥ off). Vehicle i follows i − 1: a chunk's first
+        // follows the last of the chunk before (or the leader); the ring's vehicle 0 is done
+        // below. Folds, not `any`: without the early exit the scans vectorise.
+        let pass = |lo: usize, x: &mut [f64], v: &mut [f64], h: &mut [f64], g: &mut [f64]| {
+            let ys = &y[2 * (lo - off)..2 * (lo - off + x.len())];
+            let mut synced = Synced::default();
+            for ((x, v), xv) in x.iter_mut().zip(v.iter_mut()).zip(ys.chunks_exact(2)) {
+                *x = xv[0];
+                *v = xv[1];
+                synced.reversing |= xv[1] < 0.0;
+            }
+            let first = usize::from(lo == 0);
+            if first >= x.len() {
+                return synced;
+            }
+            let ahead = if first == 1 {
+                x[0]
+            } else if lo > off {
+                y[2 * (lo - 1 - off)]
+            } else {
+                x0
+            };
+            h[first] = ahead - x[first];
+            g[first] = h[first] - lengths_m[lo + first - 1];
+            synced.touching |= g[first] <= 0.0;
+            let rows = h[first + 1..]
+                .iter_mut()
+                .zip(&mut g[first + 1..])
+                .zip(x[first..].windows(2))
+                .zip(&lengths_m[lo + first..]);
+            for (((h, g), x), &length) in rows {
+                *h = x[0] - x[1];
+                *g = *h - length;
+                synced.touching |= *g <= 0.0;
+            }
+            synced
+        };
+        let n = self.n;
+        let (x, v, h, g) = (
+            &mut self.x[off..],
+            &mut self.v[off..],
+            &mut self.spacing[off..],
+            &mut self.gap[off..],
+        );
+        let mut synced = if n < PARALLEL_VEHICLES {
+            pass(off, x, v, h, g)
+        } else {
+            x.par_chunks_mut(VEHICLE_CHUNK)
+                .zip(v.par_chunks_mut(VEHICLE_CHUNK))
+                .zip(h.par_chunks_mut(VEHICLE_CHUNK))
+                .zip(g.par_chunks_mut(VEHICLE_CHUNK))
+                .enumerate()
+                .map(|(k, (((x, v), h), g))| pass(off + k * VEHICLE_CHUNK, x, v, h, g))
+                .reduce(Synced::default, Synced::or)
+        };
+        // … and on a ring vehicle 0 follows the last one, a lap ahead.
+        if off == 0 {
+            let last = n - 1;
+            self.spacing[0] = self.x[last] + self.ring_length_m.unwrap_or(0.0) - self.x[0];
+            self.gap[0] = self.spacing[0] - self.lengths_m[last];
+            synced.touching |= self.gap[0] <= 0.0;
+        }
+        synced
+    }
+
+    /// Reports collision onsets; true if any follower's gap is ≤ 0 now (`touching`, from
+    /// [`sync`](Self::sync)).
+    fn collisions(
+        &mut self,
+        t: f64,
+        touching: bool,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<bool, ObserverError> {
+        if !touching && !self.any_colliding {
+            return Ok(false);
+        }
+        let mut any = false;
+        for i in self.offset..self.n {
+            let hit = self.gap[i] <= 0.0;
+            if hit && !self.colliding[i] {
+                let leader = ring_predecessor(i, self.n);
+                let event = RunEvent::Collision {
+                    t_s: t,
+                    follower: i,
+                    leader,
+                    gap_m: self.gap[i],
+                };
+                for o in observers.iter_mut() {
+                    o.event(&event)?;
+                }
+            }
+            self.colliding[i] = hit;
+            any |= hit;
+        }
+        self.any_colliding = any;
+        Ok(any)
+    }
+
+    fn record(&mut self, observers: &mut [&mut dyn Observer]) -> Result<(), ObserverError> {
+        let t = self.integrator.t_s();
+        if let Some((_, _, a0)) = self.platoon.leader_position_m(t) {
+            self.a[0] = a0;
+        }
+        let d = self.integrator.derivative(&mut self.platoon);
+        let copy = |a: &mut [f64], d: &[f64]| {
+            for (a, d) in a.iter_mut().zip(d.chunks_exact(2)) {
+                *a = d[1];
+            }
+        };
+        let a = &mut self.a[self.offset..];
+        if self.n < PARALLEL_VEHICLES {
+            copy(a, d);
+        } else {
+            a.par_chunks_mut(VEHICLE_CHUNK)
+                .zip(d.par_chunks(2 * VEHICLE_CHUNK))
+                .for_each(|(a, d)| copy(a, d));
+        }
+        let frame = Frame {
+            step: self.integrator.steps(),
+            t_s: t,
+            x_m: &self.x,
+            v_mps: &self.v,
+            a_mps2: &self.a,
+            spacing_m: &self.spacing,
+            gap_m: &self.gap,
+        };
+        for o in observers.iter_mut() {
+            o.record(&frame)?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,459 @@
+//! The run summary of SPEC §5: an observer that feeds the streaming safety and amplitude
+//! accumulators of stopgo-metrics and, at the end, writes what a researcher looks at first.
+
+use rayon::prelude::*;
+use serde::Serialize;
+use stopgo_metrics::{
+    AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow, MetricsError,
+    SafetyAccumulator, SafetyConfig, SafetyReport, Sample, PARALLEL_VEHICLES,
+};
+
+use crate::leader::Leader;
+use crate::observer::{
+    Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
+};
+use crate::platoon::Override;
+use crate::population::{Driver, Population};
+use crate::simulation::RunSettings;
+
+/// One follower's line of the summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VehicleSummary {
+    pub vehicle: usize,
+    pub kind: VehicleKind,
+    pub model: &'static str,
+    pub alpha_per_s: Option<f64>,
+    pub tau_s: Option<f64>,
+    pub min_spacing_m: Option<f64>,
+    pub max_spacing_m: Option<f64>,
+    pub min_gap_m: Option<f64>,
+    pub min_ttc_s: Option<f64>,
+    pub tet_s: f64,
+    pub tit_s2: f64,
+    pub drac_max_mps2: Option<f64>,
+    pub spacing_violations_s: f64,
+    pub speed_amplitude_mps: Option<f64>,
+    pub amplification: Option<f64>,
+}
+
+/// A collision as the summary reports it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CollisionSummary {
+    pub t_s: f64,
+    pub follower: usize,
+    pub leader: usize,
+}
+
+/// The summary (SPEC §5), with a few fields more.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub seed: u64,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub wall_s: f64,
+    pub vehicle_steps_per_s: f64,
+    pub collided: bool,
+    pub ttc_threshold_s: f64,
+    pub tet_s: f64,
+    pub tit_s2: f64,
+    pub min_ttc_s: Option<f64>,
+    pub min_gap_m: Option<f64>,
+    /// How the run ended: `completed`, `collision`, `interrupted`, `non_finite` or
+    /// `output_failed` ([`EndReason::as_str`](crate::observer::EndReason::as_str)).
+    pub end: &'static str,
+    pub t_end_s: f64,
+    pub equilibrium_speed_mps: f64,
+    pub collisions: Vec<CollisionSummary>,
+    /// Largest follower amplification, and whether it grows along the platoon.
+    pub max_amplification: Option<f64>,
+    pub string_stable: Option<bool>,
+    /// `dft` (amplitude at the leader's sine frequency) or `peak_to_peak`.
+    pub amplitude_method: &'static str,
+    /// Largest half peak-to-peak speed of any vehicle over the last quarter of the run, m/s:
+    /// whether a wave is still there at the end (a ring's stop-and-go wave) or has died out.
+    pub late_speed_amplitude_mps: Option<f64>,
+    pub vehicles: Vec<VehicleSummary>,
+}
+
+impl Summary {
+    /// The summary as `serde_json::to_string_pretty` writes it, byte for byte, with the
+    /// vehicles' lines formatted in parallel: at 10⁵ vehicles the 48 MB of them are otherwise
+    /// a serial 0.15 s at the end of the run. `vehicles` is taken out for the head and put
+    /// back.
+    pub fn to_json_pretty(&mut self) -> Result<String, serde_json::Error> {
+        // The vehicles' array sits at depth 1: its elements start at depth 2, four spaces.
+        const INDENT: &[u8] = b"    ";
+        let vehicles = std::mem::take(&mut self.vehicles);
+        let head = serde_json::to_vec_pretty(&*self);
+        let pieces: Result<Vec<Vec<u8>>, serde_json::Error> = vehicles
+            .par_chunks(1 << 10)
+            .map(|chunk| {
+                let mut out = Vec::with_capacity(chunk.len() * 512);
+                let mut one = Vec::with_capacity(512);
+                for v in chunk {
+                    one.clear();
+                    serde_json::to_writer_pretty(&mut one, v)?;
+                    // A string's newlines are escaped: every raw one is a line break.
+                    out.extend_from_slice(b",\n");
+                    out.extend_from_slice(INDENT);
+                    for line in one.split_inclusive(|&b| b == b'\n') {
+                        out.extend_from_slice(line);
+                        if line.ends_with(b"\n") {
+                            out.extend_from_slice(INDENT);
+                        }
+                    }
+                }
+                Ok(out)
+            })
+            .collect();
+        self.vehicles = vehicles;
+        let (head, pieces) = (head?, pieces?);
+        // `… "vehicles": []\n}` becomes `… "vehicles": [\n    {…},\n    {…}\n  ]\n}`.
+        let out = if self.vehicles.is_empty() {
+            head
+        } else {
+            let start = head.strip_suffix(b"[]\n}").ok_or_else(|| {
+                serde::ser::Error::custom("the summary's head does not end in its vehicles")
+            })?;
+            // One allocation of the whole (a caller's final newline included): growing a
+            // 48 MB buffer would copy it and fault in fresh pages at each doubling.
+            let size = head.len() + pieces.iter().map(Vec::len).sum::<usize>() + 8;
+            let mut out = Vec::with_capacity(size);
+            out.extend_from_slice(start);
+            out.push(b'[');
+            for (k, piece) in pieces.iter().enumerate() {
+                // Every element starts with ",\n": the first without its comma.
+                out.extend_from_slice(if k == 0 { &piece[1..] } else { piece });
+            }
+            out.extend_from_slice(b"\n  ]\n}");
+            out
+        };
+        // serde_json writes UTF-8, and only ASCII was added.
+        String::from_utf8(out).map_err(serde::ser::Error::custom)
+    }
+}
+
+/// What the summary says of a vehicle that does not change during the run.
+#[derive(Debug, Clone, Copy)]
+struct StaticRow {
+    vehicle: usize,
+    kind: VehicleKind,
+    model: &'static str,
+    alpha_per_s: Option<f64>,
+    tau_s: Option<f64>,
+}
+
+/// What the summary needs to know of a run besides its frames.
+#[derive(Debug, Clone, Copy)]
+pub struct SummarySetup<'a> {
+    pub population: &'a Population,
+    pub leader: Option<&'a Leader>,
+    /// The acceleration overrides, in the scenario's order (the first one sets a ring's
+    /// reference amplitude).
+    pub overrides: &'a [Override],
+    pub settings: &'a RunSettings,
+    /// TTC below this counts as exposure (TET, TIT), s.
+    pub ttc_threshold_s: f64,
+    /// Spacing bounds whose violations are reported, m.
+    pub spacing_min_m: Option<f64>,
+    pub spacing_max_m: Option<f64>,
+}
+
+/// Builds the [`Summary`] while the run goes.
+pub struct SummaryObserver {
+    safety: SafetyAccumulator,
+    amplitude: Option<AmplitudeAccumulator>,
+    collisions: Vec<CollisionSummary>,
+    static_rows: Vec<StaticRow>,
+    scenario: String,
+    seed: u64,
+    dt_s: f64,
+    v_star_mps: f64,
+    n: usize,
+    ring_reference_mps: Option<f64>,
+    open_road: bool,
+    late_from_s: f64,
+    late_min: Vec<f64>,
+    late_max: Vec<f64>,
+    summary: Option<Summary>,
+}
+
+impl SummaryObserver {
+    /// For a run set up as `setup` says.
+    pub fn new(setup: &SummarySetup<'_>) -> Result<Self, MetricsError> {
+        let settings = setup.settings;
+        let population = setup.population;
+        let interval = settings.dt_s * settings.record_every as f64;
+        let n = population.len();
+        let safety = SafetyAccumulator::new(
+            SafetyConfig::new(setup.ttc_threshold_s, interval)?
+                .with_spacing_bounds(setup.spacing_min_m, setup.spacing_max_m)?,
+            n,
+        )?;
+        // Amplitude: the DFT bin at the leader's sine over the last whole periods (a quarter
+        // of those that fit), else half the peak-to-peak speed after the first disturbance.
+        let t_end = settings.steps as f64 * settings.dt_s;
+        let sine = setup.leader.and_then(|l| l.sine());
+        let config = match sine {
+            Some((_, omega, start, end)) => {
+                let end = end.unwrap_or(t_end).min(t_end);
+                DftWindow::last_quarter(omega, start, end)
+                    .ok()
+                    .map(|w| AmplitudeConfig::dft(w, interval))
+            }
+            None => None,
+        };
+        let config = config.unwrap_or_else(|| {
+            let start = setup
+                .leader
+                .and_then(|l| l.first_start_s())
+                .into_iter()
+                .chain(setup.overrides.iter().map(|d| d.start_s))
+                .fold(f64::INFINITY, f64::min);
+            AmplitudeConfig::peak_to_peak(if start.is_finite() { start } else { 0.0 }, interval)
+        });
+        // Open road: amplification is relative to the leader. On a ring every vehicle of a
+        // wave swings alike, so relative to the disturbed one it would read ≈ 1 whatever the
+        // wave does: there the reference is the dip the disturbance alone imposes, half of
+        // |accel| · duration (a wave that grows beyond it amplifies; one that dies, damps).
+        let reference = 0;
+        let ring_reference_mps = if population.is_open_road() {
+            None
+        } else {
+            setup
+                .overrides
+                .first()
+                .map(|d| 0.5 * (d.accel_mps2 * d.duration_s).abs())
+                .filter(|r| *r > 0.0)
+        };
+        let amplitude = AmplitudeAccumulator::new(config.with_reference_vehicle(reference), n).ok();
+        let offset = usize::from(population.is_open_road());
+        let static_rows = population
+            .vehicles
+            .iter()
+            .enumerate()
+            .skip(offset)
+            .map(|(i, v)| {
+                let (model, alpha_per_s, tau_s) = match v.driver {
+                    Driver::Hdv(m) => (m.name(), m.alpha_per_s(), Some(m.tau_s())),
+                    Driver::Cav(c) => (c.name(), None, None),
+                    Driver::Leader => ("leader", None, None),
+                };
+                StaticRow {
+                    vehicle: i,
+                    kind: v.kind,
+                    model,
+                    alpha_per_s,
+                    tau_s,
+                }
+            })
+            .collect();
+        Ok(SummaryObserver {
+            safety,
+            amplitude,
+            collisions: Vec::new(),
+            static_rows,
+            scenario: settings.scenario_name.clone(),
+            seed: settings.seed,
+            dt_s: settings.dt_s,
+            v_star_mps: population.v_star_mps,
+            n,
+            ring_reference_mps,
+            open_road: population.is_open_road(),
+            late_from_s: 0.75 * t_end,
+            late_min: vec![f64::INFINITY; n],
+            late_max: vec![f64::NEG_INFINITY; n],
+            summary: None,
+        })
+    }
+
+    /// Whether the summary is best run on a thread of its own
+    /// ([`Background`](crate::background::Background)). Below
+    /// [`PARALLEL_VEHICLES`] its metrics are serial arithmetic that another core can overlap
+    /// with the run. From there on the accumulators split each sample between rayon's threads,
+    /// where the run has just left the data; a thread of its own would add a copy of every
+    /// frame and a third thread to share two cores (docs/performance.md has the figures).
+    pub fn wants_thread(&self) -> bool {
+        self.n < PARALLEL_VEHICLES
+    }
+
+    /// The summary, once the run has finished.
+    pub fn summary(&self) -> Option<&Summary> {
+        self.summary.as_ref()
+    }
+
+    /// Takes the summary out.
+    pub fn into_summary(self) -> Option<Summary> {
+        self.summary
+    }
+}
+
+impl Observer for SummaryObserver {
+    fn reads(&self) -> FrameFields {
+        FrameFields {
+            x: false,
+            v: true,
+            a: false,
+            spacing: true,
+            gap: true,
+        }
+    }
+
+    fn record(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
+        let sample = Sample {
+            speed_mps: f.v_mps,
+            spacing_m: f.spacing_m,
+            gap_m: f.gap_m,
+        };
+        self.safety
+            .observe(f.t_s, &sample)
+            .map_err(ObserverError::from)?;
+        if let Some(a) = &mut self.amplitude {
+            a.observe(f.t_s, f.v_mps).map_err(ObserverError::from)?;
+        }
+        if f.t_s >= self.late_from_s {
+            let late = |lo: &mut [f64], hi: &mut [f64], v: &[f64]| {
+                for ((lo, hi), &v) in lo.iter_mut().zip(hi).zip(v) {
+                    *lo = lo.min(v);
+                    *hi = hi.max(v);
+                }
+            };
+            if self.n < PARALLEL_VEHICLES {
+                late(&mut self.late_min, &mut self.late_max, f.v_mps);
+            } else {
+                const CHUNK: usize = 1 << 12;
+                self.late_min
+                    .par_chunks_mut(CHUNK)
+                    .zip(self.late_max.par_chunks_mut(CHUNK))
+                    .zip(f.v_mps.par_chunks(CHUNK))
+                    .for_each(|((lo, hi), v)| late(lo, hi, v));
+            }
+        }
+        Ok(())
+    }
+
+    fn event(&mut self, e: &RunEvent) -> Result<(), ObserverError> {
+        let RunEvent::Collision {
+            t_s,
+            follower,
+            leader,
+            ..
+        } = *e;
+        self.collisions.push(CollisionSummary {
+            t_s,
+            follower,
+            leader,
+        });
+        Ok(())
+    }
+
+    fn finish(&mut self, end: &RunEnd) -> Result<(), ObserverError> {
+        let safety: SafetyReport = self.safety.report();
+        let mut amp: Option<AmplitudeReport> = self.amplitude.as_ref().map(|a| a.report());
+        if let Some(a) = amp.as_mut().filter(|_| !self.open_road) {
+            // See `new`: on a ring, relative to the disturbance's own dip (or nothing).
+            for v in &mut a.vehicles {
+                v.amplification = match (v.speed_amplitude_mps, self.ring_reference_mps) {
+                    (Some(x), Some(r)) => Some(x / r),
+                    _ => None,
+                };
+            }
+            let amplifications: Vec<Option<f64>> =
+                a.vehicles.iter().map(|v| v.amplification).collect();
+            let mut verdict = stopgo_metrics::StringStability::from_amplifications(
+                &amplifications,
+                0,
+                a.string_stability.tolerance,
+            );
+            // Vehicle 0 is part of the ring, not a reference: include it.
+            if let Some(a0) = amplifications[0] {
+                if verdict.max_amplification.is_none_or(|m| a0 > m) {
+                    verdict.max_amplification = Some(a0);
+                    verdict.worst_vehicle = Some(0);
+                }
+                if a0 > 1.0 + verdict.tolerance {
+                    verdict.string_stable = Some(false);
+                }
+            }
+            a.string_stability = verdict;
+        }
+        let vehicles = self
+            .static_rows
+            .iter()
+            .map(
+                |&StaticRow {
+                     vehicle: i,
+                     kind,
+                     model,
+                     alpha_per_s: alpha,
+                     tau_s: tau,
+                 }| {
+                    let s = &safety.vehicles[i];
+                    let a = amp.as_ref().map(|a| a.vehicles[i]);
+                    VehicleSummary {
+                        vehicle: i,
+                        kind,
+                        model,
+                        alpha_per_s: alpha,
+                        tau_s: tau,
+                        min_spacing_m: s.min_spacing_m,
+                        max_spacing_m: s.max_spacing_m,
+                        min_gap_m: s.min_gap_m,
+                        min_ttc_s: s.min_ttc_s,
+                        tet_s: s.tet_s,
+                        tit_s2: s.tit_s2,
+                        drac_max_mps2: s.drac_max_mps2,
+                        spacing_violations_s: s.spacing_violations_s,
+                        speed_amplitude_mps: a.and_then(|a| a.speed_amplitude_mps),
+                        amplification: a.and_then(|a| a.amplification),
+                    }
+                },
+            )
+            .collect();
+        let vehicle_steps = self.n as f64 * end.steps as f64;
+        self.summary = Some(Summary {
+            scenario: self.scenario.clone(),
+            seed: self.seed,
+            steps: end.steps,
+            dt_s: self.dt_s,
+            wall_s: end.wall_s,
+            vehicle_steps_per_s: if end.wall_s > 0.0 {
+                vehicle_steps / end.wall_s
+            } else {
+                0.0
+            },
+            collided: !self.collisions.is_empty() || safety.collided,
+            ttc_threshold_s: safety.ttc_threshold_s,
+            tet_s: safety.tet_s,
+            tit_s2: safety.tit_s2,
+            min_ttc_s: safety.min_ttc_s,
+            min_gap_m: safety.min_gap_m,
+            end: end.reason.as_str(),
+            t_end_s: end.t_end_s,
+            equilibrium_speed_mps: self.v_star_mps,
+            collisions: self.collisions.clone(),
+            max_amplification: amp
+                .as_ref()
+                .and_then(|a| a.string_stability.max_amplification),
+            string_stable: amp.as_ref().and_then(|a| a.string_stability.string_stable),
+            amplitude_method: match amp.as_ref().map(|a| a.method) {
+                Some(stopgo_metrics::AmplitudeKind::Dft) => "dft",
+                _ => "peak_to_peak",
+            },
+            late_speed_amplitude_mps: self
+                .late_min
+                .iter()
+                .zip(&self.late_max)
+                .filter(|(lo, hi)| lo.is_finite() && hi.is_finite())
+                .map(|(lo, hi)| 0.5 * (hi - lo))
+                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x)))),
+            vehicles,
+        });
+        Ok(())
+    }
+
+    fn start(&mut self, _info: &RunInfo<'_>) -> Result<(), ObserverError> {
+        Ok(())
+    }
+}

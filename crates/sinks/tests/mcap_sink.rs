@@ -1,0 +1,1373 @@
+//! The MCAP log, read back with readers we did not write: the `mcap` crate's (every test), the
+//! official Python reader (when installed), and the trajectory CSV of the same frames.
+//!
+//! The frames are synthetic, with closed forms: vehicle i moves at
+//! `v_i(t) = V + A_i sin(ωt − iφ)`, so `x_i(t) = x_i(0) + V t − (A_i/ω) cos(ωt − iφ)` and
+//! `a_i(t) = A_i ω cos(ωt − iφ)`, on an open road or a ring.
+
+use std::collections::BTreeMap;
+use std::io::Cursor;
+
+use mcap::{MessageStream, Summary};
+use serde_json::Value;
+use stopgo_sim::observer::{EndReason, Frame, Observer, RunEnd, RunEvent, RunInfo, VehicleKind};
+use stopgo_sinks::csv::CsvSink;
+use stopgo_sinks::inspect::{inspect_bytes, InspectError};
+use stopgo_sinks::mcap::schema;
+use stopgo_sinks::mcap::{ColorBy, McapOptions, McapSink};
+
+const SCENARIO_TEXT: &str = r#"{"format": 1, "name": "synthetic", "seed": 42}"#;
+
+/// A platoon in closed form, sampled on a grid.
+struct Synthetic {
+    kinds: Vec<VehicleKind>,
+    lengths_m: Vec<f64>,
+    ring_length_m: Option<f64>,
+    dt_s: f64,
+    record_every: u64,
+    frames: Vec<Sampled>,
+}
+
+#[derive(Clone)]
+struct Sampled {
+    step: u64,
+    t_s: f64,
+    x: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    spacing: Vec<f64>,
+    gap: Vec<f64>,
+}
+
+impl Synthetic {
+    /// `n` vehicles, 30 m apart, speed 20 + A_i sin(0.5 t − i), A_i = 1.3^i m/s: gaps stay
+    /// above 18 m, TTC dips below 15 s and spacings leave [27, 33] m now and then.
+    fn new(n: usize, ring_length_m: Option<f64>, steps: u64, record_every: u64) -> Self {
+        let (v0, omega, phi, dt) = (20.0, 0.5, 1.0, 0.1);
+        let kinds: Vec<VehicleKind> = (0..n)
+            .map(|i| match (i, ring_length_m) {
+                (0, None) => VehicleKind::Leader,
+                (i, _) if i % 3 == 1 => VehicleKind::Cav,
+                _ => VehicleKind::Hdv,
+            })
+            .collect();
+        let lengths_m: Vec<f64> = (0..n).map(|i| 4.5 + 0.25 * (i % 3) as f64).collect();
+        let amp = |i: usize| 1.3f64.powi(i as i32);
+        let mut frames = Vec::new();
+        for step in (0..=steps).step_by(record_every as usize) {
+            let t = step as f64 * dt;
+            let phase = |i: usize| omega * t - phi * i as f64;
+            let x: Vec<f64> = (0..n)
+                .map(|i| 1000.0 - 30.0 * i as f64 + v0 * t - amp(i) / omega * phase(i).cos())
+                .collect();
+            let v: Vec<f64> = (0..n).map(|i| v0 + amp(i) * phase(i).sin()).collect();
+            let a: Vec<f64> = (0..n).map(|i| amp(i) * omega * phase(i).cos()).collect();
+            let mut spacing = vec![f64::NAN; n];
+            let mut gap = vec![f64::NAN; n];
+            for i in 0..n {
+                let p = match (i, ring_length_m) {
+                    (0, None) => continue,
+                    (0, Some(_)) => n - 1,
+                    _ => i - 1,
+                };
+                let h = x[p] - x[i];
+                spacing[i] = match ring_length_m {
+                    Some(l) => h.rem_euclid(l),
+                    None => h,
+                };
+                gap[i] = spacing[i] - lengths_m[p];
+            }
+            frames.push(Sampled {
+                step,
+                t_s: t,
+                x,
+                v,
+                a,
+                spacing,
+                gap,
+            });
+        }
+        Self {
+            kinds,
+            lengths_m,
+            ring_length_m,
+            dt_s: dt,
+            record_every,
+            frames,
+        }
+    }
+
+    fn info(&self) -> RunInfo<'_> {
+        RunInfo {
+            scenario_name: "synthetic",
+            seed: 42,
+            dt_s: self.dt_s,
+            steps: self.frames.last().map_or(0, |f| f.step),
+            record_every: self.record_every,
+            kinds: &self.kinds,
+            lengths_m: &self.lengths_m,
+            ring_length_m: self.ring_length_m,
+        }
+    }
+
+    fn frame(s: &Sampled) -> Frame<'_> {
+        Frame {
+            step: s.step,
+            t_s: s.t_s,
+            x_m: &s.x,
+            v_mps: &s.v,
+            a_mps2: &s.a,
+            spacing_m: &s.spacing,
+            gap_m: &s.gap,
+        }
+    }
+
+    /// Runs the frames through `observer` (events injected before the frame of their step).
+    fn drive<O: Observer>(&self, observer: &mut O, events: &[(u64, RunEvent)], end: EndReason) {
+        observer.start(&self.info()).unwrap();
+        let mut last = (0, 0.0);
+        for s in &self.frames {
+            for (_, e) in events.iter().filter(|(step, _)| *step == s.step) {
+                observer.event(e).unwrap();
+            }
+            observer.record(&Self::frame(s)).unwrap();
+            last = (s.step, s.t_s);
+        }
+        observer
+            .finish(&RunEnd {
+                reason: end,
+                steps: last.0,
+                t_end_s: last.1,
+                wall_s: 0.25,
+            })
+            .unwrap();
+    }
+
+    /// TTC by MODEL.md §6 from the frame itself: NaN where undefined.
+    fn ttc(&self, s: &Sampled, i: usize) -> f64 {
+        let n = s.v.len();
+        let p = match (i, self.ring_length_m) {
+            (0, None) => return f64::NAN,
+            (0, Some(_)) => n - 1,
+            _ => i - 1,
+        };
+        let (gap, closing) = (s.gap[i], s.v[i] - s.v[p]);
+        if gap <= 0.0 {
+            0.0
+        } else if closing > 0.0 {
+            gap / closing
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+fn options() -> McapOptions {
+    McapOptions {
+        scenario_text: SCENARIO_TEXT.into(),
+        scenario_file: Some("scenarios/synthetic.json".into()),
+        stopgo_version: "9.9.9-test".into(),
+        ttc_threshold_s: 15.0,
+        spacing_min_m: Some(27.0),
+        spacing_max_m: Some(33.0),
+        scene_min_interval_s: 0.0,
+        // Small chunks so that the logs have several.
+        chunk_size_bytes: 64 << 10,
+        ..McapOptions::default()
+    }
+}
+
+fn write_log(
+    synthetic: &Synthetic,
+    options: McapOptions,
+    events: &[(u64, RunEvent)],
+    end: EndReason,
+) -> Vec<u8> {
+    let mut sink = McapSink::create(Cursor::new(Vec::new()), options).unwrap();
+    synthetic.drive(&mut sink, events, end);
+    sink.into_inner().unwrap().into_inner()
+}
+
+struct Read {
+    log_time: u64,
+    publish_time: u64,
+    sequence: u32,
+    json: Value,
+}
+
+/// Every message by topic, with the `mcap` crate's linear reader.
+fn messages(bytes: &[u8]) -> BTreeMap<String, Vec<Read>> {
+    let mut out: BTreeMap<String, Vec<Read>> = BTreeMap::new();
+    for m in MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        let json = serde_json::from_slice(&m.data).unwrap();
+        out.entry(m.channel.topic.clone()).or_default().push(Read {
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+            sequence: m.sequence,
+            json,
+        });
+    }
+    out
+}
+
+fn f64_or_nan(v: &Value) -> f64 {
+    if v.is_null() {
+        f64::NAN
+    } else {
+        v.as_f64().unwrap()
+    }
+}
+
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+fn ns(t_s: f64) -> u64 {
+    (t_s * 1e9).round() as u64
+}
+
+#[test]
+fn open_road_log_reads_back_exactly() {
+    let syn = Synthetic::new(6, None, 200, 1);
+    let bytes = write_log(&syn, options(), &[], EndReason::Completed);
+    let by_topic = messages(&bytes);
+
+    // Schemas and encodings, from the summary.
+    let summary = Summary::read(&bytes).unwrap().expect("a summary section");
+    let mut topics: Vec<(String, String, String, String)> = summary
+        .channels
+        .values()
+        .map(|c| {
+            let s = c.schema.as_ref().expect("every channel has a schema");
+            (
+                c.topic.clone(),
+                s.name.clone(),
+                s.encoding.clone(),
+                c.message_encoding.clone(),
+            )
+        })
+        .collect();
+    topics.sort();
+    let expected = [
+        ("/events", "foxglove.Log"),
+        ("/metrics", "stopgo.Metrics"),
+        ("/platoon/state", "stopgo.PlatoonState"),
+        ("/scene", "foxglove.SceneUpdate"),
+        ("/tf", "foxglove.FrameTransform"),
+    ];
+    assert_eq!(topics.len(), expected.len());
+    for ((topic, name, enc, msg_enc), (want_topic, want_name)) in topics.iter().zip(expected) {
+        assert_eq!((topic.as_str(), name.as_str()), (want_topic, want_name));
+        assert_eq!((enc.as_str(), msg_enc.as_str()), ("jsonschema", "json"));
+    }
+
+    // Statistics, chunk and message indexes, zstd.
+    let stats = summary.stats.as_ref().unwrap();
+    let n_frames = syn.frames.len() as u64;
+    assert_eq!(n_frames, 201);
+    let count = |topic: &str| by_topic.get(topic).map_or(0, |v| v.len() as u64);
+    assert_eq!(count("/platoon/state"), n_frames);
+    assert_eq!(count("/metrics"), n_frames);
+    assert_eq!(count("/scene"), n_frames);
+    assert_eq!(count("/tf"), n_frames);
+    let total: u64 = by_topic.values().map(|v| v.len() as u64).sum();
+    assert_eq!(stats.message_count, total);
+    for c in summary.channels.values() {
+        assert_eq!(
+            stats.channel_message_counts.get(&c.id).copied(),
+            Some(count(&c.topic))
+        );
+    }
+    assert_eq!(stats.message_start_time, 0);
+    assert_eq!(stats.message_end_time, ns(200.0 * 0.1));
+    assert!(
+        summary.chunk_indexes.len() > 1,
+        "{} chunks",
+        summary.chunk_indexes.len()
+    );
+    for chunk in &summary.chunk_indexes {
+        assert_eq!(chunk.compression, "zstd");
+        // Every chunk holds messages, each indexed by channel.
+        assert!(!chunk.message_index_offsets.is_empty());
+        assert!(chunk.message_index_length > 0);
+    }
+    assert_eq!(stats.chunk_count as usize, summary.chunk_indexes.len());
+
+    // Every state value as it went in, bit for bit; TTC by definition; times in ns.
+    let states = &by_topic["/platoon/state"];
+    for (k, (read, s)) in states.iter().zip(&syn.frames).enumerate() {
+        assert_eq!(read.log_time, ns(s.t_s));
+        assert_eq!(read.publish_time, ns(s.t_s));
+        assert_eq!(read.sequence as usize, k);
+        assert_eq!(read.json["t"].as_f64().unwrap().to_bits(), s.t_s.to_bits());
+        let vehicles = read.json["vehicles"].as_array().unwrap();
+        assert_eq!(vehicles.len(), 6);
+        for (i, veh) in vehicles.iter().enumerate() {
+            assert_eq!(veh["id"], i);
+            assert_eq!(veh["kind"], syn.kinds[i].as_str());
+            let pairs = [
+                ("x", s.x[i]),
+                ("v", s.v[i]),
+                ("a", s.a[i]),
+                ("spacing", s.spacing[i]),
+                ("gap", s.gap[i]),
+                ("ttc", syn.ttc(s, i)),
+            ];
+            for (key, want) in pairs {
+                let got = f64_or_nan(&veh[key]);
+                assert!(
+                    same(got, want),
+                    "t {} vehicle {i} {key}: {got} vs {want}",
+                    s.t_s
+                );
+            }
+        }
+        // The open-road leader follows nobody.
+        assert!(vehicles[0]["spacing"].is_null() && vehicles[0]["gap"].is_null());
+        assert!(vehicles[0]["ttc"].is_null());
+    }
+    // TTC is sometimes defined (closing) and sometimes not, so both branches were checked.
+    let defined = states
+        .iter()
+        .flat_map(|r| r.json["vehicles"].as_array().unwrap().clone())
+        .filter(|v| !v["ttc"].is_null())
+        .count();
+    assert!(defined > 100 && defined < 5 * 201, "{defined} defined TTCs");
+
+    // The scene: the road and the platoon, one cube per vehicle whose centre is half a length
+    // behind x (written to the millimetre: the exact values are in the state).
+    for (read, s) in by_topic["/scene"].iter().zip(&syn.frames) {
+        assert_eq!(read.log_time, ns(s.t_s));
+        let entities = read.json["entities"].as_array().unwrap();
+        assert_eq!(entities.len(), 2);
+        assert_eq!(entities[0]["id"], "road");
+        assert_eq!(entities[1]["id"], "platoon");
+        for e in entities {
+            assert_eq!(e["frame_id"], "world");
+            assert_eq!(e["lifetime"]["sec"], 0);
+            assert_eq!(e["frame_locked"], false);
+        }
+        let cubes = entities[1]["cubes"].as_array().unwrap();
+        assert_eq!(cubes.len(), 6);
+        for (i, cube) in cubes.iter().enumerate() {
+            let x = cube["pose"]["position"]["x"].as_f64().unwrap();
+            assert!((x - (s.x[i] - 0.5 * syn.lengths_m[i])).abs() <= 5e-4 + 1e-9);
+            assert_eq!(cube["size"]["x"], syn.lengths_m[i]);
+            assert_eq!(cube["size"]["y"], 1.8);
+            assert_eq!(cube["size"]["z"], 1.5);
+        }
+        assert!(entities[0]["cubes"].as_array().unwrap().is_empty());
+    }
+    // The followed frame sits between the first and the last vehicle.
+    for (read, s) in by_topic["/tf"].iter().zip(&syn.frames) {
+        assert_eq!(read.json["child_frame_id"], "platoon");
+        assert_eq!(read.json["translation"]["x"], 0.5 * (s.x[0] + s.x[5]));
+    }
+
+    // Metadata and attachment.
+    assert_eq!(summary.metadata_indexes.len(), 2);
+    let meta: BTreeMap<String, BTreeMap<String, String>> = summary
+        .metadata_indexes
+        .iter()
+        .map(|idx| {
+            let m = mcap::read::metadata(&bytes, idx).unwrap();
+            (m.name, m.metadata)
+        })
+        .collect();
+    let scenario = &meta["scenario"];
+    assert_eq!(scenario["json"], SCENARIO_TEXT);
+    assert_eq!(scenario["seed"], "42");
+    assert_eq!(scenario["name"], "synthetic");
+    assert_eq!(scenario["stopgo_version"], "9.9.9-test");
+    assert_eq!(scenario["file"], "scenarios/synthetic.json");
+    let run_end = &meta["run_end"];
+    assert_eq!(run_end["reason"], "completed");
+    assert_eq!(run_end["interrupted"], "false");
+    assert_eq!(run_end["steps"], "200");
+    assert_eq!(run_end["frames"], "201");
+    assert_eq!(summary.attachment_indexes.len(), 1);
+    let attachment = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
+    assert_eq!(attachment.name, "scenario.json");
+    assert_eq!(attachment.media_type, "application/json");
+    assert_eq!(&attachment.data[..], SCENARIO_TEXT.as_bytes());
+}
+
+/// The same frames through the CSV sink and the MCAP sink give the same numbers.
+#[test]
+fn state_equals_the_csv_of_the_same_run() {
+    let syn = Synthetic::new(5, None, 120, 3);
+    let bytes = write_log(&syn, options(), &[], EndReason::Completed);
+    let mut csv = CsvSink::new(Vec::new());
+    syn.drive(&mut csv, &[], EndReason::Completed);
+    let text = String::from_utf8(csv.into_inner().unwrap()).unwrap();
+    let mut rows = text.lines();
+    assert_eq!(rows.next(), Some("t,vehicle,kind,x,v,a,spacing,gap"));
+    let states = &messages(&bytes)["/platoon/state"];
+    assert_eq!(states.len(), 41);
+    let cell = |s: &str| {
+        if s.is_empty() {
+            f64::NAN
+        } else {
+            s.parse::<f64>().unwrap()
+        }
+    };
+    let mut compared = 0;
+    for read in states {
+        for veh in read.json["vehicles"].as_array().unwrap() {
+            let row: Vec<&str> = rows.next().unwrap().split(',').collect();
+            assert!(same(cell(row[0]), read.json["t"].as_f64().unwrap()));
+            assert_eq!(row[1], veh["id"].to_string());
+            assert_eq!(row[2], veh["kind"].as_str().unwrap());
+            for (col, key) in [(3, "x"), (4, "v"), (5, "a"), (6, "spacing"), (7, "gap")] {
+                assert!(same(cell(row[col]), f64_or_nan(&veh[key])), "{key} {row:?}");
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(rows.next(), None);
+    assert_eq!(compared, 41 * 5 * 5);
+}
+
+/// On a ring of circumference L every cube is on the circle of radius L/2π at the angle of
+/// its centre's arc length, yawed along the tangent (a unit quaternion about z).
+#[test]
+fn ring_scene_is_a_circle() {
+    let length_m = 400.0;
+    let syn = Synthetic::new(10, Some(length_m), 50, 1);
+    let bytes = write_log(&syn, options(), &[], EndReason::Completed);
+    let by_topic = messages(&bytes);
+    let radius_m = length_m / std::f64::consts::TAU;
+    let scenes = &by_topic["/scene"];
+    assert_eq!(scenes.len(), 51);
+    for (read, s) in scenes.iter().zip(&syn.frames) {
+        let cubes = read.json["entities"][1]["cubes"].as_array().unwrap();
+        assert_eq!(cubes.len(), 10);
+        for (i, cube) in cubes.iter().enumerate() {
+            let p = &cube["pose"]["position"];
+            let (x, y) = (p["x"].as_f64().unwrap(), p["y"].as_f64().unwrap());
+            let arc = (s.x[i] - 0.5 * syn.lengths_m[i]).rem_euclid(length_m);
+            let theta = std::f64::consts::TAU * arc / length_m;
+            // Positions to the millimetre, the quaternion to 1e-6.
+            assert!((x - radius_m * theta.cos()).abs() <= 5e-4 + 1e-9);
+            assert!((y - radius_m * theta.sin()).abs() <= 5e-4 + 1e-9);
+            let q = &cube["pose"]["orientation"];
+            let (qz, qw) = (q["z"].as_f64().unwrap(), q["w"].as_f64().unwrap());
+            assert_eq!((q["x"].as_f64(), q["y"].as_f64()), (Some(0.0), Some(0.0)));
+            assert!((qz * qz + qw * qw - 1.0).abs() < 3e-6);
+            // The cube's +x axis, rotated by yaw 2·atan2(qz, qw), is the tangent (−sin θ, cos θ).
+            let yaw = 2.0 * qz.atan2(qw);
+            assert!(
+                (yaw.cos() + theta.sin()).abs() < 1e-5 && (yaw.sin() - theta.cos()).abs() < 1e-5
+            );
+        }
+    }
+    // The ring's vehicle 0 follows the last one: its spacing and TTC are defined.
+    let first = &by_topic["/platoon/state"][0].json["vehicles"][0];
+    assert!(same(
+        first["spacing"].as_f64().unwrap(),
+        syn.frames[0].spacing[0]
+    ));
+    assert_eq!(first["kind"], "hdv");
+}
+
+/// Events: the onset of each episode, by the definitions, once per vehicle and episode.
+#[test]
+fn events_are_episode_onsets() {
+    let syn = Synthetic::new(6, None, 300, 1);
+    let collision = |t_s| RunEvent::Collision {
+        t_s,
+        follower: 4,
+        leader: 3,
+        gap_m: -0.25,
+    };
+    // Reported twice while the vehicles overlap (gaps here are all positive, so the second
+    // report comes before any frame could end the episode): logged once.
+    let injected = [(100, collision(10.0)), (100, collision(10.0))];
+    let bytes = write_log(&syn, options(), &injected, EndReason::Completed);
+    let events = &messages(&bytes)["/events"];
+
+    // Expected onsets, from the definitions, over the frames.
+    let (thr, lo, hi) = (15.0, 27.0, 33.0);
+    let mut want: Vec<(String, u64, u64)> = Vec::new();
+    let mut prev = [[false; 3]; 6];
+    let names = [
+        "ttc_below_threshold",
+        "spacing_below_min",
+        "spacing_above_max",
+    ];
+    for s in &syn.frames {
+        if s.step == 100 {
+            want.push(("collision".into(), 4, ns(10.0)));
+        }
+        for (i, was) in prev.iter_mut().enumerate() {
+            let now = [syn.ttc(s, i) <= thr, s.spacing[i] < lo, s.spacing[i] > hi];
+            for k in 0..3 {
+                if now[k] && !was[k] {
+                    want.push((names[k].into(), i as u64, ns(s.t_s)));
+                }
+            }
+            *was = now;
+        }
+    }
+    let got: Vec<(String, u64, u64)> = events
+        .iter()
+        .filter(|e| e.json["name"] != "run")
+        .map(|e| {
+            (
+                e.json["name"].as_str().unwrap().to_string(),
+                e.json["vehicle"].as_u64().unwrap(),
+                e.log_time,
+            )
+        })
+        .collect();
+    assert!(want.iter().filter(|w| w.0 == "ttc_below_threshold").count() >= 3);
+    assert!(want.iter().filter(|w| w.0 == "spacing_below_min").count() >= 3);
+    assert!(want.iter().filter(|w| w.0 == "spacing_above_max").count() >= 3);
+    let mut sorted_want = want.clone();
+    sorted_want.sort();
+    let mut sorted_got = got.clone();
+    sorted_got.sort();
+    assert_eq!(sorted_got, sorted_want);
+    // Foxglove's fields, with the time in the message and the levels of foxglove.LogLevel.
+    for e in events {
+        let ts = &e.json["timestamp"];
+        let t_ns = ts["sec"].as_u64().unwrap() * 1_000_000_000 + ts["nsec"].as_u64().unwrap();
+        assert_eq!(t_ns, e.log_time);
+        let level = e.json["level"].as_u64().unwrap();
+        match e.json["name"].as_str().unwrap() {
+            "collision" => assert_eq!(level, 4),
+            "run" => assert_eq!(level, 2),
+            _ => assert_eq!(level, 3),
+        }
+        assert!(!e.json["message"].as_str().unwrap().is_empty());
+        assert_eq!(
+            (e.json["file"].as_str(), e.json["line"].as_u64()),
+            (Some(""), Some(0))
+        );
+    }
+    // A start and an end of run.
+    assert_eq!(events.iter().filter(|e| e.json["name"] == "run").count(), 2);
+}
+
+/// `/metrics` against the definitions (MODEL.md §6), computed here from the frames.
+#[test]
+fn metrics_follow_the_definitions() {
+    let syn = Synthetic::new(6, None, 600, 2);
+    let bytes = write_log(&syn, options(), &[], EndReason::Completed);
+    let metrics = &messages(&bytes)["/metrics"];
+    assert_eq!(metrics.len(), syn.frames.len());
+    let (thr, dt) = (15.0, 0.2);
+    let (mut tet, mut tit, mut min_ttc) = (0.0, 0.0, f64::INFINITY);
+    let mut lo = [f64::INFINITY; 6];
+    let mut hi = [f64::NEG_INFINITY; 6];
+    for (read, s) in metrics.iter().zip(&syn.frames) {
+        for i in 0..6 {
+            let ttc = syn.ttc(s, i);
+            if ttc <= thr {
+                tet += dt;
+                tit += (thr - ttc) * dt;
+            }
+            if ttc < min_ttc {
+                min_ttc = ttc;
+            }
+            lo[i] = lo[i].min(s.v[i]);
+            hi[i] = hi[i].max(s.v[i]);
+        }
+        let m = &read.json;
+        let close = |got: f64, want: f64| (got - want).abs() <= 1e-9 * want.abs().max(1.0);
+        assert!(
+            close(m["tet_s"].as_f64().unwrap(), tet),
+            "{} vs {tet}",
+            m["tet_s"]
+        );
+        assert!(close(m["tit_s2"].as_f64().unwrap(), tit));
+        if min_ttc.is_finite() {
+            assert_eq!(m["min_ttc_s"].as_f64().unwrap(), min_ttc);
+        } else {
+            assert!(m["min_ttc_s"].is_null());
+        }
+        assert_eq!(m["collided"], false);
+        let half = |i: usize| 0.5 * (hi[i] - lo[i]);
+        let (worst, who) = (1..6)
+            .map(|i| (half(i) / half(0), i))
+            .fold((f64::NEG_INFINITY, 0), |b, c| if c.0 > b.0 { c } else { b });
+        if half(0) > 0.0 {
+            assert!(close(m["worst_amplification"].as_f64().unwrap(), worst));
+            assert_eq!(m["worst_amplification_vehicle"].as_u64(), Some(who as u64));
+        } else {
+            assert!(m["worst_amplification"].is_null());
+        }
+    }
+    // Amplitudes grow 1.3× per vehicle, so after 60 s (4.8 periods) the last vehicle is the
+    // worst, 1.3^5 ≈ 3.713 times the leader up to the sampling of the peaks: a sample is at
+    // most ωΔt/2 = 0.05 rad from a peak, so each half range is within a factor
+    // cos 0.05 ≈ 1 − 0.00125 of its amplitude, and the ratio within ±0.125 % (±0.0047).
+    let last = &metrics.last().unwrap().json;
+    assert_eq!(last["worst_amplification_vehicle"], 5);
+    let ratio = last["worst_amplification"].as_f64().unwrap();
+    assert!((ratio - 1.3f64.powi(5)).abs() < 0.0047, "{ratio}");
+    assert!(tet > 0.0);
+}
+
+/// A run stopped from outside (what the CLI does on Ctrl-C): the log is whole, holds what was
+/// simulated, and says it was interrupted.
+#[test]
+fn interrupted_run_reads_back_and_says_so() {
+    let mut syn = Synthetic::new(4, None, 300, 1);
+    syn.frames.truncate(137);
+    let bytes = write_log(&syn, options(), &[], EndReason::Interrupted);
+    let summary = inspect_bytes(&bytes).unwrap();
+    assert!(summary.indexed);
+    let end = summary.run_end.as_ref().unwrap();
+    assert_eq!(end.reason, "interrupted");
+    assert!(end.interrupted);
+    assert_eq!(end.frames, Some(137));
+    assert_eq!(end.steps, Some(136));
+    assert_eq!(summary.topic("/platoon/state").unwrap().messages, 137);
+    assert_eq!(summary.end_ns, Some(ns(13.6)));
+    // The mcap crate reads it too, to the last frame.
+    assert_eq!(messages(&bytes)["/platoon/state"].len(), 137);
+    let last_event = summary.events.last().unwrap();
+    assert_eq!(last_event.name, "run");
+    assert!(
+        last_event.message.contains("interrupted"),
+        "{}",
+        last_event.message
+    );
+}
+
+/// A collision stop, a non-finite state and a failed output end the log properly too, marked
+/// by their reason.
+#[test]
+fn collision_and_failure_endings_are_marked() {
+    let syn = Synthetic::new(3, None, 20, 1);
+    for (reason, name) in [
+        (EndReason::Collision, "collision"),
+        (
+            EndReason::NonFinite {
+                t_s: 2.0,
+                vehicle: 1,
+            },
+            "non_finite",
+        ),
+        (
+            EndReason::OutputFailed {
+                message: "No space left on device".into(),
+            },
+            "output_failed",
+        ),
+        (EndReason::Completed, "completed"),
+    ] {
+        let bytes = write_log(&syn, options(), &[], reason);
+        let end = inspect_bytes(&bytes).unwrap().run_end.unwrap();
+        assert_eq!(end.reason, name);
+        assert_eq!(end.interrupted, name != "completed");
+    }
+}
+
+/// A writer whose bytes stay reachable after the sink that owns it is gone.
+#[derive(Clone, Default)]
+struct SharedCursor(std::sync::Arc<std::sync::Mutex<Cursor<Vec<u8>>>>);
+
+impl std::io::Write for SharedCursor {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().write(b)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl std::io::Seek for SharedCursor {
+    fn seek(&mut self, p: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.0.lock().unwrap().seek(p)
+    }
+}
+
+/// A sink dropped without `finish` (the run's code returned early) still leaves a whole file.
+#[test]
+fn dropped_sink_closes_the_log_as_aborted() {
+    let syn = Synthetic::new(3, None, 30, 1);
+    let shared = SharedCursor::default();
+    let mut sink = McapSink::create(shared.clone(), options()).unwrap();
+    sink.start(&syn.info()).unwrap();
+    for s in &syn.frames[..10] {
+        sink.record(&Synthetic::frame(s)).unwrap();
+    }
+    drop(sink);
+    let bytes = shared.0.lock().unwrap().get_ref().clone();
+    let summary = inspect_bytes(&bytes).unwrap();
+    let end = summary.run_end.clone().unwrap();
+    assert_eq!((end.reason.as_str(), end.interrupted), ("aborted", true));
+    assert_eq!(summary.topic("/platoon/state").unwrap().messages, 10);
+}
+
+#[test]
+fn inspect_reports_what_was_written() {
+    let syn = Synthetic::new(6, None, 100, 1);
+    let injected = [(
+        50,
+        RunEvent::Collision {
+            t_s: 5.0,
+            follower: 2,
+            leader: 1,
+            gap_m: -0.1,
+        },
+    )];
+    let bytes = write_log(&syn, options(), &injected, EndReason::Collision);
+    let s = inspect_bytes(&bytes).unwrap();
+    let sc = s.scenario.as_ref().unwrap();
+    assert_eq!(sc.name.as_deref(), Some("synthetic"));
+    assert_eq!(sc.seed, Some(42));
+    assert_eq!(sc.stopgo_version.as_deref(), Some("9.9.9-test"));
+    assert_eq!(s.compression, vec!["zstd".to_string()]);
+    assert_eq!(s.start_ns, Some(0));
+    assert_eq!(s.end_ns, Some(ns(10.0)));
+    assert!((s.duration_s.unwrap() - 10.0).abs() < 1e-12);
+    let by_topic = messages(&bytes);
+    for t in &s.topics {
+        assert_eq!(t.messages, by_topic[&t.topic].len() as u64, "{}", t.topic);
+        assert_eq!(t.message_encoding, "json");
+    }
+    assert_eq!(s.topics.len(), 5);
+    assert_eq!(
+        s.messages,
+        by_topic.values().map(|v| v.len() as u64).sum::<u64>()
+    );
+    assert_eq!(s.events.len(), by_topic["/events"].len());
+    let collision = s.events.iter().find(|e| e.name == "collision").unwrap();
+    assert_eq!(
+        (collision.vehicle, collision.t_s, collision.level),
+        (Some(2), 5.0, 4)
+    );
+    assert_eq!(s.attachments.len(), 1);
+    assert_eq!(s.attachments[0].bytes, SCENARIO_TEXT.len() as u64);
+    assert_eq!(
+        s.metadata,
+        vec!["scenario".to_string(), "run_end".to_string()]
+    );
+    assert!(s.library.starts_with("stopgo 9.9.9-test"));
+    // The JSON form carries the same.
+    let json = serde_json::to_value(&s).unwrap();
+    assert_eq!(json["scenario"]["seed"], 42);
+    assert_eq!(json["run_end"]["reason"], "collision");
+}
+
+/// A log without a summary section (another writer's) is scanned from start to end.
+#[test]
+fn inspect_scans_a_log_without_summary() {
+    let mut out = Cursor::new(Vec::new());
+    {
+        let mut w = mcap::WriteOptions::new()
+            .emit_summary_records(false)
+            .emit_summary_offsets(false)
+            .emit_statistics(false)
+            .create(&mut out)
+            .unwrap();
+        let schema = w.add_schema("foxglove.Log", "jsonschema", b"{}").unwrap();
+        let events = w
+            .add_channel(schema, "/events", "json", &BTreeMap::new())
+            .unwrap();
+        let other = w
+            .add_channel(0, "/other", "json", &BTreeMap::new())
+            .unwrap();
+        for (k, channel) in [events, other, other, events, other]
+            .into_iter()
+            .enumerate()
+        {
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: k as u32,
+                log_time: 1_000_000_000 * (k as u64 + 1),
+                publish_time: 0,
+            };
+            let data = format!(r#"{{"level": 3, "name": "x", "message": "m{k}"}}"#);
+            w.write_to_known_channel(&header, data.as_bytes()).unwrap();
+        }
+        let mut meta = BTreeMap::new();
+        meta.insert("name".to_string(), "foreign".to_string());
+        meta.insert("seed".to_string(), "5".to_string());
+        w.write_metadata(&mcap::records::Metadata {
+            name: "scenario".into(),
+            metadata: meta,
+        })
+        .unwrap();
+        w.finish().unwrap();
+    }
+    let bytes = out.into_inner();
+    let s = inspect_bytes(&bytes).unwrap();
+    assert!(!s.indexed);
+    assert_eq!(s.messages, 5);
+    let counts: Vec<(&str, u64)> = s
+        .topics
+        .iter()
+        .map(|t| (t.topic.as_str(), t.messages))
+        .collect();
+    assert_eq!(counts, vec![("/events", 2), ("/other", 3)]);
+    assert_eq!(
+        (s.start_ns, s.end_ns),
+        (Some(1_000_000_000), Some(5_000_000_000))
+    );
+    // Events take their time from log_time when the message has no `t`.
+    let times: Vec<f64> = s.events.iter().map(|e| e.t_s).collect();
+    assert_eq!(times, vec![1.0, 4.0]);
+    assert_eq!(s.scenario.unwrap().seed, Some(5));
+    assert!(s.run_end.is_none());
+}
+
+/// Cut anywhere, the log is refused as truncated; a foreign file as not MCAP; damaged bytes
+/// give an error or a reading, never a crash.
+#[test]
+fn truncated_foreign_and_damaged_files() {
+    let syn = Synthetic::new(4, None, 60, 1);
+    let bytes = write_log(&syn, options(), &[], EndReason::Completed);
+    for cut in [
+        0,
+        1,
+        8,
+        9,
+        100,
+        bytes.len() / 3,
+        bytes.len() / 2,
+        bytes.len() - 1,
+    ] {
+        match inspect_bytes(&bytes[..cut]) {
+            Err(InspectError::Truncated { bytes: b }) => assert_eq!(b, cut as u64),
+            Err(InspectError::NotMcap) => assert!(cut < 8, "cut {cut}"),
+            other => panic!("cut at {cut}: {other:?}"),
+        }
+    }
+    for foreign in [
+        &b""[..],
+        b"t,vehicle,kind,x,v,a,spacing,gap\n",
+        SCENARIO_TEXT.as_bytes(),
+    ] {
+        assert!(matches!(inspect_bytes(foreign), Err(InspectError::NotMcap)));
+    }
+    // Flip one byte at a time across the file: whatever comes out, no panic escapes.
+    let step = (bytes.len() / 400).max(1);
+    let mut errors = 0;
+    for pos in (8..bytes.len() - 8).step_by(step) {
+        let mut damaged = bytes.clone();
+        damaged[pos] ^= 0x5a;
+        if inspect_bytes(&damaged).is_err() {
+            errors += 1;
+        }
+    }
+    assert!(errors > 0);
+}
+
+/// Every schema is one that Foxglove's JSON Schema parser accepts (mcap-support's
+/// `parseJsonSchema`: objects with `properties`, typed fields, arrays of typed items, enums as
+/// `oneOf` numeric consts, no unions and no `$ref`), and holds the fields that Foxglove's
+/// published schemas require.
+#[test]
+fn schemas_are_what_foxglove_reads() {
+    fn foxglove_accepts(schema: &Value, path: &str) {
+        assert_eq!(schema["type"], "object", "{path}");
+        let props = schema["properties"]
+            .as_object()
+            .unwrap_or_else(|| panic!("{path}: no properties"));
+        assert!(schema.get("$ref").is_none());
+        for (name, field) in props {
+            let here = format!("{path}.{name}");
+            if let Some(alternatives) = field["oneOf"].as_array() {
+                assert!(alternatives.iter().all(|a| a["const"].is_u64()), "{here}");
+                continue;
+            }
+            match field["type"].as_str() {
+                Some("boolean" | "number" | "integer") => {}
+                Some("string") => {
+                    let enc = field.get("contentEncoding");
+                    assert!(
+                        enc.is_none() || enc == Some(&Value::from("base64")),
+                        "{here}"
+                    );
+                }
+                Some("object") => foxglove_accepts(field, &here),
+                Some("array") => match field["items"]["type"].as_str() {
+                    Some("boolean" | "number" | "integer" | "string") => {}
+                    Some("object") => foxglove_accepts(&field["items"], &here),
+                    other => panic!("{here}: array of {other:?}"),
+                },
+                other => panic!("{here}: type {other:?}"),
+            }
+        }
+    }
+    fn required(schema: &Value) -> Vec<&str> {
+        schema["required"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect()
+    }
+    let channels = schema::channels();
+    for (topic, name, s) in &channels {
+        foxglove_accepts(s, topic);
+        assert_eq!(s["title"], *name);
+    }
+    let find = |topic: &str| &channels.iter().find(|c| c.0 == topic).unwrap().2;
+    // Required fields as in foxglove-sdk's schemas/jsonschema/*.json.
+    let scene = find("/scene");
+    assert_eq!(required(scene), ["deletions", "entities"]);
+    let entity = &scene["properties"]["entities"]["items"];
+    assert_eq!(
+        required(entity),
+        [
+            "timestamp",
+            "frame_id",
+            "id",
+            "lifetime",
+            "frame_locked",
+            "metadata",
+            "arrows",
+            "cubes",
+            "spheres",
+            "cylinders",
+            "lines",
+            "triangles",
+            "texts",
+            "models"
+        ]
+    );
+    let cube = &entity["properties"]["cubes"]["items"];
+    assert_eq!(required(cube), ["pose", "size", "color"]);
+    let line = &entity["properties"]["lines"]["items"];
+    assert_eq!(
+        required(line),
+        [
+            "type",
+            "pose",
+            "thickness",
+            "scale_invariant",
+            "points",
+            "color",
+            "colors",
+            "indices"
+        ]
+    );
+    assert_eq!(
+        required(find("/events")),
+        ["timestamp", "level", "message", "name", "file", "line"]
+    );
+    assert_eq!(
+        required(find("/tf")),
+        [
+            "timestamp",
+            "parent_frame_id",
+            "child_frame_id",
+            "translation",
+            "rotation"
+        ]
+    );
+}
+
+/// Every message has the fields its schema requires, with the schema's types (`null` only in
+/// stopgo's own number fields, where it means "undefined").
+#[test]
+fn messages_match_their_schemas() {
+    fn check(value: &Value, schema: &Value, allow_null: bool, path: &str) {
+        if schema.get("oneOf").is_some() {
+            let allowed: Vec<u64> = schema["oneOf"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|a| a["const"].as_u64().unwrap())
+                .collect();
+            assert!(allowed.contains(&value.as_u64().unwrap()), "{path}");
+            return;
+        }
+        match schema["type"].as_str().unwrap() {
+            "object" => {
+                let obj = value
+                    .as_object()
+                    .unwrap_or_else(|| panic!("{path}: {value}"));
+                for key in schema["required"].as_array().unwrap() {
+                    let key = key.as_str().unwrap();
+                    assert!(obj.contains_key(key), "{path}: missing {key}");
+                }
+                for (key, v) in obj {
+                    if let Some(sub) = schema["properties"].get(key) {
+                        check(v, sub, allow_null, &format!("{path}.{key}"));
+                    }
+                }
+            }
+            "array" => {
+                for (k, v) in value.as_array().unwrap().iter().enumerate() {
+                    check(v, &schema["items"], allow_null, &format!("{path}[{k}]"));
+                }
+            }
+            "number" => assert!(
+                value.is_number() || (allow_null && value.is_null()),
+                "{path}: {value}"
+            ),
+            "integer" => assert!(
+                value.is_u64() || (allow_null && value.is_null()),
+                "{path}: {value}"
+            ),
+            "string" => assert!(value.is_string(), "{path}"),
+            "boolean" => assert!(value.is_boolean(), "{path}"),
+            other => panic!("{path}: {other}"),
+        }
+    }
+    for ring in [None, Some(500.0)] {
+        let syn = Synthetic::new(5, ring, 40, 1);
+        let injected = [(
+            7,
+            RunEvent::Collision {
+                t_s: 0.7,
+                follower: 1,
+                leader: 0,
+                gap_m: 0.0,
+            },
+        )];
+        let bytes = write_log(
+            &syn,
+            McapOptions {
+                color_by: ColorBy::Speed,
+                ..options()
+            },
+            &injected,
+            EndReason::Completed,
+        );
+        let by_topic = messages(&bytes);
+        for (topic, _, schema) in schema::channels() {
+            // Foxglove's own schemas: strict. stopgo's: null allowed for undefined numbers.
+            let allow_null =
+                topic.starts_with("/platoon") || topic == "/metrics" || topic == "/events";
+            let list = &by_topic[topic];
+            assert!(!list.is_empty(), "{topic}");
+            for read in list {
+                check(&read.json, &schema, allow_null, topic);
+            }
+        }
+    }
+}
+
+/// Scenes are thinned to `scene_min_interval_s`, the state never; the last frame always gets
+/// its scene so the replay ends where the run did.
+#[test]
+fn scene_rate_is_limited_but_state_is_not() {
+    let syn = Synthetic::new(3, None, 95, 1);
+    let bytes = write_log(
+        &syn,
+        McapOptions {
+            scene_min_interval_s: 1.0,
+            ..options()
+        },
+        &[],
+        EndReason::Completed,
+    );
+    let by_topic = messages(&bytes);
+    assert_eq!(by_topic["/platoon/state"].len(), 96);
+    let times: Vec<u64> = by_topic["/scene"].iter().map(|r| r.log_time).collect();
+    let mut want: Vec<u64> = (0..=9).map(|k| ns(k as f64 * 10.0 * 0.1)).collect();
+    want.push(ns(9.5));
+    assert_eq!(times, want);
+    assert_eq!(by_topic["/tf"].len(), want.len());
+}
+
+#[test]
+fn misuse_is_an_error_not_a_panic() {
+    let syn = Synthetic::new(3, None, 5, 1);
+    // Bad options.
+    for bad in [
+        McapOptions {
+            ttc_threshold_s: f64::NAN,
+            ..options()
+        },
+        McapOptions {
+            spacing_min_m: Some(40.0),
+            spacing_max_m: Some(30.0),
+            ..options()
+        },
+        McapOptions {
+            queue_frames: 0,
+            ..options()
+        },
+        McapOptions {
+            speed_range_mps: Some((5.0, 5.0)),
+            ..options()
+        },
+    ] {
+        assert!(McapSink::create(Cursor::new(Vec::new()), bad).is_err());
+    }
+    let mut sink = McapSink::create(Cursor::new(Vec::new()), options()).unwrap();
+    // Before start.
+    assert!(sink.record(&Synthetic::frame(&syn.frames[0])).is_err());
+    // A run whose lengths do not match its kinds.
+    let mut info = syn.info();
+    let short = [5.0];
+    info.lengths_m = &short;
+    assert!(sink.start(&info).is_err());
+    sink.start(&syn.info()).unwrap();
+    assert!(sink.start(&syn.info()).is_err());
+    // A frame with a missing vehicle.
+    let s = &syn.frames[0];
+    let frame = Frame {
+        x_m: &s.x[..2],
+        ..Synthetic::frame(s)
+    };
+    assert!(sink.record(&frame).is_err());
+    sink.record(&Synthetic::frame(s)).unwrap();
+    let end = RunEnd {
+        reason: EndReason::Completed,
+        steps: 0,
+        t_end_s: 0.0,
+        wall_s: 0.0,
+    };
+    sink.finish(&end).unwrap();
+    // Finish twice is harmless; recording after finish is an error.
+    sink.finish(&end).unwrap();
+    assert!(sink.record(&Synthetic::frame(s)).is_err());
+    let bytes = sink.into_inner().unwrap().into_inner();
+    assert_eq!(
+        inspect_bytes(&bytes)
+            .unwrap()
+            .topic("/platoon/state")
+            .unwrap()
+            .messages,
+        1
+    );
+}
+
+/// A full disk: the writer's error comes back from the sink, and finish after it is safe.
+#[test]
+fn write_errors_reach_the_caller() {
+    /// A file on a disk with `room` bytes left.
+    struct Full {
+        file: Cursor<Vec<u8>>,
+        room: u64,
+    }
+    impl std::io::Write for Full {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            if self.file.position() + b.len() as u64 > self.room {
+                return Err(std::io::Error::other("disk full"));
+            }
+            self.file.write(b)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    impl std::io::Seek for Full {
+        fn seek(&mut self, p: std::io::SeekFrom) -> std::io::Result<u64> {
+            self.file.seek(p)
+        }
+    }
+    let syn = Synthetic::new(50, None, 400, 1);
+    // Room for the header and schemas, not for the run.
+    let disk = Full {
+        file: Cursor::new(Vec::new()),
+        room: 64 << 10,
+    };
+    let mut sink = McapSink::create(
+        disk,
+        McapOptions {
+            queue_frames: 1,
+            ..options()
+        },
+    )
+    .unwrap();
+    sink.start(&syn.info()).unwrap();
+    let mut failed = None;
+    for s in &syn.frames {
+        if let Err(e) = sink.record(&Synthetic::frame(s)) {
+            failed = Some(e.to_string());
+            break;
+        }
+    }
+    let end = RunEnd {
+        reason: EndReason::Completed,
+        steps: 0,
+        t_end_s: 0.0,
+        wall_s: 0.0,
+    };
+    let finished = sink.finish(&end);
+    let message = failed
+        .or(finished.err().map(|e| e.to_string()))
+        .expect("an error");
+    assert!(message.contains("disk full"), "{message}");
+    assert!(sink.finish(&end).is_err());
+}
+
+/// `tools/foxglove-layout.json` (the layout users import) refers only to topics, fields and
+/// frames the log has: every Plot path resolves against the topic's schema to a number, the Log
+/// panel reads a `foxglove.Log` topic, the 3D panel a `foxglove.SceneUpdate` topic and follows
+/// the frame of `/tf`, and every panel of the layout tree is configured.
+#[test]
+fn foxglove_layout_matches_the_log() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tools/foxglove-layout.json"
+    );
+    let layout: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let channels = schema::channels();
+    let schema_of = |topic: &str| {
+        channels
+            .iter()
+            .find(|c| c.0 == topic)
+            .map(|c| (c.1, &c.2))
+            .unwrap_or_else(|| panic!("the layout names {topic}, which the log does not have"))
+    };
+    // A message path such as `/platoon/state.vehicles[:]{id==3}.v`, field by field.
+    let resolve = |path: &str| {
+        let (topic, fields) = path.split_at(path.find('.').unwrap());
+        let mut node = schema_of(topic).1;
+        for segment in fields[1..].split('.') {
+            let name = segment.split(['[', '{']).next().unwrap();
+            node = &node["properties"][name];
+            assert!(!node.is_null(), "{path}: no field {name}");
+            if segment.contains('[') {
+                assert_eq!(node["type"], "array", "{path}");
+                node = &node["items"];
+            }
+            if let Some(filter) = segment.split('{').nth(1) {
+                let key = filter.split("==").next().unwrap();
+                assert!(
+                    node["properties"][key]["type"].is_string(),
+                    "{path}: filter on {key}"
+                );
+            }
+        }
+        assert!(
+            matches!(node["type"].as_str(), Some("number" | "integer")),
+            "{path}"
+        );
+    };
+    let mut kinds = Vec::new();
+    for (id, config) in layout["configById"].as_object().unwrap() {
+        let kind = id.split('!').next().unwrap();
+        kinds.push(kind.to_string());
+        match kind {
+            "Plot" => {
+                let paths = config["paths"].as_array().unwrap();
+                assert!(paths.len() >= 3);
+                for p in paths {
+                    resolve(p["value"].as_str().unwrap());
+                }
+            }
+            "RosOut" => assert_eq!(
+                schema_of(config["topicToRender"].as_str().unwrap()).0,
+                "foxglove.Log"
+            ),
+            "RawMessages" => {
+                schema_of(config["topicPath"].as_str().unwrap());
+            }
+            "3D" => {
+                for topic in config["topics"].as_object().unwrap().keys() {
+                    assert_eq!(schema_of(topic).0, "foxglove.SceneUpdate");
+                }
+                assert_eq!(config["followTf"], schema::PLATOON_FRAME);
+            }
+            other => panic!("unexpected panel {other}"),
+        }
+    }
+    kinds.sort();
+    assert_eq!(kinds, ["3D", "Plot", "Plot", "RawMessages", "RosOut"]);
+    fn leaves<'a>(node: &'a Value, out: &mut Vec<&'a str>) {
+        match node {
+            Value::String(id) => out.push(id),
+            _ => {
+                leaves(&node["first"], out);
+                leaves(&node["second"], out);
+            }
+        }
+    }
+    let mut ids = Vec::new();
+    leaves(&layout["layout"], &mut ids);
+    ids.sort();
+    let mut configured: Vec<&str> = layout["configById"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    configured.sort();
+    assert_eq!(ids, configured);
+    // The speed plot draws one vehicle's speed with the filter of the issue.
+    assert!(layout
+        .to_string()
+        .contains("/platoon/state.vehicles[:]{id==3}.v"));
+}
+
+/// The official Python reader (`pip install mcap`) reads the log: summary, counts, metadata,
+/// attachment and the values. Skipped, with a note, where Python or the package is missing.
+#[test]
+fn python_mcap_reader_reads_the_log() {
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import mcap.reader"])
+        .output();
+    if !matches!(&probe, Ok(o) if o.status.success()) {
+        eprintln!("note: python3 with the `mcap` package is not available; skipping the Python reader check");
+        return;
+    }
+    let syn = Synthetic::new(4, Some(300.0), 50, 1);
+    let bytes = write_log(&syn, options(), &[], EndReason::Interrupted);
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("mcap_sink_python.mcap");
+    std::fs::write(&path, &bytes).unwrap();
+    let script = r#"
+import json, sys
+from mcap.reader import make_reader
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f)
+    summary = reader.get_summary()
+    counts = {}
+    for schema, channel, message in reader.iter_messages():
+        counts[channel.topic] = counts.get(channel.topic, 0) + 1
+        assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+        if channel.topic == "/platoon/state" and message.log_time == 0:
+            first = json.loads(message.data)
+    meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    att = [(a.name, a.media_type, a.data.decode()) for a in reader.iter_attachments()]
+    stats = summary.statistics
+    print(json.dumps({
+        "counts": counts,
+        "stats_total": stats.message_count,
+        "chunks": len(summary.chunk_indexes),
+        "compression": sorted({c.compression for c in summary.chunk_indexes}),
+        "meta": meta,
+        "attachments": att,
+        "first": first,
+    }))
+"#;
+    let out = std::process::Command::new("python3")
+        .args(["-c", script, path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mine = messages(&bytes);
+    for (topic, list) in &mine {
+        assert_eq!(got["counts"][topic], list.len(), "{topic}");
+    }
+    assert_eq!(
+        got["stats_total"],
+        mine.values().map(|v| v.len()).sum::<usize>()
+    );
+    assert_eq!(got["compression"], serde_json::json!(["zstd"]));
+    assert!(got["chunks"].as_u64().unwrap() >= 1);
+    assert_eq!(got["meta"]["scenario"]["seed"], "42");
+    assert_eq!(got["meta"]["run_end"]["interrupted"], "true");
+    assert_eq!(
+        got["attachments"][0],
+        serde_json::json!(["scenario.json", "application/json", SCENARIO_TEXT])
+    );
+    // Python's json reads the same doubles.
+    for (i, veh) in got["first"]["vehicles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+    {
+        assert!(same(veh["x"].as_f64().unwrap(), syn.frames[0].x[i]));
+        assert!(same(veh["v"].as_f64().unwrap(), syn.frames[0].v[i]));
+    }
+    let _ = std::fs::remove_file(&path);
+}
