@@ -1,4 +1,5 @@
-//! Cost of one acceleration evaluation (the runner's inner loop calls it 4× per step with RK4).
+//! Cost of one acceleration evaluation (the runner's inner loop calls it at every RK4 stage it
+//! does not reuse: twice a step for a driver whose every input is delayed, four times else).
 //! Each iteration evaluates 1024 vehicles with distinct spacings, so the throughput line reads
 //! directly as evaluations per second.
 

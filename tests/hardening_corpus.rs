@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-/// Longest any case may take (the slowest takes ~0.1 s).
+/// Longest any case may take (far above any case's time: only a hang reaches it).
 const CASE_TIMEOUT: Duration = Duration::from_secs(30);
 /// Address-space limit for every case, KiB (`ulimit -v`).
 const ADDRESS_SPACE_KIB: u64 = 4 << 20;

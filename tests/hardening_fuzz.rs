@@ -122,7 +122,8 @@ fn seed_shift() -> u64 {
         .and_then(|s| s.parse().ok())
         .unwrap_or(0)
 }
-/// Slowest a single case may be (debug build, opt-level 1); the slowest seen is ~50 ms.
+/// Slowest a single case may be (debug build, opt-level 1); far above any case's time, so
+/// only a hang reaches it.
 const CASE_TIME: Duration = Duration::from_secs(3);
 /// Slowest a whole property may be before the watchdog calls it a hang.
 const PROPERTY_TIME: Duration = Duration::from_secs(120);

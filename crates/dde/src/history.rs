@@ -310,15 +310,15 @@ impl<'a> Past<'a> {
         let ring = self.ring;
         let (y, d) = (&ring.y[..], &ring.d[..]);
         // By reference: a copy of the weights through the stack, re-read at other offsets,
-        // stalls on store forwarding (it was a fifth of a run).
+        // stalls on store forwarding, in the hottest read of a run.
         match &self.table.lags[k] {
             LagStage::Current { extrapolate } => LagView {
                 y,
                 d,
                 o0: ring.row_at(self.row_n, -1) * ring.dim,
                 o1: self.row_n * ring.dim,
-                // The current row's derivatives (the whole ring here read row 0's, a past
-                // point's: the derivative of a zero-delay lag was wrong until 2026-12-17).
+                // The current row's derivatives (not row 0's, a past point's: a zero-delay lag
+                // reads the derivative at the current grid point).
                 d1: &d[self.row_n * ring.dim..],
                 w: extrapolate,
                 dim: ring.dim,

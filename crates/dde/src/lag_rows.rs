@@ -2,7 +2,7 @@
 //!
 //! [`Past::lag`](crate::Past::lag) builds a view per lag from an enum (zero delay or past
 //! interval, the kink at t0); in a loop over thousands of lags that bookkeeping, not the
-//! arithmetic, was half the cost. [`Past::rows`](crate::Past::rows) checks once that every lag
+//! arithmetic, dominates the cost. [`Past::rows`](crate::Past::rows) checks once that every lag
 //! of a range reads a past interval away from t0 and hands out this table: per lag, the
 //! interval's left end and the four value weights. [`LagRows::gather4`] reads four
 //! neighbouring components per lag for the whole range, with 256-bit vectors where the CPU has
@@ -217,9 +217,9 @@ impl<'a> LagRows<'a> {
         use std::arch::x86_64::*;
         let len = self.len();
         let (y, d) = (self.y.as_ptr(), self.d.as_ptr());
-        // A macro, not a closure: the compiler stopped inlining the closure once the row
-        // lookup wrapped by comparison (the exact-length ring), and the 1000-driver ring ran
-        // 30 % slower.
+        // A macro, not a closure: the compiler does not inline the closure once the row
+        // lookup wraps by comparison (the exact-length ring), and this is the hottest loop
+        // of a run.
         macro_rules! one {
             ($k:expr) => {{
                 let k: usize = $k;

@@ -242,7 +242,7 @@ pub fn ring_equilibrium(
     }
     // Bisect while an end is infinite (a vehicle at the end of its speed range), then Brent's
     // method on the finite bracket: a handful of passes over the vehicles instead of the 45 of
-    // bisection to 1e-12 (a second of start-up at 10⁶ vehicles).
+    // bisection to 1e-12 (a large part of a big ring's start-up).
     let (mut a, mut f_a) = (lo, f_lo);
     while b - a > SPEED_TOL_MPS && !(f_a.is_finite() && f_b.is_finite()) {
         let m = 0.5 * (a + b);

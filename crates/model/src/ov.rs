@@ -13,7 +13,7 @@
 //!
 //! Every evaluation goes through [`tanh`], this file's branch-free hyperbolic tangent: the
 //! simulation's hot loop evaluates V once per driver per stage, and libm's `tanh` (a call the
-//! compiler cannot vectorise) was 45 % of a run. [`tanh`] is a few ulp from libm's over the
+//! compiler cannot vectorise) would dominate a run. [`tanh`] is a few ulp from libm's over the
 //! whole real line (its test measures it), a million times below what the integrator's step
 //! changes; see `docs/performance.md`.
 

@@ -93,12 +93,12 @@ struct Layout {
     pred_lag: Vec<usize>,
     delays_s: Vec<f64>,
     /// Ask for the history rows a few vehicles ahead: worth it once the history no longer
-    /// fits the caches (10 % faster at 10⁵ vehicles, 15 % slower at 10³).
+    /// fits the caches; while it fits, the extra loads only cost.
     prefetch: bool,
 }
 
 /// Followers from which the gather loop prefetches (a history of ~2 · 16 rows · 2 · 8 bytes
-/// per follower: 16 MB here, the size of this machine's last-level cache share).
+/// per follower: 16 MB here, about where it outgrows a core's share of a last-level cache).
 const PREFETCH_FROM: usize = 1 << 15;
 
 /// Part of a segment inside one unit.
@@ -499,7 +499,7 @@ impl Layout {
         out: &mut UnitOut<'_>,
         accel: impl Fn(&P, Observation) -> f64 + Copy,
     ) {
-        // Two builds of the loop: a test inside it costs the small platoons 5 %.
+        // Two builds of the loop: a test inside it would slow the small platoons' hot loop.
         if self.prefetch {
             self.eval_piece_with::<P, true>(params, piece, s, scratch, out, accel);
         } else {
@@ -706,8 +706,8 @@ impl Layout {
     /// Evaluates every piece of a unit, in order.
     ///
     /// On x86-64 the same code is also compiled for AVX2 and for AVX-512 and the widest the
-    /// CPU has is chosen at run time: wider vectors for the cubics and the model (AVX2 saves
-    /// 20 % of a run against the baseline's SSE2, AVX-512 10 % more). FMA is not enabled (and
+    /// CPU has is chosen at run time: wider vectors for the cubics and the model (more drivers
+    /// per instruction than the baseline's SSE2). FMA is not enabled (and
     /// Rust never fuses on its own), so every operation rounds as in the baseline build and all
     /// three give the same bits (the test `wide_and_baseline_builds_agree_bit_for_bit`).
     fn eval_unit(
@@ -795,7 +795,7 @@ impl Layout {
                     })
                 }
                 // Vehicle by vehicle: in a vectorised loop the compiler computes the `powf` of
-                // δ ≠ 4 for every driver, also where δ = 4 skips it (five times slower).
+                // δ ≠ 4 for every driver, also where δ = 4 skips it, and `powf` dominates.
                 Models::Idm(ps) => self.eval_piece_in_order::<_, false, false>(
                     &ps[local],
                     v,
@@ -1121,9 +1121,9 @@ mod tests {
     /// CACC follows the ring's last vehicle, whose acceleration of the pass is not computed
     /// yet: it reads the extrapolated cubic of its speed instead, listed second the
     /// predecessor's exact acceleration of the same pass. So the two runs differ by the
-    /// extrapolation alone, which falls with the step's third power: 5.0e-7 m/s at dt 0.1 s,
-    /// 5.9e-8 at 0.05. (Until 2026-12-17 the extrapolation read the derivative of the wrong
-    /// grid point, and the runs differed by 4.6 mm/s.)
+    /// extrapolation alone, which falls with the step's third power: far below 1e-5 m/s at
+    /// dt 0.1 s. An extrapolation from the derivative of a past grid point instead of the
+    /// current one would leave the runs millimetres per second apart.
     #[test]
     fn a_cacc_first_on_a_ring_reads_its_predecessors_acceleration() {
         fn ring(cacc_first: bool, dt_s: f64) -> String {

@@ -42,7 +42,7 @@ pub enum RunError {
 
 /// Platoons at least this large have the per-step passes over every vehicle (positions,
 /// spacings, the frame's accelerations) split between rayon's threads, in chunks of
-/// [`VEHICLE_CHUNK`]: at 10⁵ vehicles the serial passes took half a millisecond a step.
+/// [`VEHICLE_CHUNK`]: from there the serial passes are a noticeable part of every step.
 const PARALLEL_VEHICLES: usize = 1 << 15;
 const VEHICLE_CHUNK: usize = 1 << 12;
 
@@ -154,8 +154,8 @@ impl Simulation {
         }
         // The loop runs on a thread of rayon's pool: a large platoon's parallel passes (a dozen
         // per step) are then forks of the running worker, not jobs handed to the pool and
-        // waited for from outside at the cost of a wake-up each (10⁵ drivers on 2 threads:
-        // 1.14× of 1 thread without this, 1.35× with). On a worker already, it runs in place.
+        // waited for from outside at the cost of a wake-up each, which would eat much of what
+        // the second thread gains. On a worker already, it runs in place.
         let end = match result {
             Ok(()) => rayon::scope(|_| self.run_steps(observers, cancel)),
             Err(e) => Err(e),

@@ -76,9 +76,9 @@ pub struct Summary {
 
 impl Summary {
     /// The summary as `serde_json::to_string_pretty` writes it, byte for byte, with the
-    /// vehicles' lines formatted in parallel: at 10⁵ vehicles the 48 MB of them are otherwise
-    /// a serial 0.15 s at the end of the run. `vehicles` is taken out for the head and put
-    /// back.
+    /// vehicles' lines formatted in parallel: for a large platoon their tens of megabytes
+    /// are otherwise a serial tail at the end of the run. `vehicles` is taken out for the
+    /// head and put back.
     pub fn to_json_pretty(&mut self) -> Result<String, serde_json::Error> {
         // The vehicles' array sits at depth 1: its elements start at depth 2, four spaces.
         const INDENT: &[u8] = b"    ";
@@ -115,7 +115,7 @@ impl Summary {
                 serde::ser::Error::custom("the summary's head does not end in its vehicles")
             })?;
             // One allocation of the whole (a caller's final newline included): growing a
-            // 48 MB buffer would copy it and fault in fresh pages at each doubling.
+            // buffer of tens of megabytes would copy it and fault in fresh pages at each doubling.
             let size = head.len() + pieces.iter().map(Vec::len).sum::<usize>() + 8;
             let mut out = Vec::with_capacity(size);
             out.extend_from_slice(start);

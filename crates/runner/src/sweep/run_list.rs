@@ -9,7 +9,7 @@ use serde::Deserialize;
 
 /// Most runs a sweep may have. Every run is checked before the first starts, and the checks
 /// of a shard's runs are kept until they run (16 bytes a run); a bigger study is several
-/// sweep files. At 10–40 ms a run this is already days of CPU time.
+/// sweep files. At a typical run's cost this is already days of CPU time.
 pub const MAX_RUNS: usize = 10_000_000;
 
 /// How the axes combine.

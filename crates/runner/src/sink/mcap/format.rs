@@ -1,17 +1,17 @@
 //! The formatting stage of the MCAP log: frames in, JSON messages out.
 //!
-//! Formatting is half of a log's cost (a 1000-vehicle frame is ~160 kB of state and ~175 kB
-//! of scene JSON) and zstd the other half, so formatting runs on its own thread, ahead of the
+//! Formatting and zstd share most of a log's cost (a 1000-vehicle frame is ~160 kB of state
+//! and ~175 kB of scene JSON), so formatting runs on its own thread, ahead of the
 //! thread that compresses and writes: on two cores each has one. (Formatting the frames of a
-//! batch in parallel as well was measured no faster: the writer is the slower stage, and
+//! batch in parallel as well gains nothing: the writer is the slower stage, and
 //! rayon's idle workers spin on the core it needs.) Frames travel in batches, so the threads
 //! meet once per batch rather than once per frame. TTC, the state message, the scene and
 //! transform are functions of one frame; the choice of which frames draw the scene, the
 //! unsafe episodes (the `/events` onsets) and the running metrics (`/metrics`) run from frame
 //! to frame, in frame order; so the bytes written do not depend on batching. The episodes and
 //! metrics are here rather than on the writer's thread because the writer, busy with zstd, is
-//! the slower of the two: moved here they cut the log's wall time by 4–7 % (see
-//! docs/performance.md, item 20).
+//! the slower of the two: here they use the formatter's spare time instead of lengthening
+//! the writer's (docs/performance.md).
 
 use stopgo_metrics::{time_to_collision_s, SafetyConfig, Sample};
 
