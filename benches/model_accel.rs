@@ -1,5 +1,5 @@
 //! Cost of one acceleration evaluation (the runner's inner loop calls it at every RK4 stage it
-//! does not reuse: twice a step for a driver whose every input is delayed, four times else).
+//! does not reuse: twice a step for a driver whose every input is delayed, else four times).
 //! Each iteration evaluates 1024 vehicles with distinct spacings, so the throughput line reads
 //! directly as evaluations per second.
 
