@@ -210,9 +210,9 @@ fn a_ring_reuses_and_cuts_the_same_way() {
 /// CACC follows the ring's last vehicle, whose acceleration of the pass is not computed
 /// yet: it reads the extrapolated cubic of its speed instead, listed second the
 /// predecessor's exact acceleration of the same pass. So the two runs differ by the
-/// extrapolation alone, which falls with the step's third power: 5.0e-7 m/s at dt 0.1 s,
-/// 5.9e-8 at 0.05. (Until 2026-12-17 the extrapolation read the derivative of the wrong
-/// grid point, and the runs differed by 4.6 mm/s.)
+/// extrapolation alone, which falls with the step's third power: far below 1e-5 m/s at
+/// dt 0.1 s. An extrapolation from the derivative of a past grid point instead of the
+/// current one would leave the runs millimetres per second apart.
 #[test]
 fn a_cacc_first_on_a_ring_reads_its_predecessors_acceleration() {
     fn ring(cacc_first: bool, dt_s: f64) -> String {
