@@ -189,9 +189,7 @@ mod tests {
     /// draws must be the oracle's n_stable(ω) and n_safe(ω) at every one of its 500 points.
     #[test]
     fn curves_are_the_oracle_fig3_counts() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
-        let text = std::fs::read_to_string(dir.join("fig3_recommended.json")).unwrap();
-        let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let r = stopgo_testdata::reference("fig3_recommended.json");
         let s = &r["scenarios"]["homo_delay"];
         let scenario = r#"{"format": 1, "name": "homo-delay", "equilibrium_speed_mps": 20.1168,
           "vehicles": [

@@ -1,17 +1,11 @@
-//! The exact DDE problems of `shared/reference/dde_exact.json` (MODEL.md §8), for every method
+//! The exact DDE problems of `reference/dde_exact.json` (MODEL.md §8), for every method
 //! where it makes sense, and measured convergence orders.
 
 use serde_json::Value;
 use stopgo_dde::{Config, DelaySystem, FnHistory, Integrator, Method, Past, StepOutcome};
 
 fn reference() -> Value {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/reference/dde_exact.json"
-    );
-    let text =
-        std::fs::read_to_string(path).expect("reference file shared/reference/dde_exact.json");
-    serde_json::from_str(&text).expect("reference JSON")
+    stopgo_testdata::reference("dde_exact.json")
 }
 
 fn problem(name: &str) -> Value {

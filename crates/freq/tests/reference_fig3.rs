@@ -1,5 +1,5 @@
 //! n_stable(ω), n_safe(ω), n*(ω), ω_c, ω̄ and the minima for the four populations of
-//! `shared/reference/fig3_recommended.json` (60 ordered HDVs behind the CAV (0, 1, 0.5),
+//! `reference/fig3_recommended.json` (60 ordered HDVs behind the CAV (0, 1, 0.5),
 //! η = 2, 500 frequencies).
 
 mod common;

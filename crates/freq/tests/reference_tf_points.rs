@@ -1,5 +1,5 @@
 //! Transfer functions, closed forms, F, eq. 25, bands, ω_c and feasibility against
-//! `shared/reference/tf_points.json` (an independent Python/sympy implementation).
+//! `reference/tf_points.json` (an independent Python/sympy implementation).
 
 mod common;
 

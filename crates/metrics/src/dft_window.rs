@@ -9,7 +9,7 @@ use crate::error::{finite, positive, MetricsError};
 /// A sample at time `t` on a grid of step Δt is in the window when
 /// `start_s − Δt/2 ≤ t < end_s − Δt/2`, i.e. the samples `k` with
 /// `round(start/Δt) ≤ k < round(end/Δt)` on the grid `t = kΔt`: the half-open window of
-/// `../shared/reference/td_hdv_het_delay_w0.2.json` (`[T_end − n·P, T_end)`: the sample at
+/// `reference/td_hdv_het_delay_w0.2.json` (`[T_end − n·P, T_end)`: the sample at
 /// `T_end` itself is out), made robust to the rounding of `t`. With an integer number of
 /// samples per period the window holds exactly `n·P/Δt` samples.
 #[derive(Debug, Clone, Copy, PartialEq)]

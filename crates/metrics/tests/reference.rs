@@ -1,4 +1,4 @@
-//! The oracle's trajectory `../shared/reference/td_hdv_het_delay_w0.2.json`: its stored
+//! The oracle's trajectory `reference/td_hdv_het_delay_w0.2.json`: its stored
 //! amplitudes must come back from our DFT.
 //!
 //! What is stored: a run of 40 periods (T_end = 40·2π/0.2 s) at step h = P/320, measured on
@@ -11,7 +11,6 @@
 //! at 1e-9 relative and measure ~1e-15.
 
 use std::io::Cursor;
-use std::path::PathBuf;
 
 use serde_json::Value;
 use stopgo_metrics::{
@@ -20,10 +19,7 @@ use stopgo_metrics::{
 };
 
 fn reference() -> Value {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/reference/td_hdv_het_delay_w0.2.json");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).expect("reference JSON")
+    stopgo_testdata::reference("td_hdv_het_delay_w0.2.json")
 }
 
 fn floats(v: &Value) -> Vec<f64> {

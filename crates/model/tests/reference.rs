@@ -1,8 +1,6 @@
-//! Against `shared/reference/tf_points.json` (independent Python/sympy implementation of
+//! Against `reference/tf_points.json` (independent Python/sympy implementation of
 //! MODEL.md): V, V', V'' at 8 spacings, both equilibria, the FVDM linearisation (decision B1)
 //! of every parameter set, and the CAV gain sets.
-
-use std::path::PathBuf;
 
 use serde_json::Value;
 use stopgo_model::{
@@ -10,11 +8,7 @@ use stopgo_model::{
 };
 
 fn tf_points() -> Value {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/tf_points.json");
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    serde_json::from_str(&text).expect("tf_points.json is JSON")
+    stopgo_testdata::reference("tf_points.json")
 }
 
 fn num(v: &Value, key: &str) -> f64 {

@@ -834,24 +834,8 @@ mod tests {
 mod reference_tests {
     use super::*;
     use serde_json::Value;
-    use std::path::{Path, PathBuf};
-
-    fn reference(name: &str) -> Value {
-        let path: PathBuf = [
-            env!("CARGO_MANIFEST_DIR"),
-            "..",
-            "..",
-            "..",
-            "shared",
-            "reference",
-            name,
-        ]
-        .iter()
-        .collect();
-        let text =
-            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        serde_json::from_str(&text).unwrap()
-    }
+    use std::path::Path;
+    use stopgo_testdata::reference;
 
     /// Vehicle i's own measured phase against the leader's sine (whose phase is 0).
     fn phase_of(v: &Validation, vehicle: usize) -> f64 {

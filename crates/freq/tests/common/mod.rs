@@ -1,20 +1,11 @@
-//! Shared helpers: reading the reference data beside the repository.
+//! Shared helpers: reading the reference data (`reference/` at the repository root).
 
 #![allow(dead_code)]
 
 use serde_json::Value;
-use std::path::PathBuf;
 use stopgo_freq::LinearGains;
 
-/// `<dir>/shared/reference/<name>` with the repository at `<dir>/main`.
-pub fn reference(name: &str) -> Value {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/reference")
-        .join(name);
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
+pub use stopgo_testdata::reference;
 
 pub fn num(v: &Value, key: &str) -> f64 {
     v[key]
