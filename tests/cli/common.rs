@@ -6,14 +6,7 @@ use std::process::{Command, Output};
 
 use serde_json::{json, Value};
 
-/// `shared/reference/<name>` beside the repository.
-pub fn reference(name: &str) -> Value {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference")
-        .join(name);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).expect("reference JSON")
-}
+pub use stopgo_testdata::reference;
 
 /// Runs `stopgo ARGS` and returns its output.
 pub fn stopgo(args: &[&str]) -> Output {

@@ -1,10 +1,9 @@
 //! `stopgo run` end to end: shipped scenarios, determinism, bad input, output files.
 
-mod common;
-
-use common::*;
 use serde_json::{json, Value};
 use std::path::Path;
+
+use crate::common::*;
 
 fn small() -> Value {
     json!({

@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Instant;
 
+use stopgo_testdata::reference;
+
 fn stopgo(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_stopgo"))
         .args(args)
@@ -38,13 +40,6 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
-}
-
-fn reference(name: &str) -> serde_json::Value {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference")
-        .join(name);
-    serde_json::from_str(&std::fs::read_to_string(path).expect("reference file")).expect("json")
 }
 
 /// A minimal XML well-formedness check: tags nest and close, attribute values are quoted,

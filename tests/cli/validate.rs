@@ -1,11 +1,10 @@
 //! `stopgo validate` end to end: the time domain against the frequency domain, vehicle by
 //! vehicle, on platoons small enough to stay linear, on the oracle's six delayed drivers
-//! (`../shared/reference/td_hdv_het_delay_w0.2.json`), and on bad input.
+//! (`reference/td_hdv_het_delay_w0.2.json`), and on bad input.
 
-mod common;
-
-use common::{floats, fvdm_group, json_of, stopgo, write_json_str as write};
 use serde_json::{json, Value};
+
+use crate::common::{self, floats, fvdm_group, json_of, stopgo, write_json_str as write};
 
 fn reference() -> Value {
     common::reference("td_hdv_het_delay_w0.2.json")

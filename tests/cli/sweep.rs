@@ -3,13 +3,13 @@
 //! the penetration axis against explicitly written platoons, n_star against the reference
 //! (fig3_recommended.json), resume after SIGKILL and after Ctrl-C, bad sweeps refused.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
+
+use crate::common;
 
 fn stopgo(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_stopgo"))
@@ -431,9 +431,7 @@ fn penetration_on_a_ring_solves_the_equilibrium_again() {
 
 #[test]
 fn n_star_matches_the_reference_populations() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/fig3_recommended.json");
-    let reference: Value = serde_json::from_str(&read(&path)).expect("reference JSON");
+    let reference = common::reference("fig3_recommended.json");
     let names = ["homo_nodelay", "homo_delay", "het_nodelay", "het_delay"];
     let models: Vec<Value> = names
         .iter()

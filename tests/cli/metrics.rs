@@ -216,10 +216,7 @@ fn bad_csv_exits_2_with_the_row() {
 /// (default window: the last 10 of the 40 periods, as the oracle measured).
 #[test]
 fn reference_trajectory_amplitudes() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference/td_hdv_het_delay_w0.2.json");
-    let r: Value =
-        serde_json::from_str(&std::fs::read_to_string(&path).expect("reference")).expect("JSON");
+    let r = stopgo_testdata::reference("td_hdv_het_delay_w0.2.json");
     let tr = &r["trajectory"];
     let f = |v: &Value| -> Vec<f64> {
         v.as_array()

@@ -1,13 +1,12 @@
 //! `stopgo analyze` and `stopgo optimize` end to end, against the oracle's Fig. 3 data
-//! (`../shared/reference/fig3_recommended.json`): its 60 stored HDVs of each of the four
+//! (`reference/fig3_recommended.json`): its 60 stored HDVs of each of the four
 //! populations are written into a scenario as per-vehicle lists, behind the paper's CAV.
-
-mod common;
 
 use std::collections::BTreeSet;
 
-use common::{floats, fvdm_group, json_of, stopgo, write_json_str as write};
 use serde_json::{json, Value};
+
+use crate::common::{self, floats, fvdm_group, json_of, stopgo, write_json_str as write};
 
 fn reference() -> Value {
     common::reference("fig3_recommended.json")

@@ -3,7 +3,7 @@
 //! numerically. Each: the exit status of SPEC §4, one message on stderr, no partial file, and
 //! an MCAP log finished with what was simulated (read back with `stopgo_runner::inspect`).
 //!
-//! Bad input (exit 2) is the corpus's (`hardening_corpus.rs`); this file is about exit 1.
+//! Bad input (exit 2) is the corpus's (`corpus.rs`); this file is about exit 1.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -193,7 +193,7 @@ fn sigterm_during_a_run_finishes_every_output_and_exits_1() {
 
 #[test]
 fn sigterm_during_a_sweep_keeps_whole_rows_and_resume_completes_it() {
-    // SIGINT and SIGKILL are pinned by sweep_cli.rs; SIGTERM goes through the same handler.
+    // SIGINT and SIGKILL are pinned by sweep.rs; SIGTERM goes through the same handler.
     let dir = tempfile::tempdir().expect("tempdir");
     let sweep = write(
         dir.path(),

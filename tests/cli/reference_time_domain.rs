@@ -1,10 +1,9 @@
 //! The time domain against independent truth: the reference implementation's nonlinear
 //! heterogeneous delayed platoon, and a linear follower's exact transfer function.
 
-mod common;
-
-use common::*;
 use serde_json::{json, Value};
+
+use crate::common::*;
 
 /// The six reference HDVs as a scenario with per-vehicle lists.
 fn reference_scenario(amplitude: f64) -> (Value, Value) {

@@ -1,0 +1,17 @@
+//! The end-to-end tests: the `stopgo` binary run as a user runs it, one module per command or
+//! topic. One test binary rather than one per file, so the suite links once.
+//! (`tests/hardening_fuzz.rs` stays apart: its counting global allocator would measure every
+//! test of the binary it is in.)
+
+mod common;
+
+mod analyze;
+mod corpus;
+mod determinism;
+mod faults;
+mod metrics;
+mod plot;
+mod reference_time_domain;
+mod run;
+mod sweep;
+mod validate;
