@@ -1,6 +1,6 @@
 //! Fuzzing of every parser a user feeds (issue 10): scenario text and values, the leader trace
 //! CSV, the trajectory CSV and the sweep file, through the libraries (fast; a few cases also go
-//! through the binary in `hardening_corpus.rs`).
+//! through the binary in `cli/corpus.rs`).
 //!
 //! Each property draws 256 cases from a SplitMix64 stream with a fixed seed (so a failure
 //! replays exactly) and, for every case, asserts:

@@ -427,7 +427,7 @@ fn read_trace(path: &Path) -> Result<Trace, String> {
 /// the MCAP log's threads, the log's per-frame JSON). Measured (peak RSS, 200 000 FVDM
 /// drivers, history subtracted): 1.6 kB for the run with a CSV, plus 0.95 kB with an MCAP
 /// log; with the log's formatter thread and the summary's thread, 3.1 kB in all at 50 000
-/// drivers (`hardening_faults::the_memory_estimate_bounds_…`: peak 190 MB less 13 MB of
+/// drivers (`cli::faults::the_memory_estimate_bounds_…`: peak 190 MB less 13 MB of
 /// history and some 20 MB for the program itself); rounded up. The CSV and the
 /// log stream to disk: a longer run needs no more memory.
 pub const BYTES_PER_VEHICLE: u128 = 3584;
