@@ -5,7 +5,7 @@
 /// stages, metric accumulators, and the recording (the frames in flight to the summary's and
 /// the MCAP log's threads, the log's per-frame JSON): the peak resident memory per vehicle
 /// of a run writing every output, its history and the program itself subtracted, rounded
-/// up (docs/performance.md has the figures; `hardening_faults::the_memory_estimate_bounds_…`
+/// up (docs/performance.md has the figures; `cli::faults::the_memory_estimate_bounds_…`
 /// checks it against a real run). The CSV and the
 /// log stream to disk: a longer run needs no more memory.
 pub const BYTES_PER_VEHICLE: u128 = 3584;
