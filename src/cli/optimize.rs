@@ -18,7 +18,7 @@ use stopgo_freq::{
 
 use super::analyze::{analysis_error, grid, load};
 use super::CliError;
-use crate::plot::common::{save, OutputSpec, PlotError};
+use crate::plot::common::{save, OutputSpec};
 use crate::plot::optimize::{BestPoint, GainHeatmaps, OptimizeDoc};
 use crate::progress::Progress;
 
@@ -79,13 +79,6 @@ pub struct OptimizeArgs {
 const PLOT_WIDTH_PX: u32 = 1560;
 const PLOT_HEIGHT_PX: u32 = 540;
 
-fn plot_error(e: PlotError) -> CliError {
-    match e {
-        PlotError::BadInput(m) => CliError::BadInput(m),
-        PlotError::Failed(m) => CliError::Failed(m),
-    }
-}
-
 pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
     let axis = |flag: &str, text: &str| {
         parse_gain_range(text).map_err(|e| CliError::BadInput(format!("--{flag}: {e}")))
@@ -108,8 +101,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
         .plot
         .clone()
         .map(|p| OutputSpec::new(p, args.force, PLOT_WIDTH_PX, PLOT_HEIGHT_PX))
-        .transpose()
-        .map_err(plot_error)?;
+        .transpose()?;
 
     let hdvs: Vec<LinearGains> = chain.hdvs.iter().map(|v| v.gains).collect();
     let input = GainSearchInput {
@@ -162,9 +154,8 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
                 n_star: b.n_star,
             }),
         };
-        let picture =
-            GainHeatmaps::from_doc(&doc, &loaded.file, Some(title)).map_err(plot_error)?;
-        save(&picture, &out).map_err(plot_error)?;
+        let picture = GainHeatmaps::from_doc(&doc, &loaded.file, Some(title))?;
+        save(&picture, out)?;
     }
     let text = if args.json {
         let fail = |e: serde_json::Error| CliError::Failed(format!("cannot write JSON: {e}"));

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 
 use super::CliError;
-use crate::plot::common::{save, Format, OutputSpec, PlotError};
+use crate::plot::common::{save, Format, OutputSpec};
 use crate::plot::gain::GainPlot;
 use crate::plot::heatmap::{HeatmapOptions, SpeedHeatmap};
 use crate::plot::nstar::NstarFigure;
@@ -61,7 +61,7 @@ pub struct OutputArgs {
 }
 
 impl OutputArgs {
-    fn spec(&self, default: (u32, u32)) -> Result<OutputSpec, PlotError> {
+    fn spec(&self, default: (u32, u32)) -> Result<OutputSpec, CliError> {
         OutputSpec::new(
             self.out.clone(),
             self.force,
@@ -187,13 +187,10 @@ fn plot_height_px(spec: &OutputSpec) -> usize {
 }
 
 pub fn run(args: PlotArgs) -> Result<(), CliError> {
-    draw(args.kind).map_err(|e| match e {
-        PlotError::BadInput(m) => CliError::BadInput(m),
-        PlotError::Failed(m) => CliError::Failed(m),
-    })
+    draw(args.kind)
 }
 
-fn draw(kind: PlotKind) -> Result<(), PlotError> {
+fn draw(kind: PlotKind) -> Result<(), CliError> {
     match kind {
         PlotKind::Trajectory(a) => {
             let spec = a.output.spec((1100, 650))?;
@@ -209,7 +206,7 @@ fn draw(kind: PlotKind) -> Result<(), PlotError> {
                 title: a.output.title.clone(),
             };
             let picture = TrajectoryDiagram::from_file(&a.input, &options)?;
-            save(&picture, &spec)
+            save(&picture, spec)
         }
         PlotKind::Heatmap(a) => {
             let spec = a.output.spec((1100, 650))?;
@@ -223,22 +220,22 @@ fn draw(kind: PlotKind) -> Result<(), PlotError> {
                 title: a.output.title.clone(),
             };
             let picture = SpeedHeatmap::from_file(&a.input, &options)?;
-            save(&picture, &spec)
+            save(&picture, spec)
         }
         PlotKind::Gain(a) => {
             let spec = a.output.spec((1000, 650))?;
             let picture = GainPlot::from_file(&a.scenario, a.output.title.clone())?;
-            save(&picture, &spec)
+            save(&picture, spec)
         }
         PlotKind::Nstar(a) => {
             let spec = a.output.spec((1000, 650))?;
             let picture = NstarFigure::from_files(&a.scenarios, a.output.title.clone())?;
-            save(&picture, &spec)
+            save(&picture, spec)
         }
         PlotKind::Optimize(a) => {
             let spec = a.output.spec((1500, 540))?;
             let picture = GainHeatmaps::from_file(&a.input, a.output.title.clone())?;
-            save(&picture, &spec)
+            save(&picture, spec)
         }
         PlotKind::Sweep(a) => {
             let spec = a.output.spec((1000, 650))?;
@@ -257,7 +254,7 @@ fn draw(kind: PlotKind) -> Result<(), PlotError> {
                     picture.skipped_rows
                 );
             }
-            save(&picture, &spec)
+            save(&picture, spec)
         }
     }
 }

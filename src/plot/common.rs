@@ -1,13 +1,15 @@
-//! What every picture shares: the error type, the embedded font, writing the file (SVG or PNG,
-//! whole or not at all), colour maps with discrete levels, the colour bar, axis ranges and the
+//! What every picture shares: the embedded font, writing the file (SVG or PNG, whole or not
+//! at all, through the same [`PendingFile`] as every output), colour maps with discrete levels, the colour bar, axis ranges and the
 //! units read from SI column names.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use image::ImageEncoder;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+
+use crate::output::PendingFile;
 
 /// Family name the embedded font is registered under; SVG viewers use their own sans-serif.
 pub const FONT: &str = "sans-serif";
@@ -17,20 +19,13 @@ pub const FONT: &str = "sans-serif";
 /// Licence (Bitstream Vera, DejaVu changes public domain) beside it in `font/LICENSE`.
 static FONT_BYTES: &[u8] = include_bytes!("font/DejaVuSans-subset.ttf");
 
-/// Why a picture could not be made.
-#[derive(Debug, thiserror::Error)]
-pub enum PlotError {
-    /// The input is wrong (missing file or column, bad values): the user's to fix.
-    #[error("{0}")]
-    BadInput(String),
-    /// Drawing or writing failed.
-    #[error("{0}")]
-    Failed(String),
-}
+/// Why a picture could not be made: bad input (the user's to fix) or a failed drawing or
+/// write, as for every command.
+pub use crate::cli::CliError;
 
-impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotError {
+impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for CliError {
     fn from(e: DrawingAreaErrorKind<E>) -> Self {
-        PlotError::Failed(format!("drawing failed: {e}"))
+        CliError::Failed(format!("drawing failed: {e}"))
     }
 }
 
@@ -39,7 +34,7 @@ pub fn font(size_px: u32) -> TextStyle<'static> {
     (FONT, size_px).into_font().into()
 }
 
-fn register_font() -> Result<(), PlotError> {
+fn register_font() -> Result<(), CliError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()
@@ -47,7 +42,7 @@ fn register_font() -> Result<(), PlotError> {
     if ok {
         Ok(())
     } else {
-        Err(PlotError::Failed("the embedded font cannot be read".into()))
+        Err(CliError::Failed("the embedded font cannot be read".into()))
     }
 }
 
@@ -69,11 +64,10 @@ impl Format {
 }
 
 /// Where and how big.
-#[derive(Debug, Clone)]
 pub struct OutputSpec {
-    pub path: PathBuf,
-    /// Replace an existing file.
-    pub force: bool,
+    /// The file being written, whole or not at all.
+    pending: PendingFile,
+    format: Format,
     pub width_px: u32,
     pub height_px: u32,
 }
@@ -83,130 +77,78 @@ pub const MIN_SIDE_PX: u32 = 200;
 pub const MAX_SIDE_PX: u32 = 8000;
 
 impl OutputSpec {
-    /// Checks the size and the target before any work is done.
+    /// Checks the size and the target before any work is done (see
+    /// [`PendingFile::create`]: the same rules as every other output file).
     pub fn new(
         path: PathBuf,
         force: bool,
         width_px: u32,
         height_px: u32,
-    ) -> Result<Self, PlotError> {
+    ) -> Result<Self, CliError> {
         for (name, side) in [("--width", width_px), ("--height", height_px)] {
             if !(MIN_SIDE_PX..=MAX_SIDE_PX).contains(&side) {
-                return Err(PlotError::BadInput(format!(
+                return Err(CliError::BadInput(format!(
                     "{name} {side}: must be between {MIN_SIDE_PX} and {MAX_SIDE_PX} px"
                 )));
             }
         }
-        let spec = OutputSpec {
-            path,
-            force,
+        Ok(OutputSpec {
+            format: Format::of(&path),
+            pending: PendingFile::create(&path, force)?,
             width_px,
             height_px,
-        };
-        spec.check_target()?;
-        Ok(spec)
-    }
-
-    fn check_target(&self) -> Result<(), PlotError> {
-        let shown = self.path.display();
-        if self.path.is_dir() {
-            return Err(PlotError::BadInput(format!(
-                "{shown}: is a directory, not a file"
-            )));
-        }
-        if self.path.exists() && !self.force {
-            return Err(PlotError::BadInput(format!(
-                "{shown}: already exists (use --force to replace it)"
-            )));
-        }
-        let dir = self.dir();
-        if !dir.is_dir() {
-            return Err(PlotError::BadInput(format!(
-                "{shown}: folder {} does not exist",
-                dir.display()
-            )));
-        }
-        Ok(())
-    }
-
-    fn dir(&self) -> PathBuf {
-        match self.path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        }
+        })
     }
 
     pub fn format(&self) -> Format {
-        Format::of(&self.path)
+        self.format
     }
 }
 
 /// A picture that can be drawn on any plotters backend.
 pub trait Picture {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError>;
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError>;
 }
 
-/// Draws the picture into a temporary file beside the target and renames it into place, so
-/// the target is whole or absent (a failed drawing leaves nothing behind).
-pub fn save<P: Picture>(picture: &P, out: &OutputSpec) -> Result<(), PlotError> {
+/// Draws the picture and writes it whole or not at all (a failed drawing leaves nothing
+/// behind).
+pub fn save<P: Picture>(picture: &P, out: OutputSpec) -> Result<(), CliError> {
     register_font()?;
-    let shown = out.path.display().to_string();
-    let size = (out.width_px, out.height_px);
-    let name = out
-        .path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let fail =
-        |what: &str, e: &dyn std::fmt::Display| PlotError::Failed(format!("{shown}: {what}: {e}"));
-    // The suffix keeps the extension: the PNG encoder picks the format from it.
-    let suffix = match out.format() {
-        Format::Png => ".part.png",
-        Format::Svg => ".part.svg",
-    };
-    let mut temp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(suffix)
-        .tempfile_in(out.dir())
-        .map_err(|e| fail("cannot create a file beside it", &e))?;
-    match out.format() {
+    let (width, height) = (out.width_px, out.height_px);
+    let bytes = match out.format {
         Format::Svg => {
             let mut text = String::new();
             {
-                let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+                let root = SVGBackend::with_string(&mut text, (width, height)).into_drawing_area();
                 root.fill(&WHITE)?;
                 picture.draw(&root)?;
                 root.present()?;
             }
             // Opacity 1 is SVG's default: dropping it makes dense pictures a tenth smaller.
-            let text = text.replace(" opacity=\"1\"", "");
-            temp.write_all(text.as_bytes())
-                .map_err(|e| fail("cannot write", &e))?;
+            text.replace(" opacity=\"1\"", "").into_bytes()
         }
         Format::Png => {
-            let root = BitMapBackend::new(temp.path(), size).into_drawing_area();
-            root.fill(&WHITE)?;
-            picture.draw(&root)?;
-            root.present()?;
+            let mut rgb = vec![0u8; width as usize * height as usize * 3];
+            {
+                let root =
+                    BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+                root.fill(&WHITE)?;
+                picture.draw(&root)?;
+                root.present()?;
+            }
+            let mut png = Vec::new();
+            image::codecs::png::PngEncoder::new(&mut png)
+                .write_image(&rgb, width, height, image::ColorType::Rgb8)
+                .map_err(|e| {
+                    CliError::Failed(format!(
+                        "{}: cannot encode the PNG: {e}",
+                        out.pending.target().display()
+                    ))
+                })?;
+            png
         }
-    }
-    temp.as_file()
-        .sync_all()
-        .map_err(|e| fail("cannot write", &e))?;
-    // A temporary file is private (0600); a picture is for sharing.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = temp
-            .as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    let persisted = if out.force {
-        temp.persist(&out.path).map(|_| ())
-    } else {
-        temp.persist_noclobber(&out.path).map(|_| ())
     };
-    persisted.map_err(|e| fail("cannot put the file in place", &e.error))
+    out.pending.write_and_commit(&bytes)
 }
 
 /// A colour map: colours at positions 0..=1, linear in between.
@@ -323,7 +265,7 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
     label: &str,
     top_margin_px: u32,
     bottom_margin_px: u32,
-) -> Result<(), PlotError> {
+) -> Result<(), CliError> {
     let mut chart = ChartBuilder::on(area)
         .margin_top(top_margin_px)
         .margin_bottom(bottom_margin_px)
@@ -396,10 +338,10 @@ pub fn colour_range(
     data: Option<(f64, f64)>,
     min_mps: Option<f64>,
     max_mps: Option<f64>,
-) -> Result<(f64, f64), PlotError> {
+) -> Result<(f64, f64), CliError> {
     for (name, v) in [("--speed-min", min_mps), ("--speed-max", max_mps)] {
         if let Some(v) = v.filter(|v| !v.is_finite()) {
-            return Err(PlotError::BadInput(format!(
+            return Err(CliError::BadInput(format!(
                 "{name} {v}: must be a finite speed in m/s"
             )));
         }
@@ -407,7 +349,7 @@ pub fn colour_range(
     let (lo, hi) = data.unwrap_or((0.0, 1.0));
     let (lo, hi) = (min_mps.unwrap_or(lo), max_mps.unwrap_or(hi));
     if lo > hi {
-        return Err(PlotError::BadInput(format!(
+        return Err(CliError::BadInput(format!(
             "speed range {lo}..{hi} m/s: --speed-min must not exceed --speed-max"
         )));
     }

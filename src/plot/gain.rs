@@ -9,7 +9,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{file_name, finite_range, font, series_colour, ColorMap, Picture, PlotError};
+use super::common::{file_name, finite_range, font, series_colour, CliError, ColorMap, Picture};
 use super::scenario_analysis::ScenarioAnalysis;
 
 /// One vehicle's `|T(jω)|`.
@@ -37,7 +37,7 @@ pub struct GainPlot {
 }
 
 impl GainPlot {
-    pub fn from_file(path: &Path, title: Option<String>) -> Result<Self, PlotError> {
+    pub fn from_file(path: &Path, title: Option<String>) -> Result<Self, CliError> {
         let s = ScenarioAnalysis::from_file(path)?;
         Ok(Self::from_analysis(&s, title))
     }
@@ -105,7 +105,7 @@ impl GainPlot {
 const FLOOR: f64 = 1e-3;
 
 impl Picture for GainPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
         let w = &self.omega_rad_s;
         let (w_lo, w_hi) =
             finite_range(w.iter().copied().filter(|&x| x > 0.0)).unwrap_or((1e-3, 2.0));

@@ -12,8 +12,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::common::{
-    colour_range, draw_colour_bar, file_name, finite_range, font, ColorMap, Levels, Picture,
-    PlotError, COLOUR_BAR_WIDTH_PX,
+    colour_range, draw_colour_bar, file_name, finite_range, font, CliError, ColorMap, Levels,
+    Picture, COLOUR_BAR_WIDTH_PX,
 };
 use super::run_csv::{RunCsv, TimeWindow};
 
@@ -62,7 +62,7 @@ pub struct SpeedHeatmap {
 }
 
 impl SpeedHeatmap {
-    pub fn from_file(path: &Path, options: &HeatmapOptions) -> Result<Self, PlotError> {
+    pub fn from_file(path: &Path, options: &HeatmapOptions) -> Result<Self, CliError> {
         let mut run = RunCsv::open(path)?;
         let file = run.file.clone();
         let target = options.time_bins.max(2);
@@ -202,7 +202,7 @@ fn merge_pairs(bins: Vec<TimeBin>) -> Vec<TimeBin> {
 }
 
 impl Picture for SpeedHeatmap {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
         let (w, _) = root.dim_in_pixel();
         let (main, bar) = root.split_horizontally(w.saturating_sub(COLOUR_BAR_WIDTH_PX));
         let t_lo = self.bins.first().map_or(0.0, |b| b.t_first_s);

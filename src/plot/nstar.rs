@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{finite_range, font, series_colour, Picture, PlotError};
+use super::common::{finite_range, font, series_colour, CliError, Picture};
 use super::scenario_analysis::ScenarioAnalysis;
 
 /// One scenario's curves.
@@ -34,11 +34,11 @@ pub struct NstarFigure {
 }
 
 impl NstarCurves {
-    pub fn from_analysis(s: &ScenarioAnalysis) -> Result<Self, PlotError> {
+    pub fn from_analysis(s: &ScenarioAnalysis) -> Result<Self, CliError> {
         let a = &s.analysis;
         let (Some(n_stable), Some(n_safe), Some(n_star)) = (&a.n_stable, &a.n_safe, a.n_star)
         else {
-            return Err(PlotError::BadInput(format!(
+            return Err(CliError::BadInput(format!(
                 "{}: scenario `{}` has no CAV: n_stable and n_safe count the HDVs behind the first CAV",
                 s.file, s.name
             )));
@@ -57,9 +57,9 @@ impl NstarCurves {
 }
 
 impl NstarFigure {
-    pub fn from_files(paths: &[PathBuf], title: Option<String>) -> Result<Self, PlotError> {
+    pub fn from_files(paths: &[PathBuf], title: Option<String>) -> Result<Self, CliError> {
         if paths.is_empty() {
-            return Err(PlotError::BadInput(
+            return Err(CliError::BadInput(
                 "nstar needs at least one scenario file".into(),
             ));
         }
@@ -88,7 +88,7 @@ impl NstarFigure {
 }
 
 impl Picture for NstarFigure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
         let omegas = || {
             self.scenarios
                 .iter()

@@ -9,7 +9,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Deserialize;
 
-use super::common::{file_name, font, ColorMap, Picture, PlotError};
+use super::common::{file_name, font, CliError, ColorMap, Picture};
 
 /// The fields of the `optimize --json` document (SPEC §5) the picture needs.
 #[derive(Debug, Clone, Deserialize)]
@@ -66,15 +66,15 @@ pub struct GainHeatmaps {
 }
 
 impl GainHeatmaps {
-    pub fn from_file(path: &Path, title: Option<String>) -> Result<Self, PlotError> {
+    pub fn from_file(path: &Path, title: Option<String>) -> Result<Self, CliError> {
         let file = path.display().to_string();
         if !path.is_file() {
-            return Err(PlotError::BadInput(format!("{file}: no such file")));
+            return Err(CliError::BadInput(format!("{file}: no such file")));
         }
         let text = std::fs::read_to_string(path)
-            .map_err(|e| PlotError::Failed(format!("{file}: cannot read: {e}")))?;
+            .map_err(|e| CliError::Failed(format!("{file}: cannot read: {e}")))?;
         let doc: OptimizeDoc = serde_json::from_str(&text).map_err(|e| {
-            PlotError::BadInput(format!(
+            CliError::BadInput(format!(
                 "{file}: not an `stopgo optimize --json` document: {e}"
             ))
         })?;
@@ -85,8 +85,8 @@ impl GainHeatmaps {
         doc: &OptimizeDoc,
         file: &str,
         title: Option<String>,
-    ) -> Result<Self, PlotError> {
-        let bad = |m: String| PlotError::BadInput(format!("{file}: {m}"));
+    ) -> Result<Self, CliError> {
+        let bad = |m: String| CliError::BadInput(format!("{file}: {m}"));
         let (n1, n2, n3) = (doc.k1.len(), doc.k2.len(), doc.k3.len());
         for (name, axis) in [("k1", &doc.k1), ("k2", &doc.k2), ("k3", &doc.k3)] {
             if axis.is_empty() {
@@ -264,7 +264,7 @@ fn unit(gain: &str) -> &'static str {
 const LEGEND_WIDTH_PX: u32 = 130;
 
 impl Picture for GainHeatmaps {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
         let body = root.titled(&self.title, font(20))?;
         let (w, _) = body.dim_in_pixel();
         let (panels_area, legend_area) = body.split_horizontally(w.saturating_sub(LEGEND_WIDTH_PX));
@@ -281,7 +281,7 @@ impl GainHeatmaps {
         &self,
         p: &Panel,
         area: &DrawingArea<DB, Shift>,
-    ) -> Result<(), PlotError> {
+    ) -> Result<(), CliError> {
         let xe = cell_edges(&p.x);
         let ye = cell_edges(&p.y);
         let (Some(&x0), Some(&x1), Some(&y0), Some(&y1)) =
@@ -343,7 +343,7 @@ impl GainHeatmaps {
     fn draw_legend<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
-    ) -> Result<(), PlotError> {
+    ) -> Result<(), CliError> {
         let lo = f64::from(INFEASIBLE) - 0.5;
         let hi = f64::from(self.n_max) + 0.5;
         let n_max = self.n_max;
@@ -438,13 +438,13 @@ mod tests {
         d.n_star[1].pop();
         assert!(matches!(
             GainHeatmaps::from_doc(&d, "x", None),
-            Err(PlotError::BadInput(_))
+            Err(CliError::BadInput(_))
         ));
         let mut d = doc();
         d.k2 = vec![1.0, 0.5, 2.0];
         assert!(matches!(
             GainHeatmaps::from_doc(&d, "x", None),
-            Err(PlotError::BadInput(_))
+            Err(CliError::BadInput(_))
         ));
     }
 

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use stopgo_metrics::{clean_cell, last_time_s, TrajectoryError, TrajectoryReader, TrajectoryStep};
 
-use super::common::PlotError;
+use super::common::CliError;
 
 /// An open trajectory file.
 pub struct RunCsv {
@@ -30,11 +30,11 @@ pub struct TimeWindow {
 }
 
 impl TimeWindow {
-    pub fn new(from_s: Option<f64>, to_s: Option<f64>) -> Result<Self, PlotError> {
+    pub fn new(from_s: Option<f64>, to_s: Option<f64>) -> Result<Self, CliError> {
         let from_s = from_s.unwrap_or(f64::NEG_INFINITY);
         let to_s = to_s.unwrap_or(f64::INFINITY);
         if from_s.is_nan() || to_s.is_nan() || from_s >= to_s {
-            return Err(PlotError::BadInput(format!(
+            return Err(CliError::BadInput(format!(
                 "--from {from_s} s and --to {to_s} s: the window must have --from < --to"
             )));
         }
@@ -47,18 +47,18 @@ impl TimeWindow {
 }
 
 impl RunCsv {
-    pub fn open(path: &Path) -> Result<Self, PlotError> {
+    pub fn open(path: &Path) -> Result<Self, CliError> {
         let file = path.display().to_string();
         if !path.is_file() {
-            return Err(PlotError::BadInput(format!("{file}: no such file")));
+            return Err(CliError::BadInput(format!("{file}: no such file")));
         }
         let open = || {
             File::open(path)
                 .map(BufReader::new)
-                .map_err(|e| PlotError::Failed(format!("{file}: cannot read: {e}")))
+                .map_err(|e| CliError::Failed(format!("{file}: cannot read: {e}")))
         };
         let kinds = read_kinds(open()?)
-            .map_err(|e| PlotError::Failed(format!("{file}: cannot read: {e}")))?;
+            .map_err(|e| CliError::Failed(format!("{file}: cannot read: {e}")))?;
         let reader = TrajectoryReader::new(open()?).map_err(|e| map_error(&file, e))?;
         let last_t_s = File::open(path)
             .ok()
@@ -90,8 +90,8 @@ impl RunCsv {
     pub fn for_each_step(
         &mut self,
         window: TimeWindow,
-        mut each: impl FnMut(&TrajectoryStep<'_>, Option<usize>) -> Result<(), PlotError>,
-    ) -> Result<(), PlotError> {
+        mut each: impl FnMut(&TrajectoryStep<'_>, Option<usize>) -> Result<(), CliError>,
+    ) -> Result<(), CliError> {
         let mut any = false;
         let mut last_t_s = f64::NAN;
         loop {
@@ -111,7 +111,7 @@ impl RunCsv {
             }
         }
         if !any {
-            return Err(PlotError::BadInput(if last_t_s.is_nan() {
+            return Err(CliError::BadInput(if last_t_s.is_nan() {
                 format!("{}: no data rows after the header", self.file)
             } else {
                 format!(
@@ -131,10 +131,10 @@ pub fn is_cav(kinds: &HashMap<u64, String>, id: u64) -> bool {
         .is_some_and(|k| k.eq_ignore_ascii_case("cav"))
 }
 
-fn map_error(file: &str, e: TrajectoryError) -> PlotError {
+fn map_error(file: &str, e: TrajectoryError) -> CliError {
     match e {
-        TrajectoryError::Io(io) => PlotError::Failed(format!("{file}: cannot read: {io}")),
-        other => PlotError::BadInput(format!("{file}: {other}")),
+        TrajectoryError::Io(io) => CliError::Failed(format!("{file}: cannot read: {io}")),
+        other => CliError::BadInput(format!("{file}: {other}")),
     }
 }
 

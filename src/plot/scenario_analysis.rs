@@ -7,7 +7,7 @@ use stopgo_analysis::{analyze_population, scenario_omegas};
 use stopgo_freq::PlatoonAnalysis;
 use stopgo_scenario::format::LoadedScenario;
 
-use super::common::PlotError;
+use super::common::CliError;
 
 /// A scenario's name and analysis.
 #[derive(Debug, Clone)]
@@ -18,17 +18,17 @@ pub struct ScenarioAnalysis {
 }
 
 impl ScenarioAnalysis {
-    pub fn from_file(path: &Path) -> Result<Self, PlotError> {
-        let bad = |e: &dyn std::fmt::Display| PlotError::BadInput(e.to_string());
+    pub fn from_file(path: &Path) -> Result<Self, CliError> {
+        let bad = |e: &dyn std::fmt::Display| CliError::BadInput(e.to_string());
         let loaded = LoadedScenario::from_file(path).map_err(|e| bad(&e))?;
         let pop = stopgo_scenario::build_population(&loaded).map_err(|e| bad(&e))?;
         let analysed =
             scenario_omegas(&loaded).and_then(|omegas| analyze_population(&loaded, &pop, &omegas));
         let analysis = analysed.map_err(|e| {
             if e.is_bad_input() {
-                PlotError::BadInput(e.to_string())
+                CliError::BadInput(e.to_string())
             } else {
-                PlotError::Failed(e.to_string())
+                CliError::Failed(e.to_string())
             }
         })?;
         Ok(ScenarioAnalysis {

@@ -11,7 +11,7 @@ use plotters::prelude::*;
 
 use super::common::{
     file_name, finite_range, font, label_with_unit, padded_range, quietest_corner, series_colour,
-    Picture, PlotError,
+    CliError, Picture,
 };
 
 /// What to draw.
@@ -157,23 +157,19 @@ pub fn cell_value(cell: &str) -> Result<Option<f64>, ()> {
 }
 
 impl SweepChart {
-    pub fn from_file(path: &Path, options: &SweepOptions) -> Result<Self, PlotError> {
+    pub fn from_file(path: &Path, options: &SweepOptions) -> Result<Self, CliError> {
         let file = path.display().to_string();
         if !path.is_file() {
-            return Err(PlotError::BadInput(format!("{file}: no such file")));
+            return Err(CliError::BadInput(format!("{file}: no such file")));
         }
         let text = std::fs::read_to_string(path)
-            .map_err(|e| PlotError::Failed(format!("{file}: cannot read: {e}")))?;
-        let table = Table::parse(&text).map_err(|e| PlotError::BadInput(format!("{file}: {e}")))?;
+            .map_err(|e| CliError::Failed(format!("{file}: cannot read: {e}")))?;
+        let table = Table::parse(&text).map_err(|e| CliError::BadInput(format!("{file}: {e}")))?;
         Self::from_table(&table, &file, options)
     }
 
-    pub fn from_table(
-        table: &Table,
-        file: &str,
-        options: &SweepOptions,
-    ) -> Result<Self, PlotError> {
-        let bad = |m: String| PlotError::BadInput(format!("{file}: {m}"));
+    pub fn from_table(table: &Table, file: &str, options: &SweepOptions) -> Result<Self, CliError> {
+        let bad = |m: String| CliError::BadInput(format!("{file}: {m}"));
         let xi = table
             .column(&options.x)
             .map_err(|e| bad(format!("--x: {e}")))?;
@@ -318,7 +314,7 @@ pub fn means_by_x(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 }
 
 impl Picture for SweepChart {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
         let all = || self.series.iter().flat_map(|s| s.points.iter());
         let (x_lo, x_hi) = finite_range(all().map(|p| p.0)).unwrap_or((0.0, 1.0));
         let (y_lo, y_hi) = finite_range(all().map(|p| p.1)).unwrap_or((0.0, 1.0));
@@ -371,7 +367,7 @@ impl SweepChart {
         x: X,
         y: Y,
         corner: SeriesLabelPosition,
-    ) -> Result<(), PlotError>
+    ) -> Result<(), CliError>
     where
         DB: DrawingBackend,
         X: plotters::coord::ranged1d::AsRangedCoord<Value = f64>,
@@ -476,7 +472,7 @@ mod tests {
         };
         assert!(matches!(
             SweepChart::from_table(&t, "s.csv", &o),
-            Err(PlotError::BadInput(_))
+            Err(CliError::BadInput(_))
         ));
     }
 }

@@ -16,8 +16,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::common::{
-    colour_range, draw_colour_bar, file_name, finite_range, font, padded_range, ColorMap, Levels,
-    Picture, PlotError, COLOUR_BAR_WIDTH_PX,
+    colour_range, draw_colour_bar, file_name, finite_range, font, padded_range, CliError, ColorMap,
+    Levels, Picture, COLOUR_BAR_WIDTH_PX,
 };
 use super::run_csv::{is_cav, ring_length_from, RunCsv, TimeWindow};
 
@@ -71,14 +71,14 @@ pub struct Piece {
 
 impl TrajectoryDiagram {
     /// Reads and thins a trajectory CSV.
-    pub fn from_file(path: &Path, options: &TrajectoryOptions) -> Result<Self, PlotError> {
+    pub fn from_file(path: &Path, options: &TrajectoryOptions) -> Result<Self, CliError> {
         let mut run = RunCsv::open(path)?;
         let file = run.file.clone();
         // Taken out: the step callback cannot borrow `run` while it streams.
         let kinds = std::mem::take(&mut run.kinds);
         if let Some(l) = options.ring_length_m {
             if !(l.is_finite() && l > 0.0) {
-                return Err(PlotError::BadInput(format!(
+                return Err(CliError::BadInput(format!(
                     "--ring-length {l}: must be a positive length in metres"
                 )));
             }
@@ -260,7 +260,7 @@ pub fn keep_even<T: Copy>(v: &mut Vec<T>) {
 }
 
 impl Picture for TrajectoryDiagram {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
         let (w, _) = root.dim_in_pixel();
         let (main, bar) = root.split_horizontally(w.saturating_sub(COLOUR_BAR_WIDTH_PX));
         let (t_lo, t_hi) = match (self.t_s.first(), self.t_s.last()) {

@@ -19,8 +19,7 @@
 //! acts on current own data and θ-old predecessor data: `T = N(s) e^{−sθ} / (s² + K s + k1)`.
 //! Its `|T_A|` is that of the undelayed controller (so eq. 39 still decides feasibility) but
 //! `|1 − T_A|` is not; this module replaces the CAV's `abs_one_minus_t` and, when the counted
-//! CAV is such a CAV, recomputes the counts with the first-violation rule of stopgo-freq's
-//! [`prefix_count`]. The gain search has no split-delay form: [`gain_search_chain`] refuses it.
+//! CAV is such a CAV, recomputes the counts with stopgo-freq's [`counts_from_logs`]. The gain search has no split-delay form: [`gain_search_chain`] refuses it.
 //!
 //! ```
 //! use std::path::Path;
@@ -49,8 +48,8 @@ use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 use stopgo_freq::{
-    analyze_platoon, check_omegas, geomspace, prefix_count, transfer, Complex, FreqError,
-    LinearGains, PlatoonAnalysis, PlatoonVehicle, VehicleKind as FreqKind,
+    analyze_platoon, check_omegas, counts_from_logs, geomspace, split_delay_parts, transfer,
+    Complex, FreqError, LinearGains, PlatoonAnalysis, PlatoonVehicle, VehicleKind as FreqKind,
 };
 use stopgo_metrics::{AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow};
 use stopgo_model::ModelError;
@@ -156,13 +155,7 @@ impl LinearisedVehicle {
     }
 
     fn split_parts(&self, omega_rad_s: f64) -> (Complex, Complex) {
-        let g = &self.gains;
-        let w = omega_rad_s;
-        let num = Complex::new(g.k1 - g.ka * w * w, g.k3 * w)
-            * Complex::cis(-w * self.predecessor_delay_s);
-        let den = Complex::new(-w * w, 0.0)
-            + Complex::new(g.k1, g.k_total() * w) * Complex::cis(-w * g.tau_s);
-        (num, den)
+        split_delay_parts(&self.gains, self.predecessor_delay_s, omega_rad_s)
     }
 }
 
@@ -281,8 +274,8 @@ pub fn analyze_vehicles(
     Ok(a)
 }
 
-/// The counts of MODEL.md §5 again, from the (patched) magnitudes in `a` — the same
-/// first-violation rule and window as stopgo-freq's, for a split-delay chain CAV.
+/// The counts of MODEL.md §5 again, from the (patched) magnitudes in `a`: stopgo-freq's
+/// first-violation rule and window, for a split-delay chain CAV.
 fn recount(a: &mut PlatoonAnalysis, eta: f64) {
     let Some(cav) = a.cav.iter().find(|c| Some(c.vehicle) == a.chain_cav) else {
         return;
@@ -292,54 +285,17 @@ fn recount(a: &mut PlatoonAnalysis, eta: f64) {
         .iter()
         .filter(|h| a.chain_hdvs.contains(&h.vehicle))
         .collect();
-    let big_n = hdvs.len() as i32;
-    let omega_bar = hdvs
-        .iter()
-        .fold(0.0_f64, |m, h| m.max(h.omega_critical_rad_s));
-    let ln_eta = eta.ln();
-    let (mut n_stable, mut n_safe, mut n_star) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut min_s, mut min_g) = (big_n, big_n);
-    let (mut frac_s, mut frac_g, mut worst) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
-    let (mut at_s, mut at_g, mut at) = (None, None, None);
-    let mut cumulative = vec![0.0; hdvs.len() + 1];
-    for (j, &w) in a.omega_rad_s.iter().enumerate() {
-        for (i, h) in hdvs.iter().enumerate() {
-            cumulative[i + 1] = cumulative[i] + h.abs_t[j].ln();
-        }
-        let s = prefix_count(cav.abs_t[j].ln(), &cumulative);
-        let g = prefix_count(cav.abs_one_minus_t[j].ln() - ln_eta, &cumulative);
-        n_stable.push(s.n);
-        n_safe.push(g.n);
-        n_star.push(s.n.min(g.n));
-        if w < omega_bar {
-            min_s = min_s.min(s.n);
-            min_g = min_g.min(g.n);
-            if s.n_frac < frac_s {
-                frac_s = s.n_frac;
-                at_s = Some(w);
-            }
-            if g.n_frac < frac_g {
-                frac_g = g.n_frac;
-                at_g = Some(w);
-            }
-            if s.n_frac.min(g.n_frac) < worst {
-                worst = s.n_frac.min(g.n_frac);
-                at = Some(w);
-            }
-        }
-    }
-    a.omega_bar_rad_s = omega_bar;
-    a.n_stable = Some(n_stable);
-    a.n_safe = Some(n_safe);
-    a.n_star_by_omega = Some(n_star);
-    a.n_stable_min = Some(min_s);
-    a.n_safe_min = Some(min_g);
-    a.n_star = Some(min_s.min(min_g));
-    a.n_stable_frac_min = Some(if at_s.is_some() { frac_s } else { big_n as f64 });
-    a.n_safe_frac_min = Some(if at_g.is_some() { frac_g } else { big_n as f64 });
-    a.omega_limit_stable_rad_s = at_s;
-    a.omega_limit_safe_rad_s = at_g;
-    a.omega_limit_rad_s = at;
+    let ln = |row: &[f64]| row.iter().map(|x| x.ln()).collect::<Vec<f64>>();
+    let ln_t: Vec<Vec<f64>> = hdvs.iter().map(|h| ln(&h.abs_t)).collect();
+    let counts = counts_from_logs(
+        &a.omega_rad_s,
+        &ln(&cav.abs_t),
+        &ln(&cav.abs_one_minus_t),
+        &ln_t,
+        hdvs.iter().map(|h| h.omega_critical_rad_s).collect(),
+        eta,
+    );
+    a.set_counts(counts);
 }
 
 /// The CAV the gain search tunes (the first) and the HDVs behind it up to the next CAV.

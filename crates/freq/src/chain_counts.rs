@@ -115,8 +115,10 @@ pub(crate) fn cav_rows(cav: &LinearGains, omega_rad_s: &[f64]) -> (Vec<f64>, Vec
         .unzip()
 }
 
-/// The counts from precomputed log-magnitudes (`ln_t[i][j]`: HDV `i`, frequency `j`).
-pub(crate) fn counts_from_logs(
+/// The counts from precomputed log-magnitudes (`ln_t[i][j]`: HDV `i`, frequency `j`;
+/// `ln_ta`, `ln_1mta`: the CAV's `ln|T_A|` and `ln|1 − T_A|`), for a caller whose magnitudes
+/// come from elsewhere (a CAV whose own and V2V delays differ).
+pub fn counts_from_logs(
     omega_rad_s: &[f64],
     ln_ta: &[f64],
     ln_1mta: &[f64],

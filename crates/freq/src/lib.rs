@@ -50,7 +50,7 @@ pub mod prefix_count;
 pub mod stability_margin;
 pub mod transfer_function;
 
-pub use chain_counts::{chain_counts, ChainCounts};
+pub use chain_counts::{chain_counts, counts_from_logs, ChainCounts};
 pub use complex::Complex;
 pub use critical_frequency::{critical_frequency, CriticalFrequency};
 pub use eq25_bound::{eq25_bound, Eq25Bound, Eq25Status};
@@ -69,6 +69,6 @@ pub use prefix_count::{prefix_count, PrefixCount};
 pub use stability_margin::{scan_upper_bound_rad_s, stability_margin};
 pub use stopgo_model::LinearGains;
 pub use transfer_function::{
-    abs_one_minus_t, abs_t, cumulative_transfer, mag2_eq20, mag2_eq27, one_minus_t, t_cav, t_hdv,
-    transfer,
+    abs_one_minus_t, abs_t, cumulative_transfer, mag2_eq20, mag2_eq27, one_minus_t,
+    split_delay_parts, t_cav, t_hdv, transfer,
 };

@@ -8,7 +8,7 @@
 //! over those HDVs, or over all HDVs when there is no CAV. Without a CAV the count fields are
 //! `null`. A ring is the caller's to unroll: the list is read as an open chain.
 
-use crate::chain_counts::{cav_rows, check_eta, counts_from_logs, ln_abs_t_row};
+use crate::chain_counts::{cav_rows, check_eta, counts_from_logs, ln_abs_t_row, ChainCounts};
 use crate::critical_frequency::critical_frequency;
 use crate::eq25_bound::{eq25_bound, Eq25Status};
 use crate::feasibility::{eq39_lhs, is_feasible};
@@ -143,6 +143,24 @@ pub struct PlatoonAnalysis {
 }
 
 /// Analyse a platoon on a frequency grid (module docs).
+impl PlatoonAnalysis {
+    /// Takes the chain's counts (replacing any there were).
+    pub fn set_counts(&mut self, c: ChainCounts) {
+        self.omega_bar_rad_s = c.omega_bar_rad_s;
+        self.n_stable_min = Some(c.n_stable_min);
+        self.n_safe_min = Some(c.n_safe_min);
+        self.n_star = Some(c.n_star);
+        self.n_stable_frac_min = Some(c.n_stable_frac_min);
+        self.n_safe_frac_min = Some(c.n_safe_frac_min);
+        self.omega_limit_stable_rad_s = c.omega_limit_stable_rad_s;
+        self.omega_limit_safe_rad_s = c.omega_limit_safe_rad_s;
+        self.omega_limit_rad_s = c.omega_limit_rad_s;
+        self.n_stable = Some(c.n_stable);
+        self.n_safe = Some(c.n_safe);
+        self.n_star_by_omega = Some(c.n_star_by_omega);
+    }
+}
+
 pub fn analyze_platoon(
     vehicles: &[PlatoonVehicle],
     eta: f64,
@@ -213,19 +231,14 @@ pub fn analyze_platoon(
             .map(|&i| hdv[i].omega_critical_rad_s)
             .collect();
         let (ln_ta, ln_1mta) = cav_rows(&g, omega_rad_s);
-        let c = counts_from_logs(omega_rad_s, &ln_ta, &ln_1mta, &ln_t, omega_c, eta);
-        out.omega_bar_rad_s = c.omega_bar_rad_s;
-        out.n_stable_min = Some(c.n_stable_min);
-        out.n_safe_min = Some(c.n_safe_min);
-        out.n_star = Some(c.n_star);
-        out.n_stable_frac_min = Some(c.n_stable_frac_min);
-        out.n_safe_frac_min = Some(c.n_safe_frac_min);
-        out.omega_limit_stable_rad_s = c.omega_limit_stable_rad_s;
-        out.omega_limit_safe_rad_s = c.omega_limit_safe_rad_s;
-        out.omega_limit_rad_s = c.omega_limit_rad_s;
-        out.n_stable = Some(c.n_stable);
-        out.n_safe = Some(c.n_safe);
-        out.n_star_by_omega = Some(c.n_star_by_omega);
+        out.set_counts(counts_from_logs(
+            omega_rad_s,
+            &ln_ta,
+            &ln_1mta,
+            &ln_t,
+            omega_c,
+            eta,
+        ));
     }
     out.hdv = hdv;
     out.cav = cav;

@@ -25,9 +25,20 @@ impl Parts {
     /// Evaluate at `omega_rad_s` with the delay factor `e^{-jωτ}` supplied (the gain search
     /// reuses it across gain triples).
     pub fn with_delay(g: &LinearGains, omega_rad_s: f64, delay: Complex) -> Self {
+        Self::with_delays(g, omega_rad_s, delay, delay)
+    }
+
+    /// The same with the delay factors of the vehicle's own inputs and of its predecessor's
+    /// apart (a CAV whose V2V data is older than its own sensors').
+    pub fn with_delays(
+        g: &LinearGains,
+        omega_rad_s: f64,
+        own: Complex,
+        predecessor: Complex,
+    ) -> Self {
         let w = omega_rad_s;
-        let num = Complex::new(g.k1 - g.ka * w * w, g.k3 * w) * delay;
-        let den = Complex::new(-w * w, 0.0) + Complex::new(g.k1, g.k_total() * w) * delay;
+        let num = Complex::new(g.k1 - g.ka * w * w, g.k3 * w) * predecessor;
+        let den = Complex::new(-w * w, 0.0) + Complex::new(g.k1, g.k_total() * w) * own;
         Self { num, den }
     }
 
@@ -53,6 +64,25 @@ pub(crate) fn delay_factor(tau_s: f64, omega_rad_s: f64) -> Complex {
     } else {
         Complex::cis(-omega_rad_s * tau_s)
     }
+}
+
+/// `T(jω)` as numerator and denominator when the vehicle's own inputs are `g.tau_s` old and
+/// its predecessor's `predecessor_delay_s` old:
+/// `T(s) = (ka s² + k3 s + k1) e^{−sθp} / (s² + (K s + k1) e^{−sθo})`; `1 − T` is
+/// `(den − num) / den`.
+pub fn split_delay_parts(
+    g: &LinearGains,
+    predecessor_delay_s: f64,
+    omega_rad_s: f64,
+) -> (Complex, Complex) {
+    let w = omega_rad_s;
+    let p = Parts::with_delays(
+        g,
+        w,
+        Complex::cis(-w * g.tau_s),
+        Complex::cis(-w * predecessor_delay_s),
+    );
+    (p.num, p.den)
 }
 
 /// `T(jω)` of any linear follower (see the module docs for the formula).
