@@ -33,7 +33,6 @@ use stopgo_metrics::{
 use stopgo_scenario::format::LoadedScenario;
 use stopgo_scenario::prepare::{Overrides, Prepared};
 use stopgo_sim::observer::{EndReason, Observer};
-use stopgo_sim::population::Driver;
 use stopgo_sim::summary::SummaryObserver;
 use stopgo_sinks::csv::CsvSink;
 use stopgo_sweep::SweepFile;
@@ -754,16 +753,7 @@ const FUZZ_HISTORY_BYTES: u128 = 8 << 20;
 /// Runs the first [`FUZZ_STEPS`] steps of a prepared case with the summary and the CSV
 /// sink: the loop, the models and the observers meet the odd values too.
 fn simulate_briefly(mut p: Prepared, mut summary: SummaryObserver) -> Result<&'static str, String> {
-    let max_delay_s = p
-        .population
-        .vehicles
-        .iter()
-        .map(|v| match v.driver {
-            Driver::Hdv(m) => m.input_delays().max_s(),
-            Driver::Cav(c) => c.input_delays().max_s(),
-            Driver::Leader => 0.0,
-        })
-        .fold(0.0, f64::max);
+    let max_delay_s = p.population.max_delay_s();
     let history = stopgo_dde::history_bytes(1, max_delay_s, p.settings.dt_s)
         .saturating_mul(2 * p.population.len() as u128);
     if history > FUZZ_HISTORY_BYTES {

@@ -75,7 +75,7 @@ pub use drac::drac_mps2;
 pub use error::MetricsError;
 pub use parallel::PARALLEL_VEHICLES;
 pub use safety_accumulator::SafetyAccumulator;
-pub use safety_config::SafetyConfig;
+pub use safety_config::{check_spacing_bounds, SafetyConfig};
 pub use safety_report::{Collision, SafetyReport, SafetyTotals, VehicleSafety};
 pub use sample::Sample;
 pub use string_stability::{StringStability, DEFAULT_STABILITY_TOLERANCE};

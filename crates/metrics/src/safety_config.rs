@@ -45,17 +45,26 @@ impl SafetyConfig {
     pub fn validate(&self) -> Result<(), MetricsError> {
         non_negative("ttc_threshold_s", self.ttc_threshold_s)?;
         positive("sample_interval_s", self.sample_interval_s)?;
-        if let Some(min_m) = self.spacing_min_m {
-            finite("spacing_min_m", min_m)?;
-        }
-        if let Some(max_m) = self.spacing_max_m {
-            finite("spacing_max_m", max_m)?;
-        }
-        if let (Some(min_m), Some(max_m)) = (self.spacing_min_m, self.spacing_max_m) {
-            if min_m > max_m {
-                return Err(MetricsError::SpacingBounds { min_m, max_m });
-            }
-        }
-        Ok(())
+        check_spacing_bounds(self.spacing_min_m, self.spacing_max_m)
     }
+}
+
+/// The rule for spacing bounds Δx⁻ ≤ h ≤ Δx⁺, wherever they are given (the scenario, the
+/// MCAP log's options, [`SafetyConfig`]): each finite when present, and Δx⁻ ≤ Δx⁺.
+pub fn check_spacing_bounds(
+    spacing_min_m: Option<f64>,
+    spacing_max_m: Option<f64>,
+) -> Result<(), MetricsError> {
+    if let Some(min_m) = spacing_min_m {
+        finite("spacing_min_m", min_m)?;
+    }
+    if let Some(max_m) = spacing_max_m {
+        finite("spacing_max_m", max_m)?;
+    }
+    if let (Some(min_m), Some(max_m)) = (spacing_min_m, spacing_max_m) {
+        if min_m > max_m {
+            return Err(MetricsError::SpacingBounds { min_m, max_m });
+        }
+    }
+    Ok(())
 }

@@ -375,6 +375,19 @@ pub enum GroupModel {
     Cav(CavControllerSpec),
 }
 
+/// Why a scenario's counts cannot be added up.
+pub(crate) const TOO_MANY_VEHICLES: &str = "the counts add up to more vehicles than can be counted";
+
+impl Scenario {
+    /// The vehicles of all groups (the open road's leader not included); None when the
+    /// counts add up to more than a `usize` holds.
+    pub fn vehicle_count(&self) -> Option<usize> {
+        self.vehicles
+            .iter()
+            .try_fold(0usize, |n, g| n.checked_add(g.count))
+    }
+}
+
 impl LoadedScenario {
     /// Reads and parses a scenario file (a regular file or a pipe such as `/dev/stdin`; a
     /// device such as `/dev/zero` would never end, and is refused).
@@ -398,12 +411,7 @@ impl LoadedScenario {
             file: file.to_string(),
             path: String::new(),
             line_col: Some((e.line(), e.column())),
-            message: e
-                .to_string()
-                .split(" at line ")
-                .next()
-                .unwrap_or_default()
-                .to_string(),
+            message: syntax_message(&e),
         })?;
         Self::from_value(value, text.to_string(), file, base_dir)
     }
@@ -438,16 +446,8 @@ impl LoadedScenario {
                 e.into_inner().to_string(),
             )
         })?;
-        if scenario
-            .vehicles
-            .iter()
-            .try_fold(0usize, |n, g| n.checked_add(g.count))
-            .is_none()
-        {
-            return Err(err(
-                "vehicles".into(),
-                "the counts add up to more vehicles than can be counted".into(),
-            ));
+        if scenario.vehicle_count().is_none() {
+            return Err(err("vehicles".into(), TOO_MANY_VEHICLES.into()));
         }
         if let OmegaGrid::Geomspace {
             geomspace: (_, _, n),
@@ -599,7 +599,18 @@ fn field_in_message(message: &str) -> Option<String> {
     (!word.is_empty()).then_some(word)
 }
 
-fn kind_of(v: &Value) -> &'static str {
+/// A JSON syntax error's message without serde_json's " at line L column C" (the position is
+/// reported on its own).
+pub fn syntax_message(e: &serde_json::Error) -> String {
+    e.to_string()
+        .split(" at line ")
+        .next()
+        .unwrap_or_default()
+        .to_string()
+}
+
+/// What kind of JSON value `v` is, for messages ("a list", "an object", …).
+pub fn kind_of(v: &Value) -> &'static str {
     match v {
         Value::Null => "null",
         Value::Bool(_) => "a boolean",

@@ -10,6 +10,12 @@
 /// log stream to disk: a longer run needs no more memory.
 pub const BYTES_PER_VEHICLE: u128 = 3584;
 
+/// The memory estimate of a run of `vehicles` vehicles (the open road's leader included)
+/// whose delay history takes `history_bytes`, bytes.
+pub fn run_bytes(vehicles: usize, history_bytes: u128) -> u128 {
+    history_bytes.saturating_add((vehicles as u128).saturating_mul(BYTES_PER_VEHICLE))
+}
+
 /// Where the system does not say how much memory is free, the most a run may ask for (the
 /// integrator's own ceiling on its history).
 const MEMORY_CEILING_BYTES: u128 = 1 << 40;

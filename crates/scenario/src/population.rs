@@ -9,8 +9,8 @@ use serde_json::Value;
 
 use stopgo_sim::{Driver, Population, Vehicle, VehicleKind};
 
-use crate::format::{GroupModel, Initial, LoadedScenario, Road, ScenarioError};
-use crate::memory::{human_bytes, memory_fits, BYTES_PER_VEHICLE};
+use crate::format::{GroupModel, Initial, LoadedScenario, Road, ScenarioError, TOO_MANY_VEHICLES};
+use crate::memory::{human_bytes, memory_fits, run_bytes, BYTES_PER_VEHICLE};
 
 /// Samples the vehicles with the scenario's seed and places them.
 pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioError> {
@@ -42,18 +42,11 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
         }
     }
     let total = s
-        .vehicles
-        .iter()
-        .try_fold(0usize, |n, g| n.checked_add(g.count))
-        .ok_or_else(|| {
-            loaded.error(
-                "vehicles",
-                "the counts add up to more vehicles than can be counted",
-            )
-        })?;
+        .vehicle_count()
+        .ok_or_else(|| loaded.error("vehicles", TOO_MANY_VEHICLES))?;
     // Every vehicle costs memory from here on: refuse a count that cannot fit before
     // allocating anything per vehicle (a typo such as 10^12 must not abort the program).
-    let need = (total as u128 + 1).saturating_mul(BYTES_PER_VEHICLE);
+    let need = run_bytes(total.saturating_add(1), 0);
     if let Err(avail) = memory_fits(need) {
         let biggest = s
             .vehicles

@@ -5,12 +5,14 @@
 use std::path::Path;
 
 use stopgo_sim::{
-    Driver, Leader, Override, Perturbation, Population, RunError, RunSettings, Simulation,
-    SummaryObserver, SummarySetup, Trace,
+    Leader, Override, Perturbation, Population, RunError, RunSettings, Simulation, SummaryObserver,
+    SummarySetup, Trace,
 };
 
+use stopgo_metrics::{check_spacing_bounds, MetricsError};
+
 use crate::format::{LoadedScenario, PerturbationSpec, Road, ScenarioError};
-use crate::memory::{human_bytes, memory_fits, BYTES_PER_VEHICLE};
+use crate::memory::{human_bytes, memory_fits, run_bytes};
 use crate::population::build_population;
 
 /// Command-line overrides of the scenario (SPEC §4 `stopgo run` flags).
@@ -100,23 +102,21 @@ impl Prepared {
                 format!("must be a positive time, got {}", safety.ttc_threshold_s),
             ));
         }
-        for (field, v) in [
-            ("safety.spacing_min_m", safety.spacing_min_m),
-            ("safety.spacing_max_m", safety.spacing_max_m),
-        ] {
-            if let Some(v) = v {
-                if !v.is_finite() {
-                    return Err(loaded.error(field, format!("must be a finite spacing, got {v}")));
-                }
-            }
-        }
-        if let (Some(lo), Some(hi)) = (safety.spacing_min_m, safety.spacing_max_m) {
-            if lo > hi {
+        match check_spacing_bounds(safety.spacing_min_m, safety.spacing_max_m) {
+            Ok(()) => {}
+            Err(MetricsError::SpacingBounds { min_m, max_m }) => {
                 return Err(loaded.error(
                     "safety.spacing_min_m",
-                    format!("{lo} m is above spacing_max_m = {hi} m"),
-                ));
+                    format!("{min_m} m is above spacing_max_m = {max_m} m"),
+                ))
             }
+            Err(MetricsError::NotFinite { name, value }) => {
+                return Err(loaded.error(
+                    format!("safety.{name}"),
+                    format!("must be a finite spacing, got {value}"),
+                ))
+            }
+            Err(e) => return Err(loaded.error("safety", e.to_string())),
         }
         if !(s.analysis.eta.is_finite() && s.analysis.eta > 0.0) {
             return Err(loaded.error(
@@ -180,21 +180,13 @@ impl Prepared {
         }
 
         // Memory: the history ring is the only allocation that grows with the delays.
-        let max_delay_s = population
-            .vehicles
-            .iter()
-            .map(|v| match v.driver {
-                Driver::Hdv(m) => m.input_delays().max_s(),
-                Driver::Cav(c) => c.input_delays().max_s(),
-                Driver::Leader => 0.0,
-            })
-            .fold(0.0, f64::max);
+        let max_delay_s = population.max_delay_s();
         let followers = n - usize::from(population.is_open_road());
         // Per state component, then scaled: `history_bytes` itself overflows for a huge
         // τ/dt times many vehicles.
         let history =
             stopgo_dde::history_bytes(1, max_delay_s, dt).saturating_mul(2 * followers as u128);
-        let need = history.saturating_add((n as u128).saturating_mul(BYTES_PER_VEHICLE));
+        let need = run_bytes(n, history);
         if let Err(avail) = memory_fits(need) {
             return Err(loaded.error(
                 "time.dt_s",

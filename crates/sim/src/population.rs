@@ -2,7 +2,9 @@
 //! share and where each starts. [`Population`] is data: the scenario crate samples and places
 //! it from a file (SPEC §3 order), tests and callers may build one directly.
 
-use stopgo_model::{CavController, HdvModel, ModelError, OptimalVelocity, Road, SteadyStates};
+use stopgo_model::{
+    CavController, HdvModel, InputDelays, ModelError, OptimalVelocity, Road, SteadyStates,
+};
 
 use crate::observer::VehicleKind;
 /// What drives a vehicle.
@@ -75,6 +77,15 @@ impl Population {
         self.ring_length_m.is_none()
     }
 
+    /// The longest delay any driver reads its inputs with, s (the depth of history a run
+    /// keeps).
+    pub fn max_delay_s(&self) -> f64 {
+        self.vehicles
+            .iter()
+            .map(|v| v.driver.input_delays().max_s())
+            .fold(0.0, f64::max)
+    }
+
     /// Who follows whom.
     pub fn road(&self) -> Road {
         Road::new(self.len(), self.ring_length_m)
@@ -118,6 +129,18 @@ pub struct Overlap {
 }
 
 impl Driver {
+    /// How old what the driver sees is (the leader sees nothing: no delay).
+    pub fn input_delays(&self) -> InputDelays {
+        match self {
+            Driver::Hdv(m) => m.input_delays(),
+            Driver::Cav(c) => c.input_delays(),
+            Driver::Leader => InputDelays {
+                own_s: 0.0,
+                predecessor_s: 0.0,
+            },
+        }
+    }
+
     /// The speeds and spacings at which the driver can cruise (a ring's equilibrium is where
     /// every driver's meet); the leader's motion is prescribed, so any spacing suits it.
     pub fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {

@@ -6,6 +6,7 @@
 //! so a typo is still bad input before any run.
 
 use serde_json::Value;
+use stopgo_scenario::format::kind_of;
 
 /// The pointer's reference tokens, unescaped (`~1` is `/`, `~0` is `~`).
 pub fn tokens(pointer: &str) -> Result<Vec<String>, String> {
@@ -101,17 +102,6 @@ pub fn check(doc: &Value, pointer: &str) -> Result<(), String> {
 pub fn set(doc: &mut Value, pointer: &str, value: Value) -> Result<(), String> {
     *slot(doc, pointer)? = value;
     Ok(())
-}
-
-fn kind_of(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "a list",
-        Value::Object(_) => "an object",
-    }
 }
 
 #[cfg(test)]

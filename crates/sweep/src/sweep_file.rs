@@ -195,11 +195,6 @@ fn parse_json(text: &str, file: &str) -> Result<Value, SweepError> {
         file: file.to_string(),
         path: String::new(),
         line_col: Some((e.line(), e.column())),
-        message: e
-            .to_string()
-            .split(" at line ")
-            .next()
-            .unwrap_or_default()
-            .to_string(),
+        message: stopgo_scenario::format::syntax_message(&e),
     })
 }

@@ -47,6 +47,7 @@ pub use scene::{ColorBy, ROAD_WIDTH_M, VEHICLE_HEIGHT_M, VEHICLE_WIDTH_M};
 
 use format::{collision_event, Batch, FormatOptions, FrameFormatter, LogEvent, SceneMessages};
 use log_writer::{LogWriter, RunMeta};
+use stopgo_metrics::{check_spacing_bounds, MetricsError};
 use stopgo_sim::observer::{
     batch_frames, Frame, Observer, ObserverError, OwnedFrame, RunEnd, RunEvent, RunInfo,
 };
@@ -114,23 +115,18 @@ impl McapOptions {
                 format!("{} is not a finite number >= 0", self.ttc_threshold_s),
             );
         }
-        for (name, bound) in [
-            ("spacing_min_m", self.spacing_min_m),
-            ("spacing_max_m", self.spacing_max_m),
-        ] {
-            if let Some(b) = bound {
-                if !b.is_finite() {
-                    return bad(name, format!("{b} is not finite"));
-                }
+        match check_spacing_bounds(self.spacing_min_m, self.spacing_max_m) {
+            Ok(()) => {}
+            Err(MetricsError::NotFinite { name, value }) => {
+                return bad(name, format!("{value} is not finite"))
             }
-        }
-        if let (Some(lo), Some(hi)) = (self.spacing_min_m, self.spacing_max_m) {
-            if lo > hi {
+            Err(MetricsError::SpacingBounds { min_m, max_m }) => {
                 return bad(
                     "spacing_min_m",
-                    format!("{lo} m is above spacing_max_m {hi} m"),
-                );
+                    format!("{min_m} m is above spacing_max_m {max_m} m"),
+                )
             }
+            Err(e) => return Err(McapSinkError::Metrics(e)),
         }
         if let Some((lo, hi)) = self.speed_range_mps {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
