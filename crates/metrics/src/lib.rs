@@ -85,6 +85,7 @@ pub use trajectory_metrics::{
     TrajectoryMetricsConfig, VehicleSummary,
 };
 pub use trajectory_reader::{
-    clean_cell, last_time_s, TrajectoryReader, TrajectoryStep, DEFAULT_LENGTH_M, SAMPLING_TOLERANCE,
+    check_delimiter, clean_cell, last_time_s, last_time_s_delimited, TrajectoryReader,
+    TrajectoryStep, DEFAULT_DELIMITER, DEFAULT_LENGTH_M, SAMPLING_TOLERANCE,
 };
 pub use ttc::time_to_collision_s;

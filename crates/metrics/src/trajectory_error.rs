@@ -8,6 +8,9 @@ pub enum TrajectoryError {
     /// The input could not be read.
     #[error("cannot read: {0}")]
     Io(#[from] std::io::Error),
+    /// A field delimiter that cannot separate the fields of a trajectory CSV.
+    #[error("delimiter `{}` cannot separate fields: {reason}", shown(.delimiter))]
+    BadDelimiter { delimiter: u8, reason: &'static str },
     /// Not even a header line.
     #[error("line 1: empty file (expected a header with columns t,vehicle,x,v)")]
     Empty,
@@ -94,13 +97,26 @@ impl TrajectoryError {
             | Self::DuplicateVehicle { line, .. }
             | Self::NonUniformSampling { line, .. } => Some(*line),
             Self::MissingVehicle { first_line, .. } => Some(*first_line),
-            Self::Io(_) | Self::NoRows | Self::SingleStep { .. } | Self::Metrics(_) => None,
+            Self::Io(_)
+            | Self::BadDelimiter { .. }
+            | Self::NoRows
+            | Self::SingleStep { .. }
+            | Self::Metrics(_) => None,
         }
     }
 
     /// Whether the fault is the input's content (bad input) rather than reading it (I/O).
     pub fn is_bad_input(&self) -> bool {
         !matches!(self, Self::Io(_))
+    }
+}
+
+/// A byte as a user types it: printable characters as they are, others escaped (`\n`, `\x1b`).
+fn shown(byte: &u8) -> String {
+    if byte.is_ascii_graphic() || *byte == b' ' {
+        char::from(*byte).to_string()
+    } else {
+        byte.escape_ascii().to_string()
     }
 }
 

@@ -16,7 +16,7 @@ use crate::safety_accumulator::SafetyAccumulator;
 use crate::safety_config::SafetyConfig;
 use crate::safety_report::SafetyReport;
 use crate::trajectory_error::TrajectoryError;
-use crate::trajectory_reader::{last_time_s, TrajectoryReader};
+use crate::trajectory_reader::{last_time_s_delimited, TrajectoryReader, DEFAULT_DELIMITER};
 
 /// How to measure the speed amplitudes of a file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,16 +49,19 @@ pub struct TrajectoryMetricsConfig {
     pub spacing_max_m: Option<f64>,
     /// The amplitude measure.
     pub amplitude: AmplitudeSpec,
+    /// The file's field delimiter ([`TrajectoryReader::with_delimiter`]).
+    pub delimiter: u8,
 }
 
 impl Default for TrajectoryMetricsConfig {
-    /// TTC* = 3 s (SPEC §3's default), no bounds, peak to peak over the whole file.
+    /// TTC* = 3 s (SPEC §3's default), no bounds, peak to peak over the whole file, commas.
     fn default() -> Self {
         Self {
             ttc_threshold_s: 3.0,
             spacing_min_m: None,
             spacing_max_m: None,
             amplitude: AmplitudeSpec::PeakToPeak { start_s: None },
+            delimiter: DEFAULT_DELIMITER,
         }
     }
 }
@@ -155,8 +158,9 @@ pub fn trajectory_metrics<R: BufRead + Seek>(
     .validate()?;
     let end_s = match config.amplitude {
         AmplitudeSpec::Sine { .. } => {
-            let time_column = TrajectoryReader::new(&mut input)?.time_column();
-            last_time_s(&mut input, time_column)?
+            let time_column =
+                TrajectoryReader::with_delimiter(&mut input, config.delimiter)?.time_column();
+            last_time_s_delimited(&mut input, time_column, config.delimiter)?
         }
         AmplitudeSpec::PeakToPeak { .. } => None,
     };
@@ -210,7 +214,7 @@ fn one_pass<R: BufRead>(
     config: &TrajectoryMetricsConfig,
     end_s: Option<f64>,
 ) -> Result<TrajectoryMetrics, TrajectoryError> {
-    let mut reader = TrajectoryReader::new(input)?;
+    let mut reader = TrajectoryReader::with_delimiter(input, config.delimiter)?;
     let spacing_from_file = reader.has_spacing_column();
     let mut accumulators: Option<(SafetyAccumulator, AmplitudeAccumulator)> = None;
     let (mut t_start_s, mut t_end_s, mut dt) = (0.0, 0.0, 0.0);

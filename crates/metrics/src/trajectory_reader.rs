@@ -1,6 +1,8 @@
 //! Streaming reader of trajectory CSV files (SPEC §5), simulated or measured.
 
-use std::io::{BufRead, Read, Seek, SeekFrom};
+use std::io::{self, Read, Seek, SeekFrom};
+
+use csv::ByteRecord;
 
 use crate::sample::Sample;
 use crate::trajectory_error::TrajectoryError;
@@ -12,14 +14,20 @@ pub const DEFAULT_LENGTH_M: f64 = 5.0;
 /// (1e-12 relative even at t ~ 10⁵ s with Δt = 0.01 s), far tighter than any real jitter.
 pub const SAMPLING_TOLERANCE: f64 = 1e-6;
 
+/// The field delimiter of a trajectory CSV unless one is given.
+pub const DEFAULT_DELIMITER: u8 = b',';
+
 /// Reads a trajectory CSV one time step at a time, in O(vehicles) memory.
 ///
-/// **Format.** A header line, then one row per vehicle per time step. Columns are found by
-/// name (case-insensitive, in any order; other columns such as `kind` or `a` are ignored):
-/// `t` (s), `vehicle` (a non-negative integer id), `x` (m), `v` (m/s) are required; `length`
-/// (m, default 5), `spacing` and `gap` (m) are optional. Cells may be padded with spaces or
-/// wrapped in double quotes (no commas inside them); blank lines are skipped; `\r\n` endings
-/// are fine.
+/// **Format.** A header line, then one row per vehicle per time step. Fields are separated by
+/// commas, or by the delimiter given to [`with_delimiter`](Self::with_delimiter), and read
+/// as the `csv` crate reads them: a field may be quoted (RFC 4180), and then hold the
+/// delimiter, doubled quotes and line breaks. Columns are found by name (case-insensitive, in
+/// any order; other columns such as `kind` or `a` are ignored): `t` (s), `vehicle` (a
+/// non-negative integer id), `x` (m), `v` (m/s) are required; `length` (m, default 5),
+/// `spacing` and `gap` (m) are optional. Cells may be padded with spaces; blank lines are
+/// skipped; `\r\n` endings are fine. Line numbers in errors count the file's lines (a line
+/// break inside quotes starts a line); a row's is the line it starts on.
 ///
 /// **Steps.** Rows with the same `t` form one step. Time must increase from step to step;
 /// within a step, rows may come in any vehicle order. The vehicles of the first step are the
@@ -38,9 +46,10 @@ pub const SAMPLING_TOLERANCE: f64 = 1e-6;
 /// TET and TIT weigh every sample by one Δt and the DFT needs a uniform grid, so a file with
 /// dropped frames would give numbers that look right and are not. Resample it first.
 pub struct TrajectoryReader<R> {
-    input: R,
-    buf: Vec<u8>,
-    line: u64,
+    csv: csv::Reader<Watched<R>>,
+    // One record, reused for every row: no allocation per row.
+    record: ByteRecord,
+    delimiter: u8,
     columns: Columns,
     time_cache: TimeCache,
     ids: Vec<u64>,
@@ -103,22 +112,23 @@ const ROLES: [Role; 7] = [
     Role::Gap,
 ];
 
-#[derive(Debug, Clone)]
+/// Position of each role's field in a row.
+#[derive(Debug, Clone, Copy)]
 struct Columns {
-    // Role of each field of a row, by position.
-    roles: Vec<Option<Role>>,
-    // Position of each role's field.
     index: [Option<usize>; 7],
-    // Fields past this are never looked at.
-    needed_fields: usize,
 }
 
 impl Columns {
-    fn from_header(text: &str) -> Result<Self, TrajectoryError> {
-        let mut roles = Vec::new();
+    fn from_header(header: &ByteRecord, line: u64) -> Result<Self, TrajectoryError> {
         let mut index = [None; 7];
-        for (i, name) in text.split(',').enumerate() {
-            let name = clean_cell(name).to_ascii_lowercase();
+        for (i, field) in header.iter().enumerate() {
+            let text = std::str::from_utf8(field).map_err(|_| TrajectoryError::NotText { line })?;
+            let text = if i == 0 {
+                text.strip_prefix('\u{feff}').unwrap_or(text)
+            } else {
+                text
+            };
+            let name = clean_cell(text).to_ascii_lowercase();
             let role = ROLES
                 .iter()
                 .copied()
@@ -130,7 +140,6 @@ impl Columns {
                     });
                 }
             }
-            roles.push(role);
         }
         for role in [Role::T, Role::Vehicle, Role::X, Role::V] {
             if index[role as usize].is_none() {
@@ -139,12 +148,7 @@ impl Columns {
                 });
             }
         }
-        let needed_fields = index.iter().flatten().max().map_or(0, |m| m + 1);
-        Ok(Self {
-            roles,
-            index,
-            needed_fields,
-        })
+        Ok(Self { index })
     }
 
     fn has(&self, role: Role) -> bool {
@@ -171,8 +175,57 @@ struct TimeCache {
     value: f64,
 }
 
-/// Strips spaces (and `\r`) and one pair of surrounding double quotes.
-/// A CSV cell as the reader reads it: trimmed, and unquoted when it is one quoted field.
+/// The input as csv reads it, watched for its end. csv's positions count the `\n`s it has
+/// read, and cannot tell a last row that ends with one from a row that ends the file without
+/// one: knowing the input's length and last byte can.
+struct Watched<R> {
+    inner: R,
+    bytes: u64,
+    last: u8,
+    ended: bool,
+}
+
+impl<R: Read> Read for Watched<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        match buf.get(..n).and_then(<[u8]>::last) {
+            Some(&b) => {
+                self.bytes += n as u64;
+                self.last = b;
+            }
+            None => self.ended |= !buf.is_empty(),
+        }
+        Ok(n)
+    }
+}
+
+impl<R> Watched<R> {
+    /// Whether a record that csv ended at byte `end` ended with a `\n`.
+    fn newline_before(&self, end: u64) -> bool {
+        !(self.ended && end == self.bytes && self.last != b'\n')
+    }
+}
+
+/// `delimiter` if it can separate the fields of a trajectory CSV: one ASCII character (tab
+/// and space included) that is neither the quote, nor a line break or another control
+/// character, nor a character of numbers and column names (letters, digits, `.`, `+`, `-`).
+pub fn check_delimiter(delimiter: u8) -> Result<u8, TrajectoryError> {
+    let reason = match delimiter {
+        b'\t' | b' ' => return Ok(delimiter),
+        b'"' => "it is the quote character",
+        b'\n' | b'\r' => "it ends lines",
+        d if !d.is_ascii() => "it is not an ASCII character",
+        d if d.is_ascii_control() => "it is a control character (tab is the one allowed)",
+        d if d.is_ascii_alphanumeric() || matches!(d, b'.' | b'+' | b'-') => {
+            "numbers and column names are written with it"
+        }
+        _ => return Ok(delimiter),
+    };
+    Err(TrajectoryError::BadDelimiter { delimiter, reason })
+}
+
+/// A cell as the reader reads it, once csv has split and unquoted it: trimmed, and unquoted
+/// when quotes were left around it (a quoted field padded with spaces).
 pub fn clean_cell(cell: &str) -> &str {
     let cell = cell.trim();
     cell.strip_prefix('"')
@@ -180,13 +233,26 @@ pub fn clean_cell(cell: &str) -> &str {
         .map_or(cell, str::trim)
 }
 
-/// The byte version of [`clean_cell`]: rows are split as bytes (faster than `str::split`,
-/// and only the cells used need be valid UTF-8).
+/// The byte version of [`clean_cell`]: only the cells used need be valid UTF-8.
 fn clean_bytes(cell: &[u8]) -> &[u8] {
     let cell = cell.trim_ascii();
     match cell {
         [b'"', inner @ .., b'"'] => inner.trim_ascii(),
         _ => cell,
+    }
+}
+
+/// A whitespace-only line (csv itself skips empty ones).
+fn is_blank(record: &ByteRecord, delimiter: u8) -> bool {
+    (record.len() == 1 || delimiter.is_ascii_whitespace())
+        && record.iter().all(|f| f.trim_ascii().is_empty())
+}
+
+fn read_error(e: csv::Error) -> TrajectoryError {
+    // Byte records with `flexible`: csv's reader fails on I/O alone.
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => TrajectoryError::Io(e),
+        other => TrajectoryError::Io(io::Error::other(format!("{other:?}"))),
     }
 }
 
@@ -230,26 +296,19 @@ fn parse_vehicle(cell: &[u8], line: u64) -> Result<u64, TrajectoryError> {
 }
 
 fn parse_row(
-    text: &[u8],
+    record: &ByteRecord,
     line: u64,
     columns: &Columns,
     cache: &mut TimeCache,
 ) -> Result<Row, TrajectoryError> {
-    let mut cells: [Option<&[u8]>; 7] = [None; 7];
-    for (field, role) in text
-        .split(|&b| b == b',')
-        .zip(&columns.roles)
-        .take(columns.needed_fields)
-    {
-        if let Some(role) = role {
-            cells[*role as usize] = Some(clean_bytes(field));
-        }
-    }
     let cell = |role: Role| -> Result<&[u8], TrajectoryError> {
-        cells[role as usize].ok_or(TrajectoryError::MissingField {
-            line,
-            column: ROLE_NAMES[role as usize],
-        })
+        columns.index[role as usize]
+            .and_then(|i| record.get(i))
+            .map(clean_bytes)
+            .ok_or(TrajectoryError::MissingField {
+                line,
+                column: ROLE_NAMES[role as usize],
+            })
     };
     let t_cell = cell(Role::T)?;
     if t_cell != cache.text || cache.text.is_empty() {
@@ -276,28 +335,37 @@ fn parse_row(
     })
 }
 
-impl<R: BufRead> TrajectoryReader<R> {
-    /// Reads the header.
-    pub fn new(mut input: R) -> Result<Self, TrajectoryError> {
-        let mut buf = Vec::new();
-        let mut line = 0;
-        let columns = loop {
-            buf.clear();
-            if input.read_until(b'\n', &mut buf)? == 0 {
-                return Err(TrajectoryError::Empty);
-            }
-            line += 1;
-            let text = std::str::from_utf8(&buf).map_err(|_| TrajectoryError::NotText { line })?;
-            let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-            if !text.trim().is_empty() {
-                break Columns::from_header(text)?;
-            }
-        };
-        Ok(Self {
-            input,
-            buf,
-            line,
-            columns,
+impl<R: Read> TrajectoryReader<R> {
+    /// Reads the header of a comma-separated file.
+    pub fn new(input: R) -> Result<Self, TrajectoryError> {
+        Self::with_delimiter(input, DEFAULT_DELIMITER)
+    }
+
+    /// Reads the header of a file whose fields are separated by `delimiter` (`b';'`,
+    /// `b'\t'`, …: see [`check_delimiter`]).
+    pub fn with_delimiter(input: R, delimiter: u8) -> Result<Self, TrajectoryError> {
+        let csv = csv::ReaderBuilder::new()
+            .delimiter(check_delimiter(delimiter)?)
+            // The header is read as a row: its line, blank lines before it and a BOM are
+            // handled here.
+            .has_headers(false)
+            // A short row is reported with the column it lacks, not as csv's length error.
+            .flexible(true)
+            // Only `\n` ends a row (a `\r` before it is trimmed with the cell): csv's line
+            // count then advances past each row as it is read (see `first_line`).
+            .terminator(csv::Terminator::Any(b'\n'))
+            .buffer_capacity(1 << 16)
+            .from_reader(Watched {
+                inner: input,
+                bytes: 0,
+                last: b'\n',
+                ended: false,
+            });
+        let mut reader = Self {
+            csv,
+            record: ByteRecord::new(),
+            delimiter,
+            columns: Columns { index: [None; 7] },
             time_cache: TimeCache::default(),
             ids: Vec::new(),
             x_m: Vec::new(),
@@ -312,7 +380,10 @@ impl<R: BufRead> TrajectoryReader<R> {
             steps: 0,
             interval_s: None,
             finished: false,
-        })
+        };
+        let line = reader.next_record()?.ok_or(TrajectoryError::Empty)?;
+        reader.columns = Columns::from_header(&reader.record, line)?;
+        Ok(reader)
     }
 
     /// Vehicle ids in ascending order (empty before the first step).
@@ -331,22 +402,62 @@ impl<R: BufRead> TrajectoryReader<R> {
         self.columns.index[Role::T as usize].unwrap_or(0)
     }
 
+    /// The field delimiter.
+    pub fn delimiter(&self) -> u8 {
+        self.delimiter
+    }
+
     /// Steps returned so far.
     pub fn steps(&self) -> u64 {
         self.steps
     }
 
-    fn read_row(&mut self) -> Result<Option<Row>, TrajectoryError> {
+    /// Reads the next row that is not blank into `self.record`: the line it starts on, or
+    /// `None` at the end of the file.
+    fn next_record(&mut self) -> Result<Option<u64>, TrajectoryError> {
         loop {
-            self.buf.clear();
-            if self.input.read_until(b'\n', &mut self.buf)? == 0 {
+            let before = self.csv.position().line();
+            if !self
+                .csv
+                .read_byte_record(&mut self.record)
+                .map_err(read_error)?
+            {
                 return Ok(None);
             }
-            self.line += 1;
-            if self.buf.trim_ascii().is_empty() {
-                continue;
+            let line = self.first_line(before);
+            if !is_blank(&self.record, self.delimiter) {
+                return Ok(Some(line));
             }
-            return parse_row(&self.buf, self.line, &self.columns, &mut self.time_cache).map(Some);
+        }
+    }
+
+    /// The line `self.record` starts on, from csv's line count before it was read. That count
+    /// stops after the previous row's `\n`, before any empty line csv skipped; after the
+    /// read it stands past this row's `\n`. So count back from there: the row's own line
+    /// breaks (inside quotes), and the `\n` that ends it unless the file ended first.
+    fn first_line(&self, before: u64) -> u64 {
+        let end = self.csv.position();
+        let newline = u64::from(self.csv.get_ref().newline_before(end.byte()));
+        let after = end.line();
+        if after.saturating_sub(before) == newline {
+            // One line, nothing skipped before it: the common case, without a scan.
+            return before;
+        }
+        let inside = self
+            .record
+            .as_slice()
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        after.saturating_sub(inside as u64 + newline)
+    }
+
+    fn read_row(&mut self) -> Result<Option<Row>, TrajectoryError> {
+        match self.next_record()? {
+            Some(line) => {
+                parse_row(&self.record, line, &self.columns, &mut self.time_cache).map(Some)
+            }
+            None => Ok(None),
         }
     }
 
@@ -540,15 +651,23 @@ impl<R: BufRead> TrajectoryReader<R> {
     }
 }
 
+/// The time of a comma-separated trajectory CSV's last non-blank line: see
+/// [`last_time_s_delimited`].
+pub fn last_time_s<R: Read + Seek>(input: &mut R, time_column: usize) -> io::Result<Option<f64>> {
+    last_time_s_delimited(input, time_column, DEFAULT_DELIMITER)
+}
+
 /// The time of a trajectory CSV's last non-blank line, read from the end of the input without
 /// parsing the rest (the file can be hundreds of megabytes): what a reader needs to know the
 /// run's length before reading it. `time_column` is the index of `t`
-/// ([`TrajectoryReader::time_column`]). `None` when that line has no finite number there (the
-/// full read then reports why). The input is left at an unspecified position.
-pub fn last_time_s<R: Read + Seek>(
+/// ([`TrajectoryReader::time_column`]), `delimiter` the file's. `None` when that line has no
+/// finite number there (the full read then reports why). The input is left at an unspecified
+/// position.
+pub fn last_time_s_delimited<R: Read + Seek>(
     input: &mut R,
     time_column: usize,
-) -> std::io::Result<Option<f64>> {
+    delimiter: u8,
+) -> io::Result<Option<f64>> {
     let len = input.seek(SeekFrom::End(0))?;
     let mut window = 4096u64;
     loop {
@@ -556,23 +675,38 @@ pub fn last_time_s<R: Read + Seek>(
         input.seek(SeekFrom::Start(start))?;
         let mut bytes = Vec::new();
         input.by_ref().take(len - start).read_to_end(&mut bytes)?;
-        let text = String::from_utf8_lossy(&bytes);
-        let mut lines = text.split('\n');
+        let mut lines = bytes.split(|&b| b == b'\n');
         if start > 0 {
             // Probably cut: only lines wholly inside the chunk count.
             lines.next();
         }
-        if let Some(last) = lines.rfind(|l| !l.trim().is_empty()) {
-            let cell = last.split(',').nth(time_column).map(clean_cell);
-            return Ok(cell
-                .and_then(|c| c.parse::<f64>().ok())
-                .filter(|t| t.is_finite()));
+        if let Some(last) = lines.rfind(|l| !l.trim_ascii().is_empty()) {
+            return Ok(time_of_row(last, time_column, delimiter));
         }
         if start == 0 {
             return Ok(None);
         }
         window = window.saturating_mul(8);
     }
+}
+
+/// The time cell of one row, split and unquoted as [`TrajectoryReader`] does.
+fn time_of_row(row: &[u8], time_column: usize, delimiter: u8) -> Option<f64> {
+    let mut reader = csv::ReaderBuilder::new()
+        .delimiter(delimiter)
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(row);
+    let mut record = ByteRecord::new();
+    if !reader.read_byte_record(&mut record).ok()? {
+        return None;
+    }
+    let cell = clean_bytes(record.get(time_column)?);
+    std::str::from_utf8(cell)
+        .ok()?
+        .parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite())
 }
 
 #[cfg(test)]
@@ -584,7 +718,11 @@ mod tests {
     type Step = (f64, Vec<u64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
     fn read_all(text: &str) -> Result<Vec<Step>, TrajectoryError> {
-        let mut r = TrajectoryReader::new(Cursor::new(text.as_bytes().to_vec()))?;
+        read_with(Cursor::new(text.as_bytes().to_vec()), b',')
+    }
+
+    fn read_with<R: Read>(input: R, delimiter: u8) -> Result<Vec<Step>, TrajectoryError> {
+        let mut r = TrajectoryReader::with_delimiter(input, delimiter)?;
         let mut out = Vec::new();
         while let Some(s) = r.next_step()? {
             out.push((
@@ -762,6 +900,159 @@ mod tests {
         ));
     }
 
+    /// Hands its bytes over one at a time: every row straddles csv's buffer refills.
+    struct Trickle(Cursor<Vec<u8>>);
+
+    impl Read for Trickle {
+        fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+            let n = buf.len().min(1);
+            self.0.read(&mut buf[..n])
+        }
+    }
+
+    /// The line of the error reading `text`, with all its bytes at once and one by one.
+    fn lines_of(text: &str) -> (Option<u64>, Option<u64>) {
+        let bytes = text.as_bytes().to_vec();
+        let whole = read_with(Cursor::new(bytes.clone()), b',');
+        let trickled = read_with(Trickle(Cursor::new(bytes)), b',');
+        (
+            whole.err().and_then(|e| e.line()),
+            trickled.err().and_then(|e| e.line()),
+        )
+    }
+
+    #[test]
+    fn quoted_fields_hold_delimiters_quotes_and_line_breaks() {
+        // Line 3 holds a comma in `kind` and a quoted `x`; the note of line 4 runs on to
+        // line 5; line 6 is the one with a bad speed.
+        let text = "t,\"vehicle\",kind,x,v,note\n\
+                    0,0,leader,100,20,\"say \"\"hi\"\"\"\n\
+                    0,1,\"hdv, red\",\"70.5\",21,\n\
+                    1,0,leader,120,20,\"two\n\
+                    lines\"\n\
+                    1,1,hdv,90,fast,\n";
+        let e = read_all(text).unwrap_err();
+        assert!(
+            matches!(&e, TrajectoryError::NonNumeric { line: 6, column: "v", text } if text == "fast"),
+            "{e}"
+        );
+        let steps = read_all(&text.replace("fast", "21")).unwrap();
+        assert_eq!(steps.len(), 2);
+        assert_eq!(steps[0].2, [20.0, 21.0]);
+        assert_eq!(steps[0].3[1], 100.0 - 70.5);
+        assert_eq!(steps[1].3[1], 120.0 - 90.0);
+        // A delimiter inside a quoted used cell is part of it: not a number.
+        let e = read_all("t,vehicle,x,v\n0,0,\"1,5\",2\n").unwrap_err();
+        assert!(
+            matches!(&e, TrajectoryError::NonNumeric { line: 2, column: "x", text } if text == "1,5"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn semicolons_and_tabs_read_as_commas_do() {
+        let text = "t,vehicle,kind,x,v,a,spacing,gap\n0,0,leader,100,20,0,,\n\
+                    0,1,hdv,70,20,0,30,25\n1,0,leader,120,20,0,,\n1,1,hdv,91,19,0,29,24\n";
+        let commas = read_all(text).unwrap();
+        assert_eq!(commas[1].4[1], 24.0);
+        for delimiter in [b';', b'\t', b'|', b' '] {
+            let other = text.replace(',', &char::from(delimiter).to_string());
+            let steps = read_with(Cursor::new(other.into_bytes()), delimiter).unwrap();
+            assert_eq!(format!("{steps:?}"), format!("{commas:?}"), "{delimiter}");
+        }
+        // A comma is an ordinary character in a ';' file; a ',' file read with ';' has one
+        // column.
+        let semi = "t;vehicle;kind;x;v\n0;0;a,b;100;20\n1;0;a,b;101;20\n";
+        assert_eq!(read_with(Cursor::new(semi), b';').unwrap().len(), 2);
+        assert!(matches!(
+            read_with(Cursor::new(text), b';'),
+            Err(TrajectoryError::MissingColumn { column: "t" })
+        ));
+    }
+
+    #[test]
+    fn line_numbers_count_blank_lines_crlf_and_a_missing_last_newline() {
+        // Header on line 1, an empty line, a row on line 3, a line of spaces, an empty line,
+        // the bad row on line 6, with or without a newline after it.
+        for end in ["", "\n", "\r\n"] {
+            let text = format!("t,vehicle,x,v\r\n\r\n0,0,1,1\r\n   \r\n\n0,1,0,x{end}");
+            assert_eq!(lines_of(&text), (Some(6), Some(6)), "{text:?}");
+        }
+        // Blank lines before the header.
+        assert_eq!(
+            lines_of("\n \n\nt,vehicle,x,v\n0,0,1,z\n"),
+            (Some(5), Some(5))
+        );
+        // A last row after an empty line and no newline, and one line earlier with one:
+        // the same byte and newline counts, told apart by how the file ends.
+        assert_eq!(
+            lines_of("t,vehicle,x,v\n0,0,1,1\n\n0,1,0,z"),
+            (Some(4), Some(4))
+        );
+        assert_eq!(
+            lines_of("t,vehicle,x,v\n0,0,1,1\n0,1,0,z\n"),
+            (Some(3), Some(3))
+        );
+        // A quoted line break in the header and another in a row.
+        let text = "t,vehicle,x,v,\"a\nnote\"\n0,0,1,1,\"b\n\nc\"\n\n0,1,0,z,\n";
+        assert_eq!(lines_of(text), (Some(7), Some(7)));
+        // A vehicle missing from the step on lines 5-7 (a blank line between).
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n\n1,0,2,1\n\n1,2,1,1\n";
+        let e = read_all(text).unwrap_err();
+        assert!(
+            matches!(e, TrajectoryError::UnexpectedVehicle { line: 7, .. }),
+            "{e}"
+        );
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n\n1,0,2,1\n\n1,0,1,1\n";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::DuplicateVehicle { line: 7, .. })
+        ));
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n\n1,0,2,1\n\n1,0,1,1";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::DuplicateVehicle { line: 7, .. })
+        ));
+        let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n\n1,0,2,1\n\n\n2,0,2,1\n2,1,2,1\n";
+        assert!(matches!(
+            read_all(text),
+            Err(TrajectoryError::MissingVehicle {
+                first_line: 5,
+                last_line: 5,
+                vehicle: 1,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn delimiters_that_cannot_separate_fields_are_refused() {
+        for ok in [b',', b';', b'\t', b'|', b' ', b':', b'/'] {
+            assert_eq!(check_delimiter(ok).unwrap(), ok);
+        }
+        for bad in [
+            b'"', b'\n', b'\r', b'a', b'E', b'7', b'.', b'-', b'+', 0, 0x1b, 0x7f, 0xe9,
+        ] {
+            assert!(
+                matches!(check_delimiter(bad), Err(TrajectoryError::BadDelimiter { delimiter, .. }) if delimiter == bad),
+                "{bad}"
+            );
+        }
+        let e = TrajectoryReader::with_delimiter(Cursor::new(b"t\"vehicle\"x\"v\n"), b'"')
+            .err()
+            .unwrap();
+        assert_eq!(
+            e.to_string(),
+            "delimiter `\"` cannot separate fields: it is the quote character"
+        );
+        assert!(e.is_bad_input() && e.line().is_none());
+        let e = check_delimiter(b'\n').unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "delimiter `\\n` cannot separate fields: it ends lines"
+        );
+    }
+
     #[test]
     fn printed_times_with_rounding_are_uniform() {
         // 0.1 k printed by accumulation: 0.30000000000000004 and friends.
@@ -793,5 +1084,11 @@ mod tests {
         assert_eq!(last_time_s(&mut c, 1).unwrap(), Some(0.5));
         let mut c = Cursor::new(b"t,x\n\" 2.5 \",1\n".to_vec());
         assert_eq!(last_time_s(&mut c, 0).unwrap(), Some(2.5));
+        // Another delimiter, quotes holding it, CRLF.
+        let mut c = Cursor::new(b"x;note;t\r\n1;\"a;b\";0.5\r\n".to_vec());
+        assert_eq!(last_time_s_delimited(&mut c, 2, b';').unwrap(), Some(0.5));
+        assert_eq!(last_time_s(&mut c, 2).unwrap(), None);
+        let mut c = Cursor::new(b"x\tt\n1\t7\n".to_vec());
+        assert_eq!(last_time_s_delimited(&mut c, 1, b'\t').unwrap(), Some(7.0));
     }
 }
