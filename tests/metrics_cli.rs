@@ -212,6 +212,104 @@ fn bad_csv_exits_2_with_the_row() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// `stopgo metrics --json` of `text` written to a file, with `extra` arguments; its JSON.
+fn metrics_json(dir: &Path, name: &str, text: &str, extra: &[&str]) -> Value {
+    let path = write(dir, name, text);
+    let mut args = vec!["metrics", path.to_str().expect("path"), "--json"];
+    args.extend_from_slice(extra);
+    let out = stopgo(&args);
+    assert!(
+        out.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+#[test]
+fn quoted_fields_are_read() {
+    // MEASURED with quoted cells: a lane name holding the delimiter, a quote and a line
+    // break, quoted numbers and a quoted header name. Same metrics (TET 1 s, TIT 0.75 s²).
+    let quoted = "vehicle,length,v,\"x\",t,lane\r\n\
+        101,4,10,100,0,\"1, left\"\r\n205,4.5,12,85,0,\"a \"\"b\"\"\nc\"\r\n\
+        205,4.5,\"14\",97,1,1\r\n101,4,10,110,1,1\r\n\
+        101,4,10,\"120\",2,1\r\n205,4.5,10,111,2,1\r\n";
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plain = metrics_json(dir.path(), "plain.csv", MEASURED, &[]);
+    let json = metrics_json(dir.path(), "quoted.csv", quoted, &[]);
+    assert_eq!(json, plain);
+    assert_eq!(json["tet_s"], 1.0);
+    assert_eq!(json["tit_s2"], 0.75);
+    // A line after the quoted line break is counted: the bad speed is on line 5.
+    let bad = quoted.replace("\"14\"", "fast");
+    let path = write(dir.path(), "bad.csv", &bad);
+    let out = stopgo(&["metrics", path.to_str().expect("path")]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line 5") && err.contains("`v`"), "{err}");
+}
+
+#[test]
+fn semicolon_and_tab_delimiters() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let plain = metrics_json(dir.path(), "plain.csv", MEASURED, &[]);
+    assert_eq!(plain["min_ttc_s"], 2.25);
+    // A ';' file may hold commas in its cells.
+    let semi = MEASURED
+        .replace(',', ";")
+        .replace(";1\r\n", ";lane 1, left\r\n");
+    assert_eq!(
+        metrics_json(dir.path(), "semi.csv", &semi, &["--delimiter", ";"]),
+        plain
+    );
+    let tabs = MEASURED.replace(',', "\t");
+    for spelling in ["tab", "TAB", "\\t", "\t"] {
+        assert_eq!(
+            metrics_json(dir.path(), "tabs.csv", &tabs, &["--delimiter", spelling]),
+            plain,
+            "{spelling:?}"
+        );
+    }
+    // Read with the default comma, the ';' file has no `t` column: bad input, line 1.
+    let path = write(dir.path(), "semi.csv", &semi);
+    let out = stopgo(&["metrics", path.to_str().expect("path"), "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line 1") && err.contains("semi.csv"), "{err}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn bad_delimiter_exits_2() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = write(dir.path(), "ok.csv", MEASURED);
+    for (bad, why) in [
+        ("ab", "not one character"),
+        ("", "not one character"),
+        ("é", "not an ASCII character"),
+        ("\"", "quote"),
+        ("x", "numbers and column names"),
+        ("5", "numbers and column names"),
+        (".", "numbers and column names"),
+        ("\n", "ends lines"),
+    ] {
+        let out = stopgo(&[
+            "metrics",
+            path.to_str().expect("path"),
+            "--json",
+            "--delimiter",
+            bad,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+        assert!(out.stdout.is_empty(), "{bad:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--delimiter") && err.contains(why),
+            "{bad:?}: {err}"
+        );
+    }
+}
+
 /// The oracle's trajectory written as a plain CSV: `--omega 0.2` gives the stored amplitudes
 /// (default window: the last 10 of the 40 periods, as the oracle measured).
 #[test]

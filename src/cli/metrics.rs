@@ -1,12 +1,14 @@
-//! `stopgo metrics TRAJECTORY.csv [--ttc-threshold S] [--json]`: the safety and wave metrics
-//! of any trajectory file (SPEC §5), simulated or measured. All the work is in
-//! `stopgo_metrics::trajectory_metrics`; this module maps arguments and errors.
+//! `stopgo metrics TRAJECTORY.csv [--ttc-threshold S] [--delimiter C] [--json]`: the safety
+//! and wave metrics of any trajectory file (SPEC §5), simulated or measured. All the work is
+//! in `stopgo_metrics::trajectory_metrics`; this module maps arguments and errors.
 
 use std::fs::File;
 use std::io::BufReader;
 use std::path::PathBuf;
 
-use stopgo_metrics::{trajectory_metrics, AmplitudeSpec, TrajectoryError, TrajectoryMetricsConfig};
+use stopgo_metrics::{
+    check_delimiter, trajectory_metrics, AmplitudeSpec, TrajectoryError, TrajectoryMetricsConfig,
+};
 
 use super::CliError;
 
@@ -38,6 +40,40 @@ pub struct MetricsArgs {
     /// (default: the first time in the file).
     #[arg(long, value_name = "S", conflicts_with = "omega")]
     pub amplitude_start: Option<f64>,
+    /// Field delimiter of the file: one ASCII character such as `;` or `|`, or `tab` (or
+    /// `\t`) for a tab. Quoted fields may hold it. Not the quote, a line break, a letter, a
+    /// digit, `.`, `+` or `-`.
+    #[arg(long, value_name = "C", default_value = ",", value_parser = parse_delimiter)]
+    pub delimiter: u8,
+}
+
+/// `--delimiter`'s value as a byte: one ASCII character, or a tab written `tab` or `\t`.
+fn parse_delimiter(text: &str) -> Result<u8, String> {
+    let byte = if text.eq_ignore_ascii_case("tab") || text == "\\t" {
+        b'\t'
+    } else {
+        let mut chars = text.chars();
+        match (chars.next(), chars.next()) {
+            (Some(c), None) if c.is_ascii() => c as u8,
+            (Some(c), None) => {
+                return Err(format!(
+                    "`{c}` is not an ASCII character: give one such as `;`, or `tab`"
+                ))
+            }
+            (None, _) => {
+                return Err(
+                    "an empty value is not one character: give one such as `;`, or `tab`".into(),
+                )
+            }
+            _ => {
+                return Err(format!(
+                "`{}` is not one character: give one such as `;`, or `tab` (or `\\t`) for a tab",
+                text.escape_default()
+            ))
+            }
+        }
+    };
+    check_delimiter(byte).map_err(|e| e.to_string())
 }
 
 pub fn run(args: MetricsArgs) -> Result<(), CliError> {
@@ -55,6 +91,7 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
                 start_s: args.amplitude_start,
             },
         },
+        delimiter: args.delimiter,
     };
     // A file that cannot be opened is bad input (exit 2); failing to read an open one is not.
     let input = File::open(&args.trajectory)
