@@ -1,60 +1,71 @@
 //! The trajectory CSV of SPEC §5: `t,vehicle,kind,x,v,a,spacing,gap`, one row per vehicle per
-//! recorded step, numbers as the shortest text that reads back to the same f64.
+//! recorded step, numbers as the shortest text that reads back to the same f64. Rows go
+//! through csv's writer, which quotes a field that needs it (none of today's do).
 
 use std::io::Write;
+
+use csv::ByteRecord;
 
 use crate::observer::{Frame, Observer, ObserverError, RunEnd, RunInfo, VehicleKind};
 
 /// Writes frames as CSV rows to any writer (the CLI gives it a temporary file).
 pub struct CsvSink<W: Write> {
-    out: W,
+    out: csv::Writer<W>,
     kinds: Vec<VehicleKind>,
-    line: Vec<u8>,
+    // One record, reused for every row: no allocation per row.
+    record: ByteRecord,
     floats: zmij::Buffer,
 }
 
 impl<W: Write> CsvSink<W> {
     pub fn new(out: W) -> Self {
         CsvSink {
-            out,
+            out: csv::WriterBuilder::new()
+                .buffer_capacity(1 << 16)
+                .from_writer(out),
             kinds: Vec::new(),
-            line: Vec::with_capacity(256),
+            record: ByteRecord::with_capacity(256, 8),
             floats: zmij::Buffer::new(),
         }
     }
 
     /// The writer back (flushed).
-    pub fn into_inner(mut self) -> Result<W, ObserverError> {
-        self.out.flush()?;
-        Ok(self.out)
+    pub fn into_inner(self) -> Result<W, ObserverError> {
+        self.out
+            .into_inner()
+            .map_err(|e| ObserverError(e.error().to_string()))
     }
 
     fn number(&mut self, x: f64) {
         // NaN marks "not defined" (the open-road leader's spacing): an empty cell.
         if x.is_finite() {
-            self.line
-                .extend_from_slice(self.floats.format_finite(x).as_bytes());
+            self.record
+                .push_field(self.floats.format_finite(x).as_bytes());
+        } else {
+            self.record.push_field(b"");
         }
     }
+}
+
+fn write_error(e: csv::Error) -> ObserverError {
+    ObserverError(e.to_string())
 }
 
 impl<W: Write + Send> Observer for CsvSink<W> {
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
         self.kinds = info.kinds.to_vec();
-        self.out.write_all(b"t,vehicle,kind,x,v,a,spacing,gap\n")?;
-        Ok(())
+        self.out
+            .write_record(["t", "vehicle", "kind", "x", "v", "a", "spacing", "gap"])
+            .map_err(write_error)
     }
 
     fn record(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
         for i in 0..f.x_m.len() {
-            self.line.clear();
+            self.record.clear();
             self.number(f.t_s);
-            self.line.push(b',');
-            self.line
-                .extend_from_slice(itoa::Buffer::new().format(i).as_bytes());
-            self.line.push(b',');
-            self.line
-                .extend_from_slice(self.kinds[i].as_str().as_bytes());
+            self.record
+                .push_field(itoa::Buffer::new().format(i).as_bytes());
+            self.record.push_field(self.kinds[i].as_str().as_bytes());
             for x in [
                 f.x_m[i],
                 f.v_mps[i],
@@ -62,11 +73,11 @@ impl<W: Write + Send> Observer for CsvSink<W> {
                 f.spacing_m[i],
                 f.gap_m[i],
             ] {
-                self.line.push(b',');
                 self.number(x);
             }
-            self.line.push(b'\n');
-            self.out.write_all(&self.line)?;
+            self.out
+                .write_byte_record(&self.record)
+                .map_err(write_error)?;
         }
         Ok(())
     }

@@ -15,6 +15,7 @@
 //! quoted (RFC 4180) when they hold a comma, a quote or a line break. Nothing in a row depends
 //! on the thread count, the shard or the wall clock.
 
+use csv::ByteRecord;
 use serde_json::Value;
 
 use super::sweep_file::SweepFile;
@@ -33,34 +34,32 @@ pub const METRIC_COLUMNS: [&str; 7] = [
 
 /// The header line of `sweep`'s CSV, with its newline.
 pub fn header(sweep: &SweepFile) -> String {
-    let mut line = String::from("run");
+    let mut record = ByteRecord::new();
+    record.push_field(b"run");
     for a in &sweep.axes {
-        line.push(',');
-        push_text(&mut line, a.header());
+        record.push_field(a.header().as_bytes());
     }
     for c in METRIC_COLUMNS {
-        line.push(',');
-        line.push_str(c);
+        record.push_field(c.as_bytes());
     }
     if sweep.frequency_domain {
-        line.push_str(",n_star");
+        record.push_field(b"n_star");
     }
-    line.push_str(",end,t_end_s");
+    record.push_field(b"end");
+    record.push_field(b"t_end_s");
     if sweep.penetration_axis().is_some() {
-        line.push_str(",penetration_cavs");
+        record.push_field(b"penetration_cavs");
     }
-    line.push('\n');
-    line
+    csv_line(&record)
 }
 
 /// `run,<axis values>,` — the start of run `run`'s row (resume checks it).
 pub fn row_prefix(sweep: &SweepFile, run: usize) -> String {
-    let mut line = itoa::Buffer::new().format(run).to_string();
-    for v in sweep.values(run) {
-        line.push(',');
-        push_value(&mut line, &v);
-    }
-    line.push(',');
+    let mut record = prefix_record(sweep, run);
+    // An empty last field: the line ends with the delimiter that the metrics follow.
+    record.push_field(b"");
+    let mut line = csv_line(&record);
+    line.pop();
     line
 }
 
@@ -73,45 +72,55 @@ pub fn row(
     n_star: Option<i32>,
     penetration_cavs: Option<usize>,
 ) -> String {
-    let mut line = row_prefix(sweep, run);
-    line.push_str(bool_text(summary.collided));
-    line.push(',');
-    push_f64(&mut line, Some(summary.tet_s));
-    line.push(',');
-    push_f64(&mut line, Some(summary.tit_s2));
-    line.push(',');
-    push_f64(&mut line, summary.min_ttc_s);
-    line.push(',');
-    push_f64(&mut line, summary.min_gap_m);
-    line.push(',');
-    push_f64(&mut line, summary.max_amplification);
-    line.push(',');
-    if let Some(b) = summary.string_stable {
-        line.push_str(bool_text(b));
-    }
+    let mut record = prefix_record(sweep, run);
+    record.push_field(bool_text(summary.collided).as_bytes());
+    push_f64(&mut record, Some(summary.tet_s));
+    push_f64(&mut record, Some(summary.tit_s2));
+    push_f64(&mut record, summary.min_ttc_s);
+    push_f64(&mut record, summary.min_gap_m);
+    push_f64(&mut record, summary.max_amplification);
+    record.push_field(summary.string_stable.map_or("", bool_text).as_bytes());
     if sweep.frequency_domain {
-        line.push(',');
-        if let Some(n) = n_star {
-            line.push_str(itoa::Buffer::new().format(n));
-        }
+        push_integer(&mut record, n_star);
     }
-    line.push(',');
-    line.push_str(summary.end);
-    line.push(',');
-    push_f64(&mut line, Some(summary.t_end_s));
+    record.push_field(summary.end.as_bytes());
+    push_f64(&mut record, Some(summary.t_end_s));
     if sweep.penetration_axis().is_some() {
-        line.push(',');
-        if let Some(n) = penetration_cavs {
-            line.push_str(itoa::Buffer::new().format(n));
-        }
+        push_integer(&mut record, penetration_cavs);
     }
-    line.push('\n');
-    line
+    csv_line(&record)
 }
 
 /// The run number a row starts with.
 pub fn run_of(line: &str) -> Option<usize> {
     line.split(',').next()?.parse().ok()
+}
+
+/// The run number and the axis values of run `run`.
+fn prefix_record(sweep: &SweepFile, run: usize) -> ByteRecord {
+    let mut record = ByteRecord::new();
+    record.push_field(itoa::Buffer::new().format(run).as_bytes());
+    for v in sweep.values(run) {
+        push_value(&mut record, &v);
+    }
+    record
+}
+
+/// `record` as one CSV line with its newline, as csv's writer writes it: a field is quoted
+/// (RFC 4180) when it holds a comma, a quote or a line break.
+fn csv_line(record: &ByteRecord) -> String {
+    let mut bytes = Vec::with_capacity(2 * record.as_slice().len() + 3 * record.len() + 2);
+    {
+        // `flexible`: the one error left to csv's writer is I/O, which a Vec never gives
+        // (as `write!` to a String).
+        let mut writer = csv::WriterBuilder::new()
+            .flexible(true)
+            .from_writer(&mut bytes);
+        let _ = writer.write_byte_record(record);
+        let _ = writer.flush();
+    }
+    // Every field is text (numbers, names, axis values): the line is too.
+    String::from_utf8_lossy(&bytes).into_owned()
 }
 
 fn bool_text(b: bool) -> &'static str {
@@ -123,39 +132,38 @@ fn bool_text(b: bool) -> &'static str {
 }
 
 /// A number in full precision; NaN and infinities (a blown-up run) are empty cells.
-fn push_f64(line: &mut String, x: Option<f64>) {
-    if let Some(x) = x.filter(|x| x.is_finite()) {
-        line.push_str(zmij::Buffer::new().format_finite(x));
+fn push_f64(record: &mut ByteRecord, x: Option<f64>) {
+    match x.filter(|x| x.is_finite()) {
+        Some(x) => record.push_field(zmij::Buffer::new().format_finite(x).as_bytes()),
+        None => record.push_field(b""),
     }
 }
 
-/// An axis value as a cell.
-fn push_value(line: &mut String, v: &Value) {
+/// An integer, or an empty cell.
+fn push_integer<I: itoa::Integer>(record: &mut ByteRecord, n: Option<I>) {
+    match n {
+        Some(n) => record.push_field(itoa::Buffer::new().format(n).as_bytes()),
+        None => record.push_field(b""),
+    }
+}
+
+/// An axis value as a cell: text as it is (csv quotes it if need be), lists and objects as
+/// compact JSON.
+fn push_value(record: &mut ByteRecord, v: &Value) {
     match v {
-        Value::Null => {}
-        Value::Bool(b) => line.push_str(bool_text(*b)),
+        Value::Null => record.push_field(b""),
+        Value::Bool(b) => record.push_field(bool_text(*b).as_bytes()),
         Value::Number(n) => {
             if let Some(i) = n.as_i64() {
-                line.push_str(itoa::Buffer::new().format(i));
+                push_integer(record, Some(i));
             } else if let Some(u) = n.as_u64() {
-                line.push_str(itoa::Buffer::new().format(u));
+                push_integer(record, Some(u));
             } else {
-                push_f64(line, n.as_f64());
+                push_f64(record, n.as_f64());
             }
         }
-        Value::String(s) => push_text(line, s),
-        Value::Array(_) | Value::Object(_) => push_text(line, &v.to_string()),
-    }
-}
-
-/// Text as a cell, quoted when it holds a comma, a quote or a line break.
-fn push_text(line: &mut String, s: &str) {
-    if s.contains([',', '"', '\n', '\r']) {
-        line.push('"');
-        line.push_str(&s.replace('"', "\"\""));
-        line.push('"');
-    } else {
-        line.push_str(s);
+        Value::String(s) => record.push_field(s.as_bytes()),
+        Value::Array(_) | Value::Object(_) => record.push_field(v.to_string().as_bytes()),
     }
 }
 
@@ -164,10 +172,17 @@ mod tests {
     use super::*;
     use serde_json::json;
 
+    /// `v` as the cell of a row: the text csv writes between two delimiters.
     fn cell(v: Value) -> String {
-        let mut s = String::new();
-        push_value(&mut s, &v);
-        s
+        let mut record = ByteRecord::new();
+        record.push_field(b"0");
+        push_value(&mut record, &v);
+        record.push_field(b"1");
+        let line = csv_line(&record);
+        line.strip_prefix("0,")
+            .and_then(|l| l.strip_suffix(",1\n"))
+            .unwrap_or_else(|| panic!("{line:?}"))
+            .to_string()
     }
 
     #[test]
@@ -195,11 +210,18 @@ mod tests {
     }
 
     #[test]
+    fn text_with_line_breaks_is_quoted() {
+        assert_eq!(cell(json!("a\nb")), "\"a\nb\"");
+        assert_eq!(cell(json!("a\rb")), "\"a\rb\"");
+        assert_eq!(cell(json!("semi;colon")), "semi;colon");
+    }
+
+    #[test]
     fn non_finite_metrics_are_empty() {
-        let mut s = String::new();
-        push_f64(&mut s, Some(f64::NAN));
-        push_f64(&mut s, Some(f64::INFINITY));
-        push_f64(&mut s, None);
-        assert_eq!(s, "");
+        let mut record = ByteRecord::new();
+        push_f64(&mut record, Some(f64::NAN));
+        push_f64(&mut record, Some(f64::INFINITY));
+        push_f64(&mut record, None);
+        assert_eq!(csv_line(&record), ",,\n");
     }
 }
