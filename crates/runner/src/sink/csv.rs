@@ -1,71 +1,101 @@
 //! The trajectory CSV of SPEC §5: `t,vehicle,kind,x,v,a,spacing,gap`, one row per vehicle per
-//! recorded step, numbers as the shortest text that reads back to the same f64. Rows go
-//! through csv's writer, which quotes a field that needs it (none of today's do).
+//! recorded step, numbers as the shortest text that reads back to the same f64.
+//!
+//! The rows are on the hot path of `run --csv`, where csv's writer (a record per row, a
+//! quoting scan and a copy per field) costs as much again as formatting the numbers, so rows
+//! are built as bytes. What could ever need quoting goes through csv's writer: the header, and
+//! the one text field, `kind`, once per kind at the start. Numbers (digits, `.`, `-`, `e`)
+//! and ids cannot need it.
 
 use std::io::Write;
-
-use csv::ByteRecord;
 
 use crate::observer::{Frame, Observer, ObserverError, RunEnd, RunInfo, VehicleKind};
 
 /// Writes frames as CSV rows to any writer (the CLI gives it a temporary file).
 pub struct CsvSink<W: Write> {
-    out: csv::Writer<W>,
+    out: W,
     kinds: Vec<VehicleKind>,
-    // One record, reused for every row: no allocation per row.
-    record: ByteRecord,
+    // The `kind` cell of each kind of the run, as csv's writer writes it.
+    kind_cells: Vec<(VehicleKind, Vec<u8>)>,
+    line: Vec<u8>,
     floats: zmij::Buffer,
 }
 
 impl<W: Write> CsvSink<W> {
     pub fn new(out: W) -> Self {
         CsvSink {
-            out: csv::WriterBuilder::new()
-                .buffer_capacity(1 << 16)
-                .from_writer(out),
+            out,
             kinds: Vec::new(),
-            record: ByteRecord::with_capacity(256, 8),
+            kind_cells: Vec::new(),
+            line: Vec::with_capacity(256),
             floats: zmij::Buffer::new(),
         }
     }
 
     /// The writer back (flushed).
-    pub fn into_inner(self) -> Result<W, ObserverError> {
-        self.out
-            .into_inner()
-            .map_err(|e| ObserverError(e.error().to_string()))
+    pub fn into_inner(mut self) -> Result<W, ObserverError> {
+        self.out.flush()?;
+        Ok(self.out)
     }
 
     fn number(&mut self, x: f64) {
         // NaN marks "not defined" (the open-road leader's spacing): an empty cell.
         if x.is_finite() {
-            self.record
-                .push_field(self.floats.format_finite(x).as_bytes());
-        } else {
-            self.record.push_field(b"");
+            self.line
+                .extend_from_slice(self.floats.format_finite(x).as_bytes());
         }
     }
 }
 
-fn write_error(e: csv::Error) -> ObserverError {
-    ObserverError(e.to_string())
+/// `fields` as one CSV line with its newline, as csv's writer writes it: a field is quoted
+/// (RFC 4180) when it holds a comma, a quote or a line break.
+fn csv_line(fields: &[&str]) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    {
+        // `flexible`: the one error left to csv's writer is I/O, which a Vec never gives
+        // (as `write!` to a String).
+        let mut writer = csv::WriterBuilder::new()
+            .flexible(true)
+            .from_writer(&mut bytes);
+        let _ = writer.write_record(fields);
+        let _ = writer.flush();
+    }
+    bytes
+}
+
+/// `text` as one field, as csv's writer writes it (the line without its newline).
+fn csv_cell(text: &str) -> Vec<u8> {
+    let mut cell = csv_line(&[text]);
+    cell.pop();
+    cell
 }
 
 impl<W: Write + Send> Observer for CsvSink<W> {
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
         self.kinds = info.kinds.to_vec();
-        self.out
-            .write_record(["t", "vehicle", "kind", "x", "v", "a", "spacing", "gap"])
-            .map_err(write_error)
+        self.kind_cells.clear();
+        for &kind in info.kinds {
+            if !self.kind_cells.iter().any(|(k, _)| *k == kind) {
+                self.kind_cells.push((kind, csv_cell(kind.as_str())));
+            }
+        }
+        let header = ["t", "vehicle", "kind", "x", "v", "a", "spacing", "gap"];
+        self.out.write_all(&csv_line(&header))?;
+        Ok(())
     }
 
     fn record(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
         for i in 0..f.x_m.len() {
-            self.record.clear();
+            self.line.clear();
             self.number(f.t_s);
-            self.record
-                .push_field(itoa::Buffer::new().format(i).as_bytes());
-            self.record.push_field(self.kinds[i].as_str().as_bytes());
+            self.line.push(b',');
+            self.line
+                .extend_from_slice(itoa::Buffer::new().format(i).as_bytes());
+            self.line.push(b',');
+            let kind = self.kinds[i];
+            if let Some((_, cell)) = self.kind_cells.iter().find(|(k, _)| *k == kind) {
+                self.line.extend_from_slice(cell);
+            }
             for x in [
                 f.x_m[i],
                 f.v_mps[i],
@@ -73,11 +103,11 @@ impl<W: Write + Send> Observer for CsvSink<W> {
                 f.spacing_m[i],
                 f.gap_m[i],
             ] {
+                self.line.push(b',');
                 self.number(x);
             }
-            self.out
-                .write_byte_record(&self.record)
-                .map_err(write_error)?;
+            self.line.push(b'\n');
+            self.out.write_all(&self.line)?;
         }
         Ok(())
     }
@@ -96,6 +126,15 @@ impl<W: Write + Send> Observer for CsvSink<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn text_is_quoted_by_csv_rules() {
+        assert_eq!(csv_cell("hdv"), b"hdv");
+        assert_eq!(csv_cell("a,b"), b"\"a,b\"");
+        assert_eq!(csv_cell("say \"hi\""), b"\"say \"\"hi\"\"\"");
+        assert_eq!(csv_cell("two\nlines"), b"\"two\nlines\"");
+        assert_eq!(csv_line(&["t", "x y", ""]), b"t,x y,\n");
+    }
 
     #[test]
     fn rows_read_back_exactly() {
