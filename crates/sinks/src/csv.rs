@@ -1,5 +1,11 @@
 //! The trajectory CSV of SPEC §5: `t,vehicle,kind,x,v,a,spacing,gap`, one row per vehicle per
 //! recorded step, numbers as the shortest text that reads back to the same f64.
+//!
+//! The rows are on the hot path of `run --csv`, where csv's writer (a record per row, a
+//! quoting scan and a copy per field) costs as much again as formatting the numbers, so rows
+//! are built as bytes. What could ever need quoting goes through csv's writer: the header, and
+//! the one text field, `kind`, once per kind at the start. Numbers (digits, `.`, `-`, `e`)
+//! and ids cannot need it.
 
 use std::io::Write;
 
@@ -9,6 +15,8 @@ use stopgo_sim::observer::{Frame, Observer, ObserverError, RunEnd, RunInfo, Vehi
 pub struct CsvSink<W: Write> {
     out: W,
     kinds: Vec<VehicleKind>,
+    // The `kind` cell of each kind of the run, as csv's writer writes it.
+    kind_cells: Vec<(VehicleKind, Vec<u8>)>,
     line: Vec<u8>,
     floats: zmij::Buffer,
 }
@@ -18,6 +26,7 @@ impl<W: Write> CsvSink<W> {
         CsvSink {
             out,
             kinds: Vec::new(),
+            kind_cells: Vec::new(),
             line: Vec::with_capacity(256),
             floats: zmij::Buffer::new(),
         }
@@ -38,10 +47,40 @@ impl<W: Write> CsvSink<W> {
     }
 }
 
+/// `fields` as one CSV line with its newline, as csv's writer writes it: a field is quoted
+/// (RFC 4180) when it holds a comma, a quote or a line break.
+fn csv_line(fields: &[&str]) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    {
+        // `flexible`: the one error left to csv's writer is I/O, which a Vec never gives
+        // (as `write!` to a String).
+        let mut writer = csv::WriterBuilder::new()
+            .flexible(true)
+            .from_writer(&mut bytes);
+        let _ = writer.write_record(fields);
+        let _ = writer.flush();
+    }
+    bytes
+}
+
+/// `text` as one field, as csv's writer writes it (the line without its newline).
+fn csv_cell(text: &str) -> Vec<u8> {
+    let mut cell = csv_line(&[text]);
+    cell.pop();
+    cell
+}
+
 impl<W: Write + Send> Observer for CsvSink<W> {
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
         self.kinds = info.kinds.to_vec();
-        self.out.write_all(b"t,vehicle,kind,x,v,a,spacing,gap\n")?;
+        self.kind_cells.clear();
+        for &kind in info.kinds {
+            if !self.kind_cells.iter().any(|(k, _)| *k == kind) {
+                self.kind_cells.push((kind, csv_cell(kind.as_str())));
+            }
+        }
+        let header = ["t", "vehicle", "kind", "x", "v", "a", "spacing", "gap"];
+        self.out.write_all(&csv_line(&header))?;
         Ok(())
     }
 
@@ -53,8 +92,10 @@ impl<W: Write + Send> Observer for CsvSink<W> {
             self.line
                 .extend_from_slice(itoa::Buffer::new().format(i).as_bytes());
             self.line.push(b',');
-            self.line
-                .extend_from_slice(self.kinds[i].as_str().as_bytes());
+            let kind = self.kinds[i];
+            if let Some((_, cell)) = self.kind_cells.iter().find(|(k, _)| *k == kind) {
+                self.line.extend_from_slice(cell);
+            }
             for x in [
                 f.x_m[i],
                 f.v_mps[i],
@@ -85,6 +126,15 @@ impl<W: Write + Send> Observer for CsvSink<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn text_is_quoted_by_csv_rules() {
+        assert_eq!(csv_cell("hdv"), b"hdv");
+        assert_eq!(csv_cell("a,b"), b"\"a,b\"");
+        assert_eq!(csv_cell("say \"hi\""), b"\"say \"\"hi\"\"\"");
+        assert_eq!(csv_cell("two\nlines"), b"\"two\nlines\"");
+        assert_eq!(csv_line(&["t", "x y", ""]), b"t,x y,\n");
+    }
 
     #[test]
     fn rows_read_back_exactly() {
