@@ -1,0 +1,291 @@
+//! What each driver sees, read from the integrator's history at its delays (through the flat
+//! table where every driver of a piece reads one lag of its own), and the model evaluated
+//! over the gathered arrays, or vehicle by vehicle where a driver reads its predecessor's
+//! acceleration of the same pass.
+
+use std::ops::Range;
+
+use stopgo_dde::{GatherOptions, LagView};
+use stopgo_model::{ring_predecessor, Observation};
+
+use super::layout::{Layout, Piece, Stage, UnitOut};
+
+/// Per-unit work space for the gathered delayed states (one slot per vehicle of the longest
+/// piece: its predecessor's position and speed and its own, as it sees them), allocated once.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Scratch {
+    pub(super) pred_x_m: Vec<f64>,
+    pub(super) pred_v_mps: Vec<f64>,
+    pub(super) x_m: Vec<f64>,
+    pub(super) v_mps: Vec<f64>,
+}
+
+impl Scratch {
+    pub(super) fn new(len: usize) -> Self {
+        Scratch {
+            pred_x_m: vec![0.0; len],
+            pred_v_mps: vec![0.0; len],
+            x_m: vec![0.0; len],
+            v_mps: vec![0.0; len],
+        }
+    }
+}
+
+impl Layout {
+    /// What vehicle i sees, `[x_j, v_j, x_i, v_i]` (its predecessor j's position and speed,
+    /// unwrapped on a ring, then its own), through the views of its own lag and its
+    /// predecessor's lag `pl`; the leader's exact motion on an open road.
+    #[inline(always)]
+    pub(super) fn delayed_states(
+        &self,
+        i: usize,
+        t: f64,
+        own: &LagView<'_>,
+        pred: &LagView<'_>,
+        one_lag: bool,
+        pl: usize,
+    ) -> [f64; 4] {
+        let c = 2 * (i - self.offset);
+        if one_lag && i > self.offset {
+            // The predecessor's components sit just before the vehicle's, at the same lag.
+            return own.values::<4>(c - 2);
+        }
+        let [xi, vi] = own.values::<2>(c);
+        let (xj, vj) = if i > self.offset {
+            let cj = c - 2;
+            (pred.value(cj), pred.value(cj + 1))
+        } else if self.offset == 1 {
+            let (x, v, _) = self.leader_seen(t - self.delays_s[pl]);
+            (x, v)
+        } else {
+            // Vehicle 0 on a ring follows the last one, a lap ahead.
+            let cj = 2 * (self.n - 1);
+            let wrap = self.ring_length_m.unwrap_or(0.0);
+            (pred.value(cj) + wrap, pred.value(cj + 1))
+        };
+        [xj, vj, xi, vi]
+    }
+
+    /// Speed of the vehicle `n` ahead of `i` (clamped at the leader on an open road).
+    pub(super) fn speed_ahead(
+        &self,
+        i: usize,
+        n: usize,
+        t: f64,
+        pred: &LagView<'_>,
+        pl: usize,
+    ) -> f64 {
+        let k = if self.offset == 1 {
+            i.saturating_sub(n)
+        } else {
+            (i + self.n * n.div_ceil(self.n.max(1)) - n) % self.n
+        };
+        if self.offset == 1 && k == 0 {
+            self.leader_seen(t - self.delays_s[pl]).1
+        } else {
+            pred.value(2 * (k - self.offset) + 1)
+        }
+    }
+
+    /// Evaluates the piece `vehicles` of one segment (parameters `params`): gathers what each
+    /// driver sees, then evaluates the model over the gathered arrays.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn eval_piece<P>(
+        &self,
+        params: &[P],
+        piece: &Piece,
+        s: Stage<'_>,
+        scratch: &mut Scratch,
+        out: &mut UnitOut<'_>,
+        accel: impl Fn(&P, Observation) -> f64 + Copy,
+    ) {
+        // Two builds of the loop: a test inside it would slow the small platoons' hot loop.
+        if self.prefetch {
+            self.eval_piece_with::<P, true>(params, piece, s, scratch, out, accel);
+        } else {
+            self.eval_piece_with::<P, false>(params, piece, s, scratch, out, accel);
+        }
+    }
+
+    #[inline(always)]
+    pub(super) fn eval_piece_with<P, const PREFETCH: bool>(
+        &self,
+        params: &[P],
+        piece: &Piece,
+        s: Stage<'_>,
+        scratch: &mut Scratch,
+        out: &mut UnitOut<'_>,
+        accel: impl Fn(&P, Observation) -> f64,
+    ) {
+        let (vehicles, bounded) = (piece.vehicles.clone(), piece.bounded);
+        let m = vehicles.len();
+        let Scratch {
+            pred_x_m,
+            pred_v_mps,
+            x_m,
+            v_mps,
+        } = scratch;
+        let (pred_x_m, pred_v_mps, x_m, v_mps) = (
+            &mut pred_x_m[..m],
+            &mut pred_v_mps[..m],
+            &mut x_m[..m],
+            &mut v_mps[..m],
+        );
+        let first = vehicles.start;
+        let (own_lag, pred_lag) = (
+            &self.own_lag[vehicles.clone()],
+            &self.pred_lag[vehicles.clone()],
+        );
+        pub(super) const AHEAD: usize = 8;
+        // Where every vehicle reads one lag and its predecessor's components sit just before
+        // its own (all but the first follower, who reads the leader or the ring's last
+        // vehicle), the flat table gathers them in one pass; the general loop does the rest.
+        let skip = usize::from(first == self.offset);
+        let flat = s.flat && piece.one_lag_each && skip < m;
+        let rows = match flat {
+            true => s.past.rows(piece.lags.start + skip..piece.lags.end),
+            false => None,
+        };
+        let general = match rows {
+            // Zero delays read the current stage state, as the lag views do.
+            None if flat && piece.zero_delay => {
+                let c = 2 * (first - self.offset);
+                for (k, y) in s.y[c..c + 2 * m].chunks_exact(2).enumerate().skip(skip) {
+                    pred_x_m[k] = s.y[c + 2 * k - 2];
+                    pred_v_mps[k] = s.y[c + 2 * k - 1];
+                    (x_m[k], v_mps[k]) = (y[0], y[1]);
+                }
+                0..skip
+            }
+            Some(rows) => {
+                let opts = GatherOptions {
+                    simd: s.wide,
+                    prefetch: PREFETCH,
+                };
+                let c = 2 * (first + skip - self.offset) - 2;
+                rows.gather4(
+                    c,
+                    2,
+                    [
+                        &mut pred_x_m[skip..],
+                        &mut pred_v_mps[skip..],
+                        &mut x_m[skip..],
+                        &mut v_mps[skip..],
+                    ],
+                    opts,
+                );
+                0..skip
+            }
+            None => 0..m,
+        };
+        for k in general {
+            let i = first + k;
+            let c = 2 * (i - self.offset);
+            if PREFETCH && k + AHEAD < m {
+                s.past.lag(own_lag[k + AHEAD]).prefetch(c + 2 * AHEAD - 2);
+            }
+            let (ol, pl) = (own_lag[k], pred_lag[k]);
+            let own = s.past.lag(ol);
+            let pred = if pl == ol { own } else { s.past.lag(pl) };
+            let [xj, vj, xi, vi] = self.delayed_states(i, s.t, &own, &pred, pl == ol, pl);
+            (pred_x_m[k], pred_v_mps[k], x_m[k], v_mps[k]) = (xj, vj, xi, vi);
+        }
+        // The model over contiguous arrays: this loop vectorises.
+        let accel_out = &mut out.accel_mps2[vehicles.start - out.first..][..m];
+        let pred_length_m = &self.pred_length_m[vehicles.clone()];
+        let seen = |k: usize| {
+            let spacing_m = pred_x_m[k] - x_m[k];
+            Observation {
+                spacing_m,
+                gap_m: spacing_m - pred_length_m[k],
+                speed_mps: v_mps[k],
+                dv_mps: pred_v_mps[k] - v_mps[k],
+                leader_accel_mps2: 0.0,
+            }
+        };
+        if bounded {
+            let (lo, hi) = (
+                &self.accel_min[vehicles.clone()],
+                &self.accel_max[vehicles.clone()],
+            );
+            for k in 0..m {
+                accel_out[k] = accel(&params[k], seen(k)).max(lo[k]).min(hi[k]);
+            }
+        } else {
+            for k in 0..m {
+                accel_out[k] = accel(&params[k], seen(k));
+            }
+        }
+        self.reuse_piece(vehicles, s.y, out);
+    }
+
+    /// Evaluates a piece vehicle by vehicle, for models that read the predecessor's
+    /// acceleration (computed earlier in this pass when the data are current).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn eval_piece_in_order<P, const NEEDS_ACCEL: bool, const MULTI: bool>(
+        &self,
+        params: &[P],
+        vehicles: Range<usize>,
+        bounded: bool,
+        s: Stage<'_>,
+        out: &mut UnitOut<'_>,
+        accel: impl Fn(&P, Observation, f64) -> f64,
+        predecessors: impl Fn(&P) -> usize,
+    ) {
+        let (m, first) = (vehicles.len(), vehicles.start);
+        let (own_lag, pred_lag) = (
+            &self.own_lag[vehicles.clone()],
+            &self.pred_lag[vehicles.clone()],
+        );
+        let (lo, hi) = (
+            &self.accel_min[vehicles.clone()],
+            &self.accel_max[vehicles.clone()],
+        );
+        let params = &params[..m];
+        for k in 0..m {
+            let (p, i) = (&params[k], first + k);
+            let (ol, pl) = (own_lag[k], pred_lag[k]);
+            let own = s.past.lag(ol);
+            let pred = if pl == ol { own } else { s.past.lag(pl) };
+            let [xj, vj, xi, vi] = self.delayed_states(i, s.t, &own, &pred, pl == ol, pl);
+            let aj = if !NEEDS_ACCEL {
+                0.0
+            } else if i == self.offset && self.offset == 1 {
+                self.leader_seen(s.t - self.delays_s[pl]).2
+            } else if self.delays_s[pl] == 0.0 && i > 0 {
+                // Computed earlier in this pass: the predecessor's current acceleration (its
+                // unit is this one, see `Platoon::units`).
+                out.dy[2 * (i - 1 - out.first) + 1]
+            } else {
+                let j = ring_predecessor(i, self.n);
+                pred.derivative(2 * (j - self.offset) + 1)
+            };
+            let obs = Observation {
+                spacing_m: xj - xi,
+                gap_m: xj - xi - self.pred_length_m[i],
+                speed_mps: vi,
+                dv_mps: vj - vi,
+                leader_accel_mps2: aj,
+            };
+            let far = if MULTI {
+                self.speed_ahead(i, predecessors(p), s.t, &pred, pl)
+            } else {
+                0.0
+            };
+            let mut a = accel(p, obs, far);
+            if bounded {
+                a = a.max(lo[k]).min(hi[k]);
+            }
+            out.accel_mps2[i - out.first] = a;
+            if NEEDS_ACCEL {
+                // The next vehicle may read it.
+                self.write(i, s.y, out, a);
+            }
+        }
+        if !NEEDS_ACCEL {
+            self.reuse_piece(vehicles, s.y, out);
+        }
+    }
+}

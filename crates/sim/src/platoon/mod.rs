@@ -1,0 +1,305 @@
+//! The platoon as a delay-differential system: each follower's position and speed are two
+//! components of the state, `x_i' = v_i` (current) and `v_i' = a_i(what driver i sees)`, where
+//! what it sees is read from the integrator's history at the driver's delays.
+//!
+//! How the right-hand side is evaluated, fastest first (`docs/performance.md` has the figures):
+//! - Vehicles are grouped into runs of one model type ([`Models`]), and each run is evaluated by
+//!   a loop specialised for that type: no dispatch per vehicle.
+//! - Within a run the delayed observations are gathered first into contiguous arrays, then the
+//!   model is evaluated over them in a second loop that the compiler vectorises (the OV models'
+//!   `tanh` is branch-free for that; the IDM with δ = 4 has a form without the test of δ).
+//!   Models that read the predecessor's acceleration of the same pass (CACC without
+//!   communication delay), and IDM drivers with δ ≠ 4 (whose `powf` a vectorised loop would
+//!   compute for every driver), are evaluated vehicle by vehicle instead. The model equations
+//!   stay in `stopgo-model`, one file per model; this file only feeds them.
+//! - Where every driver of a run reads one lag of its own, the gather goes through the
+//!   integrator's flat table ([`Past::rows`]): each driver's four delayed components (its
+//!   predecessor's position and speed, its own) in one 256-bit register. Zero delays read the
+//!   current stage state directly. Both give the lag views' bits.
+//! - The inner loops are also compiled for AVX2 and AVX-512 and the widest the CPU has runs;
+//!   without FMA every build rounds alike, so results do not depend on the CPU.
+//! - A driver who sees only the past (every input delayed) computes the same acceleration at
+//!   every evaluation at one time: RK4's second and third stages, and a step's last stage and
+//!   the next step's first. The integrator says when that holds ([`Past::settled`]); the
+//!   accelerations of the previous evaluation are then reused, bit for bit, so RK4 evaluates
+//!   those drivers' models twice per step instead of four times.
+//! - Large platoons are cut into units of consecutive vehicles, evaluated in parallel. A unit
+//!   never starts at a vehicle that reads its predecessor's acceleration of the same pass, and
+//!   every vehicle is computed by the same code from the same inputs whatever the units, so the
+//!   result does not depend on the number of threads.
+//!
+//! The parts, each in the file named after it: [`layout`] (what every evaluation reads: the
+//! vehicles' lags, lengths and bounds, the runs of one model, the leader), [`gather`] (what
+//! each driver sees, read from the history, then the model over the gathered arrays),
+//! [`kernels`] (the per-model loops and the CPU dispatch), [`units`] (the cut into units of
+//! parallel work and their evaluation on rayon's threads). This file holds the system itself.
+
+mod gather;
+mod kernels;
+mod layout;
+mod units;
+
+use stopgo_dde::{DelaySystem, Past, StageKey};
+use stopgo_model::{ring_predecessor, CavController, HdvModel};
+
+use crate::leader::Leader;
+use crate::population::{Driver, Population};
+use layout::{Layout, Models, Segment, Stage, PREFETCH_FROM};
+use units::{eval_units, Unit};
+
+/// Followers per unit of parallel work: big enough that a unit's work (tens of microseconds)
+/// dwarfs the cost of handing it to a thread; platoons up to this size run on one thread.
+pub const UNIT_VEHICLES: usize = 8192;
+
+/// An acceleration override (SPEC §3 `disturbances`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Override {
+    pub vehicle: usize,
+    pub accel_mps2: f64,
+    pub start_s: f64,
+    /// `start_s + duration_s`, kept so that the window test needs no addition per step.
+    pub end_s: f64,
+    pub duration_s: f64,
+}
+
+/// The followers of a [`Population`] as a [`DelaySystem`].
+pub struct Platoon {
+    layout: Layout,
+    segments: Vec<Segment>,
+    units: Vec<Unit>,
+    overrides: Vec<Override>,
+    /// Per follower: the acceleration of the last evaluation (clamped to the bounds, before
+    /// the no-reverse rule and overrides), and that evaluation's time.
+    accel_mps2: Vec<f64>,
+    accel_key: Option<StageKey>,
+    fast: FastPaths,
+}
+
+/// The platoon's fast paths, each of which must give the plain evaluation's bits (tests turn
+/// each off to compare; a run has them all on).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FastPaths {
+    /// Use the AVX2/AVX-512 builds of the inner loops where the CPU has them.
+    pub simd: bool,
+    /// Reuse the accelerations of drivers who see only the past at a repeated stage time.
+    pub reuse_settled: bool,
+    /// Gather through the integrator's flat table ([`Past::rows`]) where it applies.
+    pub flat_gather: bool,
+}
+
+impl FastPaths {
+    /// Every fast path on: what a run uses.
+    pub const ALL: FastPaths = FastPaths {
+        simd: true,
+        reuse_settled: true,
+        flat_gather: true,
+    };
+    /// The plain evaluation, the reference the fast paths are checked against.
+    pub const NONE: FastPaths = FastPaths {
+        simd: false,
+        reuse_settled: false,
+        flat_gather: false,
+    };
+}
+
+impl Default for FastPaths {
+    fn default() -> Self {
+        FastPaths::ALL
+    }
+}
+
+impl Platoon {
+    pub fn new(pop: &Population, leader: Option<Leader>, overrides: Vec<Override>) -> Self {
+        Self::with_units(pop, leader, overrides, UNIT_VEHICLES)
+    }
+
+    /// As [`Platoon::new`], cut into units of about `unit_vehicles` followers (tests cut
+    /// small platoons to check that the cut does not change the results).
+    pub fn with_units(
+        pop: &Population,
+        leader: Option<Leader>,
+        overrides: Vec<Override>,
+        unit_vehicles: usize,
+    ) -> Self {
+        let n = pop.len();
+        let offset = usize::from(pop.is_open_road());
+        let mut delays_s = Vec::new();
+        let mut own_lag = vec![0; n];
+        let mut pred_lag = vec![0; n];
+        // Whether vehicle i reads its predecessor's acceleration computed earlier in the same
+        // pass (a CACC without communication delay; not vehicle 0 on a ring, which reads the
+        // last vehicle's from the history): a unit must not start there.
+        let mut reads_pass_accel = vec![false; n];
+        for (i, v) in pop.vehicles.iter().enumerate() {
+            let d = match v.driver {
+                Driver::Leader => continue,
+                Driver::Hdv(m) => m.input_delays(),
+                Driver::Cav(c) => {
+                    reads_pass_accel[i] =
+                        matches!(c, CavController::Cacc(_) | CavController::CaccMulti(_))
+                            && c.input_delays().predecessor_s == 0.0
+                            && i > 0;
+                    c.input_delays()
+                }
+            };
+            delays_s.push(d.own_s);
+            own_lag[i] = delays_s.len() - 1;
+            pred_lag[i] = if d.predecessor_s == d.own_s {
+                own_lag[i]
+            } else {
+                delays_s.push(d.predecessor_s);
+                delays_s.len() - 1
+            };
+        }
+        let mut segments: Vec<Segment> = Vec::new();
+        for (i, v) in pop.vehicles.iter().enumerate().skip(offset) {
+            macro_rules! push {
+                ($variant:ident, $p:expr) => {
+                    match segments.last_mut() {
+                        Some(Segment {
+                            models: Models::$variant(ps),
+                            ..
+                        }) => ps.push($p),
+                        _ => segments.push(Segment {
+                            start: i,
+                            models: Models::$variant(vec![$p]),
+                        }),
+                    }
+                };
+            }
+            match v.driver {
+                Driver::Leader => {}
+                Driver::Hdv(HdvModel::Ovm(p)) => push!(Ovm, p),
+                Driver::Hdv(HdvModel::Fvdm(p)) => push!(Fvdm, p),
+                Driver::Hdv(HdvModel::Idm(p)) => push!(Idm, p),
+                Driver::Hdv(HdvModel::Linear(p)) => push!(LinearHdv, p),
+                Driver::Cav(CavController::Linear(p)) => push!(LinearCav, p),
+                Driver::Cav(CavController::Acc(p)) => push!(Acc, p),
+                Driver::Cav(CavController::Cacc(p)) => push!(Cacc, p),
+                Driver::Cav(CavController::CaccMulti(p)) => push!(CaccMulti, p),
+            }
+        }
+        let layout = Layout {
+            ov: pop.ov,
+            leader,
+            leader_x0_m: pop.x0_m[0],
+            ring_length_m: pop.ring_length_m,
+            n,
+            offset,
+            pred_length_m: (0..n)
+                .map(|i| pop.vehicles[ring_predecessor(i, n)].length_m)
+                .collect(),
+            accel_min: pop.vehicles.iter().map(|v| v.accel_min_mps2).collect(),
+            accel_max: pop.vehicles.iter().map(|v| v.accel_max_mps2).collect(),
+            own_lag,
+            pred_lag,
+            delays_s,
+            prefetch: n - offset >= PREFETCH_FROM,
+        };
+        let units = Self::units(&layout, &segments, &reads_pass_accel, unit_vehicles);
+        Platoon {
+            accel_mps2: vec![0.0; n - offset],
+            accel_key: None,
+            fast: FastPaths::ALL,
+            layout,
+            segments,
+            units,
+            overrides,
+        }
+    }
+
+    /// Switches fast paths on or off.
+    pub fn set_fast_paths(&mut self, fast: FastPaths) {
+        self.fast = fast;
+    }
+
+    /// The first vehicle of each unit of parallel work.
+    pub fn unit_starts(&self) -> Vec<usize> {
+        self.units.iter().map(|u| u.vehicles.start).collect()
+    }
+
+    /// State index of vehicle i's position (its speed follows).
+    #[inline(always)]
+    pub fn component(&self, vehicle: usize) -> usize {
+        2 * (vehicle - self.layout.offset)
+    }
+
+    /// The vehicle a state component belongs to.
+    pub fn vehicle_of(&self, component: usize) -> usize {
+        component / 2 + self.layout.offset
+    }
+
+    /// The open-road leader, if any.
+    pub fn leader(&self) -> Option<&Leader> {
+        self.layout.leader.as_ref()
+    }
+
+    /// Leader position at t (absolute).
+    pub fn leader_position_m(&self, t_s: f64) -> Option<(f64, f64, f64)> {
+        self.layout.leader.as_ref().map(|l| {
+            let s = l.state(t_s);
+            (self.layout.leader_x0_m + s.x_m, s.v_mps, s.a_mps2)
+        })
+    }
+
+    /// The initial state (and history) at time `t_s ≤ 0`: equilibrium motion.
+    pub fn equilibrium_state(pop: &Population, t_s: f64, y: &mut [f64], dy: &mut [f64]) {
+        let offset = usize::from(pop.is_open_road());
+        for i in offset..pop.len() {
+            let c = 2 * (i - offset);
+            y[c] = pop.x0_m[i] + pop.v_star_mps * t_s;
+            y[c + 1] = pop.v_star_mps;
+            dy[c] = pop.v_star_mps;
+            dy[c + 1] = 0.0;
+        }
+    }
+
+    /// Follower count (state components / 2).
+    pub fn followers(&self) -> usize {
+        self.layout.n - self.layout.offset
+    }
+}
+
+impl DelaySystem for Platoon {
+    type Event = ();
+
+    fn dim(&self) -> usize {
+        2 * self.followers()
+    }
+
+    fn delays_s(&self) -> &[f64] {
+        &self.layout.delays_s
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], past: &Past<'_>, dy: &mut [f64]) {
+        let key = past.stage_key();
+        let stage = Stage {
+            t,
+            y,
+            past,
+            same_time: self.fast.reuse_settled && self.accel_key == Some(key),
+            wide: self.fast.simd,
+            flat: self.fast.flat_gather,
+        };
+        self.accel_key = Some(key);
+        eval_units(
+            &self.layout,
+            &self.segments,
+            &mut self.units,
+            stage,
+            dy,
+            &mut self.accel_mps2,
+        );
+        let offset = self.layout.offset;
+        for o in &self.overrides {
+            if t >= o.start_s && t < o.end_s {
+                let c = 2 * (o.vehicle - offset);
+                dy[c + 1] = if y[c + 1] <= 0.0 {
+                    o.accel_mps2.max(0.0)
+                } else {
+                    o.accel_mps2
+                };
+            }
+        }
+    }
+}
