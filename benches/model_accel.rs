@@ -4,7 +4,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use stopgo_model::{
-    CavController, FvdmParams, HdvModel, IdmParams, LinearCavParams, Observation, OptimalVelocity,
+    CarFollowing, CavController, FvdmParams, HdvModel, IdmParams, LinearCavParams, Observation,
+    OptimalVelocity,
 };
 
 const N: usize = 1024;
@@ -76,7 +77,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             idm.iter()
                 .zip(&obs)
-                .map(|(p, o)| p.accel_mps2(*o))
+                .map(|(p, o)| p.accel_mps2(&ov, *o))
                 .sum::<f64>()
         })
     });
@@ -84,7 +85,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             cav.iter()
                 .zip(&obs)
-                .map(|(c, o)| c.accel_mps2(*o, 0.0))
+                .map(|(c, o)| c.accel_mps2(&ov, *o))
                 .sum::<f64>()
         })
     });

@@ -55,10 +55,10 @@ pub enum ModelError {
         predecessors: u32,
     },
     /// The vehicle sees its own state and its predecessor's with different delays, which the
-    /// single-delay form of `LinearGains` cannot express; use `linearise_split`.
+    /// single-delay form of `LinearGains` cannot express; keep the `SplitDelayGains`.
     #[error(
         "own inputs are {own_s} s old but the predecessor's are {predecessor_s} s old: not the \
-         single-delay form of LinearGains (use linearise_split)"
+         single-delay form of LinearGains (keep the SplitDelayGains)"
     )]
     SplitDelay {
         /// Age of the vehicle's own position and speed, s.

@@ -15,13 +15,19 @@ pub struct Observation {
     pub speed_mps: f64,
     /// Predecessor's speed minus own speed, m/s.
     pub dv_mps: f64,
-    /// The predecessor's acceleration, m/s² (used by CACC).
+    /// The predecessor's acceleration, m/s² (read by the models that say
+    /// [`CarFollowing::READS_LEADER_ACCEL`](crate::CarFollowing::READS_LEADER_ACCEL): CACC).
     pub leader_accel_mps2: f64,
+    /// The speed of vehicle i − n, m/s, n = [`CarFollowing::predecessors`]
+    /// (the predecessor's when n = 1; read by `cacc_multi`).
+    ///
+    /// [`CarFollowing::predecessors`]: crate::CarFollowing::predecessors
+    pub speed_n_ahead_mps: f64,
 }
 
 impl Observation {
     /// An observation from spacing, the predecessor's length, own speed, speed difference and the
-    /// predecessor's acceleration (the gap follows).
+    /// predecessor's acceleration (the gap follows; the vehicle n ahead is the predecessor).
     #[inline]
     pub fn new(
         spacing_m: f64,
@@ -36,6 +42,16 @@ impl Observation {
             speed_mps,
             dv_mps,
             leader_accel_mps2,
+            speed_n_ahead_mps: speed_mps + dv_mps,
+        }
+    }
+
+    /// The same with the speed of vehicle i − n, m/s.
+    #[inline]
+    pub fn with_speed_n_ahead(self, speed_n_ahead_mps: f64) -> Self {
+        Self {
+            speed_n_ahead_mps,
+            ..self
         }
     }
 
@@ -50,8 +66,8 @@ impl Observation {
 ///
 /// With `own_s = θo` and `predecessor_s = θp` the runner builds the [`Observation`] as
 /// `spacing = x_{i−1}(t − θp) − x_i(t − θo)`, `speed = v_i(t − θo)`,
-/// `dv = v_{i−1}(t − θp) − v_i(t − θo)`, `leader_accel = a_{i−1}(t − θp)` (and, for
-/// `cacc_multi`, the speed of vehicle i − n at t − θp).
+/// `dv = v_{i−1}(t − θp) − v_i(t − θo)`, `leader_accel = a_{i−1}(t − θp)`,
+/// `speed_n_ahead = v_{i−n}(t − θp)`.
 /// Human drivers: θo = θp = τ_i (their perception–reaction time sees everything late).
 /// CAVs: θo = 0 (own sensors are current), θp = `comm_delay_s` (V2V data are that old).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

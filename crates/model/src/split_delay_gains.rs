@@ -1,5 +1,6 @@
-//! Linear gains when a vehicle sees its own state and its predecessor's with different delays
-//! (a CAV with `comm_delay_s > 0`: own sensors current, V2V data old).
+//! Linear gains of a vehicle that may see its own state and its predecessor's with different
+//! delays (a CAV with `comm_delay_s > 0`: own sensors current, V2V data old) — the form every
+//! model's [`crate::CarFollowing::linearise`] returns.
 
 use crate::error::ModelError;
 use crate::linear_gains::LinearGains;
@@ -22,6 +23,16 @@ pub struct SplitDelayGains {
     pub gains: LinearGains,
     /// Age of the predecessor's position, speed and acceleration, s.
     pub predecessor_delay_s: f64,
+}
+
+/// One delay on every input (a human driver's τ): `predecessor_delay_s = gains.tau_s`.
+impl From<LinearGains> for SplitDelayGains {
+    fn from(gains: LinearGains) -> Self {
+        Self {
+            gains,
+            predecessor_delay_s: gains.tau_s,
+        }
+    }
 }
 
 impl SplitDelayGains {

@@ -1,5 +1,6 @@
-//! Every model's linearisation against central finite differences of its own nonlinear
-//! acceleration, about its equilibrium (MODEL.md §4). The gains map to partial derivatives as
+//! Every model, through the [`CarFollowing`] trait alone: its linearisation against central
+//! finite differences of its own nonlinear acceleration, about its equilibrium (MODEL.md §4),
+//! where the acceleration must be zero. The gains map to partial derivatives as
 //!
 //! ```text
 //! ∂a/∂h = k1,   ∂a/∂v_{i−1} = k3,   ∂a/∂v_i = −(k2 + k3 + k1 λ2),   ∂a/∂a_{i−1} = ka
@@ -8,8 +9,9 @@
 //! so λ2 and k2 are checked through their sum k2 + k1 λ2 (only that sum is determined).
 
 use stopgo_model::{
-    AccParams, CaccMultiParams, CaccParams, CavController, FvdmParams, HdvModel, IdmParams,
-    LinearCavParams, LinearGains, LinearHdvParams, Observation, OptimalVelocity, OvmParams,
+    AccParams, CaccMultiParams, CaccParams, CarFollowing, CavController, CavRun, FvdmParams,
+    HdvModel, HdvRun, IdmParams, InputDelays, LinearCavParams, LinearGains, LinearHdvParams,
+    ModelError, Observation, OptimalVelocity, OvmParams, RunVisitor, SteadyStates,
 };
 
 const LEADER_LENGTH_M: f64 = 5.0;
@@ -68,12 +70,107 @@ fn assert_gains_match(name: &str, g: &LinearGains, p: &Partials) -> f64 {
     worst
 }
 
-/// The observation of a vehicle in equilibrium at `v` with spacing `h` as it sees it.
-fn equilibrium_obs(h: f64, v: f64) -> Observation {
-    Observation::new(h, LEADER_LENGTH_M, v, 0.0, 0.0)
+/// The observation of a vehicle in equilibrium at `v` with spacing `h` as it sees it: the
+/// predecessor's data `θp − θo` older than its own, so `v (θp − θo)` less spacing.
+fn equilibrium_obs(h: f64, v: f64, delays: InputDelays) -> Observation {
+    Observation::new(
+        h - v * (delays.predecessor_s - delays.own_s),
+        LEADER_LENGTH_M,
+        v,
+        0.0,
+        0.0,
+    )
 }
 
 const V_STAR: f64 = 20.1168;
+
+/// What one model must satisfy at its equilibrium at `speed_mps`, through [`CarFollowing`]
+/// alone: zero acceleration at the equilibrium spacing, gains equal to finite differences of
+/// the acceleration (or the given error), the gains' delays those of the inputs, steady states
+/// that contain the equilibrium, and a vectorised acceleration with the plain one's bits.
+struct Check<'a> {
+    name: &'a str,
+    ov: &'a OptimalVelocity,
+    speed_mps: f64,
+    /// The linearisation must fail with this instead.
+    refusal: Option<ModelError>,
+}
+
+impl RunVisitor for Check<'_> {
+    type Output = ();
+
+    fn visit<M: CarFollowing>(self, run: &[M]) {
+        let Check {
+            name,
+            ov,
+            speed_mps: v,
+            refusal,
+        } = self;
+        let m = &run[0];
+        let delays = m.input_delays();
+        let h = m.equilibrium_spacing_m(ov, v).expect("equilibrium");
+        let at = equilibrium_obs(h, v, delays);
+        let accel = |o: Observation| m.accel_mps2(ov, o);
+        assert!(accel(at).abs() < 1e-12, "{name} at rest at v = {v}");
+
+        match (m.linearise(ov, v), refusal) {
+            (Ok(split), None) => {
+                assert_eq!(split.gains.tau_s, delays.own_s, "{name}: own delay");
+                assert_eq!(
+                    split.predecessor_delay_s, delays.predecessor_s,
+                    "{name}: predecessor's delay"
+                );
+                assert_gains_match(name, &split.gains, &partials(accel, at));
+            }
+            (Err(e), Some(refusal)) => assert_eq!(e, refusal, "{name}"),
+            (got, want) => panic!("{name}: linearisation {got:?}, expected refusal {want:?}"),
+        }
+
+        match m.steady_states(ov) {
+            SteadyStates::Curve(c) => {
+                let (lo, hi) = c.speed_range_mps;
+                assert!(lo <= v && v < hi, "{name}: v = {v} outside {lo}..{hi}");
+                assert_eq!(c.spacing_m(v), Ok(h), "{name}: the curve's spacing");
+            }
+            SteadyStates::AnySpacing { speed_mps } => {
+                assert!(
+                    speed_mps.is_none_or(|s| s == v),
+                    "{name}: only at {speed_mps:?}"
+                )
+            }
+        }
+
+        // The vectorised loop gathers neither the predecessor's acceleration nor speeds
+        // further ahead: a model that reads them must not take it.
+        let vectorises = M::vectorises(run);
+        if M::READS_LEADER_ACCEL || m.predecessors() > 1 {
+            assert!(!vectorises, "{name} must be evaluated in order");
+        }
+        if vectorises {
+            for dh in [-20.0, -3.0, 0.0, 0.7, 15.0] {
+                for dv in [-v - 2.0, -1.5, 0.0, 0.3, 6.0] {
+                    for ddv in [-4.0, 0.0, 2.5] {
+                        let o =
+                            Observation::new(at.spacing_m + dh, LEADER_LENGTH_M, v + dv, ddv, 0.0);
+                        assert_eq!(
+                            m.accel_mps2_vectorised(ov, o).to_bits(),
+                            accel(o).to_bits(),
+                            "{name}: vectorised at {o:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Every name of `names` is among the `checked` ones: a model added to the list without a case
+/// here fails.
+fn assert_every_model_checked(names: &[&str], checked: &[&str]) {
+    for name in names {
+        assert!(checked.contains(name), "model {name} has no case here");
+    }
+}
 
 #[test]
 fn human_models_match_finite_differences() {
@@ -124,21 +221,22 @@ fn human_models_match_finite_differences() {
     for (name, m) in models {
         // About equilibria at the paper's speed and at a second one.
         for v in [V_STAR, 12.0] {
-            let h = m.equilibrium_spacing_m(&ov, v).expect("equilibrium");
-            let at = equilibrium_obs(h, v);
-            assert!(
-                m.accel_mps2(&ov, at).abs() < 1e-12,
-                "{name} at rest at v = {v}"
-            );
-            let g = m.linearise(&ov, v).expect("linearisable");
-            assert_eq!(g.tau_s, m.tau_s());
-            assert_gains_match(name, &g, &partials(|o| m.accel_mps2(&ov, o), at));
+            let check = Check {
+                name,
+                ov: &ov,
+                speed_mps: v,
+                refusal: None,
+            };
+            HdvRun::new(m).visit(0..1, check);
         }
     }
+    let checked: Vec<&str> = models.iter().map(|(_, m)| m.name()).collect();
+    assert_every_model_checked(HdvModel::NAMES, &checked);
 }
 
 #[test]
 fn cav_controllers_match_finite_differences() {
+    let ov = OptimalVelocity::default();
     let acc = AccParams {
         kv: 0.4,
         kp: 0.1,
@@ -148,27 +246,43 @@ fn cav_controllers_match_finite_differences() {
         comm_delay_s: 0.0,
     };
     let cacc = CaccParams { acc, ka: 0.5 };
+    let linear = LinearCavParams {
+        k1: 0.2,
+        k2: 1.0,
+        k3: 0.5,
+        lambda2_s: 1.125,
+        lambda3_m: 2.0,
+        v_star_mps: V_STAR,
+        comm_delay_s: 0.0,
+    };
     let controllers = [
+        ("cav linear", CavController::Linear(linear), None),
         (
-            "cav linear",
+            "cav linear with comm delay",
             CavController::Linear(LinearCavParams {
-                k1: 0.2,
-                k2: 1.0,
-                k3: 0.5,
-                lambda2_s: 1.125,
-                lambda3_m: 2.0,
-                v_star_mps: V_STAR,
-                comm_delay_s: 0.0,
+                k2: 0.0,
+                comm_delay_s: 0.3,
+                ..linear
             }),
+            None,
         ),
-        ("acc", CavController::Acc(acc)),
-        ("cacc", CavController::Cacc(cacc)),
+        ("acc", CavController::Acc(acc), None),
+        ("cacc", CavController::Cacc(cacc), None),
         (
             "cacc_multi n=1",
             CavController::CaccMulti(CaccMultiParams {
                 cacc,
                 predecessors: 1,
             }),
+            None,
+        ),
+        (
+            "cacc_multi n=3",
+            CavController::CaccMulti(CaccMultiParams {
+                cacc,
+                predecessors: 3,
+            }),
+            Some(ModelError::MultiPredecessor { predecessors: 3 }),
         ),
         (
             "acc with comm delay",
@@ -176,22 +290,22 @@ fn cav_controllers_match_finite_differences() {
                 comm_delay_s: 0.2,
                 ..acc
             }),
+            None,
         ),
     ];
-    for (name, c) in controllers {
+    for (name, c, refusal) in &controllers {
         for v in [V_STAR, 12.0] {
-            let h = c.equilibrium_spacing_m(v).expect("equilibrium");
-            // What it sees in steady motion: the predecessor θ late, i.e. v θ less spacing.
-            let at = equilibrium_obs(h - v * c.comm_delay_s(), v);
-            let speed_n_ahead = at.leader_speed_mps();
-            let accel = |o: Observation| c.accel_mps2(o, speed_n_ahead + (o.dv_mps - at.dv_mps));
-            assert!(accel(at).abs() < 1e-12, "{name} at rest at v = {v}");
-            let split = c.linearise_split(v).expect("single predecessor");
-            assert_eq!(split.gains.tau_s, 0.0, "own inputs current");
-            assert_eq!(split.predecessor_delay_s, c.comm_delay_s());
-            assert_gains_match(name, &split.gains, &partials(accel, at));
+            let check = Check {
+                name,
+                ov: &ov,
+                speed_mps: v,
+                refusal: refusal.clone(),
+            };
+            CavRun::new(*c).visit(0..1, check);
         }
     }
+    let checked: Vec<&str> = controllers.iter().map(|(_, c, _)| c.name()).collect();
+    assert_every_model_checked(CavController::NAMES, &checked);
 }
 
 #[test]
@@ -205,7 +319,7 @@ fn paper_default_point_gains() {
         tau_s: 1.0,
         shift_mps: V_STAR - ov.v(30.125),
     };
-    let g = fvdm.linearise(&ov, V_STAR).unwrap();
+    let g = fvdm.linearise(&ov, V_STAR).unwrap().gains;
     assert!((g.k1 - 0.04787395339469324).abs() < 1e-12);
     // IDM (a=1, b=1.5, T=1, s0=2, δ=4, v0=30) at v* = 20.1168:
     // s* = 22.1168; (v/v0)^4 = 0.6705600^4 = 0.20218…; s_e = 22.1168/sqrt(1 − 0.20218…)
@@ -222,7 +336,7 @@ fn paper_default_point_gains() {
     let r4 = (V_STAR / 30.0_f64).powi(4);
     let s_star = 2.0 + V_STAR;
     let s_e = s_star / (1.0 - r4).sqrt();
-    let g = idm.linearise(V_STAR).unwrap();
+    let g = idm.linearise(&ov, V_STAR).unwrap().gains;
     assert!((g.k1 - 2.0 * s_star * s_star / s_e.powi(3)).abs() < 1e-15);
     assert!((g.k3 - s_star * V_STAR / (s_e * s_e * 1.5_f64.sqrt())).abs() < 1e-15);
     assert!(
@@ -253,10 +367,12 @@ mod random_parameters {
                 tau_s: 0.4, leader_length_m: LEADER_LENGTH_M,
             };
             let v = frac * v0;
-            let h = p.equilibrium_spacing_m(v).unwrap();
-            let at = equilibrium_obs(h, v);
-            prop_assert!(p.accel_mps2(at).abs() < 1e-12);
-            assert_gains_match("idm", &p.linearise(v).unwrap(), &partials(|o| p.accel_mps2(o), at));
+            let ov = OptimalVelocity::default();
+            let h = p.equilibrium_spacing_m(&ov, v).unwrap();
+            let at = equilibrium_obs(h, v, p.input_delays());
+            prop_assert!(p.accel_mps2(&ov, at).abs() < 1e-12);
+            let g = p.linearise(&ov, v).unwrap().gains;
+            assert_gains_match("idm", &g, &partials(|o| p.accel_mps2(&ov, o), at));
         }
 
         #[test]
@@ -271,8 +387,9 @@ mod random_parameters {
             let p = FvdmParams { alpha_per_s: alpha, beta_per_s: beta, tau_s: 1.0, shift_mps: v - ov.v(h_star) };
             let h = p.equilibrium_spacing_m(&ov, v).unwrap();
             prop_assert!((h - h_star).abs() < 1e-9 * h_star);
-            let at = equilibrium_obs(h, v);
-            assert_gains_match("fvdm", &p.linearise(&ov, v).unwrap(), &partials(|o| p.accel_mps2(&ov, o), at));
+            let at = equilibrium_obs(h, v, p.input_delays());
+            let g = p.linearise(&ov, v).unwrap().gains;
+            assert_gains_match("fvdm", &g, &partials(|o| p.accel_mps2(&ov, o), at));
         }
 
         #[test]
@@ -289,12 +406,14 @@ mod random_parameters {
                 acc: AccParams { kv, kp, lambda1, lambda2_s: lambda2, lambda3_m: 2.0, comm_delay_s: theta },
                 ka,
             };
-            let h = c.equilibrium_spacing_m(v).unwrap();
-            let at = equilibrium_obs(h - v * theta, v);
-            prop_assert!(c.accel_mps2(at).abs() < 1e-12);
-            let split = c.linearise_split(v);
+            let ov = OptimalVelocity::default();
+            let h = c.equilibrium_spacing_m(&ov, v).unwrap();
+            let at = equilibrium_obs(h, v, c.input_delays());
+            prop_assert!((at.spacing_m - (h - v * theta)).abs() <= 1e-12 * h);
+            prop_assert!(c.accel_mps2(&ov, at).abs() < 1e-12);
+            let split = c.linearise(&ov, v).unwrap();
             prop_assert_eq!(split.predecessor_delay_s, theta);
-            assert_gains_match("cacc", &split.gains, &partials(|o| c.accel_mps2(o), at));
+            assert_gains_match("cacc", &split.gains, &partials(|o| c.accel_mps2(&ov, o), at));
         }
     }
 }

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 use serde_json::Value;
 use stopgo_model::{
-    population_rng, FvdmSpec, LinearCavSpec, OptimalVelocity, ParamSpec, SampleContext, TauSpec,
+    population_rng, CarFollowing, FvdmSpec, LinearCavSpec, ModelSpec, OptimalVelocity, ParamSpec,
+    SampleContext, SplitDelayGains, TauSpec,
 };
 
 fn tf_points() -> Value {
@@ -88,7 +89,7 @@ fn fvdm_linearisation_matches_every_reference_driver() {
                 first_leader_length_m: 5.0,
             };
             let p = spec.sample(1, &mut population_rng(0), &ctx).expect("valid")[0];
-            let g = p.linearise(&ov, v_star).expect("in range");
+            let g = p.linearise(&ov, v_star).expect("in range").gains;
             let name = d["name"].as_str().unwrap_or("?");
             assert!(
                 close(g.k1, num(d, "k1")),
@@ -129,7 +130,10 @@ fn cav_gain_sets_linearise_to_themselves() {
             first_leader_length_m: 5.0,
         };
         let p = spec.sample(1, &mut population_rng(0), &ctx).expect("valid")[0];
-        let g = p.linearise().expect("no delay");
+        let g = p
+            .linearise(&ov, 20.1168)
+            .and_then(SplitDelayGains::single_delay)
+            .expect("no delay");
         assert!(close(g.k_total(), num(c, "KA")), "K_A of {c}");
         // Eq. 39's left side, K_A² − k3² − 2 k1 (feasibility is freq's job; the gains are ours).
         let lhs = g.k_total().powi(2) - g.k3 * g.k3 - 2.0 * g.k1;

@@ -2,9 +2,9 @@
 //! when no equilibrium exists.
 
 use stopgo_model::{
-    population_rng, ring_equilibrium, CavController, FvdmParams, FvdmSpec, HdvModel, IdmParams,
-    LinearCavParams, LinearHdvParams, NormalSpec, Observation, OptimalVelocity, ParamSpec,
-    RingError, SampleContext, SteadyStates, TauSpec,
+    population_rng, ring_equilibrium, CarFollowing, CavController, FvdmParams, FvdmSpec, HdvModel,
+    IdmParams, LinearCavParams, LinearHdvParams, ModelSpec, NormalSpec, Observation,
+    OptimalVelocity, ParamSpec, RingError, SampleContext, SteadyStates, TauSpec,
 };
 
 fn fvdm(shift_mps: f64) -> HdvModel {
@@ -113,7 +113,7 @@ fn cav_without_spacing_feedback_pins_the_speed_and_takes_the_rest() {
         v_star_mps: v_star,
         comm_delay_s: 0.0,
     });
-    let mut states = vec![cav.steady_states()];
+    let mut states = vec![cav.steady_states(&ov)];
     states.extend((0..5).map(|_| fvdm(0.0).steady_states(&ov)));
     let h = ov.inverse(v_star).unwrap();
     let eq = ring_equilibrium(&states, 5.0 * h + 40.0).unwrap();

@@ -4,9 +4,9 @@
 
 use rand::RngCore;
 use stopgo_model::{
-    population_rng, ChaCha8Rng, FvdmSpec, HdvModel, HdvModelSpec, IdmSpec, LinearHdvSpec, Location,
-    LognormalSpec, NormalSpec, OptimalVelocity, OvmSpec, ParamProblem, ParamSpec, Rule,
-    SampleContext, TauSpec, UniformSpec,
+    population_rng, CarFollowing, ChaCha8Rng, FvdmSpec, HdvModel, HdvModelSpec, IdmSpec,
+    LinearHdvSpec, Location, LognormalSpec, ModelSpec, NormalSpec, OptimalVelocity, OvmSpec,
+    ParamProblem, ParamSpec, Rule, SampleContext, TauSpec, UniformSpec,
 };
 
 const N: usize = 10_000;

@@ -184,17 +184,17 @@ pub fn linearise_population(
         let lin = match veh.driver {
             Driver::Leader => continue,
             Driver::Hdv(m) => {
-                let gains = m.linearise(&pop.ov, v).map_err(|e| fail(m.name(), e))?;
+                let split = m.linearise(&pop.ov, v).map_err(|e| fail(m.name(), e))?;
                 LinearisedVehicle {
                     vehicle: i,
                     kind: FreqKind::Hdv,
                     model: m.name(),
-                    gains,
-                    predecessor_delay_s: gains.tau_s,
+                    gains: split.gains,
+                    predecessor_delay_s: split.predecessor_delay_s,
                 }
             }
             Driver::Cav(c) => {
-                let split = c.linearise_split(v).map_err(|e| fail(c.name(), e))?;
+                let split = c.linearise(&pop.ov, v).map_err(|e| fail(c.name(), e))?;
                 LinearisedVehicle {
                     vehicle: i,
                     kind: FreqKind::Cav,

@@ -4,14 +4,15 @@
 //!
 //! How the right-hand side is evaluated, fastest first (`docs/performance.md` has the figures):
 //! - Vehicles are grouped into runs of one model type ([`Models`]), and each run is evaluated by
-//!   a loop specialised for that type: no dispatch per vehicle.
+//!   a loop specialised for that type (a [`RunVisitor`]): no dispatch per vehicle.
 //! - Within a run the delayed observations are gathered first into contiguous arrays, then the
 //!   model is evaluated over them in a second loop that the compiler vectorises (the OV models'
-//!   `tanh` is branch-free for that; the IDM with δ = 4 has a form without the test of δ).
-//!   Models that read the predecessor's acceleration of the same pass (CACC without
-//!   communication delay), and IDM drivers with δ ≠ 4 (whose `powf` a vectorised loop would
-//!   compute for every driver), are evaluated vehicle by vehicle instead. The model equations
-//!   stay in `stopgo-model`, one file per model; this file only feeds them.
+//!   `tanh` is branch-free for that; the IDM with δ = 4 has a form without the test of δ:
+//!   [`CarFollowing::accel_mps2_vectorised`]). Runs the model says do not vectorise
+//!   ([`CarFollowing::vectorises`]: those that read the predecessor's acceleration, CACC, or
+//!   IDM drivers with δ ≠ 4, whose `powf` a vectorised loop would compute for every driver)
+//!   are evaluated vehicle by vehicle instead. The model equations stay in `stopgo-model`, one
+//!   file per model; this file only feeds them.
 //! - Where every driver of a run reads one lag of its own, the gather goes through the
 //!   integrator's flat table ([`Past::rows`]): each driver's four delayed components (its
 //!   predecessor's position and speed, its own) in one 256-bit register. Zero delays read the
@@ -31,10 +32,7 @@
 use std::ops::Range;
 
 use stopgo_dde::{DelaySystem, GatherOptions, LagView, Past, StageKey};
-use stopgo_model::{
-    AccParams, CaccMultiParams, CaccParams, CavController, FvdmParams, HdvModel, IdmParams,
-    LinearCavParams, LinearHdvParams, Observation, OptimalVelocity, OvmParams,
-};
+use stopgo_model::{CarFollowing, CavRun, HdvRun, Observation, OptimalVelocity, RunVisitor};
 
 use crate::leader::Leader;
 use crate::population::{Driver, Population};
@@ -46,14 +44,8 @@ const UNIT_VEHICLES: usize = 8192;
 /// The parameters of a run of consecutive followers with one model type.
 #[derive(Debug, Clone)]
 enum Models {
-    Ovm(Vec<OvmParams>),
-    Fvdm(Vec<FvdmParams>),
-    Idm(Vec<IdmParams>),
-    LinearHdv(Vec<LinearHdvParams>),
-    LinearCav(Vec<LinearCavParams>),
-    Acc(Vec<AccParams>),
-    Cacc(Vec<CaccParams>),
-    CaccMulti(Vec<CaccMultiParams>),
+    Hdv(HdvRun),
+    Cav(CavRun),
 }
 
 /// A run of followers `start..start + len` with one model type.
@@ -115,8 +107,9 @@ struct Piece {
     one_lag_each: bool,
     /// Every delay of the piece is zero: what the drivers see is the current stage state.
     zero_delay: bool,
-    /// An IDM piece whose drivers all have δ = 4: evaluated by the vectorised loop.
-    idm_delta4: bool,
+    /// Its drivers' model evaluates them all in the vectorised loop
+    /// ([`CarFollowing::vectorises`]).
+    vectorised: bool,
 }
 
 /// Per-unit work space for the gathered delayed states (one slot per vehicle of the longest
@@ -188,17 +181,12 @@ impl Platoon {
         // last vehicle's from the history): a unit must not start there.
         let mut reads_pass_accel = vec![false; n];
         for (i, v) in pop.vehicles.iter().enumerate() {
-            let d = match v.driver {
+            let (d, reads_accel) = match v.driver {
                 Driver::Leader => continue,
-                Driver::Hdv(m) => m.input_delays(),
-                Driver::Cav(c) => {
-                    reads_pass_accel[i] =
-                        matches!(c, CavController::Cacc(_) | CavController::CaccMulti(_))
-                            && c.input_delays().predecessor_s == 0.0
-                            && i > 0;
-                    c.input_delays()
-                }
+                Driver::Hdv(m) => (m.input_delays(), m.reads_leader_accel()),
+                Driver::Cav(c) => (c.input_delays(), c.reads_leader_accel()),
             };
+            reads_pass_accel[i] = reads_accel && d.predecessor_s == 0.0 && i > 0;
             delays_s.push(d.own_s);
             own_lag[i] = delays_s.len() - 1;
             pred_lag[i] = if d.predecessor_s == d.own_s {
@@ -210,30 +198,20 @@ impl Platoon {
         }
         let mut segments: Vec<Segment> = Vec::new();
         for (i, v) in pop.vehicles.iter().enumerate().skip(offset) {
-            macro_rules! push {
-                ($variant:ident, $p:expr) => {
-                    match segments.last_mut() {
-                        Some(Segment {
-                            models: Models::$variant(ps),
-                            ..
-                        }) => ps.push($p),
-                        _ => segments.push(Segment {
-                            start: i,
-                            models: Models::$variant(vec![$p]),
-                        }),
-                    }
-                };
-            }
-            match v.driver {
-                Driver::Leader => {}
-                Driver::Hdv(HdvModel::Ovm(p)) => push!(Ovm, p),
-                Driver::Hdv(HdvModel::Fvdm(p)) => push!(Fvdm, p),
-                Driver::Hdv(HdvModel::Idm(p)) => push!(Idm, p),
-                Driver::Hdv(HdvModel::Linear(p)) => push!(LinearHdv, p),
-                Driver::Cav(CavController::Linear(p)) => push!(LinearCav, p),
-                Driver::Cav(CavController::Acc(p)) => push!(Acc, p),
-                Driver::Cav(CavController::Cacc(p)) => push!(Cacc, p),
-                Driver::Cav(CavController::CaccMulti(p)) => push!(CaccMulti, p),
+            // Onto the last run if it has the vehicle's model, else a new run.
+            let models = match (segments.last_mut().map(|s| &mut s.models), v.driver) {
+                (_, Driver::Leader) => continue,
+                (Some(Models::Hdv(run)), Driver::Hdv(m)) => {
+                    run.try_push(m).err().map(HdvRun::new).map(Models::Hdv)
+                }
+                (Some(Models::Cav(run)), Driver::Cav(c)) => {
+                    run.try_push(c).err().map(CavRun::new).map(Models::Cav)
+                }
+                (_, Driver::Hdv(m)) => Some(Models::Hdv(HdvRun::new(m))),
+                (_, Driver::Cav(c)) => Some(Models::Cav(CavRun::new(c))),
+            };
+            if let Some(models) = models {
+                segments.push(Segment { start: i, models });
             }
         }
         let layout = Layout {
@@ -315,12 +293,9 @@ impl Platoon {
                                 layout.delays_s[layout.own_lag[i]] == 0.0
                                     && layout.delays_s[layout.pred_lag[i]] == 0.0
                             }),
-                            idm_delta4: match &seg.models {
-                                Models::Idm(ps) => ps[lo - seg.start..hi - seg.start]
-                                    .iter()
-                                    .all(|p| p.delta == 4.0),
-                                _ => false,
-                            },
+                            vectorised: seg
+                                .models
+                                .visit(lo - seg.start..hi - seg.start, Vectorises),
                         })
                     })
                     .collect();
@@ -379,14 +354,67 @@ impl Platoon {
 impl Models {
     fn len(&self) -> usize {
         match self {
-            Models::Ovm(p) => p.len(),
-            Models::Fvdm(p) => p.len(),
-            Models::Idm(p) => p.len(),
-            Models::LinearHdv(p) => p.len(),
-            Models::LinearCav(p) => p.len(),
-            Models::Acc(p) => p.len(),
-            Models::Cacc(p) => p.len(),
-            Models::CaccMulti(p) => p.len(),
+            Models::Hdv(run) => run.len(),
+            Models::Cav(run) => run.len(),
+        }
+    }
+
+    /// Runs `visitor` on the run's vehicles `range`, compiled for their model.
+    #[inline(always)]
+    fn visit<V: RunVisitor>(&self, range: Range<usize>, visitor: V) -> V::Output {
+        match self {
+            Models::Hdv(run) => run.visit(range, visitor),
+            Models::Cav(run) => run.visit(range, visitor),
+        }
+    }
+}
+
+/// Whether a piece goes through the vectorised loop ([`CarFollowing::vectorises`]).
+struct Vectorises;
+
+impl RunVisitor for Vectorises {
+    type Output = bool;
+
+    fn visit<M: CarFollowing>(self, run: &[M]) -> bool {
+        M::vectorises(run)
+    }
+}
+
+/// One evaluation of a piece: its drivers' model chooses the loop.
+struct EvalPiece<'a, 'o> {
+    layout: &'a Layout,
+    piece: &'a Piece,
+    s: Stage<'a>,
+    scratch: &'a mut Scratch,
+    out: &'a mut UnitOut<'o>,
+}
+
+impl RunVisitor for EvalPiece<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn visit<M: CarFollowing>(self, ps: &[M]) {
+        let EvalPiece {
+            layout,
+            piece,
+            s,
+            scratch,
+            out,
+        } = self;
+        let ov = layout.ov;
+        if piece.vectorised && s.flat {
+            layout.eval_piece(ps, piece, s, scratch, out, |p: &M, o| {
+                p.accel_mps2_vectorised(&ov, o)
+            })
+        } else {
+            layout.eval_piece_in_order(
+                ps,
+                piece.vehicles.clone(),
+                piece.bounded,
+                s,
+                out,
+                |p: &M, o| p.accel_mps2(&ov, o),
+            )
         }
     }
 }
@@ -411,7 +439,8 @@ struct Stage<'a> {
     same_time: bool,
     /// Use the AVX2 build where the CPU has it.
     wide: bool,
-    /// Gather through the flat table where it applies.
+    /// Gather through the flat table where it applies, and evaluate the pieces that vectorise
+    /// in one loop; off (tests), every piece goes vehicle by vehicle through the lag views.
     flat: bool,
 }
 
@@ -601,6 +630,7 @@ impl Layout {
                 speed_mps: v_mps[k],
                 dv_mps: pred_v_mps[k] - v_mps[k],
                 leader_accel_mps2: 0.0,
+                speed_n_ahead_mps: pred_v_mps[k],
             }
         };
         if bounded {
@@ -620,18 +650,17 @@ impl Layout {
     }
 
     /// Evaluates a piece vehicle by vehicle, for models that read the predecessor's
-    /// acceleration (computed earlier in this pass when the data are current).
+    /// acceleration (computed earlier in this pass when the data are current) or speeds
+    /// further ahead, and those that do not vectorise.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn eval_piece_in_order<P, const NEEDS_ACCEL: bool, const MULTI: bool>(
+    fn eval_piece_in_order<M: CarFollowing>(
         &self,
-        params: &[P],
+        params: &[M],
         vehicles: Range<usize>,
         bounded: bool,
         s: Stage<'_>,
         out: &mut UnitOut<'_>,
-        accel: impl Fn(&P, Observation, f64) -> f64,
-        predecessors: impl Fn(&P) -> usize,
+        accel: impl Fn(&M, Observation) -> f64,
     ) {
         let (m, first) = (vehicles.len(), vehicles.start);
         let (own_lag, pred_lag) = (
@@ -649,7 +678,7 @@ impl Layout {
             let own = s.past.lag(ol);
             let pred = if pl == ol { own } else { s.past.lag(pl) };
             let [xj, vj, xi, vi] = self.delayed_states(i, s.t, &own, &pred, pl == ol, pl);
-            let aj = if !NEEDS_ACCEL {
+            let aj = if !M::READS_LEADER_ACCEL {
                 0.0
             } else if i == self.offset && self.offset == 1 {
                 self.leader_seen(s.t - self.delays_s[pl]).2
@@ -661,29 +690,30 @@ impl Layout {
                 let j = if i == 0 { self.n - 1 } else { i - 1 };
                 pred.derivative(2 * (j - self.offset) + 1)
             };
+            let n = p.predecessors();
             let obs = Observation {
                 spacing_m: xj - xi,
                 gap_m: xj - xi - self.pred_length_m[i],
                 speed_mps: vi,
                 dv_mps: vj - vi,
                 leader_accel_mps2: aj,
+                speed_n_ahead_mps: if n > 1 {
+                    self.speed_ahead(i, n as usize, s.t, &pred, pl)
+                } else {
+                    vj
+                },
             };
-            let far = if MULTI {
-                self.speed_ahead(i, predecessors(p), s.t, &pred, pl)
-            } else {
-                0.0
-            };
-            let mut a = accel(p, obs, far);
+            let mut a = accel(p, obs);
             if bounded {
                 a = a.max(lo[k]).min(hi[k]);
             }
             out.accel_mps2[i - out.first] = a;
-            if NEEDS_ACCEL {
+            if M::READS_LEADER_ACCEL {
                 // The next vehicle may read it.
                 self.write(i, s.y, out, a);
             }
         }
-        if !NEEDS_ACCEL {
+        if !M::READS_LEADER_ACCEL {
             self.reuse_piece(vehicles, s.y, out);
         }
     }
@@ -767,7 +797,6 @@ impl Layout {
         s: Stage<'_>,
         out: &mut UnitOut<'_>,
     ) {
-        let ov = self.ov;
         for piece in &unit.pieces {
             let v = piece.vehicles.clone();
             if s.same_time && s.past.all_settled(piece.lags.clone()) {
@@ -775,70 +804,15 @@ impl Layout {
                 continue;
             }
             let seg = &segments[piece.segment];
-            let local = v.start - seg.start..v.end - seg.start;
-            let sc = &mut unit.scratch;
-            match &seg.models {
-                Models::Ovm(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &OvmParams, o| {
-                        p.accel_mps2(&ov, o)
-                    })
-                }
-                Models::Fvdm(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &FvdmParams, o| {
-                        p.accel_mps2(&ov, o)
-                    })
-                }
-                // All δ = 4: the vectorised loop, without the test of δ.
-                Models::Idm(ps) if piece.idm_delta4 && s.flat => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &IdmParams, o| {
-                        p.accel_mps2_delta4(o)
-                    })
-                }
-                // Vehicle by vehicle: in a vectorised loop the compiler computes the `powf` of
-                // δ ≠ 4 for every driver, also where δ = 4 skips it (five times slower).
-                Models::Idm(ps) => self.eval_piece_in_order::<_, false, false>(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    out,
-                    |p: &IdmParams, o, _| p.accel_mps2(o),
-                    one,
-                ),
-                Models::LinearHdv(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &LinearHdvParams, o| {
-                        p.accel_mps2(o)
-                    })
-                }
-                Models::LinearCav(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &LinearCavParams, o| {
-                        p.accel_mps2(o)
-                    })
-                }
-                Models::Acc(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &AccParams, o| {
-                        p.accel_mps2(o)
-                    })
-                }
-                Models::Cacc(ps) => self.eval_piece_in_order::<_, true, false>(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    out,
-                    |p: &CaccParams, o, _| p.accel_mps2(o),
-                    one,
-                ),
-                Models::CaccMulti(ps) => self.eval_piece_in_order::<_, true, true>(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    out,
-                    |p: &CaccMultiParams, o, far| p.accel_mps2(o, far),
-                    |p: &CaccMultiParams| p.predecessors as usize,
-                ),
-            }
+            let eval = EvalPiece {
+                layout: self,
+                piece,
+                s,
+                scratch: &mut unit.scratch,
+                out: &mut *out,
+            };
+            seg.models
+                .visit(v.start - seg.start..v.end - seg.start, eval);
         }
     }
 }
@@ -874,11 +848,6 @@ fn eval_units(
             );
         }
     }
-}
-
-/// Predecessor count of single-predecessor models.
-fn one<P>(_: &P) -> usize {
-    1
 }
 
 impl DelaySystem for Platoon {

@@ -246,7 +246,7 @@ impl Population {
                     .iter()
                     .map(|v| match v.driver {
                         Driver::Hdv(m) => m.steady_states(&ov),
-                        Driver::Cav(c) => c.steady_states(),
+                        Driver::Cav(c) => c.steady_states(&ov),
                         Driver::Leader => unreachable!("a ring has no leader"),
                     })
                     .collect();
@@ -349,7 +349,7 @@ impl Population {
 fn spacing_at(driver: &Driver, ov: &OptimalVelocity, v: f64) -> Result<f64, String> {
     match driver {
         Driver::Hdv(m) => m.equilibrium_spacing_m(ov, v).map_err(|e| e.to_string()),
-        Driver::Cav(c) => c.equilibrium_spacing_m(v).map_err(|e| e.to_string()),
+        Driver::Cav(c) => c.equilibrium_spacing_m(ov, v).map_err(|e| e.to_string()),
         Driver::Leader => Ok(f64::NAN),
     }
 }

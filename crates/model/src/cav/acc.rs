@@ -38,10 +38,12 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::{check_policy_spacing, default_lambda2, default_lambda3, default_zero};
+use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::{SpacingCurve, SteadyStates};
 use crate::error::{ModelError, ParamError};
 use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
+use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule};
 use crate::sampling::SampleContext;
 use crate::split_delay_gains::SplitDelayGains;
@@ -72,47 +74,44 @@ impl AccParams {
             + self.lambda3_m
     }
 
+    /// `λ2 v + λ3 + v θ`, m.
+    pub fn policy_spacing_m(&self, speed_mps: f64) -> f64 {
+        (self.lambda2_s + self.comm_delay_s) * speed_mps + self.lambda3_m
+    }
+}
+
+impl CarFollowing for AccParams {
     /// `Kv dv + Kp (h − h_des)`, m/s² (eq. 1 as read above).
     #[inline]
-    pub fn accel_mps2(&self, obs: Observation) -> f64 {
+    fn accel_mps2(&self, _ov: &OptimalVelocity, obs: Observation) -> f64 {
         let h_des = self.desired_spacing_m(obs.speed_mps, obs.leader_speed_mps());
         self.kv * obs.dv_mps + self.kp * (obs.spacing_m - h_des)
     }
 
     /// Own inputs current, the predecessor's `comm_delay_s` old.
-    pub fn input_delays(&self) -> InputDelays {
+    fn input_delays(&self) -> InputDelays {
         InputDelays {
             own_s: 0.0,
             predecessor_s: self.comm_delay_s,
         }
     }
 
-    /// `λ2 v + λ3 + v θ`, m.
-    pub fn policy_spacing_m(&self, speed_mps: f64) -> f64 {
-        (self.lambda2_s + self.comm_delay_s) * speed_mps + self.lambda3_m
-    }
-
     /// Equilibrium spacing at `speed_mps`: the policy spacing, m (any speed).
-    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
+    fn equilibrium_spacing_m(
+        &self,
+        _ov: &OptimalVelocity,
+        speed_mps: f64,
+    ) -> Result<f64, ModelError> {
         Ok(self.policy_spacing_m(speed_mps))
     }
 
-    /// Equilibria (module docs).
-    pub fn steady_states(&self) -> SteadyStates {
-        if self.kp > 0.0 {
-            let me = *self;
-            SteadyStates::Curve(SpacingCurve::new(
-                (f64::NEG_INFINITY, f64::INFINITY),
-                move |v| me.equilibrium_spacing_m(v),
-            ))
-        } else {
-            SteadyStates::AnySpacing { speed_mps: None }
-        }
-    }
-
     /// Gains about v* (module docs); own inputs current, predecessor's `comm_delay_s` old.
-    pub fn linearise_split(&self, v_star_mps: f64) -> SplitDelayGains {
-        SplitDelayGains {
+    fn linearise(
+        &self,
+        _ov: &OptimalVelocity,
+        v_star_mps: f64,
+    ) -> Result<SplitDelayGains, ModelError> {
+        Ok(SplitDelayGains {
             gains: LinearGains {
                 k1: self.kp,
                 k2: 0.0,
@@ -122,13 +121,20 @@ impl AccParams {
                 ka: 0.0,
             },
             predecessor_delay_s: self.comm_delay_s,
-        }
+        })
     }
 
-    /// As [`Self::linearise_split`] in single-delay form ([`ModelError::SplitDelay`] when
-    /// `comm_delay_s > 0`).
-    pub fn linearise(&self, v_star_mps: f64) -> Result<LinearGains, ModelError> {
-        self.linearise_split(v_star_mps).single_delay()
+    /// Equilibria (module docs).
+    fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
+        if self.kp > 0.0 {
+            let (me, ov) = (*self, *ov);
+            SteadyStates::Curve(SpacingCurve::new(
+                (f64::NEG_INFINITY, f64::INFINITY),
+                move |v| me.equilibrium_spacing_m(&ov, v),
+            ))
+        } else {
+            SteadyStates::AnySpacing { speed_mps: None }
+        }
     }
 }
 
@@ -215,9 +221,10 @@ pub struct AccSpec {
     pub comm_delay_s: ParamSpec,
 }
 
-impl AccSpec {
-    /// The order in which a vehicle's parameters are drawn.
-    pub const SAMPLING_ORDER: [&'static str; 6] = [
+impl ModelSpec for AccSpec {
+    type Params = AccParams;
+
+    const SAMPLING_ORDER: &'static [&'static str] = &[
         "kv",
         "kp",
         "lambda1",
@@ -226,8 +233,7 @@ impl AccSpec {
         "comm_delay_s",
     ];
 
-    /// `count` controllers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
-    pub fn sample(
+    fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,
@@ -271,13 +277,17 @@ mod tests {
         // h_des = 0.01 (400 − 324) + 1.125 · 20 + 2 = 0.76 + 22.5 + 2 = 25.26
         // a = 0.4 · (−2) + 0.1 · (30 − 25.26) = −0.8 + 0.474 = −0.326
         let obs = Observation::new(30.0, 5.0, 20.0, -2.0, 0.0);
-        assert!((hand_acc().accel_mps2(obs) + 0.326).abs() < 1e-14);
+        assert!((hand_acc().accel_mps2(&OptimalVelocity::default(), obs) + 0.326).abs() < 1e-14);
     }
 
     #[test]
     fn gains_by_hand() {
         // At v* = 20: k1 = 0.1, k3 = 0.4 + 2 · 0.1 · 0.01 · 20 = 0.44, k2 = 0, λ2 = 1.125
-        let g = hand_acc().linearise(20.0).unwrap();
+        let split = hand_acc()
+            .linearise(&OptimalVelocity::default(), 20.0)
+            .unwrap();
+        assert_eq!(split.predecessor_delay_s, 0.0);
+        let g = split.single_delay().unwrap();
         assert_eq!((g.k1, g.k2, g.lambda2_s, g.ka), (0.1, 0.0, 1.125, 0.0));
         assert!((g.k3 - 0.44).abs() < 1e-15);
     }

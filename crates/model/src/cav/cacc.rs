@@ -23,10 +23,11 @@ use serde::{Deserialize, Serialize};
 
 use super::acc::{AccFields, AccParams};
 use super::{default_lambda2, default_lambda3, default_zero};
+use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::SteadyStates;
 use crate::error::{ModelError, ParamError};
-use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
+use crate::ov::OptimalVelocity;
 use crate::param_spec::ParamSpec;
 use crate::sampling::SampleContext;
 use crate::split_delay_gains::SplitDelayGains;
@@ -40,38 +41,43 @@ pub struct CaccParams {
     pub ka: f64,
 }
 
-impl CaccParams {
+impl CarFollowing for CaccParams {
+    const READS_LEADER_ACCEL: bool = true;
+
     /// ACC + `Ka a_{i−1}`, m/s².
     #[inline]
-    pub fn accel_mps2(&self, obs: Observation) -> f64 {
-        self.acc.accel_mps2(obs) + self.ka * obs.leader_accel_mps2
+    fn accel_mps2(&self, ov: &OptimalVelocity, obs: Observation) -> f64 {
+        self.acc.accel_mps2(ov, obs) + self.ka * obs.leader_accel_mps2
     }
 
     /// Own inputs current, the predecessor's `comm_delay_s` old.
-    pub fn input_delays(&self) -> InputDelays {
+    fn input_delays(&self) -> InputDelays {
         self.acc.input_delays()
     }
 
     /// Equilibrium spacing at `speed_mps` (the ACC's), m.
-    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
-        self.acc.equilibrium_spacing_m(speed_mps)
-    }
-
-    /// Equilibria (the ACC's).
-    pub fn steady_states(&self) -> SteadyStates {
-        self.acc.steady_states()
+    fn equilibrium_spacing_m(
+        &self,
+        ov: &OptimalVelocity,
+        speed_mps: f64,
+    ) -> Result<f64, ModelError> {
+        self.acc.equilibrium_spacing_m(ov, speed_mps)
     }
 
     /// The ACC's gains with `ka = Ka`; predecessor data `comm_delay_s` old.
-    pub fn linearise_split(&self, v_star_mps: f64) -> SplitDelayGains {
-        let mut g = self.acc.linearise_split(v_star_mps);
+    fn linearise(
+        &self,
+        ov: &OptimalVelocity,
+        v_star_mps: f64,
+    ) -> Result<SplitDelayGains, ModelError> {
+        let mut g = self.acc.linearise(ov, v_star_mps)?;
         g.gains.ka = self.ka;
-        g
+        Ok(g)
     }
 
-    /// Single-delay form ([`ModelError::SplitDelay`] when `comm_delay_s > 0`).
-    pub fn linearise(&self, v_star_mps: f64) -> Result<LinearGains, ModelError> {
-        self.linearise_split(v_star_mps).single_delay()
+    /// Equilibria (the ACC's).
+    fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
+        self.acc.steady_states(ov)
     }
 }
 
@@ -99,9 +105,10 @@ pub struct CaccSpec {
     pub comm_delay_s: ParamSpec,
 }
 
-impl CaccSpec {
-    /// The order in which a vehicle's parameters are drawn.
-    pub const SAMPLING_ORDER: [&'static str; 7] = [
+impl ModelSpec for CaccSpec {
+    type Params = CaccParams;
+
+    const SAMPLING_ORDER: &'static [&'static str] = &[
         "kv",
         "kp",
         "lambda1",
@@ -111,8 +118,7 @@ impl CaccSpec {
         "comm_delay_s",
     ];
 
-    /// `count` controllers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
-    pub fn sample(
+    fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,
@@ -154,7 +160,8 @@ mod tests {
         };
         // ACC part −0.326 (see acc.rs: −0.8 + 0.1 · (30 − 25.26)); + 0.5 · (−1) = −0.826
         let obs = Observation::new(30.0, 5.0, 20.0, -2.0, -1.0);
-        assert!((p.accel_mps2(obs) + 0.826).abs() < 1e-14);
-        assert_eq!(p.linearise(20.0).unwrap().ka, 0.5);
+        let ov = OptimalVelocity::default();
+        assert!((p.accel_mps2(&ov, obs) + 0.826).abs() < 1e-14);
+        assert_eq!(p.linearise(&ov, 20.0).unwrap().gains.ka, 0.5);
     }
 }

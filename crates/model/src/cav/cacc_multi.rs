@@ -14,7 +14,7 @@
 //!
 //! **Delayed inputs:** own speed and position current; all data from vehicles ahead (the direct
 //! predecessor's position, speed, acceleration, and the speed of vehicle i − n)
-//! `comm_delay_s` old. The runner supplies v_{i−n} (see [`CaccMultiParams::predecessors`]);
+//! `comm_delay_s` old. The runner supplies v_{i−n} ([`Observation::speed_n_ahead_mps`]);
 //! with fewer than n vehicles ahead (the head of an open-road platoon) it should pass the
 //! furthest one's (the leader's): the sum then runs over the pairs that exist, still over n − 1.
 //!
@@ -33,10 +33,11 @@ use serde::{Deserialize, Serialize};
 use super::acc::AccFields;
 use super::cacc::CaccParams;
 use super::{default_lambda2, default_lambda3, default_zero};
+use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::SteadyStates;
 use crate::error::{Location, ModelError, ParamError, ParamProblem};
-use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
+use crate::ov::OptimalVelocity;
 use crate::param_spec::ParamSpec;
 use crate::sampling::SampleContext;
 use crate::split_delay_gains::SplitDelayGains;
@@ -50,53 +51,58 @@ pub struct CaccMultiParams {
     pub predecessors: u32,
 }
 
-impl CaccMultiParams {
-    /// `CACC + Kv/(n−1) (v_{i−n} − v_{i−1})`, m/s²; `speed_n_ahead_mps` is v_{i−n} as received
-    /// (ignored when n = 1).
+impl CarFollowing for CaccMultiParams {
+    const READS_LEADER_ACCEL: bool = true;
+
+    /// `CACC + Kv/(n−1) (v_{i−n} − v_{i−1})`, m/s², with v_{i−n} =
+    /// [`Observation::speed_n_ahead_mps`] as received (not read when n = 1).
     #[inline]
-    pub fn accel_mps2(&self, obs: Observation, speed_n_ahead_mps: f64) -> f64 {
-        let base = self.cacc.accel_mps2(obs);
+    fn accel_mps2(&self, ov: &OptimalVelocity, obs: Observation) -> f64 {
+        let base = self.cacc.accel_mps2(ov, obs);
         if self.predecessors > 1 {
             let n_minus_1 = f64::from(self.predecessors - 1);
-            base + self.cacc.acc.kv / n_minus_1 * (speed_n_ahead_mps - obs.leader_speed_mps())
+            base + self.cacc.acc.kv / n_minus_1 * (obs.speed_n_ahead_mps - obs.leader_speed_mps())
         } else {
             base
         }
     }
 
-    /// n: the runner must supply the speed of vehicle i − n.
-    pub fn predecessors(&self) -> u32 {
-        self.predecessors
-    }
-
     /// Own inputs current, everything from ahead `comm_delay_s` old.
-    pub fn input_delays(&self) -> InputDelays {
+    fn input_delays(&self) -> InputDelays {
         self.cacc.input_delays()
     }
 
     /// Equilibrium spacing at `speed_mps` (the ACC's), m.
-    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
-        self.cacc.equilibrium_spacing_m(speed_mps)
-    }
-
-    /// Equilibria (the ACC's).
-    pub fn steady_states(&self) -> SteadyStates {
-        self.cacc.steady_states()
+    fn equilibrium_spacing_m(
+        &self,
+        ov: &OptimalVelocity,
+        speed_mps: f64,
+    ) -> Result<f64, ModelError> {
+        self.cacc.equilibrium_spacing_m(ov, speed_mps)
     }
 
     /// The CACC's gains when n = 1; [`ModelError::MultiPredecessor`] when n > 1.
-    pub fn linearise_split(&self, v_star_mps: f64) -> Result<SplitDelayGains, ModelError> {
+    fn linearise(
+        &self,
+        ov: &OptimalVelocity,
+        v_star_mps: f64,
+    ) -> Result<SplitDelayGains, ModelError> {
         if self.predecessors > 1 {
             return Err(ModelError::MultiPredecessor {
                 predecessors: self.predecessors,
             });
         }
-        Ok(self.cacc.linearise_split(v_star_mps))
+        self.cacc.linearise(ov, v_star_mps)
     }
 
-    /// Single-delay form of [`Self::linearise_split`].
-    pub fn linearise(&self, v_star_mps: f64) -> Result<LinearGains, ModelError> {
-        self.linearise_split(v_star_mps)?.single_delay()
+    /// Equilibria (the ACC's).
+    fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
+        self.cacc.steady_states(ov)
+    }
+
+    /// n: the runner supplies the speed of vehicle i − n.
+    fn predecessors(&self) -> u32 {
+        self.predecessors
     }
 }
 
@@ -127,9 +133,10 @@ pub struct CaccMultiSpec {
     pub comm_delay_s: ParamSpec,
 }
 
-impl CaccMultiSpec {
-    /// The order in which a vehicle's parameters are drawn.
-    pub const SAMPLING_ORDER: [&'static str; 7] = [
+impl ModelSpec for CaccMultiSpec {
+    type Params = CaccMultiParams;
+
+    const SAMPLING_ORDER: &'static [&'static str] = &[
         "kv",
         "kp",
         "lambda1",
@@ -139,8 +146,7 @@ impl CaccMultiSpec {
         "comm_delay_s",
     ];
 
-    /// `count` controllers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
-    pub fn sample(
+    fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,
@@ -202,20 +208,23 @@ mod tests {
     fn acceleration_by_hand() {
         // CACC part −0.826 (cacc.rs); n = 3, v_{i−3} = 16, v_{i−1} = 18:
         // + 0.4/2 · (16 − 18) = −0.4  →  −1.226
+        let ov = OptimalVelocity::default();
         let obs = Observation::new(30.0, 5.0, 20.0, -2.0, -1.0);
-        assert!((hand(3).accel_mps2(obs, 16.0) + 1.226).abs() < 1e-14);
+        let far = |v: f64| obs.with_speed_n_ahead(v);
+        assert!((hand(3).accel_mps2(&ov, far(16.0)) + 1.226).abs() < 1e-14);
         // The telescoped sum equals the printed one: pairs (i−3, i−2), (i−2, i−1) with
         // v_{i−2} = 17: (16 − 17) + (17 − 18) = −2, the same −2 as v_{i−3} − v_{i−1}.
         // n = 1 is the CACC itself; the far speed is ignored.
-        assert!((hand(1).accel_mps2(obs, 123.0) + 0.826).abs() < 1e-14);
+        assert!((hand(1).accel_mps2(&ov, far(123.0)) + 0.826).abs() < 1e-14);
     }
 
     #[test]
     fn several_predecessors_have_no_single_transfer_function() {
+        let ov = OptimalVelocity::default();
         assert_eq!(
-            hand(2).linearise(20.0),
+            hand(2).linearise(&ov, 20.0),
             Err(ModelError::MultiPredecessor { predecessors: 2 })
         );
-        assert!(hand(1).linearise(20.0).is_ok());
+        assert!(hand(1).linearise(&ov, 20.0).is_ok());
     }
 }

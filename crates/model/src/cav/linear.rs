@@ -31,10 +31,12 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::{check_policy_spacing, default_lambda2, default_lambda3, default_zero};
+use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::{SpacingCurve, SteadyStates};
 use crate::error::{ModelError, ParamError};
 use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
+use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule};
 use crate::sampling::SampleContext;
 use crate::split_delay_gains::SplitDelayGains;
@@ -59,29 +61,35 @@ pub struct LinearCavParams {
 }
 
 impl LinearCavParams {
+    /// `λ2 v + λ3 + v θ`, the spacing it holds at speed v when v = v* (or k2 = 0), m.
+    pub fn policy_spacing_m(&self, speed_mps: f64) -> f64 {
+        (self.lambda2_s + self.comm_delay_s) * speed_mps + self.lambda3_m
+    }
+}
+
+impl CarFollowing for LinearCavParams {
     /// `k1 (h − λ2 v − λ3) − k2 (v − v*) + k3 dv`, m/s².
     #[inline]
-    pub fn accel_mps2(&self, obs: Observation) -> f64 {
+    fn accel_mps2(&self, _ov: &OptimalVelocity, obs: Observation) -> f64 {
         self.k1 * (obs.spacing_m - self.lambda2_s * obs.speed_mps - self.lambda3_m)
             - self.k2 * (obs.speed_mps - self.v_star_mps)
             + self.k3 * obs.dv_mps
     }
 
     /// Own inputs current, the predecessor's `comm_delay_s` old.
-    pub fn input_delays(&self) -> InputDelays {
+    fn input_delays(&self) -> InputDelays {
         InputDelays {
             own_s: 0.0,
             predecessor_s: self.comm_delay_s,
         }
     }
 
-    /// `λ2 v + λ3 + v θ`, the spacing it holds at speed v when v = v* (or k2 = 0), m.
-    pub fn policy_spacing_m(&self, speed_mps: f64) -> f64 {
-        (self.lambda2_s + self.comm_delay_s) * speed_mps + self.lambda3_m
-    }
-
     /// Equilibrium spacing at `speed_mps`, m (module docs).
-    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
+    fn equilibrium_spacing_m(
+        &self,
+        _ov: &OptimalVelocity,
+        speed_mps: f64,
+    ) -> Result<f64, ModelError> {
         if self.k1 > 0.0 {
             Ok(
                 self.policy_spacing_m(speed_mps)
@@ -98,24 +106,14 @@ impl LinearCavParams {
         }
     }
 
-    /// Equilibria (module docs).
-    pub fn steady_states(&self) -> SteadyStates {
-        if self.k1 > 0.0 {
-            let me = *self;
-            SteadyStates::Curve(SpacingCurve::new(
-                (f64::NEG_INFINITY, f64::INFINITY),
-                move |v| me.equilibrium_spacing_m(v),
-            ))
-        } else {
-            SteadyStates::AnySpacing {
-                speed_mps: (self.k2 != 0.0).then_some(self.v_star_mps),
-            }
-        }
-    }
-
-    /// Gains with own inputs current and the predecessor's `comm_delay_s` old.
-    pub fn linearise_split(&self) -> SplitDelayGains {
-        SplitDelayGains {
+    /// Its own gains (those of eq. 18/19), own inputs current and the predecessor's
+    /// `comm_delay_s` old.
+    fn linearise(
+        &self,
+        _ov: &OptimalVelocity,
+        _v_star_mps: f64,
+    ) -> Result<SplitDelayGains, ModelError> {
+        Ok(SplitDelayGains {
             gains: LinearGains {
                 k1: self.k1,
                 k2: self.k2,
@@ -125,12 +123,22 @@ impl LinearCavParams {
                 ka: 0.0,
             },
             predecessor_delay_s: self.comm_delay_s,
-        }
+        })
     }
 
-    /// The gains of eq. 18/19 (τ = 0); [`ModelError::SplitDelay`] when `comm_delay_s > 0`.
-    pub fn linearise(&self) -> Result<LinearGains, ModelError> {
-        self.linearise_split().single_delay()
+    /// Equilibria (module docs).
+    fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
+        if self.k1 > 0.0 {
+            let (me, ov) = (*self, *ov);
+            SteadyStates::Curve(SpacingCurve::new(
+                (f64::NEG_INFINITY, f64::INFINITY),
+                move |v| me.equilibrium_spacing_m(&ov, v),
+            ))
+        } else {
+            SteadyStates::AnySpacing {
+                speed_mps: (self.k2 != 0.0).then_some(self.v_star_mps),
+            }
+        }
     }
 }
 
@@ -155,13 +163,13 @@ pub struct LinearCavSpec {
     pub comm_delay_s: ParamSpec,
 }
 
-impl LinearCavSpec {
-    /// The order in which a vehicle's parameters are drawn.
-    pub const SAMPLING_ORDER: [&'static str; 6] =
-        ["k1", "k2", "k3", "lambda2_s", "lambda3_m", "comm_delay_s"];
+impl ModelSpec for LinearCavSpec {
+    type Params = LinearCavParams;
 
-    /// `count` controllers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
-    pub fn sample(
+    const SAMPLING_ORDER: &'static [&'static str] =
+        &["k1", "k2", "k3", "lambda2_s", "lambda3_m", "comm_delay_s"];
+
+    fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,
@@ -208,6 +216,7 @@ mod tests {
 
     #[test]
     fn acceleration_by_hand() {
+        let ov = OptimalVelocity::default();
         let p = LinearCavParams {
             k1: 0.1,
             k2: 1.0,
@@ -220,11 +229,12 @@ mod tests {
         // h = 30, v = 21, dv = −1: spacing error 30 − 1.125·21 − 2 = 30 − 23.625 − 2 = 4.375
         // a = 0.1 · 4.375 − 1 · (21 − 20) + 0.5 · (−1) = 0.4375 − 1 − 0.5 = −1.0625
         let obs = Observation::new(30.0, 5.0, 21.0, -1.0, 0.0);
-        assert!((p.accel_mps2(obs) + 1.0625).abs() < 1e-14);
+        assert!((p.accel_mps2(&ov, obs) + 1.0625).abs() < 1e-14);
     }
 
     #[test]
     fn equilibrium_includes_the_distance_stale_data_lag() {
+        let ov = OptimalVelocity::default();
         let p = LinearCavParams {
             k1: 0.2,
             k2: 0.4,
@@ -235,11 +245,15 @@ mod tests {
             comm_delay_s: 0.1,
         };
         // At v = 25: (1 + 0.1) · 25 + 2 + (0.4/0.2) · 5 = 27.5 + 2 + 10 = 39.5
-        let h = p.equilibrium_spacing_m(25.0).unwrap();
+        let h = p.equilibrium_spacing_m(&ov, 25.0).unwrap();
         assert!((h - 39.5).abs() < 1e-12);
         // The seen spacing is h − v θ = 39.5 − 2.5 = 37; the controller is then at rest.
         let seen = Observation::new(h - 25.0 * 0.1, 5.0, 25.0, 0.0, 0.0);
-        assert!(p.accel_mps2(seen).abs() < 1e-13);
-        assert!(matches!(p.linearise(), Err(ModelError::SplitDelay { .. })));
+        assert!(p.accel_mps2(&ov, seen).abs() < 1e-13);
+        assert!(matches!(
+            p.linearise(&ov, 25.0)
+                .and_then(SplitDelayGains::single_delay),
+            Err(ModelError::SplitDelay { .. })
+        ));
     }
 }

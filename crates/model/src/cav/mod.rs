@@ -9,29 +9,18 @@
 //! | `cacc` | [`cacc`] | ACC + Ka a_{i−1} (eq. 4) |
 //! | `cacc_multi` | [`cacc_multi`] | ACC + Kv/(n−1) Σ relative speeds ahead (eq. 5) |
 //!
-//! [`CavController`] dispatches for configuration-level code; a hot loop groups by variant.
+//! Each controller implements [`CarFollowing`] (and its scenario form [`ModelSpec`]); the list
+//! at the end of this file makes [`CavController`], [`CavControllerSpec`] and [`CavRun`] of
+//! them. A hot loop groups vehicles into [`CavRun`]s and visits each with code compiled for its
+//! controller.
 
-pub mod acc;
-pub mod cacc;
-pub mod cacc_multi;
-pub mod linear;
-
-use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::equilibrium::SteadyStates;
-use crate::error::{Location, ModelError, ParamError};
-use crate::linear_gains::LinearGains;
-use crate::observation::{InputDelays, Observation};
+use crate::car_following::{models, CarFollowing, ModelSpec, RunVisitor};
+use crate::error::{Location, ParamError};
 use crate::param_spec::ParamSpec;
 use crate::sampling::{check_no_overlap, location_of, SampleContext};
-use crate::split_delay_gains::SplitDelayGains;
-
-pub use acc::{AccParams, AccSpec};
-pub use cacc::{CaccParams, CaccSpec};
-pub use cacc_multi::{CaccMultiParams, CaccMultiSpec};
-pub use linear::{LinearCavParams, LinearCavSpec};
 
 /// λ2 default: 1.125 s (the paper's "0.225 l_c" rule read as a time gap, MODEL.md §7).
 pub(crate) fn default_lambda2() -> ParamSpec {
@@ -66,154 +55,29 @@ pub(crate) fn check_policy_spacing(
     )
 }
 
-/// One CAV of any controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum CavController {
+models! {
+    /// One CAV of any controller.
+    pub enum CavController;
+    /// The `controller` of a `cav` group (SPEC §3), tagged by `"type"`.
+    pub enum CavControllerSpec;
+    /// Consecutive CAVs of one controller, for loops compiled per controller
+    /// ([`CavRun::visit`]).
+    pub enum CavRun;
+
+    // Variant("type" in the scenario, file, parameters, scenario form):
     /// The paper's linear controller.
-    Linear(LinearCavParams),
+    Linear("linear", linear, LinearCavParams, LinearCavSpec),
     /// ACC.
-    Acc(AccParams),
+    Acc("acc", acc, AccParams, AccSpec),
     /// CACC.
-    Cacc(CaccParams),
+    Cacc("cacc", cacc, CaccParams, CaccSpec),
     /// Multi-predecessor CACC.
-    CaccMulti(CaccMultiParams),
+    CaccMulti("cacc_multi", cacc_multi, CaccMultiParams, CaccMultiSpec),
 }
 
 impl CavController {
-    /// Acceleration, m/s². `speed_n_ahead_mps` is the speed of vehicle i − n as received, used
-    /// by `cacc_multi` with n = [`Self::predecessors`] > 1 only (pass anything otherwise).
-    #[inline]
-    pub fn accel_mps2(&self, obs: Observation, speed_n_ahead_mps: f64) -> f64 {
-        match self {
-            CavController::Linear(p) => p.accel_mps2(obs),
-            CavController::Acc(p) => p.accel_mps2(obs),
-            CavController::Cacc(p) => p.accel_mps2(obs),
-            CavController::CaccMulti(p) => p.accel_mps2(obs, speed_n_ahead_mps),
-        }
-    }
-
-    /// How many vehicles ahead it reads (1 except `cacc_multi`).
-    pub fn predecessors(&self) -> u32 {
-        match self {
-            CavController::CaccMulti(p) => p.predecessors,
-            _ => 1,
-        }
-    }
-
     /// Age of the predecessor data, s.
     pub fn comm_delay_s(&self) -> f64 {
         self.input_delays().predecessor_s
-    }
-
-    /// Own inputs current, the predecessors' `comm_delay_s` old.
-    pub fn input_delays(&self) -> InputDelays {
-        match self {
-            CavController::Linear(p) => p.input_delays(),
-            CavController::Acc(p) => p.input_delays(),
-            CavController::Cacc(p) => p.input_delays(),
-            CavController::CaccMulti(p) => p.input_delays(),
-        }
-    }
-
-    /// The scenario name (`linear`, `acc`, `cacc`, `cacc_multi`).
-    pub fn name(&self) -> &'static str {
-        match self {
-            CavController::Linear(_) => "linear",
-            CavController::Acc(_) => "acc",
-            CavController::Cacc(_) => "cacc",
-            CavController::CaccMulti(_) => "cacc_multi",
-        }
-    }
-
-    /// Equilibrium spacing at `speed_mps`, m (front to front).
-    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
-        match self {
-            CavController::Linear(p) => p.equilibrium_spacing_m(speed_mps),
-            CavController::Acc(p) => p.equilibrium_spacing_m(speed_mps),
-            CavController::Cacc(p) => p.equilibrium_spacing_m(speed_mps),
-            CavController::CaccMulti(p) => p.equilibrium_spacing_m(speed_mps),
-        }
-    }
-
-    /// The controller's equilibria, for [`crate::ring_equilibrium`].
-    pub fn steady_states(&self) -> SteadyStates {
-        match self {
-            CavController::Linear(p) => p.steady_states(),
-            CavController::Acc(p) => p.steady_states(),
-            CavController::Cacc(p) => p.steady_states(),
-            CavController::CaccMulti(p) => p.steady_states(),
-        }
-    }
-
-    /// Gains about v* with own inputs current and the predecessor's `comm_delay_s` old.
-    pub fn linearise_split(&self, v_star_mps: f64) -> Result<SplitDelayGains, ModelError> {
-        match self {
-            CavController::Linear(p) => Ok(p.linearise_split()),
-            CavController::Acc(p) => Ok(p.linearise_split(v_star_mps)),
-            CavController::Cacc(p) => Ok(p.linearise_split(v_star_mps)),
-            CavController::CaccMulti(p) => p.linearise_split(v_star_mps),
-        }
-    }
-
-    /// Single-delay gains about v* (τ = 0); [`ModelError::SplitDelay`] when `comm_delay_s > 0`.
-    pub fn linearise(&self, v_star_mps: f64) -> Result<LinearGains, ModelError> {
-        self.linearise_split(v_star_mps)?.single_delay()
-    }
-}
-
-/// The `controller` of a `cav` group (SPEC §3), tagged by `"type"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(tag = "type", rename_all = "snake_case")]
-pub enum CavControllerSpec {
-    /// `{"type": "linear", ...}`.
-    Linear(LinearCavSpec),
-    /// `{"type": "acc", ...}`.
-    Acc(AccSpec),
-    /// `{"type": "cacc", ...}`.
-    Cacc(CaccSpec),
-    /// `{"type": "cacc_multi", ...}`.
-    CaccMulti(CaccMultiSpec),
-}
-
-impl CavControllerSpec {
-    /// The order in which each vehicle's parameters are drawn.
-    pub fn sampling_order(&self) -> &'static [&'static str] {
-        match self {
-            CavControllerSpec::Linear(_) => &LinearCavSpec::SAMPLING_ORDER,
-            CavControllerSpec::Acc(_) => &AccSpec::SAMPLING_ORDER,
-            CavControllerSpec::Cacc(_) => &CaccSpec::SAMPLING_ORDER,
-            CavControllerSpec::CaccMulti(_) => &CaccMultiSpec::SAMPLING_ORDER,
-        }
-    }
-
-    /// `count` controllers of the group (see [`crate::sampling`]).
-    pub fn sample(
-        &self,
-        count: usize,
-        rng: &mut ChaCha8Rng,
-        ctx: &SampleContext,
-    ) -> Result<Vec<CavController>, ParamError> {
-        Ok(match self {
-            CavControllerSpec::Linear(s) => s
-                .sample(count, rng, ctx)?
-                .into_iter()
-                .map(CavController::Linear)
-                .collect(),
-            CavControllerSpec::Acc(s) => s
-                .sample(count, rng, ctx)?
-                .into_iter()
-                .map(CavController::Acc)
-                .collect(),
-            CavControllerSpec::Cacc(s) => s
-                .sample(count, rng, ctx)?
-                .into_iter()
-                .map(CavController::Cacc)
-                .collect(),
-            CavControllerSpec::CaccMulti(s) => s
-                .sample(count, rng, ctx)?
-                .into_iter()
-                .map(CavController::CaccMulti)
-                .collect(),
-        })
     }
 }

@@ -24,6 +24,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::{default_tau, ov_spacing_and_shift};
+use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::{SpacingCurve, SteadyStates};
 use crate::error::{ModelError, ParamError};
 use crate::linear_gains::LinearGains;
@@ -31,6 +32,7 @@ use crate::observation::{InputDelays, Observation};
 use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule, TauSpec};
 use crate::sampling::SampleContext;
+use crate::split_delay_gains::SplitDelayGains;
 
 /// One FVDM driver.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,20 +48,28 @@ pub struct FvdmParams {
 }
 
 impl FvdmParams {
+    /// The speeds the shifted curve takes: V's range moved up by the shift, m/s.
+    pub fn speed_range_mps(&self, ov: &OptimalVelocity) -> (f64, f64) {
+        let (lo, hi) = ov.valid_speed_range();
+        (lo + self.shift_mps, hi + self.shift_mps)
+    }
+}
+
+impl CarFollowing for FvdmParams {
     /// `a = α [V(h) + shift − v] + β dv`, m/s², from what the driver sees (τ old).
     #[inline]
-    pub fn accel_mps2(&self, ov: &OptimalVelocity, obs: Observation) -> f64 {
+    fn accel_mps2(&self, ov: &OptimalVelocity, obs: Observation) -> f64 {
         self.alpha_per_s * (ov.v(obs.spacing_m) + self.shift_mps - obs.speed_mps)
             + self.beta_per_s * obs.dv_mps
     }
 
     /// Every input τ late.
-    pub fn input_delays(&self) -> InputDelays {
+    fn input_delays(&self) -> InputDelays {
         InputDelays::uniform(self.tau_s)
     }
 
     /// `h*(v) = V⁻¹(v − shift)`, m.
-    pub fn equilibrium_spacing_m(
+    fn equilibrium_spacing_m(
         &self,
         ov: &OptimalVelocity,
         speed_mps: f64,
@@ -67,27 +77,13 @@ impl FvdmParams {
         ov.inverse(speed_mps - self.shift_mps)
     }
 
-    /// The speeds the shifted curve takes: V's range moved up by the shift, m/s.
-    pub fn speed_range_mps(&self, ov: &OptimalVelocity) -> (f64, f64) {
-        let (lo, hi) = ov.valid_speed_range();
-        (lo + self.shift_mps, hi + self.shift_mps)
-    }
-
-    /// Equilibria: one spacing per speed on the shifted curve's range.
-    pub fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
-        let (me, ov) = (*self, *ov);
-        SteadyStates::Curve(SpacingCurve::new(self.speed_range_mps(&ov), move |v| {
-            me.equilibrium_spacing_m(&ov, v)
-        }))
-    }
-
     /// Gains about the equilibrium at `v_star_mps` (decision B1):
-    /// `k1 = α V'(h*)`, `k2 = α`, `k3 = β`, `λ2 = 0`, `τ`.
-    pub fn linearise(
+    /// `k1 = α V'(h*)`, `k2 = α`, `k3 = β`, `λ2 = 0`, `τ` on every input.
+    fn linearise(
         &self,
         ov: &OptimalVelocity,
         v_star_mps: f64,
-    ) -> Result<LinearGains, ModelError> {
+    ) -> Result<SplitDelayGains, ModelError> {
         let h_star_m = self.equilibrium_spacing_m(ov, v_star_mps)?;
         Ok(LinearGains {
             k1: self.alpha_per_s * ov.dv_dh(h_star_m),
@@ -96,7 +92,20 @@ impl FvdmParams {
             lambda2_s: 0.0,
             tau_s: self.tau_s,
             ka: 0.0,
-        })
+        }
+        .into())
+    }
+
+    /// Equilibria: one spacing per speed on the shifted curve's range.
+    fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
+        let (me, ov) = (*self, *ov);
+        SteadyStates::Curve(SpacingCurve::new(self.speed_range_mps(&ov), move |v| {
+            me.equilibrium_spacing_m(&ov, v)
+        }))
+    }
+
+    fn alpha_per_s(&self) -> Option<f64> {
+        Some(self.alpha_per_s)
     }
 }
 
@@ -116,13 +125,13 @@ pub struct FvdmSpec {
     pub spacing_m: Option<ParamSpec>,
 }
 
-impl FvdmSpec {
-    /// The order in which a vehicle's parameters are drawn.
-    pub const SAMPLING_ORDER: [&'static str; 4] =
-        ["alpha_per_s", "beta_per_s", "tau_s", "spacing_m"];
+impl ModelSpec for FvdmSpec {
+    type Params = FvdmParams;
 
-    /// `count` drivers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
-    pub fn sample(
+    const SAMPLING_ORDER: &'static [&'static str] =
+        &["alpha_per_s", "beta_per_s", "tau_s", "spacing_m"];
+
+    fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,
@@ -196,7 +205,7 @@ mod tests {
             tau_s: 1.0,
             shift_mps: v_star - ov.v(30.125),
         };
-        let g = p.linearise(&ov, v_star).unwrap();
+        let g = p.linearise(&ov, v_star).unwrap().gains;
         assert!((g.k1 - 0.04787395339469324).abs() < 1e-12);
         assert_eq!((g.k2, g.k3, g.lambda2_s, g.tau_s), (0.04, 0.185, 0.0, 1.0));
     }

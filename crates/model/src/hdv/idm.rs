@@ -35,12 +35,15 @@ use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::{SpacingCurve, SteadyStates};
 use crate::error::{Location, ModelError, ParamError, ParamProblem};
 use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
+use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule};
 use crate::sampling::{check_no_overlap, SampleContext};
+use crate::split_delay_gains::SplitDelayGains;
 
 /// One IDM driver.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -85,30 +88,6 @@ impl IdmParams {
         self.s0_m + dynamic.max(0.0)
     }
 
-    /// `a [1 − (v/v0)^δ − (s*/s)²]`, m/s², from what the driver sees (τ old); `s` = gap.
-    #[inline]
-    pub fn accel_mps2(&self, obs: Observation) -> f64 {
-        let r = self.desired_gap_m(obs.speed_mps, obs.dv_mps) / obs.gap_m;
-        self.a_mps2 * (1.0 - self.free_road_term(obs.speed_mps) - r * r)
-    }
-
-    /// [`IdmParams::accel_mps2`] for δ = 4, without the test of δ: a loop over drivers then
-    /// vectorises (with the test, the compiler computes the `powf` for every driver). The
-    /// same operations in the same order, so the same bits; for δ ≠ 4 it is wrong.
-    #[inline]
-    pub fn accel_mps2_delta4(&self, obs: Observation) -> f64 {
-        debug_assert!(self.delta == 4.0);
-        let r = self.desired_gap_m(obs.speed_mps, obs.dv_mps) / obs.gap_m;
-        let q = obs.speed_mps.max(0.0) / self.v0_mps;
-        let q2 = q * q;
-        self.a_mps2 * (1.0 - q2 * q2 - r * r)
-    }
-
-    /// Every input τ late.
-    pub fn input_delays(&self) -> InputDelays {
-        InputDelays::uniform(self.tau_s)
-    }
-
     /// Equilibrium gap `s_e(v) = (s0 + v T) / sqrt(1 − (v/v0)^δ)`, m, for 0 ≤ v < v0.
     pub fn equilibrium_gap_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
         if !(speed_mps >= 0.0 && speed_mps < self.v0_mps) {
@@ -120,23 +99,37 @@ impl IdmParams {
         let free = 1.0 - self.free_road_term(speed_mps);
         Ok((self.s0_m + speed_mps * self.time_headway_s) / free.sqrt())
     }
+}
+
+impl CarFollowing for IdmParams {
+    /// `a [1 − (v/v0)^δ − (s*/s)²]`, m/s², from what the driver sees (τ old); `s` = gap.
+    #[inline]
+    fn accel_mps2(&self, _ov: &OptimalVelocity, obs: Observation) -> f64 {
+        let r = self.desired_gap_m(obs.speed_mps, obs.dv_mps) / obs.gap_m;
+        self.a_mps2 * (1.0 - self.free_road_term(obs.speed_mps) - r * r)
+    }
+
+    /// Every input τ late.
+    fn input_delays(&self) -> InputDelays {
+        InputDelays::uniform(self.tau_s)
+    }
 
     /// Equilibrium spacing `s_e(v) + length_{i−1}`, m.
-    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
+    fn equilibrium_spacing_m(
+        &self,
+        _ov: &OptimalVelocity,
+        speed_mps: f64,
+    ) -> Result<f64, ModelError> {
         Ok(self.equilibrium_gap_m(speed_mps)? + self.leader_length_m)
     }
 
-    /// Equilibria: one spacing per speed in [0, v0).
-    pub fn steady_states(&self) -> SteadyStates {
-        let me = *self;
-        SteadyStates::Curve(SpacingCurve::new((0.0, self.v0_mps), move |v| {
-            me.equilibrium_spacing_m(v)
-        }))
-    }
-
     /// Gains about the equilibrium at `v_star_mps` from the analytic partial derivatives
-    /// (module docs); λ2 = 0, ka = 0, τ = τ_i.
-    pub fn linearise(&self, v_star_mps: f64) -> Result<LinearGains, ModelError> {
+    /// (module docs); λ2 = 0, ka = 0, τ on every input.
+    fn linearise(
+        &self,
+        _ov: &OptimalVelocity,
+        v_star_mps: f64,
+    ) -> Result<SplitDelayGains, ModelError> {
         let s = self.equilibrium_gap_m(v_star_mps)?;
         let v = v_star_mps;
         let (a, t) = (self.a_mps2, self.time_headway_s);
@@ -161,7 +154,34 @@ impl IdmParams {
             lambda2_s: 0.0,
             tau_s: self.tau_s,
             ka: 0.0,
-        })
+        }
+        .into())
+    }
+
+    /// Equilibria: one spacing per speed in [0, v0).
+    fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
+        let (me, ov) = (*self, *ov);
+        SteadyStates::Curve(SpacingCurve::new((0.0, self.v0_mps), move |v| {
+            me.equilibrium_spacing_m(&ov, v)
+        }))
+    }
+
+    /// When every driver of the run has δ = 4: [`Self::accel_mps2_vectorised`] then skips the
+    /// test of δ (with it, a vectorised loop computes the `powf` for every driver).
+    fn vectorises(run: &[Self]) -> bool {
+        run.iter().all(|p| p.delta == 4.0)
+    }
+
+    /// `accel_mps2` for δ = 4, without the test of δ, so that a loop over drivers
+    /// vectorises. The same operations in the same order, so the same bits; for δ ≠ 4 it is
+    /// wrong.
+    #[inline]
+    fn accel_mps2_vectorised(&self, _ov: &OptimalVelocity, obs: Observation) -> f64 {
+        debug_assert!(self.delta == 4.0);
+        let r = self.desired_gap_m(obs.speed_mps, obs.dv_mps) / obs.gap_m;
+        let q = obs.speed_mps.max(0.0) / self.v0_mps;
+        let q2 = q * q;
+        self.a_mps2 * (1.0 - q2 * q2 - r * r)
     }
 }
 
@@ -214,9 +234,10 @@ pub struct IdmSpec {
     pub tau_s: ParamSpec,
 }
 
-impl IdmSpec {
-    /// The order in which a vehicle's parameters are drawn.
-    pub const SAMPLING_ORDER: [&'static str; 7] = [
+impl ModelSpec for IdmSpec {
+    type Params = IdmParams;
+
+    const SAMPLING_ORDER: &'static [&'static str] = &[
         "v0_mps",
         "time_headway_s",
         "a_mps2",
@@ -226,9 +247,8 @@ impl IdmSpec {
         "tau_s",
     ];
 
-    /// `count` drivers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`]. Each must
-    /// have an equilibrium at the reference v* (v* < v0) with a gap > 0.
-    pub fn sample(
+    /// Each driver must have an equilibrium at the reference v* (v* < v0) with a gap > 0.
+    fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,
@@ -265,7 +285,7 @@ impl IdmSpec {
                     leader_length_m: ctx.leader_length_m(j),
                 };
                 let spacing = p
-                    .equilibrium_spacing_m(ctx.v_star_mps)
+                    .equilibrium_spacing_m(&ctx.ov, ctx.v_star_mps)
                     .map_err(|e| ParamError {
                         field: "v0_mps",
                         location: crate::sampling::location_of(&self.v0_mps, j),
@@ -285,6 +305,11 @@ impl IdmSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// V, which the IDM does not read.
+    fn ov() -> OptimalVelocity {
+        OptimalVelocity::default()
+    }
 
     fn hand_driver() -> IdmParams {
         IdmParams {
@@ -306,14 +331,14 @@ mod tests {
         // s* = 2 + max(0, 10·1 + 10·2/2) = 22; (v/v0)^4 = 0.0625; (22/20)² = 1.21
         // a = 1 − 0.0625 − 1.21 = −0.2725
         let obs = Observation::new(25.0, 5.0, 10.0, -2.0, 0.0);
-        assert!((p.accel_mps2(obs) + 0.2725).abs() < 1e-14);
+        assert!((p.accel_mps2(&ov(), obs) + 0.2725).abs() < 1e-14);
         // Leader 20 m/s faster: 10 − 10·20/2 = −90 → max gives 0; s* = 2; (2/20)² = 0.01
         // a = 1 − 0.0625 − 0.01 = 0.9275
         let obs = Observation::new(25.0, 5.0, 10.0, 20.0, 0.0);
-        assert!((p.accel_mps2(obs) - 0.9275).abs() < 1e-14);
+        assert!((p.accel_mps2(&ov(), obs) - 0.9275).abs() < 1e-14);
         // Same with δ = 2 through powf: (0.5)² = 0.25 → a = 1 − 0.25 − 0.01 = 0.74
         let p2 = IdmParams { delta: 2.0, ..p };
-        assert!((p2.accel_mps2(obs) - 0.74).abs() < 1e-14);
+        assert!((p2.accel_mps2(&ov(), obs) - 0.74).abs() < 1e-14);
     }
 
     #[test]
@@ -322,10 +347,10 @@ mod tests {
         // v = 10: s_e = (2 + 10) / sqrt(1 − 0.0625) = 12 / 0.9682458365518543
         let s_e = p.equilibrium_gap_m(10.0).unwrap();
         assert!((s_e - 12.0 / 0.9375_f64.sqrt()).abs() < 1e-12);
-        assert!((p.equilibrium_spacing_m(10.0).unwrap() - s_e - 5.0).abs() < 1e-12);
+        assert!((p.equilibrium_spacing_m(&ov(), 10.0).unwrap() - s_e - 5.0).abs() < 1e-12);
         // Zero acceleration there.
         let obs = Observation::new(s_e + 5.0, 5.0, 10.0, 0.0, 0.0);
-        assert!(p.accel_mps2(obs).abs() < 1e-14);
+        assert!(p.accel_mps2(&ov(), obs).abs() < 1e-14);
         assert!(matches!(
             p.equilibrium_gap_m(20.0),
             Err(ModelError::SpeedOutsideIdmRange { .. })

@@ -22,12 +22,15 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::{default_tau, ov_spacing_and_shift};
+use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::{SpacingCurve, SteadyStates};
 use crate::error::{ModelError, ParamError};
 use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
+use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule, TauSpec};
 use crate::sampling::SampleContext;
+use crate::split_delay_gains::SplitDelayGains;
 
 /// One linear human driver.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,22 +51,26 @@ pub struct LinearHdvParams {
     pub v_star_mps: f64,
 }
 
-impl LinearHdvParams {
+impl CarFollowing for LinearHdvParams {
     /// `k1 [(h − h*) − λ2 (v − v*)] − k2 (v − v*) + k3 dv`, m/s², from what the driver sees.
     #[inline]
-    pub fn accel_mps2(&self, obs: Observation) -> f64 {
+    fn accel_mps2(&self, _ov: &OptimalVelocity, obs: Observation) -> f64 {
         let dv_star = obs.speed_mps - self.v_star_mps;
         self.k1 * ((obs.spacing_m - self.spacing_m) - self.lambda2_s * dv_star) - self.k2 * dv_star
             + self.k3 * obs.dv_mps
     }
 
     /// Every input τ late.
-    pub fn input_delays(&self) -> InputDelays {
+    fn input_delays(&self) -> InputDelays {
         InputDelays::uniform(self.tau_s)
     }
 
     /// `h* + (λ2 + k2/k1)(v − v*)`, m; with k1 = 0, h* where it is an equilibrium.
-    pub fn equilibrium_spacing_m(&self, speed_mps: f64) -> Result<f64, ModelError> {
+    fn equilibrium_spacing_m(
+        &self,
+        _ov: &OptimalVelocity,
+        speed_mps: f64,
+    ) -> Result<f64, ModelError> {
         if self.k1 > 0.0 {
             Ok(self.spacing_m
                 + (self.lambda2_s + self.k2 / self.k1) * (speed_mps - self.v_star_mps))
@@ -78,30 +85,35 @@ impl LinearHdvParams {
         }
     }
 
-    /// Equilibria (module docs).
-    pub fn steady_states(&self) -> SteadyStates {
-        if self.k1 > 0.0 {
-            let me = *self;
-            SteadyStates::Curve(SpacingCurve::new(
-                (f64::NEG_INFINITY, f64::INFINITY),
-                move |v| me.equilibrium_spacing_m(v),
-            ))
-        } else {
-            SteadyStates::AnySpacing {
-                speed_mps: (self.k2 != 0.0).then_some(self.v_star_mps),
-            }
-        }
-    }
-
-    /// Its own gains (eq. 14 is linear), whatever the speed.
-    pub fn linearise(&self) -> LinearGains {
-        LinearGains {
+    /// Its own gains (eq. 14 is linear), whatever the speed; τ on every input.
+    fn linearise(
+        &self,
+        _ov: &OptimalVelocity,
+        _v_star_mps: f64,
+    ) -> Result<SplitDelayGains, ModelError> {
+        Ok(LinearGains {
             k1: self.k1,
             k2: self.k2,
             k3: self.k3,
             lambda2_s: self.lambda2_s,
             tau_s: self.tau_s,
             ka: 0.0,
+        }
+        .into())
+    }
+
+    /// Equilibria (module docs).
+    fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
+        if self.k1 > 0.0 {
+            let (me, ov) = (*self, *ov);
+            SteadyStates::Curve(SpacingCurve::new(
+                (f64::NEG_INFINITY, f64::INFINITY),
+                move |v| me.equilibrium_spacing_m(&ov, v),
+            ))
+        } else {
+            SteadyStates::AnySpacing {
+                speed_mps: (self.k2 != 0.0).then_some(self.v_star_mps),
+            }
         }
     }
 }
@@ -131,13 +143,13 @@ pub struct LinearHdvSpec {
     pub spacing_m: Option<ParamSpec>,
 }
 
-impl LinearHdvSpec {
-    /// The order in which a vehicle's parameters are drawn.
-    pub const SAMPLING_ORDER: [&'static str; 6] =
-        ["k1", "k2", "k3", "lambda2_s", "tau_s", "spacing_m"];
+impl ModelSpec for LinearHdvSpec {
+    type Params = LinearHdvParams;
 
-    /// `count` drivers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
-    pub fn sample(
+    const SAMPLING_ORDER: &'static [&'static str] =
+        &["k1", "k2", "k3", "lambda2_s", "tau_s", "spacing_m"];
+
+    fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,
@@ -182,6 +194,7 @@ mod tests {
 
     #[test]
     fn acceleration_by_hand() {
+        let ov = OptimalVelocity::default();
         let p = LinearHdvParams {
             k1: 0.05,
             k2: 0.04,
@@ -194,15 +207,20 @@ mod tests {
         // h = 32, v = 21, dv = −1:
         // 0.05 [(32 − 30) − 1 · (21 − 20)] − 0.04 · 1 + 0.2 · (−1) = 0.05 − 0.04 − 0.2 = −0.19
         let obs = Observation::new(32.0, 5.0, 21.0, -1.0, 0.0);
-        assert!((p.accel_mps2(obs) + 0.19).abs() < 1e-15);
+        assert!((p.accel_mps2(&ov, obs) + 0.19).abs() < 1e-15);
         // Equilibrium at 22 m/s: 30 + (1 + 0.04/0.05) · 2 = 33.6, and a = 0 there.
-        let h = p.equilibrium_spacing_m(22.0).unwrap();
+        let h = p.equilibrium_spacing_m(&ov, 22.0).unwrap();
         assert!((h - 33.6).abs() < 1e-12);
-        assert!(p.accel_mps2(Observation::new(h, 5.0, 22.0, 0.0, 0.0)).abs() < 1e-14);
+        assert!(
+            p.accel_mps2(&ov, Observation::new(h, 5.0, 22.0, 0.0, 0.0))
+                .abs()
+                < 1e-14
+        );
     }
 
     #[test]
     fn without_spacing_feedback_only_the_reference_speed_is_an_equilibrium() {
+        let ov = OptimalVelocity::default();
         let p = LinearHdvParams {
             k1: 0.0,
             k2: 0.3,
@@ -212,10 +230,10 @@ mod tests {
             spacing_m: 30.0,
             v_star_mps: 20.0,
         };
-        assert_eq!(p.equilibrium_spacing_m(20.0), Ok(30.0));
-        assert!(p.equilibrium_spacing_m(21.0).is_err());
+        assert_eq!(p.equilibrium_spacing_m(&ov, 20.0), Ok(30.0));
+        assert!(p.equilibrium_spacing_m(&ov, 21.0).is_err());
         assert!(matches!(
-            p.steady_states(),
+            p.steady_states(&ov),
             SteadyStates::AnySpacing {
                 speed_mps: Some(20.0)
             }

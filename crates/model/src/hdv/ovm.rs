@@ -20,13 +20,14 @@ use serde::{Deserialize, Serialize};
 
 use super::fvdm::FvdmParams;
 use super::{default_tau, ov_spacing_and_shift};
+use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::SteadyStates;
 use crate::error::{ModelError, ParamError};
-use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
 use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule, TauSpec};
 use crate::sampling::SampleContext;
+use crate::split_delay_gains::SplitDelayGains;
 
 /// One OVM driver.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,17 +41,6 @@ pub struct OvmParams {
 }
 
 impl OvmParams {
-    /// `a = α [V(h) + shift − v]`, m/s², from what the driver sees (τ old).
-    #[inline]
-    pub fn accel_mps2(&self, ov: &OptimalVelocity, obs: Observation) -> f64 {
-        self.alpha_per_s * (ov.v(obs.spacing_m) + self.shift_mps - obs.speed_mps)
-    }
-
-    /// Every input τ late.
-    pub fn input_delays(&self) -> InputDelays {
-        InputDelays::uniform(self.tau_s)
-    }
-
     /// The same driver as an FVDM with β = 0 (equilibria and gains are shared).
     pub fn as_fvdm(&self) -> FvdmParams {
         FvdmParams {
@@ -60,9 +50,22 @@ impl OvmParams {
             shift_mps: self.shift_mps,
         }
     }
+}
+
+impl CarFollowing for OvmParams {
+    /// `a = α [V(h) + shift − v]`, m/s², from what the driver sees (τ old).
+    #[inline]
+    fn accel_mps2(&self, ov: &OptimalVelocity, obs: Observation) -> f64 {
+        self.alpha_per_s * (ov.v(obs.spacing_m) + self.shift_mps - obs.speed_mps)
+    }
+
+    /// Every input τ late.
+    fn input_delays(&self) -> InputDelays {
+        InputDelays::uniform(self.tau_s)
+    }
 
     /// `h*(v) = V⁻¹(v − shift)`, m.
-    pub fn equilibrium_spacing_m(
+    fn equilibrium_spacing_m(
         &self,
         ov: &OptimalVelocity,
         speed_mps: f64,
@@ -70,18 +73,22 @@ impl OvmParams {
         self.as_fvdm().equilibrium_spacing_m(ov, speed_mps)
     }
 
-    /// Equilibria: one spacing per speed on the shifted curve's range.
-    pub fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
-        self.as_fvdm().steady_states(ov)
-    }
-
-    /// `k1 = α V'(h*)`, `k2 = α`, `k3 = 0`, `λ2 = 0`, `τ` (decision B1).
-    pub fn linearise(
+    /// `k1 = α V'(h*)`, `k2 = α`, `k3 = 0`, `λ2 = 0`, `τ` on every input (decision B1).
+    fn linearise(
         &self,
         ov: &OptimalVelocity,
         v_star_mps: f64,
-    ) -> Result<LinearGains, ModelError> {
+    ) -> Result<SplitDelayGains, ModelError> {
         self.as_fvdm().linearise(ov, v_star_mps)
+    }
+
+    /// Equilibria: one spacing per speed on the shifted curve's range.
+    fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
+        self.as_fvdm().steady_states(ov)
+    }
+
+    fn alpha_per_s(&self) -> Option<f64> {
+        Some(self.alpha_per_s)
     }
 }
 
@@ -99,12 +106,12 @@ pub struct OvmSpec {
     pub spacing_m: Option<ParamSpec>,
 }
 
-impl OvmSpec {
-    /// The order in which a vehicle's parameters are drawn.
-    pub const SAMPLING_ORDER: [&'static str; 3] = ["alpha_per_s", "tau_s", "spacing_m"];
+impl ModelSpec for OvmSpec {
+    type Params = OvmParams;
 
-    /// `count` drivers, vehicle by vehicle, parameters in [`Self::SAMPLING_ORDER`].
-    pub fn sample(
+    const SAMPLING_ORDER: &'static [&'static str] = &["alpha_per_s", "tau_s", "spacing_m"];
+
+    fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,

@@ -206,7 +206,7 @@ fn reequilibrate(pop: &mut Population, replaced: &[usize], ring: bool) -> Result
             .iter()
             .map(|v| match v.driver {
                 Driver::Hdv(m) => m.steady_states(&pop.ov),
-                Driver::Cav(c) => c.steady_states(),
+                Driver::Cav(c) => c.steady_states(&pop.ov),
                 Driver::Leader => SteadyStates::AnySpacing { speed_mps: None },
             })
             .collect();
@@ -219,12 +219,14 @@ fn reequilibrate(pop: &mut Population, replaced: &[usize], ring: bool) -> Result
             let Driver::Cav(c) = pop.vehicles[i].driver else {
                 continue;
             };
-            pop.spacings_m[i] = c.equilibrium_spacing_m(pop.v_star_mps).map_err(|e| {
-                format!(
-                    "vehicle {i} (a new CAV) has no equilibrium at v* = {} m/s: {e}",
-                    pop.v_star_mps
-                )
-            })?;
+            pop.spacings_m[i] = c
+                .equilibrium_spacing_m(&pop.ov, pop.v_star_mps)
+                .map_err(|e| {
+                    format!(
+                        "vehicle {i} (a new CAV) has no equilibrium at v* = {} m/s: {e}",
+                        pop.v_star_mps
+                    )
+                })?;
         }
     }
     pop.x0_m = nominal(&pop.spacings_m)
