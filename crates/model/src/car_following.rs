@@ -5,8 +5,9 @@
 //! acceleration as a function of what the vehicle sees, how old each input is, the equilibrium
 //! spacing and the gains about it. Four methods are required; the rest have defaults that
 //! hold for most models. Its scenario form implements [`ModelSpec`] (its fields and how they
-//! are drawn). Each kind lists its models once, in `hdv/mod.rs` and `cav/mod.rs`; the
-//! `models!` macro of this file turns the list into
+//! are drawn). Each kind lists its models once, one line each, at the end of `hdv/mod.rs` and
+//! `cav/mod.rs`; the `models!` macro of this file turns the list into the models' module
+//! declarations and re-exports, and into
 //!
 //! - the per-vehicle enum ([`crate::HdvModel`], [`crate::CavController`]), `Copy`, with one
 //!   method per [`CarFollowing`] method that forwards to the variant's impl;

@@ -80,7 +80,7 @@
 //!
 //! # Adding a model
 //!
-//! Copy the file of the closest model — `hdv/fvdm.rs` for a human driver, `cav/acc.rs` for a
+//! Copy the file of the closest model — `hdv/fvdm.rs` for a human driver, `cav/linear.rs` for a
 //! controller — and rewrite its doc (equation, units, source, delayed inputs, equilibria,
 //! linearisation, sampling order), its parameter struct with its `impl CarFollowing` and its
 //! scenario struct with its `impl ModelSpec`. Then add one line to the list at the end of

@@ -87,7 +87,8 @@ const V_STAR: f64 = 20.1168;
 /// What one model must satisfy at its equilibrium at `speed_mps`, through [`CarFollowing`]
 /// alone: zero acceleration at the equilibrium spacing, gains equal to finite differences of
 /// the acceleration (or the given error), the gains' delays those of the inputs, steady states
-/// that contain the equilibrium, and a vectorised acceleration with the plain one's bits.
+/// that contain the equilibrium, the inputs it reads declared, and a vectorised acceleration
+/// with the plain one's bits.
 struct Check<'a> {
     name: &'a str,
     ov: &'a OptimalVelocity,
@@ -140,6 +141,18 @@ impl RunVisitor for Check<'_> {
             }
         }
 
+        // The runner supplies the predecessor's acceleration and the speed n ahead only to a
+        // model that says it reads them.
+        let leader_accel = Observation {
+            leader_accel_mps2: at.leader_accel_mps2 + 1.0,
+            ..at
+        };
+        if accel(leader_accel) != accel(at) {
+            assert!(M::READS_LEADER_ACCEL, "{name} reads a_(i-1) unannounced");
+        }
+        if accel(at.with_speed_n_ahead(at.speed_n_ahead_mps + 1.0)) != accel(at) {
+            assert!(m.predecessors() > 1, "{name} reads v_(i-n) unannounced");
+        }
         // The vectorised loop gathers neither the predecessor's acceleration nor speeds
         // further ahead: a model that reads them must not take it.
         let vectorises = M::vectorises(run);
