@@ -146,7 +146,7 @@ impl Driver {
     pub fn steady_states(&self, ov: &OptimalVelocity) -> SteadyStates {
         match self {
             Driver::Hdv(m) => m.steady_states(ov),
-            Driver::Cav(c) => c.steady_states(),
+            Driver::Cav(c) => c.steady_states(ov),
             Driver::Leader => SteadyStates::AnySpacing { speed_mps: None },
         }
     }
@@ -160,7 +160,7 @@ impl Driver {
     ) -> Result<f64, ModelError> {
         match self {
             Driver::Hdv(m) => m.equilibrium_spacing_m(ov, speed_mps),
-            Driver::Cav(c) => c.equilibrium_spacing_m(speed_mps),
+            Driver::Cav(c) => c.equilibrium_spacing_m(ov, speed_mps),
             Driver::Leader => Ok(f64::NAN),
         }
     }

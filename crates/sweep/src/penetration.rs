@@ -240,13 +240,13 @@ fn reequilibrate(
             let Driver::Cav(c) = pop.vehicles[i].driver else {
                 continue;
             };
-            pop.spacings_m[i] = c.equilibrium_spacing_m(pop.v_star_mps).map_err(|source| {
-                PenetrationError::NoEquilibrium {
-                    vehicle: i,
-                    v_star_mps: pop.v_star_mps,
-                    source,
-                }
-            })?;
+            pop.spacings_m[i] =
+                c.equilibrium_spacing_m(&pop.ov, pop.v_star_mps)
+                    .map_err(|source| PenetrationError::NoEquilibrium {
+                        vehicle: i,
+                        v_star_mps: pop.v_star_mps,
+                        source,
+                    })?;
         }
     }
     pop.x0_m = Population::nominal_positions_m(&pop.spacings_m)

@@ -6,7 +6,7 @@
 use std::ops::Range;
 
 use stopgo_dde::{GatherOptions, LagView};
-use stopgo_model::{ring_predecessor, Observation};
+use stopgo_model::{ring_predecessor, CarFollowing, Observation};
 
 use super::layout::{Layout, Piece, Stage, UnitOut};
 
@@ -137,7 +137,7 @@ impl Layout {
             &self.own_lag[vehicles.clone()],
             &self.pred_lag[vehicles.clone()],
         );
-        pub(super) const AHEAD: usize = 8;
+        const AHEAD: usize = 8;
         // Where every vehicle reads one lag and its predecessor's components sit just before
         // its own (all but the first follower, who reads the leader or the ring's last
         // vehicle), the flat table gathers them in one pass; the general loop does the rest.
@@ -202,6 +202,7 @@ impl Layout {
                 speed_mps: v_mps[k],
                 dv_mps: pred_v_mps[k] - v_mps[k],
                 leader_accel_mps2: 0.0,
+                speed_n_ahead_mps: pred_v_mps[k],
             }
         };
         if bounded {
@@ -221,18 +222,17 @@ impl Layout {
     }
 
     /// Evaluates a piece vehicle by vehicle, for models that read the predecessor's
-    /// acceleration (computed earlier in this pass when the data are current).
+    /// acceleration (computed earlier in this pass when the data are current) or speeds
+    /// further ahead, and those that do not vectorise.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn eval_piece_in_order<P, const NEEDS_ACCEL: bool, const MULTI: bool>(
+    pub(super) fn eval_piece_in_order<M: CarFollowing>(
         &self,
-        params: &[P],
+        params: &[M],
         vehicles: Range<usize>,
         bounded: bool,
         s: Stage<'_>,
         out: &mut UnitOut<'_>,
-        accel: impl Fn(&P, Observation, f64) -> f64,
-        predecessors: impl Fn(&P) -> usize,
+        accel: impl Fn(&M, Observation) -> f64,
     ) {
         let (m, first) = (vehicles.len(), vehicles.start);
         let (own_lag, pred_lag) = (
@@ -250,7 +250,7 @@ impl Layout {
             let own = s.past.lag(ol);
             let pred = if pl == ol { own } else { s.past.lag(pl) };
             let [xj, vj, xi, vi] = self.delayed_states(i, s.t, &own, &pred, pl == ol, pl);
-            let aj = if !NEEDS_ACCEL {
+            let aj = if !M::READS_LEADER_ACCEL {
                 0.0
             } else if i == self.offset && self.offset == 1 {
                 self.leader_seen(s.t - self.delays_s[pl]).2
@@ -262,29 +262,30 @@ impl Layout {
                 let j = ring_predecessor(i, self.n);
                 pred.derivative(2 * (j - self.offset) + 1)
             };
+            let n = p.predecessors();
             let obs = Observation {
                 spacing_m: xj - xi,
                 gap_m: xj - xi - self.pred_length_m[i],
                 speed_mps: vi,
                 dv_mps: vj - vi,
                 leader_accel_mps2: aj,
+                speed_n_ahead_mps: if n > 1 {
+                    self.speed_ahead(i, n as usize, s.t, &pred, pl)
+                } else {
+                    vj
+                },
             };
-            let far = if MULTI {
-                self.speed_ahead(i, predecessors(p), s.t, &pred, pl)
-            } else {
-                0.0
-            };
-            let mut a = accel(p, obs, far);
+            let mut a = accel(p, obs);
             if bounded {
                 a = a.max(lo[k]).min(hi[k]);
             }
             out.accel_mps2[i - out.first] = a;
-            if NEEDS_ACCEL {
+            if M::READS_LEADER_ACCEL {
                 // The next vehicle may read it.
                 self.write(i, s.y, out, a);
             }
         }
-        if !NEEDS_ACCEL {
+        if !M::READS_LEADER_ACCEL {
             self.reuse_piece(vehicles, s.y, out);
         }
     }

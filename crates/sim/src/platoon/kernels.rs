@@ -1,12 +1,62 @@
-//! The per-model loops of a unit, and the choice of the widest build the CPU has.
+//! The loop each piece of a unit goes through, chosen by its drivers' model (the vectorised
+//! one where the model has a kernel for it, else vehicle by vehicle), and the widest build of
+//! the unit's loops the CPU has.
 
-use stopgo_model::{
-    AccParams, CaccMultiParams, CaccParams, FvdmParams, IdmParams, LinearCavParams,
-    LinearHdvParams, OvmParams,
-};
+use stopgo_model::{CarFollowing, RunVisitor};
 
-use super::layout::{Layout, Models, Segment, Stage, UnitOut};
+use super::gather::Scratch;
+use super::layout::{Layout, Piece, Segment, Stage, UnitOut};
 use super::units::Unit;
+
+/// Whether a piece goes through the vectorised loop ([`CarFollowing::vectorises`]).
+pub(super) struct Vectorises;
+
+impl RunVisitor for Vectorises {
+    type Output = bool;
+
+    fn visit<M: CarFollowing>(self, run: &[M]) -> bool {
+        M::vectorises(run)
+    }
+}
+
+/// One evaluation of a piece: its drivers' model chooses the loop.
+pub(super) struct EvalPiece<'a, 'o> {
+    pub(super) layout: &'a Layout,
+    pub(super) piece: &'a Piece,
+    pub(super) s: Stage<'a>,
+    pub(super) scratch: &'a mut Scratch,
+    pub(super) out: &'a mut UnitOut<'o>,
+}
+
+impl RunVisitor for EvalPiece<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn visit<M: CarFollowing>(self, ps: &[M]) {
+        let EvalPiece {
+            layout,
+            piece,
+            s,
+            scratch,
+            out,
+        } = self;
+        let ov = layout.ov;
+        if piece.vectorised && s.flat {
+            layout.eval_piece(ps, piece, s, scratch, out, |p: &M, o| {
+                p.accel_mps2_vectorised(&ov, o)
+            })
+        } else {
+            layout.eval_piece_in_order(
+                ps,
+                piece.vehicles.clone(),
+                piece.bounded,
+                s,
+                out,
+                |p: &M, o| p.accel_mps2(&ov, o),
+            )
+        }
+    }
+}
 
 impl Layout {
     /// Evaluates every piece of a unit, in order.
@@ -73,7 +123,6 @@ impl Layout {
         s: Stage<'_>,
         out: &mut UnitOut<'_>,
     ) {
-        let ov = self.ov;
         for piece in &unit.pieces {
             let v = piece.vehicles.clone();
             if s.same_time && s.past.all_settled(piece.lags.clone()) {
@@ -81,75 +130,15 @@ impl Layout {
                 continue;
             }
             let seg = &segments[piece.segment];
-            let local = v.start - seg.start..v.end - seg.start;
-            let sc = &mut unit.scratch;
-            match &seg.models {
-                Models::Ovm(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &OvmParams, o| {
-                        p.accel_mps2(&ov, o)
-                    })
-                }
-                Models::Fvdm(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &FvdmParams, o| {
-                        p.accel_mps2(&ov, o)
-                    })
-                }
-                // All δ = 4: the vectorised loop, without the test of δ.
-                Models::Idm(ps) if piece.idm_delta4 && s.flat => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &IdmParams, o| {
-                        p.accel_mps2_delta4(o)
-                    })
-                }
-                // Vehicle by vehicle: in a vectorised loop the compiler computes the `powf` of
-                // δ ≠ 4 for every driver, also where δ = 4 skips it, and `powf` dominates.
-                Models::Idm(ps) => self.eval_piece_in_order::<_, false, false>(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    out,
-                    |p: &IdmParams, o, _| p.accel_mps2(o),
-                    one,
-                ),
-                Models::LinearHdv(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &LinearHdvParams, o| {
-                        p.accel_mps2(o)
-                    })
-                }
-                Models::LinearCav(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &LinearCavParams, o| {
-                        p.accel_mps2(o)
-                    })
-                }
-                Models::Acc(ps) => {
-                    self.eval_piece(&ps[local], piece, s, sc, out, |p: &AccParams, o| {
-                        p.accel_mps2(o)
-                    })
-                }
-                Models::Cacc(ps) => self.eval_piece_in_order::<_, true, false>(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    out,
-                    |p: &CaccParams, o, _| p.accel_mps2(o),
-                    one,
-                ),
-                Models::CaccMulti(ps) => self.eval_piece_in_order::<_, true, true>(
-                    &ps[local],
-                    v,
-                    piece.bounded,
-                    s,
-                    out,
-                    |p: &CaccMultiParams, o, far| p.accel_mps2(o, far),
-                    |p: &CaccMultiParams| p.predecessors as usize,
-                ),
-            }
+            let eval = EvalPiece {
+                layout: self,
+                piece,
+                s,
+                scratch: &mut unit.scratch,
+                out: &mut *out,
+            };
+            seg.models
+                .visit(v.start - seg.start..v.end - seg.start, eval);
         }
     }
-}
-
-/// Predecessor count of single-predecessor models.
-pub(super) fn one<P>(_: &P) -> usize {
-    1
 }

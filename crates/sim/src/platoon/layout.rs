@@ -1,41 +1,35 @@
 //! What every evaluation of the platoon reads and none changes: per vehicle its lags, its
 //! predecessor's length and its acceleration bounds; the runs of consecutive followers with
-//! one model type; the leader's prescribed motion.
+//! one model; the leader's prescribed motion.
 
 use std::ops::Range;
 
 use stopgo_dde::Past;
-use stopgo_model::{
-    AccParams, CaccMultiParams, CaccParams, FvdmParams, IdmParams, LinearCavParams,
-    LinearHdvParams, OptimalVelocity, OvmParams,
-};
+use stopgo_model::{CavRun, HdvRun, OptimalVelocity, RunVisitor};
 
 use crate::leader::Leader;
 
 /// The parameters of a run of consecutive followers with one model type.
 #[derive(Debug, Clone)]
 pub(super) enum Models {
-    Ovm(Vec<OvmParams>),
-    Fvdm(Vec<FvdmParams>),
-    Idm(Vec<IdmParams>),
-    LinearHdv(Vec<LinearHdvParams>),
-    LinearCav(Vec<LinearCavParams>),
-    Acc(Vec<AccParams>),
-    Cacc(Vec<CaccParams>),
-    CaccMulti(Vec<CaccMultiParams>),
+    Hdv(HdvRun),
+    Cav(CavRun),
 }
 
 impl Models {
     pub(super) fn len(&self) -> usize {
         match self {
-            Models::Ovm(p) => p.len(),
-            Models::Fvdm(p) => p.len(),
-            Models::Idm(p) => p.len(),
-            Models::LinearHdv(p) => p.len(),
-            Models::LinearCav(p) => p.len(),
-            Models::Acc(p) => p.len(),
-            Models::Cacc(p) => p.len(),
-            Models::CaccMulti(p) => p.len(),
+            Models::Hdv(run) => run.len(),
+            Models::Cav(run) => run.len(),
+        }
+    }
+
+    /// Runs `visitor` on the run's vehicles `range`, compiled for their model.
+    #[inline(always)]
+    pub(super) fn visit<V: RunVisitor>(&self, range: Range<usize>, visitor: V) -> V::Output {
+        match self {
+            Models::Hdv(run) => run.visit(range, visitor),
+            Models::Cav(run) => run.visit(range, visitor),
         }
     }
 }
@@ -90,8 +84,9 @@ pub(super) struct Piece {
     pub(super) one_lag_each: bool,
     /// Every delay of the piece is zero: what the drivers see is the current stage state.
     pub(super) zero_delay: bool,
-    /// An IDM piece whose drivers all have δ = 4: evaluated by the vectorised loop.
-    pub(super) idm_delta4: bool,
+    /// Its drivers' model evaluates them all in the vectorised loop
+    /// ([`CarFollowing::vectorises`]).
+    pub(super) vectorised: bool,
 }
 
 /// What one evaluation of a unit writes: its followers' derivatives and accelerations.
@@ -114,7 +109,8 @@ pub(super) struct Stage<'a> {
     pub(super) same_time: bool,
     /// Use the AVX2 build where the CPU has it.
     pub(super) wide: bool,
-    /// Gather through the flat table where it applies.
+    /// Gather through the flat table where it applies, and evaluate the pieces that vectorise
+    /// in one loop; off (tests), every piece goes vehicle by vehicle through the lag views.
     pub(super) flat: bool,
 }
 

@@ -4,14 +4,15 @@
 //!
 //! How the right-hand side is evaluated, fastest first (`docs/performance.md` has the figures):
 //! - Vehicles are grouped into runs of one model type ([`Models`]), and each run is evaluated by
-//!   a loop specialised for that type: no dispatch per vehicle.
+//!   a loop specialised for that type (a [`RunVisitor`]): no dispatch per vehicle.
 //! - Within a run the delayed observations are gathered first into contiguous arrays, then the
 //!   model is evaluated over them in a second loop that the compiler vectorises (the OV models'
-//!   `tanh` is branch-free for that; the IDM with δ = 4 has a form without the test of δ).
-//!   Models that read the predecessor's acceleration of the same pass (CACC without
-//!   communication delay), and IDM drivers with δ ≠ 4 (whose `powf` a vectorised loop would
-//!   compute for every driver), are evaluated vehicle by vehicle instead. The model equations
-//!   stay in `stopgo-model`, one file per model; this file only feeds them.
+//!   `tanh` is branch-free for that; the IDM with δ = 4 has a form without the test of δ:
+//!   [`CarFollowing::accel_mps2_vectorised`]). Runs the model says do not vectorise
+//!   ([`CarFollowing::vectorises`]: those that read the predecessor's acceleration, CACC, or
+//!   IDM drivers with δ ≠ 4, whose `powf` a vectorised loop would compute for every driver)
+//!   are evaluated vehicle by vehicle instead. The model equations stay in `stopgo-model`, one
+//!   file per model; this file only feeds them.
 //! - Where every driver of a run reads one lag of its own, the gather goes through the
 //!   integrator's flat table ([`Past::rows`]): each driver's four delayed components (its
 //!   predecessor's position and speed, its own) in one 256-bit register. Zero delays read the
@@ -31,8 +32,9 @@
 //! The parts, each in the file named after it: [`layout`] (what every evaluation reads: the
 //! vehicles' lags, lengths and bounds, the runs of one model, the leader), [`gather`] (what
 //! each driver sees, read from the history, then the model over the gathered arrays),
-//! [`kernels`] (the per-model loops and the CPU dispatch), [`units`] (the cut into units of
-//! parallel work and their evaluation on rayon's threads). This file holds the system itself.
+//! [`kernels`] (the choice of loop per model and the CPU dispatch), [`units`] (the cut into
+//! units of parallel work and their evaluation on rayon's threads). This file holds the
+//! system itself.
 
 mod gather;
 mod kernels;
@@ -40,7 +42,7 @@ mod layout;
 mod units;
 
 use stopgo_dde::{DelaySystem, Past, StageKey};
-use stopgo_model::{ring_predecessor, CavController, HdvModel};
+use stopgo_model::{ring_predecessor, CavRun, HdvRun};
 
 use crate::leader::Leader;
 use crate::population::{Driver, Population};
@@ -131,17 +133,12 @@ impl Platoon {
         // last vehicle's from the history): a unit must not start there.
         let mut reads_pass_accel = vec![false; n];
         for (i, v) in pop.vehicles.iter().enumerate() {
-            let d = match v.driver {
+            let (d, reads_accel) = match v.driver {
                 Driver::Leader => continue,
-                Driver::Hdv(m) => m.input_delays(),
-                Driver::Cav(c) => {
-                    reads_pass_accel[i] =
-                        matches!(c, CavController::Cacc(_) | CavController::CaccMulti(_))
-                            && c.input_delays().predecessor_s == 0.0
-                            && i > 0;
-                    c.input_delays()
-                }
+                Driver::Hdv(m) => (m.input_delays(), m.reads_leader_accel()),
+                Driver::Cav(c) => (c.input_delays(), c.reads_leader_accel()),
             };
+            reads_pass_accel[i] = reads_accel && d.predecessor_s == 0.0 && i > 0;
             delays_s.push(d.own_s);
             own_lag[i] = delays_s.len() - 1;
             pred_lag[i] = if d.predecessor_s == d.own_s {
@@ -153,30 +150,20 @@ impl Platoon {
         }
         let mut segments: Vec<Segment> = Vec::new();
         for (i, v) in pop.vehicles.iter().enumerate().skip(offset) {
-            macro_rules! push {
-                ($variant:ident, $p:expr) => {
-                    match segments.last_mut() {
-                        Some(Segment {
-                            models: Models::$variant(ps),
-                            ..
-                        }) => ps.push($p),
-                        _ => segments.push(Segment {
-                            start: i,
-                            models: Models::$variant(vec![$p]),
-                        }),
-                    }
-                };
-            }
-            match v.driver {
-                Driver::Leader => {}
-                Driver::Hdv(HdvModel::Ovm(p)) => push!(Ovm, p),
-                Driver::Hdv(HdvModel::Fvdm(p)) => push!(Fvdm, p),
-                Driver::Hdv(HdvModel::Idm(p)) => push!(Idm, p),
-                Driver::Hdv(HdvModel::Linear(p)) => push!(LinearHdv, p),
-                Driver::Cav(CavController::Linear(p)) => push!(LinearCav, p),
-                Driver::Cav(CavController::Acc(p)) => push!(Acc, p),
-                Driver::Cav(CavController::Cacc(p)) => push!(Cacc, p),
-                Driver::Cav(CavController::CaccMulti(p)) => push!(CaccMulti, p),
+            // Onto the last run if it has the vehicle's model, else a new run.
+            let models = match (segments.last_mut().map(|s| &mut s.models), v.driver) {
+                (_, Driver::Leader) => continue,
+                (Some(Models::Hdv(run)), Driver::Hdv(m)) => {
+                    run.try_push(m).err().map(HdvRun::new).map(Models::Hdv)
+                }
+                (Some(Models::Cav(run)), Driver::Cav(c)) => {
+                    run.try_push(c).err().map(CavRun::new).map(Models::Cav)
+                }
+                (_, Driver::Hdv(m)) => Some(Models::Hdv(HdvRun::new(m))),
+                (_, Driver::Cav(c)) => Some(Models::Cav(CavRun::new(c))),
+            };
+            if let Some(models) = models {
+                segments.push(Segment { start: i, models });
             }
         }
         let layout = Layout {

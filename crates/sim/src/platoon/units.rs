@@ -6,7 +6,8 @@
 use std::ops::Range;
 
 use super::gather::Scratch;
-use super::layout::{Layout, Models, Piece, Segment, Stage, UnitOut};
+use super::kernels::Vectorises;
+use super::layout::{Layout, Piece, Segment, Stage, UnitOut};
 use super::Platoon;
 
 /// Consecutive followers evaluated in order by one thread.
@@ -66,12 +67,9 @@ impl Platoon {
                                 layout.delays_s[layout.own_lag[i]] == 0.0
                                     && layout.delays_s[layout.pred_lag[i]] == 0.0
                             }),
-                            idm_delta4: match &seg.models {
-                                Models::Idm(ps) => ps[lo - seg.start..hi - seg.start]
-                                    .iter()
-                                    .all(|p| p.delta == 4.0),
-                                _ => false,
-                            },
+                            vectorised: seg
+                                .models
+                                .visit(lo - seg.start..hi - seg.start, Vectorises),
                         })
                     })
                     .collect();
