@@ -87,8 +87,9 @@
 //! `hdv/mod.rs` (or `cav/mod.rs`), e.g. `Gipps("gipps", gipps, GippsParams, GippsSpec),`: the
 //! enums' variant, the scenario's `"type"`, the file, the two types. The line declares the
 //! module and re-exports the types; the enums, the scenario format and its schema, the
-//! runner's loops and the analysis take the model from there, and the test of every model's
-//! linearisation (`tests/linearisation.rs`) fails until it has a case for the new one.
+//! platoon's loops (stopgo-sim) and the analysis take the model from there, and the test of
+//! every model's linearisation (`tests/linearisation.rs`) fails until it has a case for the
+//! new one.
 
 pub mod accel_bounds;
 pub mod car_following;
