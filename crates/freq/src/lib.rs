@@ -7,6 +7,8 @@
 //! - where a follower amplifies waves: `F(ω)` of eq. 21 ([`stability_margin()`]), the exact
 //!   unstable bands and critical frequency `ω_c` ([`critical_frequency()`]), and the paper's
 //!   eq. 25, which is only an upper bound on `ω_c` ([`eq25_bound()`]);
+//! - whether a vehicle's own loop is stable, and up to which delay ([`local_stability()`],
+//!   MODEL.md §5b): without it no `|T|` describes a steady state;
 //! - whether a CAV controller is admissible: eq. 39–40 ([`is_feasible`]);
 //! - how many HDVs one CAV keeps string stable (`n_stable`) and within the spacing budget
 //!   (`n_safe`), frequency by frequency and at worst (`n*`) ([`chain_counts()`],
@@ -45,6 +47,7 @@ pub mod frequency_grid;
 pub mod gain_range;
 pub mod gain_search;
 pub mod gains_check;
+pub mod local_stability;
 pub mod platoon_analysis;
 pub mod prefix_count;
 pub mod stability_margin;
@@ -62,6 +65,7 @@ pub use gain_range::{
 };
 pub use gain_search::{gain_search, BestGains, GainSearchInput, GainSearchResult};
 pub use gains_check::check_gains;
+pub use local_stability::{local_stability, LocalStability};
 pub use platoon_analysis::{
     analyze_platoon, CavAnalysis, HdvAnalysis, PlatoonAnalysis, PlatoonVehicle, VehicleKind,
 };

@@ -5,8 +5,8 @@ mod common;
 
 use common::{gains, num, reference, MaxErr};
 use stopgo_freq::{
-    abs_one_minus_t, abs_t, critical_frequency, eq25_bound, eq39_lhs, is_feasible, mag2_eq20,
-    mag2_eq27, stability_margin, t_cav, t_hdv, Eq25Status,
+    abs_one_minus_t, abs_t, critical_frequency, eq25_bound, eq39_lhs, is_feasible, local_stability,
+    mag2_eq20, mag2_eq27, stability_margin, t_cav, t_hdv, Eq25Status,
 };
 
 #[test]
@@ -114,4 +114,25 @@ fn cav_points_and_feasibility() {
             e_27.check(mag2_eq27(&g, w), num(p, "mag2_eq27"), 1e-10, &name);
         }
     }
+}
+
+/// The reference's rightmost characteristic root (found by its own root finder) decides
+/// stability independently of the crossing analysis: stable iff its real part is negative.
+#[test]
+fn local_stability_agrees_with_the_rightmost_root() {
+    let d = reference("tf_points.json");
+    let hdvs = d["hdv"].as_array().expect("hdv list");
+    let mut unstable = 0;
+    for h in hdvs {
+        let name = format!("{} {}", h["name"], h["form"]);
+        let g = gains(h);
+        let re = h["rightmost_char_root"][0].as_f64().expect("re");
+        // No reference root lies so near the axis that the verdict is a matter of rounding.
+        assert!(re.abs() > 1e-3, "{name}: {re}");
+        let s = local_stability(&g, 0.0);
+        assert_eq!(s.stable, re < 0.0, "{name}: root {re}, {s:?}");
+        unstable += usize::from(!s.stable);
+    }
+    // The set holds an unstable loop (Jiang's driver near its limit, with λ2 = 1.125).
+    assert!(unstable >= 1);
 }
