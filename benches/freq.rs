@@ -54,20 +54,12 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(gain_search(black_box(&input), None).is_ok()))
     });
 
-    let mut platoon = vec![PlatoonVehicle {
-        vehicle: 1,
-        kind: VehicleKind::Cav,
-        gains: CAV,
-    }];
+    let mut platoon = vec![PlatoonVehicle::new(1, VehicleKind::Cav, CAV)];
     platoon.extend(
         hdvs(1000)
             .into_iter()
             .enumerate()
-            .map(|(i, g)| PlatoonVehicle {
-                vehicle: i + 2,
-                kind: VehicleKind::Hdv,
-                gains: g,
-            }),
+            .map(|(i, g)| PlatoonVehicle::new(i + 2, VehicleKind::Hdv, g)),
     );
     c.bench_function("analyze_1000hdv_500w", |b| {
         b.iter(|| black_box(analyze_platoon(black_box(&platoon), 2.0, &omega).is_ok()))

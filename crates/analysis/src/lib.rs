@@ -15,11 +15,11 @@
 //! A ring has no leader: it is analysed as the open chain vehicle 0, 1, …, n−1 (vehicle 0's
 //! predecessor, the last vehicle, is not fed back) and cannot be validated.
 //!
-//! **Split delays.** stopgo-freq takes one delay per follower. A CAV with `comm_delay_s = θ`
-//! acts on current own data and θ-old predecessor data: `T = N(s) e^{−sθ} / (s² + K s + k1)`.
-//! Its `|T_A|` is that of the undelayed controller (so eq. 39 still decides feasibility) but
-//! `|1 − T_A|` is not; this module replaces the CAV's `abs_one_minus_t` and, when the counted
-//! CAV is such a CAV, recomputes the counts with stopgo-freq's [`counts_from_logs`]. The gain search has no split-delay form: [`gain_search_chain`] refuses it.
+//! **Split delays.** A CAV with `comm_delay_s = θ` acts on current own data and θ-old
+//! predecessor data: `T = N(s) e^{−sθ} / (s² + K s + k1)`. Its `|T_A|` is that of the undelayed
+//! controller (so eq. 39 still decides feasibility) but `|1 − T_A|` is not; stopgo-freq takes
+//! both delays ([`PlatoonVehicle::predecessor_delay_s`]). The gain search has one delay per
+//! follower: [`gain_search_chain`] refuses a split-delay CAV.
 //!
 //! ```
 //! use std::path::Path;
@@ -48,8 +48,8 @@ use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 use stopgo_freq::{
-    analyze_platoon, check_omegas, counts_from_logs, geomspace, split_delay_parts, transfer,
-    Complex, FreqError, LinearGains, PlatoonAnalysis, PlatoonVehicle, VehicleKind as FreqKind,
+    analyze_platoon, check_omegas, geomspace, split_delay_parts, transfer, Complex, FreqError,
+    LinearGains, PlatoonAnalysis, PlatoonVehicle, VehicleKind as FreqKind,
 };
 use stopgo_metrics::{AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow};
 use stopgo_model::ModelError;
@@ -248,54 +248,10 @@ pub fn analyze_vehicles(
             vehicle: v.vehicle,
             kind: v.kind,
             gains: v.gains,
+            predecessor_delay_s: v.predecessor_delay_s,
         })
         .collect();
-    let mut a = analyze_platoon(&platoon, eta, omega_rad_s).map_err(freq)?;
-    // Split-delay CAVs: own inputs current (gains.tau_s = 0 from the model crate), so |T_A|
-    // above is right; |1 − T_A| is not.
-    let split: Vec<&LinearisedVehicle> = vehicles
-        .iter()
-        .filter(|v| v.kind == FreqKind::Cav && !v.is_single_delay())
-        .collect();
-    for v in &split {
-        if let Some(c) = a.cav.iter_mut().find(|c| c.vehicle == v.vehicle) {
-            c.abs_t = omega_rad_s.iter().map(|&w| v.transfer(w).abs()).collect();
-            c.abs_one_minus_t = omega_rad_s
-                .iter()
-                .map(|&w| v.one_minus_transfer(w).abs())
-                .collect();
-        }
-    }
-    if let Some(chain_cav) = a.chain_cav {
-        if split.iter().any(|v| v.vehicle == chain_cav) {
-            recount(&mut a, eta);
-        }
-    }
-    Ok(a)
-}
-
-/// The counts of MODEL.md §5 again, from the (patched) magnitudes in `a`: stopgo-freq's
-/// first-violation rule and window, for a split-delay chain CAV.
-fn recount(a: &mut PlatoonAnalysis, eta: f64) {
-    let Some(cav) = a.cav.iter().find(|c| Some(c.vehicle) == a.chain_cav) else {
-        return;
-    };
-    let hdvs: Vec<_> = a
-        .hdv
-        .iter()
-        .filter(|h| a.chain_hdvs.contains(&h.vehicle))
-        .collect();
-    let ln = |row: &[f64]| row.iter().map(|x| x.ln()).collect::<Vec<f64>>();
-    let ln_t: Vec<Vec<f64>> = hdvs.iter().map(|h| ln(&h.abs_t)).collect();
-    let counts = counts_from_logs(
-        &a.omega_rad_s,
-        &ln(&cav.abs_t),
-        &ln(&cav.abs_one_minus_t),
-        &ln_t,
-        hdvs.iter().map(|h| h.omega_critical_rad_s).collect(),
-        eta,
-    );
-    a.set_counts(counts);
+    analyze_platoon(&platoon, eta, omega_rad_s).map_err(freq)
 }
 
 /// The CAV the gain search tunes (the first) and the HDVs behind it up to the next CAV.
@@ -766,11 +722,7 @@ mod tests {
         let undelayed = linearise_population(&l, &pop)
             .unwrap()
             .iter()
-            .map(|x| PlatoonVehicle {
-                vehicle: x.vehicle,
-                kind: x.kind,
-                gains: x.gains,
-            })
+            .map(|x| PlatoonVehicle::new(x.vehicle, x.kind, x.gains))
             .collect::<Vec<_>>();
         let b = analyze_platoon(&undelayed, 2.0, &[0.1, w, 0.5]).unwrap();
         assert_eq!(a.n_stable, b.n_stable);

@@ -56,20 +56,12 @@ fn main() -> Result<(), FreqError> {
             t.elapsed().as_secs_f64()
         );
     }
-    let mut platoon = vec![PlatoonVehicle {
-        vehicle: 1,
-        kind: VehicleKind::Cav,
-        gains: cav,
-    }];
+    let mut platoon = vec![PlatoonVehicle::new(1, VehicleKind::Cav, cav)];
     platoon.extend(
         hdvs(1000)
             .into_iter()
             .enumerate()
-            .map(|(i, g)| PlatoonVehicle {
-                vehicle: i + 2,
-                kind: VehicleKind::Hdv,
-                gains: g,
-            }),
+            .map(|(i, g)| PlatoonVehicle::new(i + 2, VehicleKind::Hdv, g)),
     );
     let t = Instant::now();
     let a = analyze_platoon(&platoon, 2.0, &omega)?;

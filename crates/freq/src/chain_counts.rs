@@ -6,6 +6,17 @@
 //! G_m(ω) = ln|1−T_A(jω)| + Σ_{i≤m} ln|T_i(jω)| − ln η
 //! ```
 //!
+//! and the order-true spacing count of MODEL.md §5b (`n_safe_spacing`): in the order leader,
+//! CAV, HDV 1..N, vehicle m's spacing deviates from equilibrium by
+//!
+//! ```text
+//! D_0(ω) = ln|1−T_A|,   D_m(ω) = ln|T_A| + Σ_{i<m} ln|T_i| + ln|1−T_m| − ln η     (m ≥ 1)
+//! ```
+//!
+//! over the leader's position amplitude (with `− ln η` on `D_0` too), and `n_safe_spacing(ω)`
+//! is the largest `n` with `D_m ≤ 0` for every `m ≤ n` (`−1` when the CAV's own spacing fails).
+//! Eq. 36's `n_safe` bounds another platoon's spacing (the CAV's, with the HDVs ahead of it).
+//!
 //! Counts are given at *every* grid frequency (as the reference data does); the minima run
 //! only over the window `ω < ω̄`, `ω̄ = max_i ω_c,i` (decision E1), where some HDV amplifies.
 //! Above `ω̄` every HDV attenuates, so there the count is `N` or `−1` (the CAV alone fails).
@@ -16,7 +27,7 @@ use crate::critical_frequency::critical_frequency;
 use crate::frequency_grid::check_omegas;
 use crate::gains_check::check_gains;
 use crate::prefix_count::prefix_count;
-use crate::transfer_function::Parts;
+use crate::transfer_function::{delay_factor, Parts};
 use crate::FreqError;
 use serde::{Deserialize, Serialize};
 use stopgo_model::LinearGains;
@@ -48,6 +59,12 @@ pub struct ChainCounts {
     pub n_safe_min: i32,
     /// `min(n_stable_min, n_safe_min)`, the paper's `n*`.
     pub n_star: i32,
+    /// `n_safe_spacing(ω)`: the order-true spacing count (module docs).
+    pub n_safe_spacing: Vec<i32>,
+    /// `min_{ω<ω̄} n_safe_spacing(ω)`.
+    pub n_safe_spacing_min: i32,
+    /// Grid frequency where `n_safe_spacing` is least (first on ties).
+    pub omega_limit_spacing_rad_s: Option<f64>,
     /// `min_{ω<ω̄}` of the fractional `n_stable`.
     pub n_stable_frac_min: f64,
     /// `min_{ω<ω̄}` of the fractional `n_safe`.
@@ -73,19 +90,35 @@ pub fn chain_counts(
     check_omegas(omega_rad_s)?;
     let mut omega_c = Vec::with_capacity(hdvs.len());
     let mut ln_t = Vec::with_capacity(hdvs.len());
+    let mut ln_1mt = Vec::with_capacity(hdvs.len());
     for g in hdvs {
         omega_c.push(critical_frequency(g)?.omega_critical_rad_s);
-        ln_t.push(ln_abs_t_row(g, omega_rad_s));
+        let (t, one_minus_t) = log_rows(g, g.tau_s, omega_rad_s);
+        ln_t.push(t);
+        ln_1mt.push(one_minus_t);
     }
-    let (ln_ta, ln_1mta) = cav_rows(cav, omega_rad_s);
-    Ok(counts_from_logs(
-        omega_rad_s,
-        &ln_ta,
-        &ln_1mta,
-        &ln_t,
-        omega_c,
-        eta,
-    ))
+    let (ln_ta, ln_1mta) = log_rows(cav, cav.tau_s, omega_rad_s);
+    let logs = ChainLogs {
+        ln_ta,
+        ln_1mta,
+        ln_t,
+        ln_1mt,
+    };
+    Ok(counts_from_logs(omega_rad_s, &logs, omega_c, eta))
+}
+
+/// Log-magnitudes of a chain over a grid, for [`counts_from_logs`]: the CAV's `ln|T_A|` and
+/// `ln|1 − T_A|`, and per HDV (`[i][j]`: HDV `i`, frequency `j`) `ln|T_i|` and `ln|1 − T_i|`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ChainLogs {
+    /// `ln|T_A(jω)|`.
+    pub ln_ta: Vec<f64>,
+    /// `ln|1 − T_A(jω)|`.
+    pub ln_1mta: Vec<f64>,
+    /// `ln|T_i(jω)|`.
+    pub ln_t: Vec<Vec<f64>>,
+    /// `ln|1 − T_i(jω)|`.
+    pub ln_1mt: Vec<Vec<f64>>,
 }
 
 pub(crate) fn check_eta(eta: f64) -> Result<(), FreqError> {
@@ -96,36 +129,45 @@ pub(crate) fn check_eta(eta: f64) -> Result<(), FreqError> {
     }
 }
 
-/// `ln|T(jω)|` over the grid.
-pub(crate) fn ln_abs_t_row(g: &LinearGains, omega_rad_s: &[f64]) -> Vec<f64> {
-    omega_rad_s
-        .iter()
-        .map(|&w| Parts::new(g, w).ln_abs_t())
-        .collect()
-}
-
-/// `ln|T_A|` and `ln|1 − T_A|` over the grid.
-pub(crate) fn cav_rows(cav: &LinearGains, omega_rad_s: &[f64]) -> (Vec<f64>, Vec<f64>) {
+/// `ln|T|` and `ln|1 − T|` over the grid of a follower whose own inputs are `g.tau_s` old and
+/// whose predecessor's are `predecessor_delay_s` old (equal for a single delay).
+pub(crate) fn log_rows(
+    g: &LinearGains,
+    predecessor_delay_s: f64,
+    omega_rad_s: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
     omega_rad_s
         .iter()
         .map(|&w| {
-            let p = Parts::new(cav, w);
+            let p = if predecessor_delay_s == g.tau_s {
+                Parts::new(g, w)
+            } else {
+                Parts::with_delays(
+                    g,
+                    w,
+                    delay_factor(g.tau_s, w),
+                    delay_factor(predecessor_delay_s, w),
+                )
+            };
             (p.ln_abs_t(), p.ln_abs_one_minus_t())
         })
         .unzip()
 }
 
-/// The counts from precomputed log-magnitudes (`ln_t[i][j]`: HDV `i`, frequency `j`;
-/// `ln_ta`, `ln_1mta`: the CAV's `ln|T_A|` and `ln|1 − T_A|`), for a caller whose magnitudes
-/// come from elsewhere (a CAV whose own and V2V delays differ).
+/// The counts from precomputed log-magnitudes ([`ChainLogs`]), for a caller whose magnitudes
+/// come from elsewhere.
 pub fn counts_from_logs(
     omega_rad_s: &[f64],
-    ln_ta: &[f64],
-    ln_1mta: &[f64],
-    ln_t: &[Vec<f64>],
+    logs: &ChainLogs,
     omega_critical_rad_s: Vec<f64>,
     eta: f64,
 ) -> ChainCounts {
+    let ChainLogs {
+        ln_ta,
+        ln_1mta,
+        ln_t,
+        ln_1mt,
+    } = logs;
     let big_n = ln_t.len() as i32;
     let omega_bar = omega_critical_rad_s.iter().fold(0.0_f64, |a, &b| a.max(b));
     let ln_eta = eta.ln();
@@ -140,6 +182,9 @@ pub fn counts_from_logs(
         n_safe_frac: Vec::with_capacity(len),
         margin_stable: Vec::with_capacity(len),
         margin_safe: Vec::with_capacity(len),
+        n_safe_spacing: Vec::with_capacity(len),
+        n_safe_spacing_min: big_n,
+        omega_limit_spacing_rad_s: None,
         n_stable_min: big_n,
         n_safe_min: big_n,
         n_star: big_n,
@@ -164,7 +209,13 @@ pub fn counts_from_logs(
         out.n_safe_frac.push(g.n_frac);
         out.margin_stable.push(s.margin);
         out.margin_safe.push(g.margin);
+        let spacing = spacing_count(ln_ta[j], ln_1mta[j], ln_t, ln_1mt, j, ln_eta);
+        out.n_safe_spacing.push(spacing);
         if w < omega_bar {
+            if out.omega_limit_spacing_rad_s.is_none() || spacing < out.n_safe_spacing_min {
+                out.n_safe_spacing_min = spacing;
+                out.omega_limit_spacing_rad_s = Some(w);
+            }
             out.n_stable_min = out.n_stable_min.min(s.n);
             out.n_safe_min = out.n_safe_min.min(g.n);
             if out.omega_limit_stable_rad_s.is_none() || s.n_frac < out.n_stable_frac_min {
@@ -184,4 +235,28 @@ pub fn counts_from_logs(
     }
     out.n_star = out.n_stable_min.min(out.n_safe_min);
     out
+}
+
+/// `n_safe_spacing` at frequency `j` (module docs): a walk that stops at the first vehicle
+/// whose own spacing deviation exceeds the budget.
+fn spacing_count(
+    ln_ta: f64,
+    ln_1mta: f64,
+    ln_t: &[Vec<f64>],
+    ln_1mt: &[Vec<f64>],
+    j: usize,
+    ln_eta: f64,
+) -> i32 {
+    if ln_1mta > ln_eta {
+        return -1;
+    }
+    // ln|X_{m−1}| over the leader's amplitude: the CAV's position, then each HDV's.
+    let mut ahead = ln_ta;
+    for (m, (t, one_minus_t)) in ln_t.iter().zip(ln_1mt).enumerate() {
+        if ahead + one_minus_t[j] > ln_eta {
+            return m as i32;
+        }
+        ahead += t[j];
+    }
+    ln_t.len() as i32
 }

@@ -53,7 +53,7 @@ pub mod prefix_count;
 pub mod stability_margin;
 pub mod transfer_function;
 
-pub use chain_counts::{chain_counts, counts_from_logs, ChainCounts};
+pub use chain_counts::{chain_counts, counts_from_logs, ChainCounts, ChainLogs};
 pub use complex::Complex;
 pub use critical_frequency::{critical_frequency, CriticalFrequency};
 pub use eq25_bound::{eq25_bound, Eq25Bound, Eq25Status};
@@ -67,7 +67,8 @@ pub use gain_search::{gain_search, BestGains, GainSearchInput, GainSearchResult}
 pub use gains_check::check_gains;
 pub use local_stability::{local_stability, LocalStability};
 pub use platoon_analysis::{
-    analyze_platoon, CavAnalysis, HdvAnalysis, PlatoonAnalysis, PlatoonVehicle, VehicleKind,
+    analyze_platoon, CavAnalysis, ChainAnalysis, HdvAnalysis, PlatoonAnalysis, PlatoonVehicle,
+    VehicleKind,
 };
 pub use prefix_count::{prefix_count, PrefixCount};
 pub use stability_margin::{scan_upper_bound_rad_s, stability_margin};

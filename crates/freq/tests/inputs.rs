@@ -32,16 +32,8 @@ fn bad_gains_are_refused() {
         Err(FreqError::UnboundedInstability(1.0))
     );
     let v = [
-        PlatoonVehicle {
-            vehicle: 1,
-            kind: VehicleKind::Cav,
-            gains: G,
-        },
-        PlatoonVehicle {
-            vehicle: 2,
-            kind: VehicleKind::Hdv,
-            gains: neg,
-        },
+        PlatoonVehicle::new(1, VehicleKind::Cav, G),
+        PlatoonVehicle::new(2, VehicleKind::Hdv, neg),
     ];
     match analyze_platoon(&v, 2.0, &[0.1]) {
         Err(FreqError::Vehicle { vehicle: 2, source }) => {
@@ -98,11 +90,7 @@ fn grids_parse_from_scenario_json() {
 
 #[test]
 fn analysis_without_cav_has_null_counts() {
-    let v = [PlatoonVehicle {
-        vehicle: 1,
-        kind: VehicleKind::Hdv,
-        gains: G,
-    }];
+    let v = [PlatoonVehicle::new(1, VehicleKind::Hdv, G)];
     let a = analyze_platoon(&v, 2.0, &[0.1, 0.2]).expect("valid");
     assert_eq!(a.chain_cav, None);
     assert_eq!(a.n_star, None);

@@ -32,21 +32,9 @@ fn is_number_array(v: &Value, len: usize) -> bool {
 fn analyze_json_has_the_spec_fields() {
     let omega = [0.05, 0.2, 0.5, 1.0];
     let v = [
-        PlatoonVehicle {
-            vehicle: 1,
-            kind: VehicleKind::Cav,
-            gains: CAV,
-        },
-        PlatoonVehicle {
-            vehicle: 2,
-            kind: VehicleKind::Hdv,
-            gains: HDV,
-        },
-        PlatoonVehicle {
-            vehicle: 3,
-            kind: VehicleKind::Hdv,
-            gains: HDV,
-        },
+        PlatoonVehicle::new(1, VehicleKind::Cav, CAV),
+        PlatoonVehicle::new(2, VehicleKind::Hdv, HDV),
+        PlatoonVehicle::new(3, VehicleKind::Hdv, HDV),
     ];
     let j = serde_json::to_value(analyze_platoon(&v, 2.0, &omega).expect("valid")).expect("json");
     assert!(is_number_array(&j["omega_rad_s"], 4));

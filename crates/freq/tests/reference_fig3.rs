@@ -113,16 +113,12 @@ fn counts_match_for_all_four_populations() {
         );
 
         // The whole-platoon entry point gives the same counts.
-        let mut platoon = vec![PlatoonVehicle {
-            vehicle: 1,
-            kind: VehicleKind::Cav,
-            gains: cav,
-        }];
-        platoon.extend(hdvs.iter().enumerate().map(|(i, g)| PlatoonVehicle {
-            vehicle: i + 2,
-            kind: VehicleKind::Hdv,
-            gains: *g,
-        }));
+        let mut platoon = vec![PlatoonVehicle::new(1, VehicleKind::Cav, cav)];
+        platoon.extend(
+            hdvs.iter()
+                .enumerate()
+                .map(|(i, g)| PlatoonVehicle::new(i + 2, VehicleKind::Hdv, *g)),
+        );
         let a = analyze_platoon(&platoon, 2.0, &omega).expect("valid");
         assert_eq!(a.n_stable.as_deref(), Some(&c.n_stable[..]));
         assert_eq!(a.n_safe.as_deref(), Some(&c.n_safe[..]));
