@@ -1,7 +1,8 @@
 //! `stopgo analyze SCENARIO [--omega W ...] [--json]`: the frequency-domain prediction of
 //! SPEC §5 — per HDV its gains, delay, exact critical frequency, the eq. 25 bound and its peak
-//! |T|; per CAV its feasibility (eq. 39); n_stable, n_safe and n* of the first CAV and the
-//! HDVs behind it, with the frequencies that limit them. The work is in
+//! |T|; per CAV its feasibility (eq. 39); per vehicle the critical delay of its own loop;
+//! n_stable, n_safe, n_safe_spacing and n* of the first CAV and the HDVs behind it, with the
+//! frequencies that limit them, and the counts of every further chain. The work is in
 //! `stopgo_analysis` and `stopgo_freq`; this module maps arguments, errors and text.
 
 use std::fmt::Write as _;
@@ -96,6 +97,16 @@ fn json(
     Ok(text)
 }
 
+/// The critical delay of a vehicle's own loop, `∞` when no delay destabilises it, marked `!`
+/// when the vehicle's delay is past it.
+fn critical_delay(l: &stopgo_freq::LocalStability) -> String {
+    let mark = if l.stable { "" } else { "!" };
+    match l.critical_delay_s {
+        Some(c) => format!("{c:.4}{mark}"),
+        None => "∞".to_string(),
+    }
+}
+
 /// `x` with `d` decimals, or `—` when absent.
 fn opt(x: Option<f64>, d: usize) -> String {
     x.map_or_else(|| "—".to_string(), |x| format!("{x:.d$}"))
@@ -144,7 +155,7 @@ fn table(
         );
         let _ = writeln!(
             s,
-            "{:>7}  {:<6} {:>10} {:>9} {:>9} {:>7} {:>7} {:>12} {:>14} {:>9} {:>11}",
+            "{:>7}  {:<6} {:>10} {:>9} {:>9} {:>7} {:>7} {:>9} {:>12} {:>14} {:>9} {:>11}",
             "vehicle",
             "model",
             "k1 (1/s²)",
@@ -152,6 +163,7 @@ fn table(
             "k3 (1/s)",
             "λ2 (s)",
             "τ (s)",
+            "τ_crit (s)",
             "ω_c (rad/s)",
             "eq.25 (rad/s)",
             "peak |T|",
@@ -160,7 +172,7 @@ fn table(
         for h in &a.hdv {
             let _ = writeln!(
                 s,
-                "{:>7}  {:<6} {:>10.6} {:>9.6} {:>9.6} {:>7.3} {:>7.4} {:>12.6} {:>14} {:>9.4} {:>11.5}",
+                "{:>7}  {:<6} {:>10.6} {:>9.6} {:>9.6} {:>7.3} {:>7.4} {:>9} {:>12.6} {:>14} {:>9.4} {:>11.5}",
                 h.vehicle,
                 model_of(h.vehicle),
                 h.k1,
@@ -168,6 +180,7 @@ fn table(
                 h.k3,
                 h.lambda2_s,
                 h.tau_s,
+                critical_delay(&h.local_stability),
                 h.omega_critical_rad_s,
                 opt(h.omega_eq25_rad_s, 6),
                 h.abs_t_peak,
@@ -179,7 +192,7 @@ fn table(
         let _ = writeln!(s, "\nAutomated vehicles (CAV): feasible when eq. 39 holds, K_A² − k3² − 2k1 ≥ 0 (|T_A| ≤ 1 at every ω)");
         let _ = writeln!(
             s,
-            "{:>7}  {:<10} {:>10} {:>9} {:>9} {:>7} {:>10} {:>10} {:>9} {:>10} {:>12}",
+            "{:>7}  {:<10} {:>10} {:>9} {:>9} {:>7} {:>10} {:>10} {:>10} {:>9} {:>10} {:>12}",
             "vehicle",
             "controller",
             "k1 (1/s²)",
@@ -187,6 +200,7 @@ fn table(
             "k3 (1/s)",
             "λ2 (s)",
             "V2V τ (s)",
+            "τ_crit (s)",
             "eq.39 lhs",
             "feasible",
             "max |T_A|",
@@ -200,7 +214,7 @@ fn table(
             let max = |x: &[f64]| x.iter().fold(0.0_f64, |m, &v| m.max(v));
             let _ = writeln!(
                 s,
-                "{:>7}  {:<10} {:>10.6} {:>9.6} {:>9.6} {:>7.3} {:>10.4} {:>10.5} {:>9} {:>10.5} {:>12.5}",
+                "{:>7}  {:<10} {:>10.6} {:>9.6} {:>9.6} {:>7.3} {:>10.4} {:>10} {:>10.5} {:>9} {:>10.5} {:>12.5}",
                 c.vehicle,
                 model_of(c.vehicle),
                 c.k1,
@@ -208,6 +222,7 @@ fn table(
                 c.k3,
                 c.lambda2_s,
                 comm,
+                critical_delay(&c.local_stability),
                 c.eq39_lhs,
                 if c.feasible { "yes" } else { "NO" },
                 max(&c.abs_t),
@@ -243,9 +258,15 @@ fn table(
             );
             let _ = writeln!(
                 s,
-                "  n_safe   = {ng:>3}   {}   (spacing budget: |1−T_A| Π|T_i| ≤ η)",
+                "  n_safe   = {ng:>3}   {}   (eq. 36: |1−T_A| Π|T_i| ≤ η, the CAV's spacing behind n HDVs)",
                 at(a.omega_limit_safe_rad_s)
             );
+            if let Some(nsp) = a.n_safe_spacing_min {
+                let _ = writeln!(
+                    s,
+                    "  n_safe_spacing = {nsp:>3}   (this order: every vehicle's own spacing within η, |T_A| Π_{{i<m}}|T_i| |1−T_m| ≤ η)"
+                );
+            }
             let _ = writeln!(
                 s,
                 "  n*       = {nstar:>3}   {}",
@@ -269,13 +290,41 @@ fn table(
                 );
             }
         }
-        _ => {
-            let _ = writeln!(
-                s,
-                "No CAV: n_stable, n_safe and n* count the HDVs behind the first CAV. ω̄ = max ω_c = {:.6} rad/s.",
-                a.omega_bar_rad_s
-            );
-        }
+        _ => match &a.counts_null_reason {
+            Some(why) => {
+                let _ = writeln!(s, "No counts: {why}.");
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "No CAV: n_stable, n_safe and n* count the HDVs behind the first CAV. ω̄ = max ω_c = {:.6} rad/s.",
+                    a.omega_bar_rad_s
+                );
+            }
+        },
+    }
+    for c in a.chains.iter().skip(1) {
+        let counts = match (c.n_star, c.n_safe_spacing_min) {
+            (Some(n), Some(sp)) => format!("n* = {n}, n_safe_spacing = {sp}"),
+            _ => format!(
+                "no counts: {}",
+                c.counts_null_reason.as_deref().unwrap_or("—")
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "Chain of CAV {} ({} HDVs behind it): {counts}",
+            c.cav,
+            c.hdvs.len()
+        );
+    }
+    if !a.locally_unstable.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nwarning: locally unstable (own loop, MODEL.md §5b): vehicle(s) {:?}. Their |T| describes no steady \
+             state: a time-domain run grows without bound.",
+            a.locally_unstable
+        );
     }
     let _ = writeln!(
         s,

@@ -217,7 +217,8 @@ fn summary(
     );
     let _ = writeln!(
         s,
-        "feasible (eq. 39): {feasible} triples; the others score −2"
+        "feasible (eq. 39): {feasible} triples; {} infeasible and {} with an unstable own loop (MODEL.md §5b) score −2",
+        r.infeasible_triples, r.unstable_triples
     );
     let Some(b) = r.best else {
         let _ = writeln!(s, "no feasible triple: widen the ranges");
@@ -236,18 +237,17 @@ fn summary(
             r.eta
         );
     }
-    let ties: Vec<[usize; 3]> = cells()
-        .filter(|&(_, n)| n == b.n_star)
-        .map(|(i, _)| i)
-        .collect();
-    let at_k1_zero = ties.iter().filter(|i| r.k1[i[0]] == 0.0).count();
     let _ = writeln!(
         s,
-        "{} triples reach n* = {} ({} of them with k1 = 0); ties go to the largest fractional n*",
-        ties.len(),
-        b.n_star,
-        at_k1_zero
+        "{} triples reach n* = {} ({} of them with k1 = 0); the best among them: {}",
+        r.ties_at_best, b.n_star, r.ties_at_best_k1_zero, r.tie_break
     );
+    for e in &r.best_on_edge {
+        let _ = writeln!(
+            s,
+            "warning: the best point lies on the grid's edge, {e}: the optimum may lie beyond it; widen that range"
+        );
+    }
     // The k2 × k3 slice through the best k1: where the paper's ridge k2 ≈ η k3 shows.
     if n2 <= 41 && n3 <= 41 {
         let slice = &r.n_star[b.index[0]];

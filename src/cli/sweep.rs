@@ -151,6 +151,13 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
         b.finish();
     }
     let report = result.map_err(cli_error)?;
+    if report.locally_unstable > 0 {
+        eprintln!(
+            "stopgo: warning: {} run(s) have a locally unstable vehicle (MODEL.md §5b): no steady state, n_star left empty; \
+             `stopgo analyze` on such a run names the vehicle",
+            report.locally_unstable
+        );
+    }
     if !args.quiet {
         let shard = match args.shard {
             Some(s) => format!(" (shard {s})"),

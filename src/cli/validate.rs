@@ -104,7 +104,13 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
         return Err(CliError::Failed("interrupted: no validation".into()));
     }
     let worst = v.max_amplitude_error();
-    let verdict = args.max_error.map(|e| (e, worst.is_some_and(|w| w <= e)));
+    // A locally unstable vehicle has no steady state to compare: never a pass.
+    let verdict = args.max_error.map(|e| {
+        (
+            e,
+            v.locally_unstable.is_empty() && worst.is_some_and(|w| w <= e),
+        )
+    });
     let text = if args.json {
         let fail = |e: serde_json::Error| CliError::Failed(format!("cannot write JSON: {e}"));
         let mut doc = serde_json::to_value(&v).map_err(fail)?;
@@ -126,6 +132,10 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
     super::write_stdout(&text)?;
     match verdict {
         Some((e, false)) => Err(CliError::Failed(match worst {
+            _ if !v.locally_unstable.is_empty() => format!(
+                "vehicle(s) {:?} locally unstable: no steady state, --max-error {e:e} not met",
+                v.locally_unstable
+            ),
             Some(w) => {
                 format!("largest amplitude relative error {w:.3e} is above --max-error {e:e}")
             }
@@ -134,6 +144,13 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
             ),
         })),
         _ => Ok(()),
+    }
+}
+
+fn kind_name(kind: stopgo_freq::VehicleKind) -> &'static str {
+    match kind {
+        stopgo_freq::VehicleKind::Hdv => "hdv",
+        stopgo_freq::VehicleKind::Cav => "cav",
     }
 }
 
@@ -212,10 +229,7 @@ fn table(v: &Validation, why: &str, verdict: Option<(f64, bool)>) -> String {
         "rel. error"
     );
     for r in &v.vehicles {
-        let kind = match r.kind {
-            stopgo_freq::VehicleKind::Hdv => "hdv",
-            stopgo_freq::VehicleKind::Cav => "cav",
-        };
+        let kind = kind_name(r.kind);
         let _ = writeln!(
             s,
             "{:>7} {:<4}  {:>12} {:>12.9} {:>11}  {:>10} {:>10.6} {:>10}  {:>12} {:>12.9} {:>11}",
@@ -232,6 +246,31 @@ fn table(v: &Validation, why: &str, verdict: Option<(f64, bool)>) -> String {
             sci(r.cumulative_rel_error)
         );
     }
+    let _ = writeln!(s, "\n{:14}{:^37}", "", "spacing amplitude x_(i-1) − x_i, m");
+    let _ = writeln!(s, "{:14}{}", "", "─".repeat(37));
+    let _ = writeln!(
+        s,
+        "{:>7} {:<4}  {:>12} {:>12} {:>11}",
+        "vehicle", "kind", "measured", "predicted", "rel. error"
+    );
+    for r in &v.vehicles {
+        let _ = writeln!(
+            s,
+            "{:>7} {:<4}  {:>12} {:>12.9} {:>11}",
+            r.vehicle,
+            kind_name(r.kind),
+            fix(r.spacing_amplitude_m, 9),
+            r.spacing_predicted_m,
+            sci(r.spacing_rel_error)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "predicted: (A/ω) |Π_(j<i) T_j| |1 − T_i| (MODEL.md §5b); largest |relative error| {}{}",
+        v.max_spacing_rel_error
+            .map_or_else(|| "—".into(), |x| format!("{x:.2e}")),
+        argmax(v, |r| r.spacing_rel_error).map_or_else(String::new, |i| format!(" (vehicle {i})"))
+    );
     let _ = writeln!(s);
     let at = |i: Option<usize>| i.map_or_else(String::new, |i| format!(" (vehicle {i})"));
     let e = |x: Option<f64>| x.map_or_else(|| "—".into(), |x| format!("{x:.2e}"));
@@ -246,6 +285,14 @@ fn table(v: &Validation, why: &str, verdict: Option<(f64, bool)>) -> String {
         at(argmax(v, |r| r.phase_error_rad)),
     );
     match v.settling_rel_change {
+        _ if !v.locally_unstable.is_empty() => {
+            let _ = writeln!(
+                s,
+                "NOT SETTLED: vehicle(s) {:?} locally unstable (own loop, MODEL.md §5b; see `stopgo analyze`): \
+                 their transient grows without bound, so no amplitude here is a steady state and |T| predicts nothing",
+                v.locally_unstable
+            );
+        }
         Some(c) => {
             // What is left of the onset transient (and the rounding floor of positions ~1e4 m)
             // only matters if it is not small next to the errors it would blur.

@@ -15,3 +15,4 @@ mod reference_time_domain;
 mod run;
 mod sweep;
 mod validate;
+mod verdicts;

@@ -150,6 +150,11 @@ fn six_delayed_drivers_reproduce_the_oracle() {
         "0.01",
     ]));
     assert_eq!(v["samples"], 3200);
+    // The spacings at A = 0.01 m/s follow MODEL.md §5b's prediction as the speeds follow |T|
+    // (the nonlinear remainder is of the same order).
+    let spacing = v["max_spacing_rel_error"].as_f64().expect("spacing error");
+    assert!(spacing < 1e-3, "{spacing}");
+    assert!(v["locally_unstable"].as_array().expect("list").is_empty());
     let amp = floats(&run["amp"]);
     let rel_cum = floats(&run["relerr_cum_vs_linear"]);
     for (k, row) in v["vehicles"]
@@ -182,12 +187,14 @@ fn six_delayed_drivers_reproduce_the_oracle() {
     ] {
         assert!(text.contains(head), "no {head:?} in\n{text}");
     }
+    // A row per driver in the speed table and in the spacing table.
     assert_eq!(
         text.lines()
             .filter(|l| l.split_whitespace().nth(1) == Some("hdv"))
             .count(),
-        6
+        12
     );
+    assert!(text.contains("spacing amplitude"), "{text}");
 }
 
 #[test]

@@ -48,8 +48,8 @@ use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 use stopgo_freq::{
-    analyze_platoon, check_omegas, geomspace, split_delay_parts, transfer, Complex, FreqError,
-    LinearGains, PlatoonAnalysis, PlatoonVehicle, VehicleKind as FreqKind,
+    analyze_platoon, check_omegas, geomspace, local_stability, split_delay_parts, transfer,
+    Complex, FreqError, LinearGains, PlatoonAnalysis, PlatoonVehicle, VehicleKind as FreqKind,
 };
 use stopgo_metrics::{AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow};
 use stopgo_model::ModelError;
@@ -263,8 +263,9 @@ pub struct GainSearchChain {
     pub hdvs: Vec<LinearisedVehicle>,
 }
 
-/// The chain of [`GainSearchChain`]; refused when there is no CAV or its delays differ
-/// (stopgo-freq's search has one delay per follower).
+/// The chain of [`GainSearchChain`]; refused when there is no CAV, its delays differ
+/// (stopgo-freq's search has one delay per follower), or an HDV of the chain is locally
+/// unstable (MODEL.md §5b).
 pub fn gain_search_chain(
     loaded: &LoadedScenario,
     vehicles: &[LinearisedVehicle],
@@ -286,11 +287,21 @@ pub fn gain_search_chain(
             cav.vehicle, cav.predecessor_delay_s
         )));
     }
-    let hdvs = vehicles[first + 1..]
+    let hdvs: Vec<LinearisedVehicle> = vehicles[first + 1..]
         .iter()
         .take_while(|v| v.kind == FreqKind::Hdv)
         .copied()
         .collect();
+    if let Some(h) = hdvs.iter().find(|h| !local_stability(&h.gains, 0.0).stable) {
+        let crit = local_stability(&h.gains, 0.0)
+            .critical_delay_s
+            .unwrap_or(0.0);
+        return Err(refuse(format!(
+            "vehicle {} (hdv) is locally unstable: its reaction delay {} s is not below its critical delay {crit:.4} s; \
+             no CAV gain gives its chain a steady state, so there is nothing to optimise",
+            h.vehicle, h.gains.tau_s
+        )));
+    }
     Ok(GainSearchChain { cav, hdvs })
 }
 
@@ -372,6 +383,16 @@ pub struct VehicleValidation {
     pub arg_t_rad: f64,
     /// `phase − arg T_i`, wrapped to (−π, π], rad.
     pub phase_error_rad: Option<f64>,
+    /// Measured amplitude of the spacing `x_{i−1} − x_i` at ω (exact DFT bin, like the
+    /// speed), m.
+    pub spacing_amplitude_m: Option<f64>,
+    /// `(A/ω) |Π_{j<i} T_j| |1 − T_i|`: the leader's position amplitude carried to vehicle
+    /// i's predecessor, times the spacing response (MODEL.md §5b), m.
+    pub spacing_predicted_m: f64,
+    /// `spacing_amplitude_m / spacing_predicted_m − 1`.
+    pub spacing_rel_error: Option<f64>,
+    /// The vehicle's own loop (MODEL.md §5b); unstable means its transient never dies.
+    pub locally_stable: bool,
     /// Measured `A_i / A_0`.
     pub cumulative: Option<f64>,
     /// `Π_{j≤i} |T_j(jω)|`.
@@ -423,6 +444,11 @@ pub struct Validation {
     pub max_abs_cumulative_rel_error: Option<f64>,
     /// Largest `|phase_error_rad|`, rad.
     pub max_abs_phase_error_rad: Option<f64>,
+    /// Largest `|spacing_rel_error|`.
+    pub max_spacing_rel_error: Option<f64>,
+    /// Followers whose own loop is unstable (MODEL.md §5b): the linear prediction describes
+    /// no steady state for them or anyone behind them, and the run cannot settle.
+    pub locally_unstable: Vec<usize>,
     /// Largest `A · Π|T_j|`: the speed amplitude the theory predicts at the worst vehicle
     /// (far above A, the linear prediction stops applying).
     pub predicted_max_amplitude_mps: f64,
@@ -458,6 +484,10 @@ impl Validation {
 struct Measure {
     main: AmplitudeAccumulator,
     before: AmplitudeAccumulator,
+    /// The spacing over the main window.
+    spacing: AmplitudeAccumulator,
+    /// The frame's spacings with the leader's (NaN: it has no predecessor) set to 0.
+    spacing_m: Vec<f64>,
     collision: Option<ValidationEnd>,
 }
 
@@ -465,7 +495,15 @@ impl Observer for Measure {
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), ObserverError> {
         let fail = ObserverError::Metrics;
         self.main.observe(frame.t_s, frame.v_mps).map_err(fail)?;
-        self.before.observe(frame.t_s, frame.v_mps).map_err(fail)
+        self.before.observe(frame.t_s, frame.v_mps).map_err(fail)?;
+        self.spacing_m.clear();
+        self.spacing_m.extend_from_slice(frame.spacing_m);
+        if let Some(first) = self.spacing_m.first_mut() {
+            *first = 0.0;
+        }
+        self.spacing
+            .observe(frame.t_s, &self.spacing_m)
+            .map_err(fail)
     }
 
     fn event(&mut self, event: &RunEvent) -> Result<(), ObserverError> {
@@ -557,6 +595,8 @@ pub fn validate(
     let mut measure = Measure {
         main: AmplitudeAccumulator::new(AmplitudeConfig::dft(main_window, dt), n)?,
         before: AmplitudeAccumulator::new(AmplitudeConfig::dft(before_window, dt), n)?,
+        spacing: AmplitudeAccumulator::new(AmplitudeConfig::dft(main_window, dt), n)?,
+        spacing_m: Vec::with_capacity(n),
         collision: None,
     };
     let leader = Leader {
@@ -587,9 +627,25 @@ pub fn validate(
     let end = measure.collision.unwrap_or(ValidationEnd::Completed);
     let main = measure.main.finish();
     let before = measure.before.finish();
+    let spacing = measure.spacing.finish();
+    let reports = Reports {
+        main: &main,
+        before: &before,
+        spacing: &spacing,
+    };
     Ok(compare(
-        loaded, pop, settings, &vehicles, &main, &before, end, dt, end_s,
+        loaded, pop, settings, &vehicles, &reports, end, dt, end_s,
     ))
+}
+
+/// The three DFT measurements of a validation run.
+struct Reports<'a> {
+    /// Speeds over the measured window.
+    main: &'a AmplitudeReport,
+    /// Speeds over the same number of periods before it.
+    before: &'a AmplitudeReport,
+    /// Spacings over the measured window.
+    spacing: &'a AmplitudeReport,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -598,13 +654,22 @@ fn compare(
     pop: &Population,
     settings: &ValidationSettings,
     vehicles: &[LinearisedVehicle],
-    main: &AmplitudeReport,
-    before: &AmplitudeReport,
+    reports: &Reports<'_>,
     end: ValidationEnd,
     dt: f64,
     end_s: f64,
 ) -> Validation {
+    let (main, before) = (reports.main, reports.before);
     let w = settings.omega_rad_s;
+    // The leader's position amplitude: its speed amplitude over ω.
+    let position_amplitude_m = settings.amplitude_mps / w;
+    let spacing_of = |i: usize| {
+        reports
+            .spacing
+            .vehicles
+            .get(i)
+            .and_then(|v| v.speed_amplitude_mps)
+    };
     let amp_of = |i: usize| main.vehicles.get(i).and_then(|v| v.speed_amplitude_mps);
     let phase_of = |i: usize| main.vehicles.get(i).and_then(|v| v.phase_rad);
     let leader_amp = amp_of(0);
@@ -614,6 +679,10 @@ fn compare(
     for v in vehicles {
         let i = v.vehicle;
         let t = v.transfer(w);
+        let spacing_predicted_m =
+            position_amplitude_m * product.abs() * v.one_minus_transfer(w).abs();
+        let spacing_amplitude_m = spacing_of(i);
+        let locally_stable = local_stability(&v.gains, 0.0).stable;
         product = product * t;
         max_pred = max_pred.max(settings.amplitude_mps * product.abs());
         let (a_i, a_prev) = (amp_of(i), amp_of(i - 1));
@@ -636,6 +705,10 @@ fn compare(
             phase_rad: phase,
             arg_t_rad: t.arg(),
             phase_error_rad: phase.map(|p| wrap_rad(p - t.arg())),
+            spacing_amplitude_m,
+            spacing_predicted_m,
+            spacing_rel_error: spacing_amplitude_m.map(|a| a / spacing_predicted_m - 1.0),
+            locally_stable,
             cumulative,
             cumulative_predicted: product.abs(),
             cumulative_rel_error: cumulative.map(|c| c / product.abs() - 1.0),
@@ -680,6 +753,12 @@ fn compare(
         max_abs_ratio_rel_error: max_abs(&|r| r.ratio_rel_error),
         max_abs_cumulative_rel_error: max_abs(&|r| r.cumulative_rel_error),
         max_abs_phase_error_rad: max_abs(&|r| r.phase_error_rad),
+        max_spacing_rel_error: max_abs(&|r| r.spacing_rel_error),
+        locally_unstable: rows
+            .iter()
+            .filter(|r| !r.locally_stable)
+            .map(|r| r.vehicle)
+            .collect(),
         vehicles: rows,
         predicted_max_amplitude_mps: max_pred,
         settling_rel_change: settling,
@@ -728,6 +807,62 @@ mod tests {
         assert_eq!(a.n_stable, b.n_stable);
         assert_eq!(a.n_stable_min, b.n_stable_min);
         assert!(gain_search_chain(&l, &v).is_err());
+    }
+
+    /// MODEL.md §5b in the time domain: on a chain of linear laws (a CAV, then delayed
+    /// linear drivers, one string unstable) each vehicle's measured spacing amplitude is
+    /// `(A/ω) |Π_{j<i} T_j| |1 − T_i|` to 1e-6; the models are linear, so only the step and
+    /// the settling are left.
+    #[test]
+    fn spacing_amplitudes_of_a_linear_chain_match_the_prediction() {
+        let l = loaded(
+            r#"{"format": 1, "name": "lin", "equilibrium_speed_mps": 20,
+            "vehicles": [
+              {"type": "cav", "count": 1, "controller": {"type": "linear", "k1": 0.2, "k2": 0.6, "k3": 0.5, "lambda2_s": 1.125, "lambda3_m": 7}},
+              {"type": "hdv", "count": 3, "model": {"type": "linear", "k1": [0.05, 0.1, 0.08], "k2": [0.04, 0.3, 0.1], "k3": [0.2, 0.4, 0.3], "tau_s": [0.8, 0.4, 0.6], "spacing_m": 30}}],
+            "time": {"dt_s": 0.05, "duration_s": 10}}"#,
+        );
+        let pop = stopgo_scenario::build_population(&l).unwrap();
+        let s = ValidationSettings {
+            omega_rad_s: 0.25,
+            amplitude_mps: 0.5,
+            periods: 60,
+        };
+        let v = validate(&l, &pop, &s, &AtomicBool::new(false)).unwrap();
+        assert_eq!(v.end, ValidationEnd::Completed);
+        assert!(v.locally_unstable.is_empty());
+        for r in &v.vehicles {
+            let e = r.spacing_rel_error.unwrap();
+            assert!(e.abs() < 1e-6, "vehicle {}: {e:e}", r.vehicle);
+            assert!(r.spacing_predicted_m > 0.1, "{}", r.spacing_predicted_m);
+        }
+        assert!(v.max_spacing_rel_error.unwrap() < 1e-6);
+        // The prediction by hand for the CAV (the first follower): (A/ω) |1 − T_A|, with
+        // 1 − T_A = (s² + (k2 + k1 λ2) s) / (s² + K s + k1).
+        let w = 0.25_f64;
+        let (k1, k2, k3, l2) = (0.2, 0.6, 0.5, 1.125);
+        let num = Complex::new(-w * w, (k2 + k1 * l2) * w);
+        let den = Complex::new(k1 - w * w, (k2 + k3 + k1 * l2) * w);
+        let by_hand = 0.5 / w * (num / den).abs();
+        assert!((v.vehicles[0].spacing_predicted_m / by_hand - 1.0).abs() < 1e-14);
+    }
+
+    /// Jiang's driver past its critical delay: validate names it and never calls it settled.
+    #[test]
+    fn a_locally_unstable_driver_is_named() {
+        let l = loaded(
+            r#"{"format": 1, "name": "jiang", "equilibrium_speed_mps": 20.1168,
+            "vehicles": [{"type": "hdv", "count": 2, "model": {"type": "fvdm", "alpha_per_s": 0.41, "beta_per_s": 0.5, "tau_s": [0.5, 1.2], "spacing_m": 30.125}}],
+            "time": {"dt_s": 0.05, "duration_s": 10}}"#,
+        );
+        let pop = stopgo_scenario::build_population(&l).unwrap();
+        let s = ValidationSettings {
+            omega_rad_s: 0.5,
+            amplitude_mps: 0.01,
+            periods: 8,
+        };
+        let v = validate(&l, &pop, &s, &AtomicBool::new(false)).unwrap();
+        assert_eq!(v.locally_unstable, vec![2]);
     }
 
     #[test]

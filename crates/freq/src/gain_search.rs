@@ -7,11 +7,15 @@
 //! Triples are scored in parallel (rayon).
 //!
 //! - An infeasible triple (eq. 39 or eq. 40 fails, see [`is_feasible`]) is not evaluated and
-//!   scores −2 in `n_stable`, `n_safe` and `n_star` alike.
+//!   scores −2 in `n_stable`, `n_safe` and `n_star` alike; so does a triple whose own loop is
+//!   unstable at the CAV's delay ([`local_stability()`], MODEL.md §5b: a CAV with `tau_s > 0`
+//!   and large gains), counted apart in `unstable_triples`.
 //! - `best` is the triple with the largest `n_star`; ties go to the largest fractional `n*`
 //!   (`min` of the two fractional minima: the continuous margin behind the integer count),
 //!   then to the first in index order (`k1` slowest, `k3` fastest). `None` when no triple is
-//!   feasible.
+//!   feasible. The integer optimum is rarely unique: `ties_at_best` counts the triples that
+//!   reach it, and `best_on_edge` names each axis whose end (other than a lower end at 0, the
+//!   bound of the gains themselves) holds the best point: the optimum may lie beyond the grid.
 
 use crate::chain_counts::check_eta;
 use crate::critical_frequency::critical_frequency;
@@ -19,6 +23,7 @@ use crate::feasibility::is_feasible;
 use crate::frequency_grid::check_omegas;
 use crate::gain_range::check_gain_grid;
 use crate::gains_check::check_gains;
+use crate::local_stability::local_stability;
 use crate::prefix_count::{count_from_running_max, fractional, running_max};
 use crate::transfer_function::{delay_factor, Parts};
 use crate::{Complex, FreqError};
@@ -90,7 +95,24 @@ pub struct GainSearchResult {
     pub eta: f64,
     /// The CAV's fixed time gap, s.
     pub lambda2_s: f64,
+    /// Triples refused by eq. 39–40.
+    pub infeasible_triples: u64,
+    /// Feasible triples refused because the CAV's own loop is unstable at its delay.
+    pub unstable_triples: u64,
+    /// Triples whose `n_star` equals the best's.
+    pub ties_at_best: u64,
+    /// Of those, the ones with `k1 = 0`.
+    pub ties_at_best_k1_zero: u64,
+    /// How `best` is chosen among the ties.
+    pub tie_break: String,
+    /// Axis ends that hold the best point, e.g. `"k2 = 40 (upper end)"` (module docs).
+    pub best_on_edge: Vec<String>,
 }
+
+/// The stated tie-break of [`GainSearchResult::tie_break`].
+pub const TIE_BREAK: &str =
+    "largest fractional n* (min of the fractional n_stable and n_safe minima), then the first \
+     in index order (k1 slowest, k3 fastest)";
 
 /// Score of one triple.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,6 +126,14 @@ const INFEASIBLE: Score = Score {
     n_stable: -2,
     n_safe: -2,
     n_star_frac: -2.0,
+};
+
+/// Excluded for an unstable own loop: scored like an infeasible triple, told apart by the
+/// fractional value.
+const UNSTABLE: Score = Score {
+    n_stable: -2,
+    n_safe: -2,
+    n_star_frac: -3.0,
 };
 
 /// The HDV side, computed once: per window frequency, `cumulative[m] = Σ_{i≤m} ln|T_i|` and
@@ -157,6 +187,11 @@ impl Prepared {
     fn score(&self, g: &LinearGains) -> Score {
         if !is_feasible(g) {
             return INFEASIBLE;
+        }
+        // Without delay the loop s² + K s + k1 is stable once K > 0 (eq. 40), so only a
+        // delayed CAV needs the crossing analysis.
+        if g.tau_s > 0.0 && !local_stability(g, 0.0).stable {
+            return UNSTABLE;
         }
         let mut n_stable = self.big_n;
         let mut n_safe = self.big_n;
@@ -238,6 +273,7 @@ pub fn gain_search(
         .collect();
 
     let mut best: Option<BestGains> = None;
+    let (mut infeasible, mut unstable) = (0_u64, 0_u64);
     let cube = |pick: &dyn Fn(&Score) -> i32| -> Vec<Vec<Vec<i32>>> {
         (0..n1)
             .map(|i1| {
@@ -251,6 +287,11 @@ pub fn gain_search(
         let (i1, i2) = (row / n2, row % n2);
         for (i3, s) in scores.iter().enumerate() {
             if s.n_stable == -2 {
+                if s.n_star_frac == UNSTABLE.n_star_frac {
+                    unstable += 1;
+                } else {
+                    infeasible += 1;
+                }
                 continue;
             }
             let n_star = s.n_stable.min(s.n_safe);
@@ -274,6 +315,24 @@ pub fn gain_search(
             }
         }
     }
+    let (mut ties, mut ties_k1_zero) = (0_u64, 0_u64);
+    if let Some(b) = &best {
+        for (row, scores) in rows.iter().enumerate() {
+            for s in scores {
+                if s.n_stable != -2 && s.n_stable.min(s.n_safe) == b.n_star {
+                    ties += 1;
+                    ties_k1_zero += u64::from(input.k1[row / n2] == 0.0);
+                }
+            }
+        }
+    }
+    let best_on_edge = best.map_or_else(Vec::new, |b| {
+        [("k1", input.k1), ("k2", input.k2), ("k3", input.k3)]
+            .iter()
+            .zip(b.index)
+            .filter_map(|(&(name, axis), i)| edge(name, axis, i))
+            .collect()
+    });
     Ok(GainSearchResult {
         k1: input.k1.to_vec(),
         k2: input.k2.to_vec(),
@@ -285,5 +344,32 @@ pub fn gain_search(
         omega_bar_rad_s: omega_bar,
         eta: input.eta,
         lambda2_s: input.cav.lambda2_s,
+        infeasible_triples: infeasible,
+        unstable_triples: unstable,
+        ties_at_best: ties,
+        ties_at_best_k1_zero: ties_k1_zero,
+        tie_break: TIE_BREAK.to_string(),
+        best_on_edge,
     })
+}
+
+/// `"k2 = 40 (upper end)"` when index `i` is an end of a searched axis (more than one value)
+/// that is not a lower end at 0.
+fn edge(name: &str, axis: &[f64], i: usize) -> Option<String> {
+    let (lo, hi) = axis
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (l.min(x), h.max(x))
+        });
+    let x = axis[i];
+    if axis.len() < 2 || lo == hi {
+        return None;
+    }
+    if x == hi {
+        Some(format!("{name} = {x} (upper end)"))
+    } else if x == lo && x != 0.0 {
+        Some(format!("{name} = {x} (lower end)"))
+    } else {
+        None
+    }
 }

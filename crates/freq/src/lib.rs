@@ -63,7 +63,7 @@ pub use frequency_grid::{check_omegas, geomspace, FrequencyGrid};
 pub use gain_range::{
     check_gain_grid, even_value, even_values, parse_gain_range, MAX_GAIN_GRID_POINTS,
 };
-pub use gain_search::{gain_search, BestGains, GainSearchInput, GainSearchResult};
+pub use gain_search::{gain_search, BestGains, GainSearchInput, GainSearchResult, TIE_BREAK};
 pub use gains_check::check_gains;
 pub use local_stability::{local_stability, LocalStability};
 pub use platoon_analysis::{

@@ -227,3 +227,112 @@ fn an_axis_or_a_grid_beyond_the_cap_is_refused_before_it_is_built() {
         })
     ));
 }
+
+/// MODEL.md §5b's closed form for the CAV's own loop s² + (K s + k1) e^{−sτ}.
+fn tau_crit(g: &LinearGains) -> f64 {
+    let k = g.k_total();
+    if g.k1 == 0.0 {
+        return std::f64::consts::PI / (2.0 * k);
+    }
+    let wx = ((k * k + (k.powi(4) + 4.0 * g.k1 * g.k1).sqrt()) / 2.0).sqrt();
+    (wx * k).atan2(g.k1) / wx
+}
+
+#[test]
+fn a_delayed_cav_with_an_unstable_own_loop_is_excluded_and_counted() {
+    let hdvs = population();
+    let omega = geomspace(0.01, 2.0, 60).expect("valid");
+    let cav = LinearGains {
+        k1: 0.0,
+        k2: 0.0,
+        k3: 0.0,
+        lambda2_s: 0.6,
+        tau_s: 0.8,
+        ka: 0.0,
+    };
+    let (k1, k2, k3) = ([0.0, 0.3, 1.0], even_values(0.2, 3.0, 8), [0.5, 1.5]);
+    let input = GainSearchInput {
+        hdvs: &hdvs,
+        cav,
+        eta: 2.0,
+        omega_rad_s: &omega,
+        k1: &k1,
+        k2: &k2,
+        k3: &k3,
+    };
+    let r = gain_search(&input, None).expect("valid");
+    let (mut unstable, mut infeasible) = (0, 0);
+    for (i1, &a) in k1.iter().enumerate() {
+        for (i2, &b) in k2.iter().enumerate() {
+            for (i3, &c) in k3.iter().enumerate() {
+                let g = LinearGains {
+                    k1: a,
+                    k2: b,
+                    k3: c,
+                    ..cav
+                };
+                if !is_feasible(&g) {
+                    infeasible += 1;
+                } else if g.tau_s >= tau_crit(&g) {
+                    unstable += 1;
+                    assert_eq!(r.n_star[i1][i2][i3], -2, "{g:?}");
+                } else {
+                    assert!(r.n_star[i1][i2][i3] >= -1, "{g:?}");
+                }
+            }
+        }
+    }
+    assert!(unstable > 0, "the grid reaches past the critical delay");
+    assert_eq!(r.unstable_triples, unstable);
+    assert_eq!(r.infeasible_triples, infeasible);
+    let best = r.best.expect("stable triples exist");
+    assert!(best.n_star >= -1);
+    let ties = r
+        .n_star
+        .iter()
+        .flatten()
+        .flatten()
+        .filter(|&&n| n == best.n_star)
+        .count();
+    assert_eq!(r.ties_at_best, ties as u64);
+}
+
+#[test]
+fn the_best_point_on_an_upper_end_is_named() {
+    // One k1, k3 axis stopping short: the paper's optimum wants k3 large.
+    let hdvs = population();
+    let omega = geomspace(0.01, 2.0, 60).expect("valid");
+    let cav = LinearGains {
+        k1: 0.0,
+        k2: 0.0,
+        k3: 0.0,
+        lambda2_s: 1.125,
+        tau_s: 0.0,
+        ka: 0.0,
+    };
+    let (k1, k2, k3) = ([0.0], even_values(0.0, 2.0, 11), even_values(0.0, 0.3, 4));
+    let input = GainSearchInput {
+        hdvs: &hdvs,
+        cav,
+        eta: 2.0,
+        omega_rad_s: &omega,
+        k1: &k1,
+        k2: &k2,
+        k3: &k3,
+    };
+    let r = gain_search(&input, None).expect("valid");
+    let best = r.best.expect("feasible");
+    let on_upper = |axis: &[f64], i: usize| i + 1 == axis.len();
+    let want: Vec<String> = [
+        ("k2", &k2[..], best.index[1]),
+        ("k3", &k3[..], best.index[2]),
+    ]
+    .iter()
+    .filter(|&&(_, a, i)| on_upper(a, i))
+    .map(|&(n, a, i)| format!("{n} = {} (upper end)", a[i]))
+    .collect();
+    assert!(!want.is_empty(), "the grid is cut short: {best:?}");
+    assert_eq!(r.best_on_edge, want);
+    // k1 has one value: never an edge.
+    assert!(r.best_on_edge.iter().all(|e| !e.starts_with("k1")));
+}

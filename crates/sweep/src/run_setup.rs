@@ -25,9 +25,12 @@ pub struct RunSetup {
 /// it runs, so it is small).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RunCheck {
-    /// `n_star` of the frequency domain (when the sweep asks for it and the scenario has a
-    /// CAV with HDVs behind it).
+    /// `n_star` of the frequency domain (when the sweep asks for it): the least `n*` over
+    /// every CAV's chain (the weakest chain limits the platoon); `None` without a chain or
+    /// when a chain's counts are null (a locally unstable vehicle, MODEL.md §5b).
     pub n_star: Option<i32>,
+    /// Some follower's own loop is unstable (only known with `frequency_domain`).
+    pub locally_unstable: bool,
 }
 
 impl SweepFile {
@@ -107,15 +110,22 @@ impl SweepFile {
             .map_err(|e| self.bad_run(run, e.to_string()))?;
         p.simulation()
             .map_err(|e| self.bad_run(run, e.to_string()))?;
-        let n_star = if self.frequency_domain {
-            let omegas =
-                scenario_omegas(&p.loaded).map_err(|e| self.bad_run(run, e.to_string()))?;
-            analyze_population(&p.loaded, &p.population, &omegas)
-                .map_err(|e| self.bad_run(run, e.to_string()))?
-                .n_star
-        } else {
-            None
-        };
-        Ok(RunCheck { n_star })
+        if !self.frequency_domain {
+            return Ok(RunCheck::default());
+        }
+        let omegas = scenario_omegas(&p.loaded).map_err(|e| self.bad_run(run, e.to_string()))?;
+        let a = analyze_population(&p.loaded, &p.population, &omegas)
+            .map_err(|e| self.bad_run(run, e.to_string()))?;
+        // Every chain must have counts; the weakest one is the platoon's.
+        let n_star = a
+            .chains
+            .iter()
+            .map(|c| c.n_star)
+            .collect::<Option<Vec<i32>>>()
+            .and_then(|n| n.into_iter().min());
+        Ok(RunCheck {
+            n_star,
+            locally_unstable: !a.locally_unstable.is_empty(),
+        })
     }
 }

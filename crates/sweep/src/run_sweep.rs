@@ -59,6 +59,9 @@ pub struct SweepReport {
     /// Of those, runs with a collision, and runs that blew up.
     pub collided: usize,
     pub non_finite: usize,
+    /// Runs (of those to do) with a locally unstable vehicle in the frequency domain
+    /// (MODEL.md §5b; only with `frequency_domain`): their `n_star` cells are empty.
+    pub locally_unstable: usize,
     /// Worker threads used.
     pub threads: usize,
     /// Wall time of the runs (after the checks), s.
@@ -90,6 +93,7 @@ pub fn run_sweep(
         written: 0,
         collided: 0,
         non_finite: 0,
+        locally_unstable: 0,
         threads,
         run_wall_s: 0.0,
         check_wall_s: 0.0,
@@ -121,6 +125,7 @@ pub fn run_sweep(
         _ => 0,
     };
     report.resumed = done;
+    report.locally_unstable = checks[done..].iter().filter(|c| c.locally_unstable).count();
     progress(done, runs.len());
     let job = Job {
         sweep,
