@@ -46,7 +46,7 @@ fn bench(c: &mut Criterion) {
         k2: 1.0,
         k3: 0.5,
         lambda2_s: 1.125,
-        lambda3_m: 2.0,
+        lambda3_m: 7.0,
         v_star_mps: 20.1168,
         comm_delay_s: 0.0,
     };

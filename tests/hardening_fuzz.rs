@@ -653,7 +653,7 @@ fn seed_scenarios() -> Vec<Value> {
             "disturbances": [{"vehicle": 2, "accel_mps2": -1.0, "start_s": 1.0, "duration_s": 1.0}],
             "vehicles": [
                 {"type": "cav", "count": 1, "length_m": 5.0, "controller": {"type": "linear",
-                  "k1": 0.0, "k2": 1.0, "k3": 0.5, "lambda2_s": 1.125, "lambda3_m": 2.0},
+                  "k1": 0.0, "k2": 1.0, "k3": 0.5, "lambda2_s": 1.125, "lambda3_m": 7.0},
                  "accel_bounds_mps2": [-5.0, 3.0]},
                 {"type": "hdv", "count": 3, "length_m": 5.0, "model": {"type": "fvdm",
                   "alpha_per_s": {"normal": {"mean": 0.4, "sd": 0.04, "min": 0.1}},
@@ -667,7 +667,7 @@ fn seed_scenarios() -> Vec<Value> {
             "initial": {"type": "equilibrium", "position_noise_m": 0.1},
             "vehicles": [
                 {"type": "cav", "count": 1, "controller": {"type": "acc", "kv": 0.5, "kp": 0.2,
-                  "lambda1": 0.3, "lambda2_s": 1.0, "lambda3_m": 2.0}, "comm_delay_s": 0.1},
+                  "lambda1": 0.3, "lambda2_s": 1.0, "lambda3_m": 7.0}, "comm_delay_s": 0.1},
                 {"type": "hdv", "count": 8, "model": {"type": "ovm",
                   "alpha_per_s": {"lognormal": {"mu": -0.7, "sigma": 0.1}}, "tau_s": 0.3}}],
             "time": {"dt_s": 0.2, "duration_s": 10.0, "method": "heun"},
@@ -675,9 +675,9 @@ fn seed_scenarios() -> Vec<Value> {
         json!({"format": 1, "name": "idm-cacc", "equilibrium_speed_mps": 15.0,
             "vehicles": [
                 {"type": "cav", "count": 2, "controller": {"type": "cacc", "kv": 0.5, "kp": 0.2,
-                  "lambda1": 0.3, "lambda2_s": 1.0, "lambda3_m": 2.0, "ka": 0.5}},
+                  "lambda1": 0.3, "lambda2_s": 1.0, "lambda3_m": 7.0, "ka": 0.5}},
                 {"type": "cav", "count": 1, "controller": {"type": "cacc_multi", "kv": 0.5,
-                  "kp": 0.2, "lambda1": 0.3, "lambda2_s": 1.0, "lambda3_m": 2.0, "ka": 0.5,
+                  "kp": 0.2, "lambda1": 0.3, "lambda2_s": 1.0, "lambda3_m": 7.0, "ka": 0.5,
                   "predecessors": 2}},
                 {"type": "hdv", "count": 4, "model": {"type": "idm", "v0_mps": 30.0,
                   "time_headway_s": 1.2, "a_mps2": 1.0, "b_mps2": 1.5, "s0_m": 2.0,

@@ -194,7 +194,7 @@ mod tests {
         let scenario = r#"{"format": 1, "name": "homo-delay", "equilibrium_speed_mps": 20.1168,
           "vehicles": [
             {"type": "cav", "count": 1, "controller": {"type": "linear", "k1": 0, "k2": 1, "k3": 0.5,
-             "lambda2_s": 1.125, "lambda3_m": 2.0}},
+             "lambda2_s": 1.125, "lambda3_m": 7.0}},
             {"type": "hdv", "count": 60, "model": {"type": "fvdm", "alpha_per_s": 0.04,
              "beta_per_s": 0.185, "tau_s": 1.0, "spacing_m": 30.125}}],
           "time": {"dt_s": 0.05, "duration_s": 10},

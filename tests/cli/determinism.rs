@@ -50,7 +50,7 @@ fn wide_platoon(hdvs: usize, duration_s: f64) -> Value {
             {"type": "brake", "decel_mps2": 1.0, "start_s": 0.5, "duration_s": 0.5}]},
         "vehicles": [
             {"type": "cav", "count": 1, "controller": {"type": "linear", "k1": 0.0, "k2": 1.0,
-             "k3": 0.5, "lambda2_s": 1.125, "lambda3_m": 2.0}},
+             "k3": 0.5, "lambda2_s": 1.125, "lambda3_m": 7.0}},
             {"type": "hdv", "count": hdvs, "model": {"type": "fvdm",
              "alpha_per_s": {"normal": {"mean": 1.0, "sd": 0.1, "min": 0.5}},
              "beta_per_s": {"uniform": {"min": 0.8, "max": 1.2}},

@@ -125,6 +125,20 @@ pub enum ParamProblem {
         /// The predecessor's length, m.
         leader_length_m: f64,
     },
+    /// A CAV with spacing feedback whose standstill spacing λ3 (front to front) does not exceed
+    /// the predecessor's length: it aims for a negative gap in slow traffic.
+    NegativeStandstillGap {
+        /// λ3, m.
+        lambda3_m: f64,
+        /// The predecessor's length, m.
+        leader_length_m: f64,
+        /// The vehicle's own length, m.
+        length_m: f64,
+        /// The spacing gain's field (`k1`, or `kp` of the ACC family).
+        gain_name: &'static str,
+        /// Its value (> 0).
+        gain: f64,
+    },
     /// `{"c_over_alpha": c}` on a model without a sensitivity α.
     COverAlphaWithoutAlpha,
     /// No equilibrium exists for the value at the reference speed.
@@ -152,6 +166,20 @@ impl fmt::Display for ParamProblem {
                 f,
                 "the equilibrium spacing {spacing_m} m does not exceed the predecessor's length \
                  {leader_length_m} m (the vehicles would overlap)"
+            ),
+            ParamProblem::NegativeStandstillGap {
+                lambda3_m,
+                leader_length_m,
+                length_m,
+                gain_name,
+                gain,
+            } => write!(
+                f,
+                "the standstill spacing {lambda3_m} m (front to front) does not exceed the \
+                 predecessor's length {leader_length_m} m (this vehicle is {length_m} m long): \
+                 with {gain_name} = {gain} > 0 the controller aims for a negative gap in slow \
+                 traffic; use more than {leader_length_m} m, e.g. {} m (the default, a 2 m gap)",
+                leader_length_m + crate::cav::STANDSTILL_GAP_M
             ),
             ParamProblem::COverAlphaWithoutAlpha => f.write_str(
                 "{\"c_over_alpha\": c} needs a model with a sensitivity α (ovm, fvdm; linear uses k2)",

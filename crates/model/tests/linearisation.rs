@@ -255,7 +255,7 @@ fn cav_controllers_match_finite_differences() {
         kp: 0.1,
         lambda1: 0.01,
         lambda2_s: 1.125,
-        lambda3_m: 2.0,
+        lambda3_m: 7.0,
         comm_delay_s: 0.0,
     };
     let cacc = CaccParams { acc, ka: 0.5 };
@@ -264,7 +264,7 @@ fn cav_controllers_match_finite_differences() {
         k2: 1.0,
         k3: 0.5,
         lambda2_s: 1.125,
-        lambda3_m: 2.0,
+        lambda3_m: 7.0,
         v_star_mps: V_STAR,
         comm_delay_s: 0.0,
     };
@@ -416,7 +416,7 @@ mod random_parameters {
             v in 0.0..35.0_f64,
         ) {
             let c = CaccParams {
-                acc: AccParams { kv, kp, lambda1, lambda2_s: lambda2, lambda3_m: 2.0, comm_delay_s: theta },
+                acc: AccParams { kv, kp, lambda1, lambda2_s: lambda2, lambda3_m: 7.0, comm_delay_s: theta },
                 ka,
             };
             let ov = OptimalVelocity::default();

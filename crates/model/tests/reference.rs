@@ -114,7 +114,7 @@ fn cav_gain_sets_linearise_to_themselves() {
             k2: ParamSpec::Number(num(c, "k2")),
             k3: ParamSpec::Number(num(c, "k3")),
             lambda2_s: ParamSpec::Number(num(c, "lam2")),
-            lambda3_m: ParamSpec::Number(2.0),
+            lambda3_m: Some(ParamSpec::Number(7.0)),
             comm_delay_s: ParamSpec::Number(0.0),
         };
         let ctx = SampleContext {

@@ -109,7 +109,7 @@ fn cav_without_spacing_feedback_pins_the_speed_and_takes_the_rest() {
         k2: 1.0,
         k3: 0.5,
         lambda2_s: 1.125,
-        lambda3_m: 2.0,
+        lambda3_m: 7.0,
         v_star_mps: v_star,
         comm_delay_s: 0.0,
     });

@@ -39,7 +39,7 @@ fn spec_example_models_parse() {
     );
     assert_eq!(f.tau_s, TauSpec::COverAlpha { c_over_alpha: 0.04 });
     let c = cav(json!({"type": "linear", "k1": 0.0, "k2": 1.0, "k3": 0.5,
-                       "lambda2_s": 1.125, "lambda3_m": 2.0}))
+                       "lambda2_s": 1.125, "lambda3_m": 7.0}))
     .unwrap();
     assert!(matches!(c, CavControllerSpec::Linear(_)));
     let ov: OptimalVelocity = serde_json::from_value(

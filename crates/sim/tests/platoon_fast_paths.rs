@@ -29,7 +29,7 @@ const MIXED: &str = r#"{
     {"type": "cav", "count": 2, "controller": {"type": "cacc_multi", "kv": 0.5, "kp": 0.2,
       "ka": 0.2, "predecessors": 2, "comm_delay_s": 0.2}},
     {"type": "cav", "count": 1, "controller": {"type": "linear", "k1": 0.1, "k2": 0.5, "k3": 0.5,
-      "lambda2_s": 1.125, "lambda3_m": 2.0}},
+      "lambda2_s": 1.125, "lambda3_m": 7.0}},
     {"type": "hdv", "count": 2, "model": {"type": "ovm", "alpha_per_s": 0.5, "tau_s": 0.3}},
     {"type": "hdv", "count": 1, "model": {"type": "linear", "k1": 0.05, "k2": 0.04, "k3": 0.19,
       "tau_s": 1.0, "spacing_m": 30.0}},
@@ -217,7 +217,7 @@ fn a_ring_reuses_and_cuts_the_same_way() {
 fn a_cacc_first_on_a_ring_reads_its_predecessors_acceleration() {
     fn ring(cacc_first: bool, dt_s: f64) -> String {
         let cacc = r#"{"type": "cav", "count": 1, "length_m": 5.0, "controller": {"type": "cacc",
-            "kv": 0.5, "kp": 0.2, "ka": 0.6, "lambda1": 1.0, "lambda2_s": 1.2, "lambda3_m": 2.0}}"#;
+            "kv": 0.5, "kp": 0.2, "ka": 0.6, "lambda1": 1.0, "lambda2_s": 1.2, "lambda3_m": 7.0}}"#;
         let idm = |count: usize| {
             format!(
                 r#"{{"type": "hdv", "count": {count}, "length_m": 5.0, "model": {{"type": "idm",

@@ -29,15 +29,18 @@
 //! which makes k2 exactly 0; the split between k2 and k1 λ2 is otherwise free).
 //!
 //! **Scenario** (`"type": "acc"`), sampled in this order: `kv`, `kp` (≥ 0), `lambda1` (≥ 0,
-//! default 0), `lambda2_s` (≥ 0, default 1.125 s), `lambda3_m` (≥ 0, default 2 m),
-//! `comm_delay_s` (≥ 0, default 0). The equilibrium spacing at v* must exceed the predecessor's
-//! length.
+//! default 0), `lambda2_s` (≥ 0, default 1.125 s), `lambda3_m` (≥ 0, default the predecessor's
+//! length + 2 m, which draws nothing), `comm_delay_s` (≥ 0, default 0). The equilibrium spacing
+//! at v* must exceed the predecessor's length, and with Kp > 0 so must λ3 (the spacing it
+//! steers towards at standstill; SPEC §7).
 
 use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::{check_policy_spacing, default_lambda2, default_lambda3, default_zero};
+use super::{
+    check_policy_spacing, check_standstill_spacing, default_lambda2, default_zero, lambda3_value,
+};
 use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::{SpacingCurve, SteadyStates};
 use crate::error::{ModelError, ParamError};
@@ -146,7 +149,8 @@ pub(crate) struct AccFields<'a> {
     pub kp: &'a ParamSpec,
     pub lambda1: &'a ParamSpec,
     pub lambda2_s: &'a ParamSpec,
-    pub lambda3_m: &'a ParamSpec,
+    /// None: the predecessor's length + 2 m.
+    pub lambda3_m: Option<&'a ParamSpec>,
     pub ka: Option<&'a ParamSpec>,
     pub comm_delay_s: &'a ParamSpec,
 }
@@ -159,39 +163,48 @@ impl AccFields<'_> {
         ctx: &SampleContext,
     ) -> Result<Vec<(AccParams, f64)>, ParamError> {
         ctx.validate()?;
-        let mut fields = vec![
-            ("kv", self.kv, Rule::NonNegative),
-            ("kp", self.kp, Rule::NonNegative),
-            ("lambda1", self.lambda1, Rule::NonNegative),
-            ("lambda2_s", self.lambda2_s, Rule::NonNegative),
-            ("lambda3_m", self.lambda3_m, Rule::NonNegative),
+        let head = [
+            ("kv", self.kv),
+            ("kp", self.kp),
+            ("lambda1", self.lambda1),
+            ("lambda2_s", self.lambda2_s),
         ];
+        let mut tail = Vec::with_capacity(2);
         if let Some(ka) = self.ka {
-            fields.push(("ka", ka, Rule::NonNegative));
+            tail.push(("ka", ka));
         }
-        fields.push(("comm_delay_s", self.comm_delay_s, Rule::NonNegative));
-        for (name, spec, _) in &fields {
+        tail.push(("comm_delay_s", self.comm_delay_s));
+        for (name, spec) in head.iter().chain(&tail) {
             spec.check(name, count)?;
+        }
+        if let Some(spec) = self.lambda3_m {
+            spec.check("lambda3_m", count)?;
         }
         (0..count)
             .map(|j| {
-                let mut x = [0.0; 7];
-                for (slot, (name, spec, rule)) in x.iter_mut().zip(&fields) {
-                    *slot = spec.value(name, j, *rule, rng)?;
+                let mut x = [0.0; 4];
+                for (slot, (name, spec)) in x.iter_mut().zip(&head) {
+                    *slot = spec.value(name, j, Rule::NonNegative, rng)?;
+                }
+                let lambda3_m = lambda3_value(self.lambda3_m, j, rng, ctx)?;
+                let mut y = [0.0; 2];
+                for (slot, (name, spec)) in y.iter_mut().zip(&tail) {
+                    *slot = spec.value(name, j, Rule::NonNegative, rng)?;
                 }
                 let (ka, comm_delay_s) = if self.ka.is_some() {
-                    (x[5], x[6])
+                    (y[0], y[1])
                 } else {
-                    (0.0, x[5])
+                    (0.0, y[0])
                 };
                 let p = AccParams {
                     kv: x[0],
                     kp: x[1],
                     lambda1: x[2],
                     lambda2_s: x[3],
-                    lambda3_m: x[4],
+                    lambda3_m,
                     comm_delay_s,
                 };
+                check_standstill_spacing(self.lambda3_m, j, lambda3_m, ("kp", p.kp), ctx)?;
                 check_policy_spacing(self.lambda3_m, j, p.policy_spacing_m(ctx.v_star_mps), ctx)?;
                 Ok((p, ka))
             })
@@ -213,9 +226,9 @@ pub struct AccSpec {
     /// λ2, s (≥ 0; default 1.125).
     #[serde(default = "default_lambda2")]
     pub lambda2_s: ParamSpec,
-    /// λ3, m (≥ 0; default 2).
-    #[serde(default = "default_lambda3")]
-    pub lambda3_m: ParamSpec,
+    /// λ3, m (≥ 0; default: the predecessor's length + 2 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda3_m: Option<ParamSpec>,
     /// Age of the predecessor's data, s (≥ 0; default 0).
     #[serde(default = "default_zero")]
     pub comm_delay_s: ParamSpec,
@@ -244,7 +257,7 @@ impl ModelSpec for AccSpec {
             kp: &self.kp,
             lambda1: &self.lambda1,
             lambda2_s: &self.lambda2_s,
-            lambda3_m: &self.lambda3_m,
+            lambda3_m: self.lambda3_m.as_ref(),
             ka: None,
             comm_delay_s: &self.comm_delay_s,
         };
@@ -266,17 +279,17 @@ mod tests {
             kp: 0.1,
             lambda1: 0.01,
             lambda2_s: 1.125,
-            lambda3_m: 2.0,
+            lambda3_m: 7.0,
             comm_delay_s: 0.0,
         }
     }
 
     #[test]
     fn acceleration_by_hand() {
-        // v = 20, leader 18 (dv = −2), h = 30:
-        // h_des = 0.01 (400 − 324) + 1.125 · 20 + 2 = 0.76 + 22.5 + 2 = 25.26
-        // a = 0.4 · (−2) + 0.1 · (30 − 25.26) = −0.8 + 0.474 = −0.326
-        let obs = Observation::new(30.0, 5.0, 20.0, -2.0, 0.0);
+        // v = 20, leader 18 (dv = −2), h = 35:
+        // h_des = 0.01 (400 − 324) + 1.125 · 20 + 7 = 0.76 + 22.5 + 7 = 30.26
+        // a = 0.4 · (−2) + 0.1 · (35 − 30.26) = −0.8 + 0.474 = −0.326
+        let obs = Observation::new(35.0, 5.0, 20.0, -2.0, 0.0);
         assert!((hand_acc().accel_mps2(&OptimalVelocity::default(), obs) + 0.326).abs() < 1e-14);
     }
 

@@ -14,15 +14,15 @@
 //! **Linearisation:** the ACC's gains plus `ka = Ka` (the `ka s²` term of the numerator).
 //!
 //! **Scenario** (`"type": "cacc"`), sampled in this order: `kv`, `kp`, `lambda1` (default 0),
-//! `lambda2_s` (default 1.125 s), `lambda3_m` (default 2 m), `ka`, `comm_delay_s` (default 0),
-//! all ≥ 0.
+//! `lambda2_s` (default 1.125 s), `lambda3_m` (default the predecessor's length + 2 m), `ka`,
+//! `comm_delay_s` (default 0), all ≥ 0; the checks of `acc`.
 
 use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::acc::{AccFields, AccParams};
-use super::{default_lambda2, default_lambda3, default_zero};
+use super::{default_lambda2, default_zero};
 use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::SteadyStates;
 use crate::error::{ModelError, ParamError};
@@ -95,9 +95,9 @@ pub struct CaccSpec {
     /// λ2, s (≥ 0; default 1.125).
     #[serde(default = "default_lambda2")]
     pub lambda2_s: ParamSpec,
-    /// λ3, m (≥ 0; default 2).
-    #[serde(default = "default_lambda3")]
-    pub lambda3_m: ParamSpec,
+    /// λ3, m (≥ 0; default: the predecessor's length + 2 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda3_m: Option<ParamSpec>,
     /// Ka (≥ 0).
     pub ka: ParamSpec,
     /// Age of the predecessor's data, s (≥ 0; default 0).
@@ -129,7 +129,7 @@ impl ModelSpec for CaccSpec {
             kp: &self.kp,
             lambda1: &self.lambda1,
             lambda2_s: &self.lambda2_s,
-            lambda3_m: &self.lambda3_m,
+            lambda3_m: self.lambda3_m.as_ref(),
             ka: Some(&self.ka),
             comm_delay_s: &self.comm_delay_s,
         };
@@ -153,13 +153,13 @@ mod tests {
                 kp: 0.1,
                 lambda1: 0.01,
                 lambda2_s: 1.125,
-                lambda3_m: 2.0,
+                lambda3_m: 7.0,
                 comm_delay_s: 0.0,
             },
             ka: 0.5,
         };
-        // ACC part −0.326 (see acc.rs: −0.8 + 0.1 · (30 − 25.26)); + 0.5 · (−1) = −0.826
-        let obs = Observation::new(30.0, 5.0, 20.0, -2.0, -1.0);
+        // ACC part −0.326 (see acc.rs: −0.8 + 0.1 · (35 − 30.26)); + 0.5 · (−1) = −0.826
+        let obs = Observation::new(35.0, 5.0, 20.0, -2.0, -1.0);
         let ov = OptimalVelocity::default();
         assert!((p.accel_mps2(&ov, obs) + 0.826).abs() < 1e-14);
         assert_eq!(p.linearise(&ov, 20.0).unwrap().gains.ka, 0.5);

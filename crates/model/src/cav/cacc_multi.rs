@@ -23,8 +23,9 @@
 //! which has no single-predecessor transfer function: [`ModelError::MultiPredecessor`].
 //!
 //! **Scenario** (`"type": "cacc_multi"`), sampled in this order: `kv`, `kp`, `lambda1`
-//! (default 0), `lambda2_s` (default 1.125 s), `lambda3_m` (default 2 m), `ka` (default 0),
-//! `comm_delay_s` (default 0), all ≥ 0; `predecessors` (an integer n ≥ 1, not sampled).
+//! (default 0), `lambda2_s` (default 1.125 s), `lambda3_m` (default the predecessor's length +
+//! 2 m), `ka` (default 0), `comm_delay_s` (default 0), all ≥ 0; `predecessors` (an integer
+//! n ≥ 1, not sampled); the checks of `acc` (λ3 against the direct predecessor's length).
 
 use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
@@ -32,7 +33,7 @@ use serde::{Deserialize, Serialize};
 
 use super::acc::AccFields;
 use super::cacc::CaccParams;
-use super::{default_lambda2, default_lambda3, default_zero};
+use super::{default_lambda2, default_zero};
 use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::SteadyStates;
 use crate::error::{Location, ModelError, ParamError, ParamProblem};
@@ -120,9 +121,9 @@ pub struct CaccMultiSpec {
     /// λ2, s (≥ 0; default 1.125).
     #[serde(default = "default_lambda2")]
     pub lambda2_s: ParamSpec,
-    /// λ3, m (≥ 0; default 2).
-    #[serde(default = "default_lambda3")]
-    pub lambda3_m: ParamSpec,
+    /// λ3, m (≥ 0; default: the predecessor's length + 2 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda3_m: Option<ParamSpec>,
     /// Ka (≥ 0; default 0: eq. 5 has none).
     #[serde(default = "default_zero")]
     pub ka: ParamSpec,
@@ -167,7 +168,7 @@ impl ModelSpec for CaccMultiSpec {
             kp: &self.kp,
             lambda1: &self.lambda1,
             lambda2_s: &self.lambda2_s,
-            lambda3_m: &self.lambda3_m,
+            lambda3_m: self.lambda3_m.as_ref(),
             ka: Some(&self.ka),
             comm_delay_s: &self.comm_delay_s,
         };
@@ -195,7 +196,7 @@ mod tests {
                     kp: 0.1,
                     lambda1: 0.01,
                     lambda2_s: 1.125,
-                    lambda3_m: 2.0,
+                    lambda3_m: 7.0,
                     comm_delay_s: 0.0,
                 },
                 ka: 0.5,
@@ -209,7 +210,7 @@ mod tests {
         // CACC part −0.826 (cacc.rs); n = 3, v_{i−3} = 16, v_{i−1} = 18:
         // + 0.4/2 · (16 − 18) = −0.4  →  −1.226
         let ov = OptimalVelocity::default();
-        let obs = Observation::new(30.0, 5.0, 20.0, -2.0, -1.0);
+        let obs = Observation::new(35.0, 5.0, 20.0, -2.0, -1.0);
         let far = |v: f64| obs.with_speed_n_ahead(v);
         assert!((hand(3).accel_mps2(&ov, far(16.0)) + 1.226).abs() < 1e-14);
         // The telescoped sum equals the printed one: pairs (i−3, i−2), (i−2, i−1) with

@@ -23,14 +23,18 @@
 //! and the predecessor's θ old, see [`crate::SplitDelayGains`].
 //!
 //! **Scenario** (`"type": "linear"`), sampled in this order: `k1`, `k2`, `k3` (≥ 0),
-//! `lambda2_s` (≥ 0, default 1.125 s), `lambda3_m` (≥ 0, default 2 m), `comm_delay_s` (≥ 0,
-//! default 0). The equilibrium spacing at v* must exceed the predecessor's length.
+//! `lambda2_s` (≥ 0, default 1.125 s), `lambda3_m` (≥ 0, default the predecessor's length + 2 m,
+//! which draws nothing), `comm_delay_s` (≥ 0, default 0). The equilibrium spacing at v* must
+//! exceed the predecessor's length, and with k1 > 0 so must λ3 (the spacing it steers towards
+//! at standstill; SPEC §7).
 
 use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::{check_policy_spacing, default_lambda2, default_lambda3, default_zero};
+use super::{
+    check_policy_spacing, check_standstill_spacing, default_lambda2, default_zero, lambda3_value,
+};
 use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::{SpacingCurve, SteadyStates};
 use crate::error::{ModelError, ParamError};
@@ -155,9 +159,9 @@ pub struct LinearCavSpec {
     /// λ2, s (≥ 0; default 1.125).
     #[serde(default = "default_lambda2")]
     pub lambda2_s: ParamSpec,
-    /// λ3, m (≥ 0; default 2).
-    #[serde(default = "default_lambda3")]
-    pub lambda3_m: ParamSpec,
+    /// λ3, m (≥ 0; default: the predecessor's length + 2 m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda3_m: Option<ParamSpec>,
     /// Age of the predecessor's data, s (≥ 0; default 0).
     #[serde(default = "default_zero")]
     pub comm_delay_s: ParamSpec,
@@ -176,24 +180,31 @@ impl ModelSpec for LinearCavSpec {
         ctx: &SampleContext,
     ) -> Result<Vec<LinearCavParams>, ParamError> {
         ctx.validate()?;
+        let lambda3 = self.lambda3_m.as_ref();
         let fields = [
             ("k1", &self.k1),
             ("k2", &self.k2),
             ("k3", &self.k3),
             ("lambda2_s", &self.lambda2_s),
-            ("lambda3_m", &self.lambda3_m),
-            ("comm_delay_s", &self.comm_delay_s),
         ];
         for (name, spec) in fields {
             spec.check(name, count)?;
         }
+        if let Some(spec) = lambda3 {
+            spec.check("lambda3_m", count)?;
+        }
+        self.comm_delay_s.check("comm_delay_s", count)?;
         (0..count)
             .map(|j| {
-                let mut x = [0.0; 6];
+                let mut x = [0.0; 4];
                 for (slot, (name, spec)) in x.iter_mut().zip(fields) {
                     *slot = spec.value(name, j, Rule::NonNegative, rng)?;
                 }
-                let [k1, k2, k3, lambda2_s, lambda3_m, comm_delay_s] = x;
+                let [k1, k2, k3, lambda2_s] = x;
+                let lambda3_m = lambda3_value(lambda3, j, rng, ctx)?;
+                let comm_delay_s =
+                    self.comm_delay_s
+                        .value("comm_delay_s", j, Rule::NonNegative, rng)?;
                 let p = LinearCavParams {
                     k1,
                     k2,
@@ -203,7 +214,8 @@ impl ModelSpec for LinearCavSpec {
                     v_star_mps: ctx.v_star_mps,
                     comm_delay_s,
                 };
-                check_policy_spacing(&self.lambda3_m, j, p.policy_spacing_m(ctx.v_star_mps), ctx)?;
+                check_standstill_spacing(lambda3, j, lambda3_m, ("k1", k1), ctx)?;
+                check_policy_spacing(lambda3, j, p.policy_spacing_m(ctx.v_star_mps), ctx)?;
                 Ok(p)
             })
             .collect()
@@ -222,13 +234,13 @@ mod tests {
             k2: 1.0,
             k3: 0.5,
             lambda2_s: 1.125,
-            lambda3_m: 2.0,
+            lambda3_m: 7.0,
             v_star_mps: 20.0,
             comm_delay_s: 0.0,
         };
-        // h = 30, v = 21, dv = −1: spacing error 30 − 1.125·21 − 2 = 30 − 23.625 − 2 = 4.375
+        // h = 35, v = 21, dv = −1: spacing error 35 − 1.125·21 − 7 = 35 − 23.625 − 7 = 4.375
         // a = 0.1 · 4.375 − 1 · (21 − 20) + 0.5 · (−1) = 0.4375 − 1 − 0.5 = −1.0625
-        let obs = Observation::new(30.0, 5.0, 21.0, -1.0, 0.0);
+        let obs = Observation::new(35.0, 5.0, 21.0, -1.0, 0.0);
         assert!((p.accel_mps2(&ov, obs) + 1.0625).abs() < 1e-14);
     }
 
@@ -240,14 +252,14 @@ mod tests {
             k2: 0.4,
             k3: 0.5,
             lambda2_s: 1.0,
-            lambda3_m: 2.0,
+            lambda3_m: 7.0,
             v_star_mps: 20.0,
             comm_delay_s: 0.1,
         };
-        // At v = 25: (1 + 0.1) · 25 + 2 + (0.4/0.2) · 5 = 27.5 + 2 + 10 = 39.5
+        // At v = 25: (1 + 0.1) · 25 + 7 + (0.4/0.2) · 5 = 27.5 + 7 + 10 = 44.5
         let h = p.equilibrium_spacing_m(&ov, 25.0).unwrap();
-        assert!((h - 39.5).abs() < 1e-12);
-        // The seen spacing is h − v θ = 39.5 − 2.5 = 37; the controller is then at rest.
+        assert!((h - 44.5).abs() < 1e-12);
+        // The seen spacing is h − v θ = 44.5 − 2.5 = 42; the controller is then at rest.
         let seen = Observation::new(h - 25.0 * 0.1, 5.0, 25.0, 0.0, 0.0);
         assert!(p.accel_mps2(&ov, seen).abs() < 1e-13);
         assert!(matches!(

@@ -18,8 +18,10 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::car_following::{models, CarFollowing, ModelSpec, RunVisitor};
-use crate::error::{Location, ParamError};
-use crate::param_spec::ParamSpec;
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::{Location, ParamError, ParamProblem};
+use crate::param_spec::{ParamSpec, Rule};
 use crate::sampling::{check_no_overlap, location_of, SampleContext};
 
 /// λ2 default: 1.125 s (the paper's "0.225 l_c" rule read as a time gap, MODEL.md §7).
@@ -27,9 +29,53 @@ pub(crate) fn default_lambda2() -> ParamSpec {
     ParamSpec::Number(1.125)
 }
 
-/// λ3 default: 2 m (the paper gives none, MODEL.md §3).
-pub(crate) fn default_lambda3() -> ParamSpec {
-    ParamSpec::Number(2.0)
+/// The gap at standstill of the default λ3: λ3 = the predecessor's length + 2 m, 7 m behind a
+/// 5 m car (the paper gives none, MODEL.md §3 and §7).
+pub const STANDSTILL_GAP_M: f64 = 2.0;
+
+/// λ3 of vehicle `vehicle` of the group: drawn from `lambda3` when the file gives one, else
+/// the predecessor's length + [`STANDSTILL_GAP_M`] (which draws nothing). λ3 is front to
+/// front, so a fixed default would be bad input behind a longer vehicle.
+pub(crate) fn lambda3_value(
+    lambda3: Option<&ParamSpec>,
+    vehicle: usize,
+    rng: &mut ChaCha8Rng,
+    ctx: &SampleContext,
+) -> Result<f64, ParamError> {
+    match lambda3 {
+        Some(spec) => spec.value("lambda3_m", vehicle, Rule::NonNegative, rng),
+        None => Ok(ctx.leader_length_m(vehicle) + STANDSTILL_GAP_M),
+    }
+}
+
+/// With spacing feedback (`gain` > 0) the controller steers towards λ3 at standstill, so λ3 must
+/// exceed the predecessor's length (SPEC §7): else it aims for a negative gap in slow traffic.
+pub(crate) fn check_standstill_spacing(
+    lambda3: Option<&ParamSpec>,
+    vehicle: usize,
+    lambda3_m: f64,
+    gain: (&'static str, f64),
+    ctx: &SampleContext,
+) -> Result<(), ParamError> {
+    let leader_length_m = ctx.leader_length_m(vehicle);
+    if gain.1 <= 0.0 || lambda3_m > leader_length_m {
+        return Ok(());
+    }
+    let location = match lambda3.map(|s| location_of(s, vehicle)) {
+        Some(Location::ListItem(i)) => Location::ListItem(i),
+        _ => Location::Draw(vehicle),
+    };
+    Err(ParamError {
+        field: "lambda3_m",
+        location,
+        problem: ParamProblem::NegativeStandstillGap {
+            lambda3_m,
+            leader_length_m,
+            length_m: ctx.length_m,
+            gain_name: gain.0,
+            gain: gain.1,
+        },
+    })
 }
 
 pub(crate) fn default_zero() -> ParamSpec {
@@ -38,14 +84,14 @@ pub(crate) fn default_zero() -> ParamSpec {
 
 /// The equilibrium spacing at v* must exceed the predecessor's length; blamed on `lambda3_m`.
 pub(crate) fn check_policy_spacing(
-    lambda3: &ParamSpec,
+    lambda3: Option<&ParamSpec>,
     vehicle: usize,
     spacing_m: f64,
     ctx: &SampleContext,
 ) -> Result<(), ParamError> {
-    let location = match location_of(lambda3, vehicle) {
-        Location::Whole => Location::Draw(vehicle),
-        l => l,
+    let location = match lambda3.map(|s| location_of(s, vehicle)) {
+        Some(Location::ListItem(i)) => Location::ListItem(i),
+        _ => Location::Draw(vehicle),
     };
     check_no_overlap(
         "lambda3_m",
