@@ -9,6 +9,7 @@ mod analyze;
 mod corpus;
 mod determinism;
 mod faults;
+mod k1_zero_drift;
 mod metrics;
 mod plot;
 mod reference_time_domain;
