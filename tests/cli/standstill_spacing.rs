@@ -135,6 +135,7 @@ fn a_sweep_checks_every_run() {
             path.to_str().expect("utf-8"),
             "--out",
             out.to_str().expect("utf-8"),
+            "--force",
             "--quiet",
         ])
     };
@@ -165,4 +166,15 @@ fn a_sweep_checks_every_run() {
         json!([{"pointer": "/vehicles/0/controller/k1", "values": [0.0]}]),
     );
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    // The CAVs a penetration axis makes of HDVs are checked against their own predecessors.
+    let r = sweep(
+        "penetration.json",
+        json!([{"penetration": {"values": [0.0, 0.5], "controller": linear(0.2, 5.0)}}]),
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("run 1") && err.contains("penetration.controller.lambda3_m"),
+        "{err}"
+    );
 }
