@@ -41,6 +41,16 @@ fn ring(n: usize, method: &str, steps: u64) -> Prepared {
     })
 }
 
+/// [`ring`] with RK4, recording every `every`-th step.
+fn ring_recording(n: usize, steps: u64, every: u64) -> Prepared {
+    prepared("ring-fvdm-1000", |v| {
+        v["vehicles"][0]["count"] = n.into();
+        v["road"]["length_m"] = (30.125 * n as f64).into();
+        v["time"]["duration_s"] = (0.1 * steps as f64).into();
+        v["time"]["record_every"] = every.into();
+    })
+}
+
 /// One whole run; the summary observer on or off. Returns the vehicle-steps simulated.
 fn run(p: &Prepared, summary: bool) -> u64 {
     let mut sim = p.simulation().expect("simulation");
@@ -128,6 +138,20 @@ fn bench_goals(c: &mut Criterion) {
     g.bench_function(BenchmarkId::new("safety_share", "with"), |b| {
         b.iter(|| run_safety_only(&p))
     });
+    // The summary with `time.record_every` 1 and 10, inline and on its own thread. It is
+    // computed on every integration step whatever `record_every` (MODEL.md §6), so recording
+    // less must not cost it more than recording everything.
+    for every in [1u64, 10] {
+        let p = ring_recording(1000, 3000, every);
+        g.bench_function(
+            BenchmarkId::new("summary_record_every", format!("inline_{every}")),
+            |b| b.iter(|| run(&p, true)),
+        );
+        g.bench_function(
+            BenchmarkId::new("summary_record_every", format!("background_{every}")),
+            |b| b.iter(|| run_background_summary(&p)),
+        );
+    }
     g.finish();
 }
 
