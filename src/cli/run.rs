@@ -7,7 +7,7 @@ use stopgo_scenario::format::LoadedScenario;
 use stopgo_scenario::prepare::{Overrides, Prepared};
 use stopgo_sim::background::Background;
 use stopgo_sim::observer::{
-    EndReason, Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
+    Cadence, EndReason, Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
 };
 use stopgo_sim::summary::SummaryObserver;
 use stopgo_sinks::csv::CsvSink;
@@ -100,6 +100,9 @@ impl<O: Observer> Observer for Named<O> {
     }
     fn reads(&self) -> FrameFields {
         self.inner.reads()
+    }
+    fn cadence(&self) -> Cadence {
+        self.inner.cadence()
     }
     fn event(&mut self, event: &RunEvent) -> Result<(), ObserverError> {
         let r = self.inner.event(event);

@@ -1,7 +1,8 @@
 //! An observer on a thread of its own, so that its work overlaps the simulation's.
 //!
-//! [`Background`] wraps any [`Observer`]: the simulation loop only copies each recorded frame
-//! (the slices the observer [`reads`](Observer::reads)) into a recycled buffer, and every few frames hands the batch to the observer's thread (one
+//! [`Background`] wraps any [`Observer`]: the simulation loop only copies each frame the
+//! observer is given (at its [`cadence`](Observer::cadence); the slices it
+//! [`reads`](Observer::reads)) into a recycled buffer, and every few frames hands the batch to the observer's thread (one
 //! meeting per batch, not per frame: waking a thread costs microseconds). On two cores the
 //! summary's metrics then cost the run a copy instead of their arithmetic. The observer sees
 //! the same calls in the same order as it would inline, so its results are the same; only
@@ -35,8 +36,8 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use crate::observer::{
-    batch_frames, Frame, FrameFields, Observer, ObserverError, OwnedFrame, OwnedRunInfo, RunEnd,
-    RunEvent, RunInfo, ThreadError,
+    batch_frames, Cadence, Frame, FrameFields, Observer, ObserverError, OwnedFrame, OwnedRunInfo,
+    RunEnd, RunEvent, RunInfo, ThreadError,
 };
 
 /// Batches the simulation may run ahead of the observer.
@@ -66,6 +67,7 @@ pub struct Background<O: Observer + Send + 'static> {
     spare_batches: Vec<Vec<OwnedFrame>>,
     /// What the observer reads of a frame: all that is copied.
     fields: FrameFields,
+    cadence: Cadence,
     done: Option<O>,
 }
 
@@ -73,6 +75,7 @@ impl<O: Observer + Send + 'static> Background<O> {
     /// Moves `observer` to a thread of its own.
     pub fn spawn(observer: O) -> Result<Self, ObserverError> {
         let fields = observer.reads();
+        let cadence = observer.cadence();
         let (to_thread, from_sim) = mpsc::sync_channel(QUEUE_BATCHES);
         let (recycle, recycled) = mpsc::channel();
         let failed = Arc::new(AtomicBool::new(false));
@@ -91,6 +94,7 @@ impl<O: Observer + Send + 'static> Background<O> {
             spare_frames: Vec::new(),
             spare_batches: Vec::new(),
             fields,
+            cadence,
             done: None,
         })
     }
@@ -212,6 +216,10 @@ fn observe<O: Observer>(
 impl<O: Observer + Send + 'static> Observer for Background<O> {
     fn reads(&self) -> FrameFields {
         self.fields
+    }
+
+    fn cadence(&self) -> Cadence {
+        self.cadence
     }
 
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {

@@ -51,7 +51,7 @@ pub mod simulation;
 pub mod summary;
 
 pub use leader::{Leader, Perturbation, Trace};
-pub use observer::{Observer, ObserverError, VehicleKind};
+pub use observer::{Cadence, Observer, ObserverError, VehicleKind};
 pub use platoon::Override;
 pub use population::{Driver, Population, Vehicle};
 pub use simulation::{OnCollision, RunError, RunSettings, Simulation};

@@ -89,8 +89,12 @@ impl OwnedRunInfo {
     }
 }
 
-/// The platoon at one recorded step. Per-vehicle slices are indexed by vehicle number.
+/// The platoon at one step. Per-vehicle slices are indexed by vehicle number.
 /// `spacing_m` and `gap_m` are NaN for vehicle 0 on an open road (it follows nobody).
+/// `a_mps2` costs an evaluation of the right-hand side and is filled only where somebody
+/// reads it: at a recorded step always; at a step that is not recorded (only
+/// [`Cadence::EveryStep`] observers see it) only if one of those
+/// [`reads`](Observer::reads) it, and empty otherwise.
 #[derive(Debug, Clone, Copy)]
 pub struct Frame<'a> {
     pub step: u64,
@@ -121,6 +125,17 @@ impl FrameFields {
         spacing: true,
         gap: true,
     };
+}
+
+/// When the loop calls an observer's [`record`](Observer::record) ([`Observer::cadence`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Cadence {
+    /// At t = 0 and every `record_every` steps: the frames the outputs hold.
+    #[default]
+    Recorded,
+    /// At t = 0 and after every integration step, whatever `record_every`: for results that
+    /// recording less must not change (the run's summary, MODEL.md §6).
+    EveryStep,
 }
 
 /// An owned copy of a [`Frame`], for an observer that hands frames to another thread.
@@ -301,9 +316,15 @@ pub trait Observer: Send {
     fn start(&mut self, _info: &RunInfo<'_>) -> Result<(), ObserverError> {
         Ok(())
     }
-    /// At t = 0 and every `record_every` steps.
+    /// At t = 0 and every `record_every` steps, or after every step: see
+    /// [`cadence`](Self::cadence).
     fn record(&mut self, _frame: &Frame<'_>) -> Result<(), ObserverError> {
         Ok(())
+    }
+    /// Which steps [`record`](Self::record) is called at: the recorded ones unless said
+    /// otherwise. Asked once, before the first step.
+    fn cadence(&self) -> Cadence {
+        Cadence::Recorded
     }
     /// The slices of [`Frame`] that [`record`](Self::record) reads: an observer on another
     /// thread ([`Background`](crate::background::Background)) is handed copies of these

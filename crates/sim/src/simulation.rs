@@ -11,7 +11,7 @@ use stopgo_model::ring_predecessor;
 
 use crate::leader::Leader;
 use crate::observer::{
-    EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
+    Cadence, EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
 };
 use crate::platoon::{Override, Platoon};
 use crate::population::Population;
@@ -85,6 +85,29 @@ impl Synced {
     }
 }
 
+/// Which observers see which steps, asked once before the first step.
+struct Audience {
+    /// Per observer, in order.
+    cadences: Vec<Cadence>,
+    /// Some observer sees every step.
+    any_every_step: bool,
+    /// Some observer that sees every step reads the accelerations.
+    every_step_reads_a: bool,
+}
+
+impl Audience {
+    fn of(observers: &[&mut dyn Observer]) -> Self {
+        let cadences: Vec<Cadence> = observers.iter().map(|o| o.cadence()).collect();
+        let every_step =
+            |(o, c): (&&mut dyn Observer, &Cadence)| *c == Cadence::EveryStep && o.reads().a;
+        Audience {
+            any_every_step: cadences.contains(&Cadence::EveryStep),
+            every_step_reads_a: observers.iter().zip(&cadences).any(every_step),
+            cadences,
+        }
+    }
+}
+
 /// A prepared run.
 pub struct Simulation {
     platoon: Platoon,
@@ -152,7 +175,7 @@ impl Simulation {
     }
 
     /// Runs to the end, a collision stop, a non-finite state or `cancel`; observers see every
-    /// recorded step and are always finished.
+    /// recorded step (every step, for those of [`Cadence::EveryStep`]) and are always finished.
     pub fn run(
         &mut self,
         observers: &mut [&mut dyn Observer],
@@ -222,8 +245,9 @@ impl Simulation {
     ) -> Result<EndReason, ObserverError> {
         let steps = self.settings.steps;
         let every = self.settings.record_every.max(1);
+        let audience = Audience::of(observers);
         self.sync(0.0);
-        self.record(observers)?;
+        self.record(observers, &audience, true)?;
         for step in 1..=steps {
             if cancel.load(Ordering::Relaxed) {
                 return Ok(EndReason::Interrupted);
@@ -249,8 +273,9 @@ impl Simulation {
                 synced = self.sync(t);
             }
             let collided = self.collisions(t, synced.touching, observers)?;
-            if step % every == 0 {
-                self.record(observers)?;
+            let recorded = step % every == 0;
+            if recorded || audience.any_every_step {
+                self.record(observers, &audience, recorded)?;
             }
             if step % 64 == 0 || step == steps {
                 for o in observers.iter_mut() {
@@ -372,36 +397,48 @@ impl Simulation {
         Ok(any)
     }
 
-    fn record(&mut self, observers: &mut [&mut dyn Observer]) -> Result<(), ObserverError> {
+    /// The frame of the current step to every observer at a `recorded` step, else to the
+    /// [`Cadence::EveryStep`] ones only; the accelerations only where somebody reads them.
+    fn record(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        audience: &Audience,
+        recorded: bool,
+    ) -> Result<(), ObserverError> {
         let t = self.integrator.t_s();
-        if let Some((_, _, a0)) = self.platoon.leader_position_m(t) {
-            self.a[0] = a0;
-        }
-        let d = self.integrator.derivative(&mut self.platoon);
-        let copy = |a: &mut [f64], d: &[f64]| {
-            for (a, d) in a.iter_mut().zip(d.chunks_exact(2)) {
-                *a = d[1];
+        let accelerations = recorded || audience.every_step_reads_a;
+        if accelerations {
+            if let Some((_, _, a0)) = self.platoon.leader_position_m(t) {
+                self.a[0] = a0;
             }
-        };
-        let a = &mut self.a[self.offset..];
-        if self.n < PARALLEL_VEHICLES {
-            copy(a, d);
-        } else {
-            a.par_chunks_mut(VEHICLE_CHUNK)
-                .zip(d.par_chunks(2 * VEHICLE_CHUNK))
-                .for_each(|(a, d)| copy(a, d));
+            let d = self.integrator.derivative(&mut self.platoon);
+            let copy = |a: &mut [f64], d: &[f64]| {
+                for (a, d) in a.iter_mut().zip(d.chunks_exact(2)) {
+                    *a = d[1];
+                }
+            };
+            let a = &mut self.a[self.offset..];
+            if self.n < PARALLEL_VEHICLES {
+                copy(a, d);
+            } else {
+                a.par_chunks_mut(VEHICLE_CHUNK)
+                    .zip(d.par_chunks(2 * VEHICLE_CHUNK))
+                    .for_each(|(a, d)| copy(a, d));
+            }
         }
         let frame = Frame {
             step: self.integrator.steps(),
             t_s: t,
             x_m: &self.x,
             v_mps: &self.v,
-            a_mps2: &self.a,
+            a_mps2: if accelerations { &self.a } else { &[] },
             spacing_m: &self.spacing,
             gap_m: &self.gap,
         };
-        for o in observers.iter_mut() {
-            o.record(&frame)?;
+        for (o, &cadence) in observers.iter_mut().zip(&audience.cadences) {
+            if recorded || cadence == Cadence::EveryStep {
+                o.record(&frame)?;
+            }
         }
         Ok(())
     }

@@ -1,5 +1,9 @@
 //! The run summary of SPEC §5: an observer that feeds the streaming safety and amplitude
 //! accumulators of stopgo-metrics and, at the end, writes what a researcher looks at first.
+//!
+//! It sees every integration step whatever `record_every` ([`Cadence::EveryStep`]; MODEL.md
+//! §6, SPEC §7): recording less thins the outputs, never the results. Every sum weighs
+//! Δt = `dt_s`.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -10,7 +14,7 @@ use stopgo_metrics::{
 
 use crate::leader::Leader;
 use crate::observer::{
-    Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
+    Cadence, Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
 };
 use crate::platoon::Override;
 use crate::population::{Driver, Population};
@@ -184,7 +188,8 @@ impl SummaryObserver {
     pub fn new(setup: &SummarySetup<'_>) -> Result<Self, MetricsError> {
         let settings = setup.settings;
         let population = setup.population;
-        let interval = settings.dt_s * settings.record_every as f64;
+        // Every step is a sample (`cadence`), recorded or not.
+        let interval = settings.dt_s;
         let n = population.len();
         let safety = SafetyAccumulator::new(
             SafetyConfig::new(setup.ttc_threshold_s, interval)?
@@ -193,6 +198,8 @@ impl SummaryObserver {
         )?;
         // Amplitude: the DFT bin at the leader's sine over the last whole periods (a quarter
         // of those that fit), else half the peak-to-peak speed after the first disturbance.
+        // The window is whole periods of the forcing in time, not of the recorded grid: the
+        // least-squares fit is exact on any uniform grid, so every step serves it.
         let t_end = settings.steps as f64 * settings.dt_s;
         let sine = setup.leader.and_then(|l| l.sine());
         let config = match sine {
@@ -290,6 +297,10 @@ impl SummaryObserver {
 }
 
 impl Observer for SummaryObserver {
+    fn cadence(&self) -> Cadence {
+        Cadence::EveryStep
+    }
+
     fn reads(&self) -> FrameFields {
         FrameFields {
             x: false,
