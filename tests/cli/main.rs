@@ -13,5 +13,6 @@ mod metrics;
 mod plot;
 mod reference_time_domain;
 mod run;
+mod summary;
 mod sweep;
 mod validate;
