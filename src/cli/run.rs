@@ -45,7 +45,8 @@ pub struct RunArgs {
     /// Duration in seconds (overrides time.duration_s).
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
-    /// Record every K-th step (overrides time.record_every).
+    /// Record every K-th step in the CSV and the MCAP log (overrides time.record_every); the
+    /// summary uses every step whatever K.
     #[arg(long, value_name = "K")]
     pub record_every: Option<u64>,
     /// Colour of the vehicles in the log's 3D scene: by kind (leader, HDV, CAV) or by speed.

@@ -244,6 +244,7 @@ pub struct TimeSpec {
     pub duration_s: f64,
     #[serde(default)]
     pub method: MethodSpec,
+    /// Steps between recorded frames (CSV rows, MCAP messages); the summary uses every step.
     #[serde(default = "one_u64")]
     pub record_every: u64,
 }
