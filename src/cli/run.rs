@@ -7,7 +7,7 @@ use stopgo_scenario::format::LoadedScenario;
 use stopgo_scenario::prepare::{Overrides, Prepared};
 use stopgo_sim::background::Background;
 use stopgo_sim::observer::{
-    EndReason, Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
+    Cadence, EndReason, Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo,
 };
 use stopgo_sim::summary::SummaryObserver;
 use stopgo_sinks::csv::CsvSink;
@@ -45,7 +45,8 @@ pub struct RunArgs {
     /// Duration in seconds (overrides time.duration_s).
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
-    /// Record every K-th step (overrides time.record_every).
+    /// Record every K-th step in the CSV and the MCAP log (overrides time.record_every); the
+    /// summary uses every step whatever K.
     #[arg(long, value_name = "K")]
     pub record_every: Option<u64>,
     /// Colour of the vehicles in the log's 3D scene: by kind (leader, HDV, CAV) or by speed.
@@ -100,6 +101,9 @@ impl<O: Observer> Observer for Named<O> {
     }
     fn reads(&self) -> FrameFields {
         self.inner.reads()
+    }
+    fn cadence(&self) -> Cadence {
+        self.inner.cadence()
     }
     fn event(&mut self, event: &RunEvent) -> Result<(), ObserverError> {
         let r = self.inner.event(event);

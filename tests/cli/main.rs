@@ -15,6 +15,7 @@ mod plot;
 mod reference_time_domain;
 mod run;
 mod standstill_spacing;
+mod summary;
 mod sweep;
 mod validate;
 mod verdicts;
