@@ -11,18 +11,26 @@ use serde_json::Value;
 use stopgo_analysis::{
     analyze_vehicles, linearise_population, scenario_omegas, AnalysisError, LinearisedVehicle,
 };
+use stopgo_ensemble::{analyze_seeds, SeedAnalysis, SeedRange, Spread};
 use stopgo_freq::{check_omegas, PlatoonAnalysis};
 use stopgo_scenario::format::LoadedScenario;
 use stopgo_scenario::prepare::{Overrides, Prepared};
 use stopgo_sim::population::Population;
 
+use super::run::{ensemble_error, threads};
 use super::CliError;
+use crate::progress::Progress;
 
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
     stopgo analyze scenarios/paper-het-delay.json                 # readable table\n  \
     stopgo analyze scenarios/paper-het-delay.json --json > a.json # SPEC §5 document\n  \
-    stopgo analyze scenarios/paper-het-delay.json --omega 0.1 0.2 0.3\n\n\
+    stopgo analyze scenarios/paper-het-delay.json --omega 0.1 0.2 0.3\n  \
+    stopgo analyze scenarios/paper-het-delay.json --seeds 1:41    # n* over 40 populations\n\n\
+    With --seeds A:B (seeds A to B-1) the prediction is made for every seed's population;\n  \
+    --json prints {\"scenario\", \"seeds\": [...], \"omega_points\", \"chain_cav\", \"chain_hdvs\",\n  \
+    \"runs\": [{\"seed\", \"n_star\", \"omega_bar_rad_s\"}], \"spread\": {\"n_star\", \"omega_bar_rad_s\":\n  \
+    {\"n\", \"min\", \"q1\", \"median\", \"q3\", \"max\", \"mean\"}}, \"n_star_counts\": [{\"n_star\", \"seeds\"}]}.\n\n\
     Exit status: 0 done, 1 failed, 2 bad input.")]
 pub struct AnalyzeArgs {
     /// Scenario file (JSON, format 1).
@@ -36,6 +44,13 @@ pub struct AnalyzeArgs {
     /// Seed for every sampled parameter (overrides the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// The prediction for each of seeds A, A+1, …, B−1 (B excluded): the distribution of n*
+    /// and ω̄ over the sampled populations.
+    #[arg(long, value_name = "A:B", conflicts_with = "seed")]
+    pub seeds: Option<SeedRange>,
+    /// Worker threads for --seeds (default: one per core).
+    #[arg(long, value_name = "N", requires = "seeds")]
+    pub threads: Option<usize>,
 }
 
 /// The scenario loaded, checked and sampled, as every frequency-domain command needs it.
@@ -66,6 +81,9 @@ pub(crate) fn grid(loaded: &LoadedScenario, omega: &[f64]) -> Result<Vec<f64>, C
 }
 
 pub fn run(args: AnalyzeArgs) -> Result<(), CliError> {
+    if let Some(seeds) = args.seeds {
+        return over_seeds(&args, seeds);
+    }
     let prepared = load(&args.scenario, args.seed)?;
     let loaded = &prepared.loaded;
     let pop = &prepared.population;
@@ -78,6 +96,93 @@ pub fn run(args: AnalyzeArgs) -> Result<(), CliError> {
         table(loaded, pop, &vehicles, &analysis)
     };
     super::write_stdout(&text)
+}
+
+/// `analyze --seeds A:B`.
+fn over_seeds(args: &AnalyzeArgs, seeds: SeedRange) -> Result<(), CliError> {
+    let loaded = LoadedScenario::from_file(&args.scenario)
+        .map_err(|e| CliError::BadInput(e.to_string()))?;
+    let omegas = grid(&loaded, &args.omega)?;
+    let threads = threads(args.threads)?;
+    super::install_interrupt_handler(&super::run::CANCEL);
+    let mut bar: Option<Progress> = None;
+    let mut progress = |done: usize, total: usize| {
+        // Quiet with --json, like the rest of analyze; a bar only shows after a second.
+        bar.get_or_insert_with(|| Progress::new(total as u64, "seeds", false))
+            .set(done as u64);
+    };
+    let result = analyze_seeds(
+        &loaded,
+        seeds,
+        &omegas,
+        threads,
+        &super::run::CANCEL,
+        &mut progress,
+    );
+    if let Some(mut b) = bar {
+        b.finish();
+    }
+    let a = result.map_err(ensemble_error)?;
+    let text = if args.json {
+        a.to_json()
+            .map_err(|e| CliError::Failed(format!("cannot write JSON: {e}")))?
+    } else {
+        seeds_table(&a)
+    };
+    super::write_stdout(&text)
+}
+
+/// The readable form of `analyze --seeds`.
+fn seeds_table(a: &SeedAnalysis) -> String {
+    let mut s = String::new();
+    let (first, last) = (a.seeds[0], a.seeds[a.seeds.len() - 1]);
+    let _ = writeln!(
+        s,
+        "{}: seeds {first}–{last} ({} populations), {} grid frequencies",
+        a.scenario,
+        a.seeds.len(),
+        a.omega_points
+    );
+    let chain = a.chain_cav.filter(|_| !a.chain_hdvs.is_empty());
+    match chain {
+        Some(cav) => {
+            let _ = writeln!(
+                s,
+                "n* of CAV {cav} and the {} HDVs behind it; ω̄ = max ω_c over the HDVs",
+                a.chain_hdvs.len()
+            );
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "No CAV with HDVs behind it: no n*. ω̄ = max ω_c over the HDVs"
+            );
+        }
+    }
+    let _ = writeln!(s, "\n{:>20} {:>5} {:>12}", "seed", "n*", "ω̄ (rad/s)");
+    for r in &a.runs {
+        let n = r.n_star.map_or_else(|| "—".to_string(), |n| n.to_string());
+        let _ = writeln!(s, "{:>20} {n:>5} {:>12.6}", r.seed, r.omega_bar_rad_s);
+    }
+    let line = |name: &str, sp: &Option<Spread>, d: usize| match sp {
+        Some(p) => format!(
+            "{name}: min {:.d$}, q1 {:.d$}, median {:.d$}, q3 {:.d$}, max {:.d$}, mean {:.4} ({} seeds)\n",
+            p.min, p.q1, p.median, p.q3, p.max, p.mean, p.n
+        ),
+        None => String::new(),
+    };
+    let _ = writeln!(s);
+    if chain.is_some() {
+        s.push_str(&line("n*", &a.spread.n_star, 2));
+        let counts: Vec<String> = a
+            .n_star_counts
+            .iter()
+            .map(|c| format!("n* = {}: {}", c.n_star, c.seeds))
+            .collect();
+        let _ = writeln!(s, "seeds by n*: {}", counts.join(", "));
+    }
+    s.push_str(&line("ω̄ (rad/s)", &a.spread.omega_bar_rad_s, 6));
+    s
 }
 
 fn json(

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use stopgo_ensemble::{run_ensemble, EnsembleError, EnsembleOptions, SeedRange};
 use stopgo_scenario::format::LoadedScenario;
 use stopgo_scenario::prepare::{Overrides, Prepared};
 use stopgo_sim::background::Background;
@@ -21,9 +22,19 @@ use crate::progress::Progress;
 #[command(after_help = "Examples:\n  \
     stopgo run scenarios/paper-het-delay.json                 # summary JSON on stdout\n  \
     stopgo run scenarios/ring-sugiyama.json --csv ring.csv    # trajectory of every vehicle\n  \
-    stopgo run scenarios/platoon-brake.json --out brake.mcap  # log for Foxglove\n\n\
-    Exit status: 0 done (a collision is a result, not a failure), 1 the run failed \
-    (I/O, numerical blow-up, interrupted), 2 bad input.")]
+    stopgo run scenarios/platoon-brake.json --out brake.mcap  # log for Foxglove\n  \
+    stopgo run scenarios/paper-het-delay.json --seeds 1:41    # ensemble of 40 seeds\n\n\
+    Ensemble (--seeds A:B, seeds A to B-1): one run per seed, in parallel, then one JSON\n  \
+    (stdout, or --summary FILE.json; no --out/--csv): {\"scenario\", \"seeds\": [...], \"dt_s\",\n  \
+    \"steps\", \"runs\": [{\"seed\", \"collided\", \"max_amplification\", \"min_gap_m\", \"tet_s\",\n  \
+    [\"n_star\",] \"end\", \"t_end_s\"}], \"collided_runs\": k, \"collision_probability\":\n  \
+    {\"estimate\": k/n, \"wilson95\": [lo, hi]}, \"non_finite_runs\", \"spread\": {\"max_amplification\",\n  \
+    \"min_gap_m\", \"tet_s\"[, \"n_star\"]: {\"n\", \"min\", \"q1\", \"median\", \"q3\", \"max\", \"mean\"}}}.\n  \
+    n_star (the seed's frequency-domain n*) only when the scenario has a CAV with HDVs behind\n  \
+    it; quartiles interpolate linearly (R/NumPy default); a spread is over the runs that have\n  \
+    the value (null if none). Byte-identical for any --threads.\n\n\
+    Exit status: 0 done (a collision is a result, not a failure; with --seeds so is a blow-up), \
+    1 the run failed (I/O, numerical blow-up, interrupted), 2 bad input.")]
 pub struct RunArgs {
     /// Scenario file (JSON, format 1; `stopgo schema` prints its JSON Schema).
     pub scenario: PathBuf,
@@ -33,12 +44,20 @@ pub struct RunArgs {
     /// Write the trajectory CSV: t,vehicle,kind,x,v,a,spacing,gap.
     #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,
-    /// Write the summary JSON to a file (without any output flag it goes to stdout).
+    /// Write the summary JSON (with --seeds: the ensemble summary) to a file (without any
+    /// output flag it goes to stdout).
     #[arg(long, value_name = "FILE.json")]
     pub summary: Option<PathBuf>,
     /// Seed for every sampled parameter (overrides the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// An ensemble: run seeds A, A+1, …, B−1 (B excluded, at most 1000000) and write the
+    /// ensemble summary (below) instead of one run's outputs.
+    #[arg(long, value_name = "A:B", conflicts_with_all = ["seed", "out", "csv"])]
+    pub seeds: Option<SeedRange>,
+    /// Worker threads for --seeds (default: one per core).
+    #[arg(long, value_name = "N", requires = "seeds")]
+    pub threads: Option<usize>,
     /// Step in seconds (overrides time.dt_s).
     #[arg(long, value_name = "S")]
     pub dt: Option<f64>,
@@ -157,6 +176,9 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         duration_s: args.duration,
         record_every: args.record_every,
     };
+    if let Some(seeds) = args.seeds {
+        return ensemble(&args, &loaded, overrides, seeds);
+    }
     let prepared =
         Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))?;
 
@@ -272,6 +294,89 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
              (try a smaller time.dt_s, or check the model parameters); the outputs hold what came before"
         ))),
     }
+}
+
+pub(crate) fn ensemble_error(e: EnsembleError) -> CliError {
+    if e.is_bad_input() {
+        CliError::BadInput(e.to_string())
+    } else {
+        CliError::Failed(e.to_string())
+    }
+}
+
+/// `--threads`, checked.
+pub(crate) fn threads(threads: Option<usize>) -> Result<Option<usize>, CliError> {
+    match threads {
+        Some(0) => Err(CliError::BadInput("--threads must be at least 1".into())),
+        t => Ok(t),
+    }
+}
+
+/// `run --seeds A:B`: the ensemble summary (SPEC §7) to `--summary` or stdout.
+fn ensemble(
+    args: &RunArgs,
+    loaded: &LoadedScenario,
+    overrides: Overrides,
+    seeds: SeedRange,
+) -> Result<(), CliError> {
+    let options = EnsembleOptions {
+        threads: threads(args.threads)?,
+        overrides,
+    };
+    let file = args
+        .summary
+        .as_deref()
+        .map(|p| PendingFile::create(p, args.force))
+        .transpose()?;
+    super::install_interrupt_handler(&CANCEL);
+    let mut bar: Option<Progress> = None;
+    let mut progress = |done: usize, total: usize| {
+        bar.get_or_insert_with(|| Progress::new(total as u64, "runs", args.quiet))
+            .set(done as u64);
+    };
+    let result = run_ensemble(loaded, seeds, &options, &CANCEL, &mut progress);
+    if let Some(mut b) = bar {
+        b.finish();
+    }
+    let run = result.map_err(|e| match e {
+        EnsembleError::Interrupted { .. } => CliError::Failed(format!("{e}: nothing written")),
+        e => ensemble_error(e),
+    })?;
+    let text = run
+        .summary
+        .to_json_pretty()
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    match file {
+        Some(f) => f.write_and_commit(text.as_bytes())?,
+        None => super::write_stdout(&text)?,
+    }
+    if !args.quiet {
+        let s = &run.summary;
+        let [lo, hi] = s.collision_probability.wilson95;
+        eprintln!(
+            "stopgo: {} runs (seeds {}..{}) in {:.2} s on {} threads; {} collided \
+             (p = {:.3}, Wilson 95 % {lo:.3}–{hi:.3}){}",
+            s.runs.len(),
+            seeds.start(),
+            seeds.end() - 1,
+            run.wall_s,
+            run.threads,
+            s.collided_runs,
+            s.collision_probability.estimate,
+            if s.non_finite_runs > 0 {
+                format!(", {} blew up", s.non_finite_runs)
+            } else {
+                String::new()
+            }
+        );
+        if let Some((seed, why)) = run.n_star_failures.first() {
+            eprintln!(
+                "stopgo: no n* for {} of the seeds (n_star null), e.g. seed {seed}: {why}",
+                run.n_star_failures.len()
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The MCAP log of SPEC §5, on a pending file.

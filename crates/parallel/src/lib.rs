@@ -9,12 +9,23 @@
 //! `stopgo run` gives the summary a thread of its own exactly when its accumulators would not
 //! split their work.
 //!
+//! Batches of independent runs (a sweep, a seed ensemble) share two more pieces:
+//! [`thread_pool`] (`thread_pool.rs`), their worker pool, and [`run_in_order`]
+//! (`ordered_runs.rs`), which runs jobs on it and hands their results back in job order, so
+//! that what a batch writes does not depend on the thread count either.
+//!
 //! ```
 //! use stopgo_parallel::{is_large, PARALLEL_FROM};
 //!
 //! assert!(!is_large(1000));
 //! assert!(is_large(PARALLEL_FROM));
 //! ```
+
+pub mod ordered_runs;
+pub mod thread_pool;
+
+pub use ordered_runs::run_in_order;
+pub use thread_pool::thread_pool;
 
 /// Passes over at least this many items are split between threads.
 pub const PARALLEL_FROM: usize = 1 << 15;

@@ -2,7 +2,9 @@
 //! the path of every error ([`format`]), the population it describes, sampled and placed
 //! ([`population`]), and every check of what a user can get wrong, done before anything runs
 //! ([`prepare`], [`memory`]). A [`Prepared`] scenario hands the simulation core
-//! (`stopgo-sim`) a ready [`stopgo_sim::Simulation`].
+//! (`stopgo-sim`) a ready [`stopgo_sim::Simulation`]; [`Prepared::run_summary`]
+//! ([`summary_run`]) runs it with the summary as its one output, as sweeps and seed
+//! ensembles do.
 //!
 //! # Example: load a scenario, run it, read its summary
 //!
@@ -30,7 +32,9 @@ pub mod list_for_object;
 pub mod memory;
 pub mod population;
 pub mod prepare;
+pub mod summary_run;
 
 pub use format::{LoadedScenario, ScenarioError};
 pub use population::build_population;
 pub use prepare::{Overrides, Prepared};
+pub use summary_run::{SummarisedRun, SummaryRunError};

@@ -1,24 +1,22 @@
 //! Parallel execution: the runs go to a rayon pool, the rows come out in run order.
 //!
-//! Workers take the next run from a shared counter, so runs start in order and finish nearly
-//! in order; the calling thread buffers rows that finish early and writes the contiguous
-//! prefix, flushing after each write. The output is therefore always the first rows of the
-//! run list — whole rows, in order — whatever the thread count, and an interrupted sweep
-//! loses at most the runs that were in flight. Each run is simulated independently of every
+//! stopgo-parallel's [`run_in_order`] hands the rows back in run order, and each is written
+//! and flushed as it comes. The output is therefore always the first rows of the run list —
+//! whole rows, in order — whatever the thread count, and an interrupted sweep loses at most
+//! the runs that were in flight. Each run is simulated independently of every
 //! other (its own scenario, population and integrator), so its row does not depend on which
 //! thread ran it or when.
 
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc;
+use std::sync::atomic::AtomicBool;
 
 use super::csv_row;
 use super::error::SweepError;
 use super::run_setup::RunCheck;
 use super::sweep_file::SweepFile;
-use stopgo_sim::observer::{EndReason, Observer};
+use stopgo_parallel::run_in_order;
+use stopgo_sim::observer::EndReason;
 
 /// What the written rows say, counted.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -45,36 +43,23 @@ fn simulate(
     check: &RunCheck,
     cancel: &AtomicBool,
 ) -> Result<Option<Finished>, SweepError> {
-    let failed = |message: String| SweepError::RunFailed { run, message };
     let setup = sweep.setup(run)?;
-    let mut summary = setup
+    // A failed run (exit status 1): the rows before it stay in the partial file for --resume.
+    let Some(done) = setup
         .prepared
-        .summary_observer()
-        .map_err(|e| failed(e.to_string()))?;
-    let mut sim = setup
-        .prepared
-        .simulation()
-        .map_err(|e| failed(e.to_string()))?;
-    let end = {
-        let mut observers: [&mut dyn Observer; 1] = [&mut summary];
-        sim.run(&mut observers, cancel)
-            .map_err(|e| failed(e.to_string()))?
+        .run_summary(cancel)
+        .map_err(|e| SweepError::RunFailed {
+            run,
+            message: e.to_string(),
+        })?
+    else {
+        return Ok(None);
     };
-    match end.reason {
-        EndReason::Interrupted => return Ok(None),
-        // Not an interruption: the run failed (exit status 1), and the rows before it stay in
-        // the partial file for --resume. (The summary writes nothing, so `run` reports such a
-        // failure as an error first; this keeps the two apart should a row sink come.)
-        EndReason::OutputFailed { message } => return Err(failed(message)),
-        _ => {}
-    }
-    let s = summary
-        .into_summary()
-        .ok_or_else(|| failed("the run produced no summary".into()))?;
+    let s = &done.summary;
     Ok(Some(Finished {
-        row: csv_row::row(sweep, run, &s, check.n_star, setup.penetration_cavs),
+        row: csv_row::row(sweep, run, s, check.n_star, setup.penetration_cavs),
         collided: s.collided,
-        non_finite: matches!(end.reason, EndReason::NonFinite { .. }),
+        non_finite: matches!(done.end.reason, EndReason::NonFinite { .. }),
     }))
 }
 
@@ -102,69 +87,19 @@ pub fn execute(
         runs,
         checks,
     } = *job;
-    let next = AtomicUsize::new(0);
-    let stop = AtomicBool::new(false);
-    let (tx, rx) = mpsc::channel::<(usize, Result<Option<Finished>, SweepError>)>();
     let mut tally = Tally::default();
-    let mut failure: Option<(usize, SweepError)> = None;
-    std::thread::scope(|scope| {
-        let (next, stop) = (&next, &stop);
-        scope.spawn(move || {
-            let tx = tx;
-            pool.broadcast(|_| loop {
-                if stop.load(Ordering::Relaxed) || cancel.load(Ordering::Relaxed) {
-                    break;
-                }
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                if k >= runs.len() {
-                    break;
-                }
-                let result = simulate(sweep, runs[k], &checks[k], cancel);
-                if tx.send((k, result)).is_err() {
-                    break;
-                }
-            });
-            // `tx` drops here: the loop below ends once every worker has finished.
-        });
-        let mut pending: BTreeMap<usize, Finished> = BTreeMap::new();
-        for (k, result) in rx {
-            match result {
-                Ok(Some(f)) => {
-                    pending.insert(k, f);
-                }
-                // Interrupted midway: the rows before it are still written.
-                Ok(None) => stop.store(true, Ordering::Relaxed),
-                Err(e) => {
-                    stop.store(true, Ordering::Relaxed);
-                    if failure.as_ref().is_none_or(|(j, _)| k < *j) {
-                        failure = Some((k, e));
-                    }
-                }
-            }
-            let before = tally.written;
-            while let Some(f) = pending.remove(&tally.written) {
-                if let Err(e) = out.write_all(f.row.as_bytes()) {
-                    failure = Some((0, SweepError::io(out_name, e)));
-                    stop.store(true, Ordering::Relaxed);
-                    return;
-                }
-                tally.written += 1;
-                tally.collided += usize::from(f.collided);
-                tally.non_finite += usize::from(f.non_finite);
-            }
-            if tally.written > before {
-                // Whole rows reach the file as they are done: an interrupted sweep keeps them.
-                if let Err(e) = out.flush() {
-                    failure = Some((0, SweepError::io(out_name, e)));
-                    stop.store(true, Ordering::Relaxed);
-                    return;
-                }
-                on_rows(tally.written);
-            }
-        }
-    });
-    match failure {
-        Some((_, e)) => Err(e),
-        None => Ok(tally),
-    }
+    let work = |k: usize| simulate(sweep, runs[k], &checks[k], cancel);
+    let mut take = |_: usize, f: Finished| -> Result<(), SweepError> {
+        // Whole rows reach the file as they are done: an interrupted sweep keeps them.
+        out.write_all(f.row.as_bytes())
+            .and_then(|()| out.flush())
+            .map_err(|e| SweepError::io(out_name, e))?;
+        tally.written += 1;
+        tally.collided += usize::from(f.collided);
+        tally.non_finite += usize::from(f.non_finite);
+        on_rows(tally.written);
+        Ok(())
+    };
+    run_in_order(pool, runs.len(), cancel, &work, &mut take)?;
+    Ok(tally)
 }

@@ -166,19 +166,10 @@ pub fn run_sweep(
 
 /// A rayon pool of `threads` workers (None or 0: one per core), and its size.
 pub fn thread_pool(threads: Option<usize>) -> Result<(rayon::ThreadPool, usize), SweepError> {
-    let threads = match threads {
-        Some(n) if n > 0 => n,
-        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("stopgo-sweep-{i}"))
-        .build()
-        .map_err(|e| SweepError::Threads {
-            threads,
-            message: e.to_string(),
-        })?;
-    Ok((pool, threads))
+    stopgo_parallel::thread_pool(threads, "stopgo-sweep").map_err(|e| SweepError::Threads {
+        threads: stopgo_parallel::thread_pool::threads_or_cores(threads),
+        message: e.to_string(),
+    })
 }
 
 /// Checks the runs of `options.shard` (every run without one) as [`run_sweep`] does before
