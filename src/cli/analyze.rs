@@ -46,7 +46,12 @@ pub struct AnalyzeArgs {
     pub seed: Option<u64>,
     /// The prediction for each of seeds A, A+1, …, B−1 (B excluded): the distribution of n*
     /// and ω̄ over the sampled populations.
-    #[arg(long, value_name = "A:B", conflicts_with = "seed")]
+    #[arg(
+        long,
+        value_name = "A:B",
+        allow_hyphen_values = true,
+        conflicts_with = "seed"
+    )]
     pub seeds: Option<SeedRange>,
     /// Worker threads for --seeds (default: one per core).
     #[arg(long, value_name = "N", requires = "seeds")]
@@ -100,8 +105,8 @@ pub fn run(args: AnalyzeArgs) -> Result<(), CliError> {
 
 /// `analyze --seeds A:B`.
 fn over_seeds(args: &AnalyzeArgs, seeds: SeedRange) -> Result<(), CliError> {
-    let loaded = LoadedScenario::from_file(&args.scenario)
-        .map_err(|e| CliError::BadInput(e.to_string()))?;
+    let loaded =
+        LoadedScenario::from_file(&args.scenario).map_err(|e| CliError::BadInput(e.to_string()))?;
     let omegas = grid(&loaded, &args.omega)?;
     let threads = threads(args.threads)?;
     super::install_interrupt_handler(&super::run::CANCEL);
@@ -164,12 +169,14 @@ fn seeds_table(a: &SeedAnalysis) -> String {
         let n = r.n_star.map_or_else(|| "—".to_string(), |n| n.to_string());
         let _ = writeln!(s, "{:>20} {n:>5} {:>12.6}", r.seed, r.omega_bar_rad_s);
     }
-    let line = |name: &str, sp: &Option<Spread>, d: usize| match sp {
+    let line = |name: &str, sp: &Option<Spread>, d: usize| {
+        match sp {
         Some(p) => format!(
             "{name}: min {:.d$}, q1 {:.d$}, median {:.d$}, q3 {:.d$}, max {:.d$}, mean {:.4} ({} seeds)\n",
             p.min, p.q1, p.median, p.q3, p.max, p.mean, p.n
         ),
         None => String::new(),
+    }
     };
     let _ = writeln!(s);
     if chain.is_some() {

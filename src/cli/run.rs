@@ -53,7 +53,7 @@ pub struct RunArgs {
     pub seed: Option<u64>,
     /// An ensemble: run seeds A, A+1, …, B−1 (B excluded, at most 1000000) and write the
     /// ensemble summary (below) instead of one run's outputs.
-    #[arg(long, value_name = "A:B", conflicts_with_all = ["seed", "out", "csv"])]
+    #[arg(long, value_name = "A:B", allow_hyphen_values = true, conflicts_with_all = ["seed", "out", "csv"])]
     pub seeds: Option<SeedRange>,
     /// Worker threads for --seeds (default: one per core).
     #[arg(long, value_name = "N", requires = "seeds")]

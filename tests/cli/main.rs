@@ -8,6 +8,7 @@ mod common;
 mod analyze;
 mod corpus;
 mod determinism;
+mod ensemble;
 mod faults;
 mod metrics;
 mod plot;
