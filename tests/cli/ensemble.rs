@@ -279,3 +279,24 @@ fn bad_ranges_and_flag_combinations_are_bad_input() {
     let err = bad(&["run", &broken, "--seeds", "1:3"]);
     assert!(!err.contains("seed 1"), "{err}");
 }
+
+#[test]
+fn a_blow_up_is_a_row_and_the_ensemble_exits_0() {
+    let dir = tempfile::tempdir().unwrap();
+    // α = 1000 /s at dt = 0.05 s: far beyond RK4's stability limit, the state overflows a few
+    // seconds in (as in faults.rs, where the single run exits 1).
+    let scenario = json!({"format": 1, "name": "blow", "equilibrium_speed_mps": 20.0,
+        "leader": {"perturbation": [{"type": "sine", "amplitude_mps": 0.01, "omega_rad_s": 0.2}]},
+        "vehicles": [{"type": "hdv", "count": 3, "model": {"type": "fvdm",
+            "alpha_per_s": 1000.0, "beta_per_s": 0.2, "tau_s": 0.0}}],
+        "on_collision": "continue",
+        "time": {"dt_s": 0.05, "duration_s": 20.0}});
+    let p = write_json_str(dir.path(), "blow.json", &scenario);
+    let e = json_of(&ok(&["run", &p, "--seeds", "0:3", "--quiet"]));
+    assert_eq!(e["non_finite_runs"], 3);
+    for r in e["runs"].as_array().unwrap() {
+        assert_eq!(r["end"], "non_finite");
+        let t = r["t_end_s"].as_f64().unwrap();
+        assert!(t > 0.0 && t < 20.0, "{t}");
+    }
+}

@@ -41,6 +41,9 @@ pub struct SeedRun {
     /// How the run ended (`completed`, `collision`, `non_finite`) and when, s.
     pub end: &'static str,
     pub t_end_s: f64,
+    /// Whether the state became NaN or infinite (`end` is `non_finite`).
+    #[serde(skip)]
+    pub non_finite: bool,
 }
 
 /// The share of runs that collided.
@@ -167,10 +170,9 @@ pub fn run_ensemble(
             n_star,
             end: done.end.reason.as_str(),
             t_end_s: s.t_end_s,
+            non_finite: matches!(done.end.reason, EndReason::NonFinite { .. }),
         };
         let vehicle_steps = done.end.steps * s.vehicles.len() as u64;
-        let non_finite = matches!(done.end.reason, EndReason::NonFinite { .. });
-        debug_assert_eq!(non_finite, row.end == "non_finite");
         Ok(Some((row, vehicle_steps, failure)))
     };
     let started = Instant::now();
@@ -211,7 +213,7 @@ fn summarise(
 ) -> EnsembleSummary {
     let n = runs.len();
     let collided_runs = runs.iter().filter(|r| r.collided).count();
-    let non_finite_runs = runs.iter().filter(|r| r.end == "non_finite").count();
+    let non_finite_runs = runs.iter().filter(|r| r.non_finite).count();
     let spread = EnsembleSpread {
         max_amplification: Spread::of_present(runs.iter().map(|r| r.max_amplification)),
         min_gap_m: Spread::of_present(runs.iter().map(|r| r.min_gap_m)),
