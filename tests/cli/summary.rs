@@ -41,7 +41,7 @@ fn colliding() -> Value {
 fn close_calls() -> Value {
     platoon(
         json!([{"type": "sine", "amplitude_mps": 0.5, "omega_rad_s": 0.3},
-               {"type": "brake", "decel_mps2": 2.0, "start_s": 5.0, "duration_s": 3.0}]),
+               {"type": "brake", "decel_mps2": 2.3, "start_s": 5.0, "duration_s": 3.0}]),
         "continue",
         // 613 steps: neither 7 nor 20 divides them.
         61.3,
