@@ -5,24 +5,9 @@ use stopgo_freq::{
     analyze_platoon, chain_counts, mag2_eq20, LinearGains, PlatoonVehicle, VehicleKind,
 };
 
-/// The mean delayed driver of MODEL.md §7.
-const U: LinearGains = LinearGains {
-    k1: 0.04787395339469324,
-    k2: 0.04,
-    k3: 0.185,
-    lambda2_s: 0.0,
-    tau_s: 1.0,
-    ka: 0.0,
-};
-/// The paper's optimum CAV, k1 = 0: `T_A = k3 / (s + k2 + k3)`, `1 − T_A = (s + k2) / (s + k2 + k3)`.
-const CAV: LinearGains = LinearGains {
-    k1: 0.0,
-    k2: 1.0,
-    k3: 0.5,
-    lambda2_s: 1.125,
-    tau_s: 0.0,
-    ka: 0.0,
-};
+mod common;
+
+use common::{MEAN_DRIVER as U, PAPER_CAV as CAV};
 
 /// `|1 − T_i(jω)|²` in closed form: `1 − T = (s² + c s e^{−sτ}) / den`, `c = k2 + k1 λ2`, whose
 /// squared modulus over eq. 20's denominator is `(ω⁴ − 2cω³ sin ωτ + c²ω²) / den`.

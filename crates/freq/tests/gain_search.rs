@@ -1,5 +1,8 @@
 //! The gain search against the per-triple analysis, its conventions, and its inputs.
 
+mod common;
+
+use common::tau_crit_closed_form;
 use std::sync::atomic::{AtomicU64, Ordering};
 use stopgo_freq::{
     chain_counts, check_gain_grid, even_values, gain_search, geomspace, is_feasible,
@@ -228,16 +231,6 @@ fn an_axis_or_a_grid_beyond_the_cap_is_refused_before_it_is_built() {
     ));
 }
 
-/// MODEL.md §5b's closed form for the CAV's own loop s² + (K s + k1) e^{−sτ}.
-fn tau_crit(g: &LinearGains) -> f64 {
-    let k = g.k_total();
-    if g.k1 == 0.0 {
-        return std::f64::consts::PI / (2.0 * k);
-    }
-    let wx = ((k * k + (k.powi(4) + 4.0 * g.k1 * g.k1).sqrt()) / 2.0).sqrt();
-    (wx * k).atan2(g.k1) / wx
-}
-
 #[test]
 fn a_delayed_cav_with_an_unstable_own_loop_is_excluded_and_counted() {
     let hdvs = population();
@@ -273,7 +266,7 @@ fn a_delayed_cav_with_an_unstable_own_loop_is_excluded_and_counted() {
                 };
                 if !is_feasible(&g) {
                     infeasible += 1;
-                } else if g.tau_s >= tau_crit(&g) {
+                } else if g.tau_s >= tau_crit_closed_form(&g) {
                     unstable += 1;
                     assert_eq!(r.n_star[i1][i2][i3], -2, "{g:?}");
                 } else {
