@@ -10,7 +10,17 @@ mod progress;
 use clap::Parser;
 
 fn main() {
-    let args = cli::Cli::parse();
+    let args = match cli::Cli::try_parse() {
+        Ok(args) => args,
+        // A bad number is one line naming the flag, like every other bad input.
+        Err(e) => match cli::flags::value_error(&e) {
+            Some(message) => {
+                eprintln!("stopgo: {message}");
+                std::process::exit(2);
+            }
+            None => e.exit(),
+        },
+    };
     match cli::dispatch(args) {
         Ok(()) => {}
         Err(err) => {

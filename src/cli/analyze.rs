@@ -43,7 +43,7 @@ pub struct AnalyzeArgs {
     #[arg(long)]
     pub json: bool,
     /// Seed for every sampled parameter (overrides the scenario's).
-    #[arg(long)]
+    #[arg(long, value_name = "N", value_parser = super::flags::whole_u64, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// The prediction for each of seeds A, A+1, …, B−1 (B excluded): the distribution of n*
     /// and ω̄ over the sampled populations.
@@ -55,7 +55,7 @@ pub struct AnalyzeArgs {
     )]
     pub seeds: Option<SeedRange>,
     /// Worker threads for --seeds (default: one per core).
-    #[arg(long, value_name = "N", requires = "seeds")]
+    #[arg(long, value_name = "N", requires = "seeds", value_parser = super::flags::count_usize, allow_negative_numbers = true)]
     pub threads: Option<usize>,
 }
 

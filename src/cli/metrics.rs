@@ -18,27 +18,27 @@ pub struct MetricsArgs {
     /// `spacing`/`gap` used when present (rings), else spacing from x of the previous id.
     pub trajectory: PathBuf,
     /// TTC threshold TTC* in seconds for TET and TIT.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, value_name = "S", default_value_t = 3.0, value_parser = super::flags::positive_s, allow_negative_numbers = true)]
     pub ttc_threshold: f64,
     /// Print JSON to stdout instead of a table.
     #[arg(long)]
     pub json: bool,
     /// Lower spacing bound Δx⁻ in metres (paper eq. 35): time below it counts as a violation.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub spacing_min: Option<f64>,
     /// Upper spacing bound Δx⁺ in metres.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub spacing_max: Option<f64>,
     /// Forcing frequency ω in rad/s of a sine on the leader: speed amplitudes become the DFT
     /// bin at ω over the last whole periods of the file (else half the peak-to-peak speed).
-    #[arg(long, value_name = "RAD_PER_S")]
+    #[arg(long, value_name = "RAD_PER_S", value_parser = super::flags::omega_rad_s, allow_negative_numbers = true)]
     pub omega: Option<f64>,
     /// With --omega: periods in the DFT window (default: the last quarter of the whole periods).
-    #[arg(long, value_name = "N", requires = "omega")]
+    #[arg(long, value_name = "N", requires = "omega", value_parser = super::flags::count_u32, allow_negative_numbers = true)]
     pub periods: Option<u32>,
     /// Without --omega: measure the peak-to-peak speed from this time on, in seconds
     /// (default: the first time in the file).
-    #[arg(long, value_name = "S", conflicts_with = "omega")]
+    #[arg(long, value_name = "S", conflicts_with = "omega", value_parser = super::flags::time_s, allow_negative_numbers = true)]
     pub amplitude_start: Option<f64>,
     /// Field delimiter of the file: one ASCII character such as `;` or `|`, or `tab` (or
     /// `\t`) for a tab. Quoted fields may hold it. Not the quote, a line break, a letter, a

@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod analyze;
+pub mod flags;
 pub mod inspect;
 pub mod metrics;
 pub mod optimize;

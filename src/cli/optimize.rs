@@ -68,7 +68,7 @@ pub struct OptimizeArgs {
     #[arg(long, value_name = "RAD_PER_S", num_args = 1.., allow_negative_numbers = true)]
     pub omega: Vec<f64>,
     /// Seed for every sampled parameter (overrides the scenario's).
-    #[arg(long)]
+    #[arg(long, value_name = "N", value_parser = super::flags::whole_u64, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// No progress bar.
     #[arg(long)]

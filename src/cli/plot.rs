@@ -53,10 +53,10 @@ pub struct OutputArgs {
     #[arg(long)]
     pub title: Option<String>,
     /// Width in pixels.
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", value_parser = super::flags::count_u32, allow_negative_numbers = true)]
     pub width: Option<u32>,
     /// Height in pixels.
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", value_parser = super::flags::count_u32, allow_negative_numbers = true)]
     pub height: Option<u32>,
 }
 
@@ -75,19 +75,19 @@ impl OutputArgs {
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// Draw from this time on, in seconds.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub from: Option<f64>,
     /// Draw up to this time, in seconds.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub to: Option<f64>,
     /// Speed at the bottom of the colour scale, m/s (default: the slowest in the window).
-    #[arg(long, value_name = "MPS")]
+    #[arg(long, value_name = "MPS", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub speed_min: Option<f64>,
     /// Speed at the top of the colour scale, m/s (default: the fastest in the window).
-    #[arg(long, value_name = "MPS")]
+    #[arg(long, value_name = "MPS", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub speed_max: Option<f64>,
     /// Colour levels of the speed scale.
-    #[arg(long, value_name = "N", default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=256))]
+    #[arg(long, value_name = "N", default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=256), allow_negative_numbers = true)]
     pub levels: u16,
 }
 
@@ -100,13 +100,13 @@ pub struct TrajectoryArgs {
     #[command(flatten)]
     pub run: RunArgs,
     /// Ring length in metres (default: from vehicle 0's spacing when the file is a ring).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = super::flags::length_m, allow_negative_numbers = true)]
     pub ring_length: Option<f64>,
     /// Draw positions as they are, without wrapping them on a ring.
     #[arg(long, conflicts_with = "ring_length")]
     pub no_wrap: bool,
     /// Most vehicle lines drawn (every k-th vehicle beyond it; CAVs always).
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    #[arg(long, value_name = "N", default_value_t = 100, value_parser = super::flags::count_usize, allow_negative_numbers = true)]
     pub max_vehicles: usize,
 }
 

@@ -49,24 +49,24 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE.json")]
     pub summary: Option<PathBuf>,
     /// Seed for every sampled parameter (overrides the scenario's).
-    #[arg(long)]
+    #[arg(long, value_name = "N", value_parser = super::flags::whole_u64, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// An ensemble: run seeds A, A+1, …, B−1 (B excluded, at most 1000000) and write the
     /// ensemble summary (below) instead of one run's outputs.
     #[arg(long, value_name = "A:B", allow_hyphen_values = true, conflicts_with_all = ["seed", "out", "csv"])]
     pub seeds: Option<SeedRange>,
     /// Worker threads for --seeds (default: one per core).
-    #[arg(long, value_name = "N", requires = "seeds")]
+    #[arg(long, value_name = "N", requires = "seeds", value_parser = super::flags::count_usize, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Step in seconds (overrides time.dt_s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::flags::step_s, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Duration in seconds (overrides time.duration_s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::flags::positive_s, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Record every K-th step in the CSV and the MCAP log (overrides time.record_every); the
     /// summary uses every step whatever K.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = super::flags::count_u64, allow_negative_numbers = true)]
     pub record_every: Option<u64>,
     /// Colour of the vehicles in the log's 3D scene: by kind (leader, HDV, CAV) or by speed.
     #[arg(long, value_enum, default_value_t = Colour::Kind)]

@@ -45,7 +45,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
     /// Worker threads (default: one per core); the CSV is the same for any number.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::flags::count_usize, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Run only the runs whose index ≡ K (mod N), for a job array of N tasks.
     #[arg(long, value_name = "K/N", value_parser = parse_shard)]

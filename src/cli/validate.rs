@@ -43,7 +43,7 @@ pub struct ValidateArgs {
     )]
     pub amplitude: f64,
     /// Forcing periods to simulate (at least 8); the last quarter is measured.
-    #[arg(long, value_name = "N", default_value_t = ValidationSettings::DEFAULT_PERIODS)]
+    #[arg(long, value_name = "N", default_value_t = ValidationSettings::DEFAULT_PERIODS, value_parser = super::flags::count_u32, allow_negative_numbers = true)]
     pub periods: u32,
     /// Exit with status 1 when any amplitude relative error (ratio or cumulative) exceeds E,
     /// or when a vehicle could not be measured.
@@ -53,7 +53,7 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub json: bool,
     /// Seed for every sampled parameter (overrides the scenario's).
-    #[arg(long)]
+    #[arg(long, value_name = "N", value_parser = super::flags::whole_u64, allow_negative_numbers = true)]
     pub seed: Option<u64>,
 }
 

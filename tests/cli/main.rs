@@ -10,6 +10,7 @@ mod corpus;
 mod determinism;
 mod ensemble;
 mod faults;
+mod flags;
 mod k1_zero_drift;
 mod metrics;
 mod plot;
