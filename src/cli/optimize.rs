@@ -57,8 +57,8 @@ pub struct OptimizeArgs {
     /// Print the JSON document (SPEC §5) to stdout instead of the summary.
     #[arg(long)]
     pub json: bool,
-    /// Draw the three heatmaps of Fig. 2 (k1×k2, k1×k3, k2×k3 through the best point): SVG,
-    /// or PNG when the name ends in .png.
+    /// Draw the three heatmaps of Fig. 2 (k1×k2, k1×k3, k2×k3 through the best point): SVG
+    /// or PNG by the extension (.svg or .png, any case; any other is refused).
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
     /// Replace an existing plot file.
@@ -100,7 +100,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
     let plot_out = args
         .plot
         .clone()
-        .map(|p| OutputSpec::new(p, args.force, PLOT_WIDTH_PX, PLOT_HEIGHT_PX))
+        .map(|p| OutputSpec::new("--plot", p, args.force, PLOT_WIDTH_PX, PLOT_HEIGHT_PX))
         .transpose()?;
 
     let hdvs: Vec<LinearGains> = chain.hdvs.iter().map(|v| v.gains).collect();

@@ -1,5 +1,5 @@
 //! `stopgo plot KIND INPUT --out FILE.svg|FILE.png` (SPEC §4): one sub-command per kind of
-//! picture. PNG when the name ends in `.png`, else SVG. The work is in `crate::plot`; this
+//! picture. SVG or PNG by the name's extension (any other is refused). The work is in `crate::plot`; this
 //! module maps arguments and errors.
 
 use std::path::PathBuf;
@@ -43,8 +43,9 @@ pub enum PlotKind {
 /// Where the picture goes.
 #[derive(Debug, Args)]
 pub struct OutputArgs {
-    /// Output picture: PNG when the name ends in .png, else SVG.
-    #[arg(long, short, value_name = "FILE")]
+    /// Output picture, in the format of its extension (any case): .svg or .png; any other
+    /// name is refused.
+    #[arg(long, short, value_name = "FILE.svg|.png")]
     pub out: PathBuf,
     /// Replace an existing output file.
     #[arg(long)]
@@ -63,6 +64,7 @@ pub struct OutputArgs {
 impl OutputArgs {
     fn spec(&self, default: (u32, u32)) -> Result<OutputSpec, CliError> {
         OutputSpec::new(
+            "--out",
             self.out.clone(),
             self.force,
             self.width.unwrap_or(default.0),

@@ -1,4 +1,4 @@
-//! `stopgo run SCENARIO [--out FILE.mcap] [--csv FILE.csv] [--summary FILE.json] ...`
+//! `stopgo run SCENARIO [--out FILE.mcap|.csv|.json] [--csv FILE.csv] [--summary FILE.json] [--json] ...`
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -25,7 +25,7 @@ use crate::progress::Progress;
     stopgo run scenarios/platoon-brake.json --out brake.mcap  # log for Foxglove\n  \
     stopgo run scenarios/paper-het-delay.json --seeds 1:41    # ensemble of 40 seeds\n\n\
     Ensemble (--seeds A:B, seeds A to B-1): one run per seed, in parallel, then one JSON\n  \
-    (stdout, or --summary FILE.json; no --out/--csv): {\"scenario\", \"seeds\": [...], \"dt_s\",\n  \
+    (stdout, or --summary/--out FILE.json; no --csv): {\"scenario\", \"seeds\": [...], \"dt_s\",\n  \
     \"steps\", \"runs\": [{\"seed\", \"collided\", \"max_amplification\", \"min_gap_m\", \"tet_s\",\n  \
     [\"n_star\",] \"end\", \"t_end_s\"}], \"collided_runs\": k, \"collision_probability\":\n  \
     {\"estimate\": k/n, \"wilson95\": [lo, hi]}, \"non_finite_runs\", \"spread\": {\"max_amplification\",\n  \
@@ -38,8 +38,10 @@ use crate::progress::Progress;
 pub struct RunArgs {
     /// Scenario file (JSON, format 1; `stopgo schema` prints its JSON Schema).
     pub scenario: PathBuf,
-    /// Write an MCAP log (Foxglove, MCAP readers) of every recorded step.
-    #[arg(long, value_name = "FILE.mcap")]
+    /// Write FILE in the format of its extension (any case): .mcap an MCAP log (Foxglove,
+    /// MCAP readers) of every recorded step, .csv the trajectory CSV (as --csv), .json the
+    /// summary (as --summary; with --seeds the ensemble summary). Any other name is refused.
+    #[arg(long, value_name = "FILE.mcap|.csv|.json")]
     pub out: Option<PathBuf>,
     /// Write the trajectory CSV: t,vehicle,kind,x,v,a,spacing,gap.
     #[arg(long, value_name = "FILE.csv")]
@@ -53,7 +55,7 @@ pub struct RunArgs {
     pub seed: Option<u64>,
     /// An ensemble: run seeds A, A+1, …, B−1 (B excluded, at most 1000000) and write the
     /// ensemble summary (below) instead of one run's outputs.
-    #[arg(long, value_name = "A:B", allow_hyphen_values = true, conflicts_with_all = ["seed", "out", "csv"])]
+    #[arg(long, value_name = "A:B", allow_hyphen_values = true, conflicts_with_all = ["seed", "csv"])]
     pub seeds: Option<SeedRange>,
     /// Worker threads for --seeds (default: one per core).
     #[arg(long, value_name = "N", requires = "seeds", value_parser = super::flags::count_usize, allow_negative_numbers = true)]
@@ -180,8 +182,9 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         duration_s: args.duration,
         record_every: args.record_every,
     };
+    let outputs = Outputs::of(&args)?;
     if let Some(seeds) = args.seeds {
-        return ensemble(&args, &loaded, overrides, seeds);
+        return ensemble(&args, &outputs, &loaded, overrides, seeds);
     }
     let prepared =
         Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))?;
@@ -192,10 +195,11 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             .map(|p| PendingFile::create(p, args.force))
             .transpose()
     };
-    let csv_file = pending(&args.csv)?;
-    let mcap_file = pending(&args.out)?;
-    let summary_file = pending(&args.summary)?;
-    let summary_to_stdout = args.out.is_none() && args.csv.is_none() && args.summary.is_none();
+    let csv_file = pending(&outputs.csv)?;
+    let mcap_file = pending(&outputs.mcap)?;
+    let summary_file = pending(&outputs.summary)?;
+    let summary_to_stdout =
+        outputs.mcap.is_none() && outputs.csv.is_none() && outputs.summary.is_none();
 
     let summary = prepared
         .summary_observer()
@@ -300,6 +304,66 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     }
 }
 
+/// What `--out FILE` is, by its extension (SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OutKind {
+    Mcap,
+    Csv,
+    Summary,
+}
+
+/// The files a run writes, `--out` resolved into one of the three.
+#[derive(Debug, Default)]
+struct Outputs {
+    mcap: Option<PathBuf>,
+    csv: Option<PathBuf>,
+    summary: Option<PathBuf>,
+}
+
+impl Outputs {
+    fn of(args: &RunArgs) -> Result<Self, CliError> {
+        let mut outputs = Outputs {
+            mcap: None,
+            csv: args.csv.clone(),
+            summary: args.summary.clone(),
+        };
+        let Some(out) = &args.out else {
+            return Ok(outputs);
+        };
+        let accepted: &[(&str, OutKind)] = if args.seeds.is_some() {
+            // An ensemble writes no log and no trajectory: only its summary.
+            &[("json", OutKind::Summary)]
+        } else {
+            &[
+                ("mcap", OutKind::Mcap),
+                ("csv", OutKind::Csv),
+                ("json", OutKind::Summary),
+            ]
+        };
+        let kind = super::flags::by_extension("--out", out, accepted).map_err(|e| {
+            if args.seeds.is_some() {
+                CliError::BadInput(format!("{e} (with --seeds only the ensemble summary)"))
+            } else {
+                e
+            }
+        })?;
+        let (slot, twin) = match kind {
+            OutKind::Mcap => (&mut outputs.mcap, None),
+            OutKind::Csv => (&mut outputs.csv, Some("--csv")),
+            OutKind::Summary => (&mut outputs.summary, Some("--summary")),
+        };
+        if let (Some(other), Some(flag)) = (slot.as_ref(), twin) {
+            return Err(CliError::BadInput(format!(
+                "--out {} and {flag} {} ask for the same output: give one of them",
+                out.display(),
+                other.display()
+            )));
+        }
+        *slot = Some(out.clone());
+        Ok(outputs)
+    }
+}
+
 pub(crate) fn ensemble_error(e: EnsembleError) -> CliError {
     if e.is_bad_input() {
         CliError::BadInput(e.to_string())
@@ -319,6 +383,7 @@ pub(crate) fn threads(threads: Option<usize>) -> Result<Option<usize>, CliError>
 /// `run --seeds A:B`: the ensemble summary (SPEC §7) to `--summary` or stdout.
 fn ensemble(
     args: &RunArgs,
+    outputs: &Outputs,
     loaded: &LoadedScenario,
     overrides: Overrides,
     seeds: SeedRange,
@@ -327,7 +392,7 @@ fn ensemble(
         threads: threads(args.threads)?,
         overrides,
     };
-    let file = args
+    let file = outputs
         .summary
         .as_deref()
         .map(|p| PendingFile::create(p, args.force))

@@ -41,7 +41,8 @@ pub struct SweepArgs {
     /// Sweep file (JSON, format 1). With --merge: optional, to check the shards against it.
     #[arg(value_name = "SWEEP.json")]
     pub sweep: Option<PathBuf>,
-    /// Write the CSV here (as FILE.partial until every row is in); without it, to stdout.
+    /// Write the CSV here (as FILE.partial until every row is in); without it, to stdout. The
+    /// name must end in .csv (any case).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
     /// Worker threads (default: one per core); the CSV is the same for any number.
@@ -66,6 +67,14 @@ pub struct SweepArgs {
     /// No progress bar, no notes on stderr.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `--out` must be a `.csv` (any case), SPEC §7.
+fn check_out(args: &SweepArgs) -> Result<(), CliError> {
+    match &args.out {
+        Some(out) => super::flags::by_extension("--out", out, &[("csv", ())]),
+        None => Ok(()),
+    }
 }
 
 fn parse_shard(s: &str) -> Result<Shard, String> {
@@ -95,6 +104,7 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
     if args.threads == Some(0) {
         return Err(CliError::BadInput("--threads must be at least 1".into()));
     }
+    check_out(&args)?;
     let sweep = SweepFile::from_file(path).map_err(cli_error)?;
     let options = SweepOptions {
         threads: args.threads,
@@ -201,6 +211,7 @@ fn merge(args: &SweepArgs, inputs: &[PathBuf]) -> Result<(), CliError> {
         .map(SweepFile::from_file)
         .transpose()
         .map_err(cli_error)?;
+    check_out(args)?;
     // Check the output before reading the shards: a refused --out costs nothing.
     let pending = args
         .out

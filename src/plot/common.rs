@@ -54,12 +54,9 @@ pub enum Format {
 }
 
 impl Format {
-    /// PNG when the name ends in `.png` (any case), else SVG.
-    pub fn of(path: &Path) -> Format {
-        match path.extension().and_then(|e| e.to_str()) {
-            Some(ext) if ext.eq_ignore_ascii_case("png") => Format::Png,
-            _ => Format::Svg,
-        }
+    /// `.svg` or `.png` (any case); any other name is bad input naming `flag` (SPEC §7).
+    pub fn of(flag: &str, path: &Path) -> Result<Format, CliError> {
+        crate::cli::flags::by_extension(flag, path, &[("svg", Format::Svg), ("png", Format::Png)])
     }
 }
 
@@ -80,6 +77,7 @@ impl OutputSpec {
     /// Checks the size and the target before any work is done (see
     /// [`PendingFile::create`]: the same rules as every other output file).
     pub fn new(
+        flag: &str,
         path: PathBuf,
         force: bool,
         width_px: u32,
@@ -93,7 +91,7 @@ impl OutputSpec {
             }
         }
         Ok(OutputSpec {
-            format: Format::of(&path),
+            format: Format::of(flag, &path)?,
             pending: PendingFile::create(&path, force)?,
             width_px,
             height_px,
@@ -506,8 +504,15 @@ mod tests {
 
     #[test]
     fn format_from_extension() {
-        assert_eq!(Format::of(Path::new("a/b.PNG")), Format::Png);
-        assert_eq!(Format::of(Path::new("b.svg")), Format::Svg);
-        assert_eq!(Format::of(Path::new("b")), Format::Svg);
+        assert_eq!(
+            Format::of("--out", Path::new("a/b.PNG")).ok(),
+            Some(Format::Png)
+        );
+        assert_eq!(
+            Format::of("--out", Path::new("b.SVG")).ok(),
+            Some(Format::Svg)
+        );
+        assert!(Format::of("--out", Path::new("b")).is_err());
+        assert!(Format::of("--out", Path::new("b.jpg")).is_err());
     }
 }

@@ -351,9 +351,18 @@ fn a_full_disk_exits_1_with_one_message_and_no_partial_file() {
     let scenario = write(dir.path(), "run.json", &platoon(30, 100.0));
     // /dev/full: every write fails with ENOSPC. It is a device, so stopgo writes it in place
     // (a temporary file renamed over it would replace the device).
+    // `--out` takes its format from the extension (SPEC §7): a link named `.mcap` to the device.
+    let links = tempfile::tempdir().expect("tempdir");
+    let full_mcap = links.path().join("full.mcap");
+    std::os::unix::fs::symlink("/dev/full", &full_mcap).expect("symlink");
     for flag in ["--csv", "--out", "--summary"] {
         let sum = dir.path().join("summary.json");
-        let mut args = vec!["run", s(&scenario), "--quiet", flag, "/dev/full"];
+        let target = if flag == "--out" {
+            s(&full_mcap)
+        } else {
+            "/dev/full"
+        };
+        let mut args = vec!["run", s(&scenario), "--quiet", flag, target];
         if flag != "--summary" {
             args.extend(["--summary", s(&sum)]);
         }

@@ -107,3 +107,194 @@ fn negative_numbers_where_the_sign_is_allowed_are_taken() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("nonexistent.csv"), "{err}");
 }
+
+/// `args` is refused with exit 2 naming `--out`/`flag`, the file and the accepted extensions.
+fn refused_out(args: &[&str], flag: &str, file: &str, accepted: &str) {
+    let out = stopgo(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    assert!(
+        err.contains(&format!("{flag} {file}")) && err.contains(accepted),
+        "{args:?}: {err}"
+    );
+}
+
+/// A summary without its wall-clock fields, which differ from run to run.
+fn untimed(mut v: serde_json::Value) -> serde_json::Value {
+    if let Some(m) = v.as_object_mut() {
+        m.remove("wall_s");
+        m.remove("vehicle_steps_per_s");
+    }
+    v
+}
+
+#[test]
+fn run_out_follows_the_extension() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = |name: &str| dir.path().join(name).display().to_string();
+    let brake = scenario("platoon-brake.json");
+    let short = ["--quiet", "--duration", "5"];
+    let with = |extra: &[&str]| {
+        let mut args = vec!["run", brake.as_str()];
+        args.extend_from_slice(&short);
+        args.extend_from_slice(extra);
+        stopgo(&args)
+    };
+    let stdout_summary = untimed(json_of(&with(&[])));
+
+    let (mcap, csv, json) = (d("log.MCAP"), d("traj.Csv"), d("sum.json"));
+    let out = with(&["--out", &mcap]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&mcap).expect("mcap written");
+    assert_eq!(
+        &bytes[..8],
+        b"\x89MCAP0\r\n",
+        "an MCAP file starts with its magic"
+    );
+
+    let out = with(&["--out", &csv]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).expect("csv written");
+    assert!(
+        text.starts_with("t,vehicle,"),
+        "{}",
+        &text[..40.min(text.len())]
+    );
+
+    let out = with(&["--out", &json]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let written: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&json).expect("json written")).expect("JSON");
+    assert_eq!(
+        untimed(written),
+        stdout_summary,
+        "--out FILE.json is the summary"
+    );
+
+    let accepted = ".mcap, .csv, .json";
+    for name in ["run.txt", "run", "run.mcap.bak"] {
+        let target = d(name);
+        let mut args = vec!["run", brake.as_str()];
+        args.extend_from_slice(&short);
+        args.extend(["--out", &target]);
+        refused_out(&args, "--out", &target, accepted);
+        assert!(!Path::new(&target).exists());
+    }
+    let (a, b) = (d("a.csv"), d("b.csv"));
+    let out = with(&["--out", &a, "--csv", &b]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("same output"));
+    assert!(!Path::new(&a).exists() && !Path::new(&b).exists());
+}
+
+#[test]
+fn run_seeds_out_is_the_ensemble_summary() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let brake = scenario("platoon-brake.json");
+    let file = dir.path().join("ens.json").display().to_string();
+    let base = [
+        "run",
+        brake.as_str(),
+        "--quiet",
+        "--duration",
+        "5",
+        "--seeds",
+        "1:3",
+    ];
+    let mut args = base.to_vec();
+    args.extend(["--out", &file]);
+    let out = stopgo(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.stdout.is_empty());
+    let written: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&file).expect("written")).expect("JSON");
+    assert_eq!(written, json_of(&stopgo(&base)));
+    assert_eq!(written["runs"].as_array().map(Vec::len), Some(2));
+    let mcap = dir.path().join("ens.mcap").display().to_string();
+    let mut args = base.to_vec();
+    args.extend(["--out", &mcap]);
+    refused_out(&args, "--out", &mcap, ".json");
+}
+
+#[test]
+fn plot_and_sweep_out_follow_the_extension() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = |name: &str| dir.path().join(name).display().to_string();
+    let csv = d("traj.csv");
+    let brake = scenario("platoon-brake.json");
+    let out = stopgo(&["run", &brake, "--quiet", "--duration", "5", "--csv", &csv]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = d("t.PNG");
+    let out = stopgo(&["plot", "trajectory", &csv, "--out", &png]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        &std::fs::read(&png).expect("png")[..8],
+        b"\x89PNG\r\n\x1a\n"
+    );
+    let svg = d("t.Svg");
+    let out = stopgo(&["plot", "heatmap", &csv, "--out", &svg]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::read_to_string(&svg).expect("svg").contains("<svg"));
+    for name in ["t.jpg", "t"] {
+        let target = d(name);
+        refused_out(
+            &["plot", "trajectory", &csv, "--out", &target],
+            "--out",
+            &target,
+            ".svg, .png",
+        );
+        assert!(!Path::new(&target).exists());
+    }
+    let sweep = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/sweeps")
+        .read_dir()
+        .expect("sweeps")
+        .map(|e| e.expect("entry").path())
+        .find(|p| p.extension().is_some_and(|e| e == "json"))
+        .expect("a shipped sweep")
+        .display()
+        .to_string();
+    let target = d("rows.tsv");
+    refused_out(
+        &["sweep", &sweep, "--out", &target],
+        "--out",
+        &target,
+        ".csv",
+    );
+    refused_out(
+        &["sweep", "--merge", &csv, "--out", &target],
+        "--out",
+        &target,
+        ".csv",
+    );
+    assert!(!Path::new(&target).exists());
+}
