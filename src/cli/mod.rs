@@ -9,6 +9,7 @@ pub mod metrics;
 pub mod optimize;
 pub mod plot;
 pub mod run;
+pub mod run_table;
 pub mod schema;
 pub mod sweep;
 pub mod validate;

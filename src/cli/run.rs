@@ -20,7 +20,8 @@ use crate::progress::Progress;
 
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
-    stopgo run scenarios/paper-het-delay.json                 # summary JSON on stdout\n  \
+    stopgo run scenarios/paper-het-delay.json                 # a table (JSON when piped)\n  \
+    stopgo run scenarios/paper-het-delay.json --json | jq .tet_s  # the summary JSON\n  \
     stopgo run scenarios/ring-sugiyama.json --csv ring.csv    # trajectory of every vehicle\n  \
     stopgo run scenarios/platoon-brake.json --out brake.mcap  # log for Foxglove\n  \
     stopgo run scenarios/paper-het-delay.json --seeds 1:41    # ensemble of 40 seeds\n\n\
@@ -33,6 +34,10 @@ use crate::progress::Progress;
     n_star (the seed's frequency-domain n*) only when the scenario has a CAV with HDVs behind\n  \
     it; quartiles interpolate linearly (R/NumPy default); a spread is over the runs that have\n  \
     the value (null if none). Byte-identical for any --threads.\n\n\
+    On a terminal, run prints a short table: collided?, min gap, TET, TIT, min TTC, the largest\n  \
+    amplification and where, string stable, the worst vehicles and the files written. With\n  \
+    --json, or when stdout is not a terminal (a pipe, a file), it prints the summary JSON\n  \
+    instead, unless an output file was asked for (--out, --csv, --summary) and --json was not.\n\n\
     Exit status: 0 done (a collision is a result, not a failure; with --seeds so is a blow-up), \
     1 the run failed (I/O, numerical blow-up, interrupted), 2 bad input.")]
 pub struct RunArgs {
@@ -50,6 +55,10 @@ pub struct RunArgs {
     /// output flag it goes to stdout).
     #[arg(long, value_name = "FILE.json")]
     pub summary: Option<PathBuf>,
+    /// Print the summary JSON on stdout (the default when stdout is not a terminal; on a
+    /// terminal a short table is printed instead).
+    #[arg(long)]
+    pub json: bool,
     /// Seed for every sampled parameter (overrides the scenario's).
     #[arg(long, value_name = "N", value_parser = super::flags::whole_u64, allow_negative_numbers = true)]
     pub seed: Option<u64>,
@@ -198,8 +207,15 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     let csv_file = pending(&outputs.csv)?;
     let mcap_file = pending(&outputs.mcap)?;
     let summary_file = pending(&outputs.summary)?;
-    let summary_to_stdout =
-        outputs.mcap.is_none() && outputs.csv.is_none() && outputs.summary.is_none();
+    let any_file = outputs.mcap.is_some() || outputs.csv.is_some() || outputs.summary.is_some();
+    let on_terminal = std::io::IsTerminal::is_terminal(&std::io::stdout());
+    let print = if args.json || (!on_terminal && !any_file) {
+        Print::Json
+    } else if on_terminal {
+        Print::Table
+    } else {
+        Print::Nothing
+    };
 
     let summary = prepared
         .summary_observer()
@@ -273,8 +289,20 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     if let Some(file) = summary_file {
         file.write_and_commit(text.as_bytes())?;
     }
-    if summary_to_stdout {
-        super::write_stdout(&text)?;
+    match print {
+        Print::Json => super::write_stdout(&text)?,
+        Print::Table => {
+            let files: Vec<(&str, &Path)> = [
+                ("trajectory CSV", &outputs.csv),
+                ("MCAP log", &outputs.mcap),
+                ("summary JSON", &outputs.summary),
+            ]
+            .into_iter()
+            .filter_map(|(what, p)| p.as_deref().map(|p| (what, p)))
+            .collect();
+            super::write_stdout(&super::run_table::format_table(&summary, &files))?;
+        }
+        Print::Nothing => {}
     }
     match end.reason {
         EndReason::Completed => Ok(()),
@@ -302,6 +330,14 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
              (try a smaller time.dt_s, or check the model parameters); the outputs hold what came before"
         ))),
     }
+}
+
+/// What goes to stdout after a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Print {
+    Json,
+    Table,
+    Nothing,
 }
 
 /// What `--out FILE` is, by its extension (SPEC §7).

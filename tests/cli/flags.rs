@@ -298,3 +298,27 @@ fn plot_and_sweep_out_follow_the_extension() {
     );
     assert!(!Path::new(&target).exists());
 }
+
+#[test]
+fn json_flag_and_a_pipe_give_the_same_json() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let brake = scenario("platoon-brake.json");
+    let base = ["run", brake.as_str(), "--quiet", "--duration", "5"];
+    // The tests' stdout is a pipe: the JSON without --json too.
+    let piped = untimed(json_of(&stopgo(&base)));
+    let mut args = base.to_vec();
+    args.push("--json");
+    let flagged = untimed(json_of(&stopgo(&args)));
+    assert_eq!(piped, flagged);
+    // With an output file the pipe gets nothing, unless --json asks for it.
+    let csv = dir.path().join("t.csv").display().to_string();
+    let mut args = base.to_vec();
+    args.extend(["--csv", &csv]);
+    let out = stopgo(&args);
+    assert!(out.status.success() && out.stdout.is_empty());
+    let csv2 = dir.path().join("t2.csv").display().to_string();
+    let mut args = base.to_vec();
+    args.extend(["--csv", &csv2, "--json"]);
+    assert_eq!(untimed(json_of(&stopgo(&args))), piped);
+    assert!(Path::new(&csv2).exists());
+}
