@@ -82,7 +82,7 @@ pub struct RunArgs {
     /// Colour of the vehicles in the log's 3D scene: by kind (leader, HDV, CAV) or by speed.
     #[arg(long, value_enum, default_value_t = Colour::Kind)]
     pub color_by: Colour,
-    /// No progress bar, no notes on stderr.
+    /// No progress bar, no notes or step warnings on stderr.
     #[arg(long)]
     pub quiet: bool,
     /// Replace existing output files.
@@ -197,6 +197,11 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     }
     let prepared =
         Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))?;
+    if !args.quiet {
+        for w in stopgo_scenario::step_warnings(&prepared) {
+            eprintln!("stopgo: warning: {w}");
+        }
+    }
 
     // Check every output before simulating anything.
     let pending = |p: &Option<PathBuf>| {

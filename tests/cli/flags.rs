@@ -322,3 +322,44 @@ fn json_flag_and_a_pipe_give_the_same_json() {
     assert_eq!(untimed(json_of(&stopgo(&args))), piped);
     assert!(Path::new(&csv2).exists());
 }
+
+#[test]
+fn a_step_too_coarse_for_the_scenario_is_warned_about() {
+    let ring = scenario("ring-sugiyama.json");
+    // Three-step ring: the 1 s disturbance falls inside one 100 s step.
+    let out = stopgo(&["run", &ring, "--dt", "100", "--duration", "300"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("stopgo: warning: dt = 100 s is longer than disturbances[0].duration_s (1 s)"),
+        "{err}"
+    );
+    assert!(err.contains("is 3 steps, fewer than 10"), "{err}");
+    let _ = json_of(&out); // the summary is still there
+                           // --quiet: no notes, no warnings.
+    let out = stopgo(&["run", &ring, "--dt", "100", "--duration", "300", "--quiet"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
+    // The shipped step warns of nothing.
+    let out = stopgo(&["run", &ring, "--duration", "20"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
+    // A step longer than the shortest reaction delay, which the summary lists per driver.
+    let het = scenario("paper-het-delay.json");
+    let summary = json_of(&stopgo(&["run", &het, "--quiet", "--duration", "1"]));
+    let (tau_s, vehicle) = summary["vehicles"]
+        .as_array()
+        .expect("vehicles")
+        .iter()
+        .filter_map(|v| Some((v["tau_s"].as_f64()?, v["vehicle"].as_u64()?)))
+        .fold((f64::INFINITY, 0), |m, x| if x.0 < m.0 { x } else { m });
+    let out = stopgo(&["run", &het, "--dt", "1", "--duration", "30"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!(
+            "dt = 1 s is longer than the shortest reaction/communication delay, {tau_s} s \
+             (vehicle {vehicle}): the delay is rounded or interpolated within one step"
+        )),
+        "{err}"
+    );
+    let out = stopgo(&["run", &het, "--dt", "0.8", "--duration", "30"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("delay is rounded"));
+}

@@ -32,9 +32,11 @@ pub mod list_for_object;
 pub mod memory;
 pub mod population;
 pub mod prepare;
+pub mod step_warnings;
 pub mod summary_run;
 
 pub use format::{LoadedScenario, ScenarioError};
 pub use population::build_population;
 pub use prepare::{Overrides, Prepared};
+pub use step_warnings::{step_warnings, StepWarning};
 pub use summary_run::{SummarisedRun, SummaryRunError};
