@@ -51,8 +51,8 @@ pub struct RunArgs {
     /// Write the trajectory CSV: t,vehicle,kind,x,v,a,spacing,gap.
     #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,
-    /// Write the summary JSON (with --seeds: the ensemble summary) to a file (without any
-    /// output flag it goes to stdout).
+    /// Write the summary JSON (with --seeds: the ensemble summary) to a file (stdout: see
+    /// --json).
     #[arg(long, value_name = "FILE.json")]
     pub summary: Option<PathBuf>,
     /// Print the summary JSON on stdout (the default when stdout is not a terminal; on a
