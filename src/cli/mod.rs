@@ -3,11 +3,13 @@
 use clap::{Parser, Subcommand};
 
 pub mod analyze;
+pub mod flags;
 pub mod inspect;
 pub mod metrics;
 pub mod optimize;
 pub mod plot;
 pub mod run;
+pub mod run_table;
 pub mod schema;
 pub mod sweep;
 pub mod validate;

@@ -1,5 +1,5 @@
 //! `stopgo plot KIND INPUT --out FILE.svg|FILE.png` (SPEC §4): one sub-command per kind of
-//! picture. PNG when the name ends in `.png`, else SVG. The work is in `crate::plot`; this
+//! picture. SVG or PNG by the name's extension (any other is refused). The work is in `crate::plot`; this
 //! module maps arguments and errors.
 
 use std::path::PathBuf;
@@ -43,8 +43,9 @@ pub enum PlotKind {
 /// Where the picture goes.
 #[derive(Debug, Args)]
 pub struct OutputArgs {
-    /// Output picture: PNG when the name ends in .png, else SVG.
-    #[arg(long, short, value_name = "FILE")]
+    /// Output picture, in the format of its extension (any case): .svg or .png; any other
+    /// name is refused.
+    #[arg(long, short, value_name = "FILE.svg|.png")]
     pub out: PathBuf,
     /// Replace an existing output file.
     #[arg(long)]
@@ -53,16 +54,17 @@ pub struct OutputArgs {
     #[arg(long)]
     pub title: Option<String>,
     /// Width in pixels.
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", value_parser = super::flags::count_u32, allow_negative_numbers = true)]
     pub width: Option<u32>,
     /// Height in pixels.
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", value_parser = super::flags::count_u32, allow_negative_numbers = true)]
     pub height: Option<u32>,
 }
 
 impl OutputArgs {
     fn spec(&self, default: (u32, u32)) -> Result<OutputSpec, CliError> {
         OutputSpec::new(
+            "--out",
             self.out.clone(),
             self.force,
             self.width.unwrap_or(default.0),
@@ -75,19 +77,19 @@ impl OutputArgs {
 #[derive(Debug, Args)]
 pub struct RunArgs {
     /// Draw from this time on, in seconds.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub from: Option<f64>,
     /// Draw up to this time, in seconds.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub to: Option<f64>,
     /// Speed at the bottom of the colour scale, m/s (default: the slowest in the window).
-    #[arg(long, value_name = "MPS")]
+    #[arg(long, value_name = "MPS", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub speed_min: Option<f64>,
     /// Speed at the top of the colour scale, m/s (default: the fastest in the window).
-    #[arg(long, value_name = "MPS")]
+    #[arg(long, value_name = "MPS", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub speed_max: Option<f64>,
     /// Colour levels of the speed scale.
-    #[arg(long, value_name = "N", default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=256))]
+    #[arg(long, value_name = "N", default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=256), allow_negative_numbers = true)]
     pub levels: u16,
 }
 
@@ -100,13 +102,13 @@ pub struct TrajectoryArgs {
     #[command(flatten)]
     pub run: RunArgs,
     /// Ring length in metres (default: from vehicle 0's spacing when the file is a ring).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = super::flags::length_m, allow_negative_numbers = true)]
     pub ring_length: Option<f64>,
     /// Draw positions as they are, without wrapping them on a ring.
     #[arg(long, conflicts_with = "ring_length")]
     pub no_wrap: bool,
     /// Most vehicle lines drawn (every k-th vehicle beyond it; CAVs always).
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    #[arg(long, value_name = "N", default_value_t = 100, value_parser = super::flags::count_usize, allow_negative_numbers = true)]
     pub max_vehicles: usize,
 }
 

@@ -1,4 +1,4 @@
-//! `stopgo run SCENARIO [--out FILE.mcap] [--csv FILE.csv] [--summary FILE.json] ...`
+//! `stopgo run SCENARIO [--out FILE.mcap|.csv|.json] [--csv FILE.csv] [--summary FILE.json] [--json] ...`
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -20,12 +20,13 @@ use crate::progress::Progress;
 
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
-    stopgo run scenarios/paper-het-delay.json                 # summary JSON on stdout\n  \
+    stopgo run scenarios/paper-het-delay.json                 # a table (JSON when piped)\n  \
+    stopgo run scenarios/paper-het-delay.json --json | jq .tet_s  # the summary JSON\n  \
     stopgo run scenarios/ring-sugiyama.json --csv ring.csv    # trajectory of every vehicle\n  \
     stopgo run scenarios/platoon-brake.json --out brake.mcap  # log for Foxglove\n  \
     stopgo run scenarios/paper-het-delay.json --seeds 1:41    # ensemble of 40 seeds\n\n\
     Ensemble (--seeds A:B, seeds A to B-1): one run per seed, in parallel, then one JSON\n  \
-    (stdout, or --summary FILE.json; no --out/--csv): {\"scenario\", \"seeds\": [...], \"dt_s\",\n  \
+    (stdout, or --summary/--out FILE.json; no --csv): {\"scenario\", \"seeds\": [...], \"dt_s\",\n  \
     \"steps\", \"runs\": [{\"seed\", \"collided\", \"max_amplification\", \"min_gap_m\", \"tet_s\",\n  \
     [\"n_star\",] \"end\", \"t_end_s\"}], \"collided_runs\": k, \"collision_probability\":\n  \
     {\"estimate\": k/n, \"wilson95\": [lo, hi]}, \"non_finite_runs\", \"spread\": {\"max_amplification\",\n  \
@@ -33,45 +34,55 @@ use crate::progress::Progress;
     n_star (the seed's frequency-domain n*) only when the scenario has a CAV with HDVs behind\n  \
     it; quartiles interpolate linearly (R/NumPy default); a spread is over the runs that have\n  \
     the value (null if none). Byte-identical for any --threads.\n\n\
+    On a terminal, run prints a short table: collided?, min gap, TET, TIT, min TTC, the largest\n  \
+    amplification and where, string stable, the worst vehicles and the files written. With\n  \
+    --json, or when stdout is not a terminal (a pipe, a file), it prints the summary JSON\n  \
+    instead, unless an output file was asked for (--out, --csv, --summary) and --json was not.\n\n\
     Exit status: 0 done (a collision is a result, not a failure; with --seeds so is a blow-up), \
     1 the run failed (I/O, numerical blow-up, interrupted), 2 bad input.")]
 pub struct RunArgs {
     /// Scenario file (JSON, format 1; `stopgo schema` prints its JSON Schema).
     pub scenario: PathBuf,
-    /// Write an MCAP log (Foxglove, MCAP readers) of every recorded step.
-    #[arg(long, value_name = "FILE.mcap")]
+    /// Write FILE in the format of its extension (any case): .mcap an MCAP log (Foxglove,
+    /// MCAP readers) of every recorded step, .csv the trajectory CSV (as --csv), .json the
+    /// summary (as --summary; with --seeds the ensemble summary). Any other name is refused.
+    #[arg(long, value_name = "FILE.mcap|.csv|.json")]
     pub out: Option<PathBuf>,
     /// Write the trajectory CSV: t,vehicle,kind,x,v,a,spacing,gap.
     #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,
-    /// Write the summary JSON (with --seeds: the ensemble summary) to a file (without any
-    /// output flag it goes to stdout).
+    /// Write the summary JSON (with --seeds: the ensemble summary) to a file (stdout: see
+    /// --json).
     #[arg(long, value_name = "FILE.json")]
     pub summary: Option<PathBuf>,
-    /// Seed for every sampled parameter (overrides the scenario's).
+    /// Print the summary JSON on stdout (the default when stdout is not a terminal; on a
+    /// terminal a short table is printed instead).
     #[arg(long)]
+    pub json: bool,
+    /// Seed for every sampled parameter (overrides the scenario's).
+    #[arg(long, value_name = "N", value_parser = super::flags::whole_u64, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// An ensemble: run seeds A, A+1, …, B−1 (B excluded, at most 1000000) and write the
     /// ensemble summary (below) instead of one run's outputs.
-    #[arg(long, value_name = "A:B", allow_hyphen_values = true, conflicts_with_all = ["seed", "out", "csv"])]
+    #[arg(long, value_name = "A:B", allow_hyphen_values = true, conflicts_with_all = ["seed", "csv"])]
     pub seeds: Option<SeedRange>,
     /// Worker threads for --seeds (default: one per core).
-    #[arg(long, value_name = "N", requires = "seeds")]
+    #[arg(long, value_name = "N", requires = "seeds", value_parser = super::flags::count_usize, allow_negative_numbers = true)]
     pub threads: Option<usize>,
     /// Step in seconds (overrides time.dt_s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::flags::step_s, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Duration in seconds (overrides time.duration_s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = super::flags::positive_s, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Record every K-th step in the CSV and the MCAP log (overrides time.record_every); the
     /// summary uses every step whatever K.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = super::flags::count_u64, allow_negative_numbers = true)]
     pub record_every: Option<u64>,
     /// Colour of the vehicles in the log's 3D scene: by kind (leader, HDV, CAV) or by speed.
     #[arg(long, value_enum, default_value_t = Colour::Kind)]
     pub color_by: Colour,
-    /// No progress bar, no notes on stderr.
+    /// No progress bar, no notes or step warnings on stderr.
     #[arg(long)]
     pub quiet: bool,
     /// Replace existing output files.
@@ -180,11 +191,17 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         duration_s: args.duration,
         record_every: args.record_every,
     };
+    let outputs = Outputs::of(&args)?;
     if let Some(seeds) = args.seeds {
-        return ensemble(&args, &loaded, overrides, seeds);
+        return ensemble(&args, &outputs, &loaded, overrides, seeds);
     }
     let prepared =
         Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))?;
+    if !args.quiet {
+        for w in stopgo_scenario::step_warnings(&prepared) {
+            eprintln!("stopgo: warning: {w}");
+        }
+    }
 
     // Check every output before simulating anything.
     let pending = |p: &Option<PathBuf>| {
@@ -192,10 +209,18 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             .map(|p| PendingFile::create(p, args.force))
             .transpose()
     };
-    let csv_file = pending(&args.csv)?;
-    let mcap_file = pending(&args.out)?;
-    let summary_file = pending(&args.summary)?;
-    let summary_to_stdout = args.out.is_none() && args.csv.is_none() && args.summary.is_none();
+    let csv_file = pending(&outputs.csv)?;
+    let mcap_file = pending(&outputs.mcap)?;
+    let summary_file = pending(&outputs.summary)?;
+    let any_file = outputs.mcap.is_some() || outputs.csv.is_some() || outputs.summary.is_some();
+    let on_terminal = std::io::IsTerminal::is_terminal(&std::io::stdout());
+    let print = if args.json || (!on_terminal && !any_file) {
+        Print::Json
+    } else if on_terminal {
+        Print::Table
+    } else {
+        Print::Nothing
+    };
 
     let summary = prepared
         .summary_observer()
@@ -269,8 +294,20 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     if let Some(file) = summary_file {
         file.write_and_commit(text.as_bytes())?;
     }
-    if summary_to_stdout {
-        super::write_stdout(&text)?;
+    match print {
+        Print::Json => super::write_stdout(&text)?,
+        Print::Table => {
+            let files: Vec<(&str, &Path)> = [
+                ("trajectory CSV", &outputs.csv),
+                ("MCAP log", &outputs.mcap),
+                ("summary JSON", &outputs.summary),
+            ]
+            .into_iter()
+            .filter_map(|(what, p)| p.as_deref().map(|p| (what, p)))
+            .collect();
+            super::write_stdout(&super::run_table::format_table(&summary, &files))?;
+        }
+        Print::Nothing => {}
     }
     match end.reason {
         EndReason::Completed => Ok(()),
@@ -300,6 +337,74 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     }
 }
 
+/// What goes to stdout after a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Print {
+    Json,
+    Table,
+    Nothing,
+}
+
+/// What `--out FILE` is, by its extension (SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OutKind {
+    Mcap,
+    Csv,
+    Summary,
+}
+
+/// The files a run writes, `--out` resolved into one of the three.
+#[derive(Debug, Default)]
+struct Outputs {
+    mcap: Option<PathBuf>,
+    csv: Option<PathBuf>,
+    summary: Option<PathBuf>,
+}
+
+impl Outputs {
+    fn of(args: &RunArgs) -> Result<Self, CliError> {
+        let mut outputs = Outputs {
+            mcap: None,
+            csv: args.csv.clone(),
+            summary: args.summary.clone(),
+        };
+        let Some(out) = &args.out else {
+            return Ok(outputs);
+        };
+        let accepted: &[(&str, OutKind)] = if args.seeds.is_some() {
+            // An ensemble writes no log and no trajectory: only its summary.
+            &[("json", OutKind::Summary)]
+        } else {
+            &[
+                ("mcap", OutKind::Mcap),
+                ("csv", OutKind::Csv),
+                ("json", OutKind::Summary),
+            ]
+        };
+        let kind = super::flags::by_extension("--out", out, accepted).map_err(|e| {
+            if args.seeds.is_some() {
+                CliError::BadInput(format!("{e} (with --seeds only the ensemble summary)"))
+            } else {
+                e
+            }
+        })?;
+        let (slot, twin) = match kind {
+            OutKind::Mcap => (&mut outputs.mcap, None),
+            OutKind::Csv => (&mut outputs.csv, Some("--csv")),
+            OutKind::Summary => (&mut outputs.summary, Some("--summary")),
+        };
+        if let (Some(other), Some(flag)) = (slot.as_ref(), twin) {
+            return Err(CliError::BadInput(format!(
+                "--out {} and {flag} {} ask for the same output: give one of them",
+                out.display(),
+                other.display()
+            )));
+        }
+        *slot = Some(out.clone());
+        Ok(outputs)
+    }
+}
+
 pub(crate) fn ensemble_error(e: EnsembleError) -> CliError {
     if e.is_bad_input() {
         CliError::BadInput(e.to_string())
@@ -319,6 +424,7 @@ pub(crate) fn threads(threads: Option<usize>) -> Result<Option<usize>, CliError>
 /// `run --seeds A:B`: the ensemble summary (SPEC §7) to `--summary` or stdout.
 fn ensemble(
     args: &RunArgs,
+    outputs: &Outputs,
     loaded: &LoadedScenario,
     overrides: Overrides,
     seeds: SeedRange,
@@ -327,7 +433,7 @@ fn ensemble(
         threads: threads(args.threads)?,
         overrides,
     };
-    let file = args
+    let file = outputs
         .summary
         .as_deref()
         .map(|p| PendingFile::create(p, args.force))
