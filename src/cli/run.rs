@@ -201,6 +201,13 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         for w in stopgo_scenario::step_warnings(&prepared) {
             eprintln!("stopgo: warning: {w}");
         }
+        for u in stopgo_analysis::locally_unstable(&prepared.loaded, &prepared.population) {
+            eprintln!(
+                "stopgo: warning: vehicle {} is locally unstable (MODEL.md §5b): its own delay {} s is not below its \
+                 critical delay {:.4} s, so its oscillations grow whatever its predecessor does (`stopgo analyze` shows it)",
+                u.vehicle, u.tau_s, u.critical_delay_s
+            );
+        }
     }
 
     // Check every output before simulating anything.

@@ -9,6 +9,8 @@
 //!   [`PlatoonAnalysis`]) for the scenario's vehicles in platoon order;
 //! - [`gain_search_chain`]: the first CAV and the HDVs behind it, for the gain search;
 //! - [`most_unfavourable_omega`]: the frequency `validate` forces at by default;
+//! - [`locally_unstable`]: the followers whose own loop is unstable (MODEL.md §5b), for the
+//!   warning `stopgo run` prints;
 //! - [`validate`]: a time-domain run with a small sine on the leader, each vehicle's measured
 //!   amplitude ratio and phase beside `|T_i(jω)|`, `arg T_i(jω)` and `Π|T_j|`.
 //!
@@ -252,6 +254,39 @@ pub fn analyze_vehicles(
         })
         .collect();
     analyze_platoon(&platoon, eta, omega_rad_s).map_err(freq)
+}
+
+/// A follower whose own loop is unstable (MODEL.md §5b), for a warning before a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnstableVehicle {
+    /// Vehicle number.
+    pub vehicle: usize,
+    /// HDV or CAV.
+    pub kind: FreqKind,
+    /// The delay of its own inputs, s.
+    pub tau_s: f64,
+    /// The delay at which its loop loses stability, s (0: unstable without delay).
+    pub critical_delay_s: f64,
+}
+
+/// Every follower whose own loop is unstable about the scenario's equilibrium; empty when
+/// some model has no linearisation there (nothing to say then).
+pub fn locally_unstable(loaded: &LoadedScenario, pop: &Population) -> Vec<UnstableVehicle> {
+    let Ok(vehicles) = linearise_population(loaded, pop) else {
+        return Vec::new();
+    };
+    vehicles
+        .iter()
+        .filter_map(|v| {
+            let s = local_stability(&v.gains, 0.0);
+            (!s.stable).then(|| UnstableVehicle {
+                vehicle: v.vehicle,
+                kind: v.kind,
+                tau_s: v.gains.tau_s,
+                critical_delay_s: s.critical_delay_s.unwrap_or(0.0),
+            })
+        })
+        .collect()
 }
 
 /// The CAV the gain search tunes (the first) and the HDVs behind it up to the next CAV.
