@@ -1,4 +1,4 @@
-//! `stopgo metrics TRAJECTORY.csv [--ttc-threshold S] [--delimiter C] [--json]`: the safety
+//! `stopgo metrics TRAJECTORY.csv [--ttc-threshold S] [--ring-reference M_PER_S] [--json]`: the safety
 //! and wave metrics of any trajectory file (SPEC §5), simulated or measured. All the work is
 //! in `stopgo_metrics::trajectory_metrics`; this module maps arguments and errors.
 
@@ -40,11 +40,29 @@ pub struct MetricsArgs {
     /// (default: the first time in the file).
     #[arg(long, value_name = "S", conflicts_with = "omega")]
     pub amplitude_start: Option<f64>,
+    /// On a ring (the file's first vehicle has a spacing: it follows the last), the speed
+    /// amplitude amplifications are relative to, in m/s. `stopgo run` uses half |accel| ×
+    /// duration of the ring's first disturbance (the dip it alone imposes); give that to agree
+    /// with it (Sugiyama's ring: 0.5 × 2 m/s² × 1 s = 1). Without it a ring's amplifications
+    /// and string stability are unknown: a ring has no leader to compare against. Refused on
+    /// an open road, whose leader is the reference.
+    #[arg(long, value_name = "M_PER_S", value_parser = parse_reference)]
+    pub ring_reference: Option<f64>,
     /// Field delimiter of the file: one ASCII character such as `;` or `|`, or `tab` (or
     /// `\t`) for a tab. Quoted fields may hold it. Not the quote, a line break, a letter, a
     /// digit, `.`, `+` or `-`.
     #[arg(long, value_name = "C", default_value = ",", value_parser = parse_delimiter)]
     pub delimiter: u8,
+}
+
+/// `--ring-reference`'s value: a positive finite speed.
+fn parse_reference(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!(
+            "`{text}` is not a positive speed in m/s (e.g. 1 for a 2 m/s² dip held 1 s)"
+        )),
+    }
 }
 
 /// `--delimiter`'s value as a byte: one ASCII character, or a tab written `tab` or `\t`.
@@ -92,6 +110,7 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
             },
         },
         delimiter: args.delimiter,
+        ring_reference_mps: args.ring_reference,
     };
     // A file that cannot be opened is bad input (exit 2); failing to read an open one is not.
     let input = File::open(&args.trajectory)

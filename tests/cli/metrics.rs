@@ -74,6 +74,10 @@ fn json_of_a_file_stopgo_did_not_write() {
             "min_ttc_s",
             "min_gap_m",
             "collided",
+            "ring",
+            "max_amplification",
+            "max_amplification_vehicle",
+            "string_stable",
             "vehicles"
         ])
     );
@@ -83,6 +87,10 @@ fn json_of_a_file_stopgo_did_not_write() {
     assert_eq!(json["min_ttc_s"], 2.25);
     assert_eq!(json["min_gap_m"], 5.0);
     assert_eq!(json["collided"], false);
+    // An open road (the first vehicle has no spacing): the leader did not swing, so there
+    // is nothing to amplify against.
+    assert_eq!(json["ring"], false);
+    assert!(json["max_amplification"].is_null() && json["string_stable"].is_null());
     let vehicles = json["vehicles"].as_array().expect("vehicles");
     assert_eq!(vehicles.len(), 2);
     let vehicle_keys = set(&[
@@ -375,5 +383,89 @@ fn reference_trajectory_amplitudes() {
         );
         let ratio = v["amplification"].as_f64().expect("amplification");
         assert!((ratio - stored[i] / stored[0]).abs() / ratio < 1e-9);
+    }
+}
+
+/// `run`'s summary and `metrics --json` on that run's own CSV give the same verdict: the
+/// same rule (stopgo_metrics), the same amplitudes (the CSV records every step, as the
+/// summary sees them). Sugiyama's ring (no leader: amplification over half |accel| x
+/// duration of its disturbance, 0.5 x 2 m/s² x 1 s = 1 m/s) and an open-road braking platoon.
+#[test]
+fn metrics_of_a_runs_csv_agree_with_its_summary() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (scenario, extra) in [
+        ("ring-sugiyama.json", &["--ring-reference", "1"][..]),
+        ("platoon-brake.json", &[][..]),
+    ] {
+        let csv = dir.path().join(format!("{scenario}.csv"));
+        let summary = dir.path().join(format!("{scenario}.summary.json"));
+        let path = root.join("scenarios").join(scenario);
+        let out = stopgo(&[
+            "run",
+            path.to_str().expect("path"),
+            "--quiet",
+            "--csv",
+            csv.to_str().expect("path"),
+            "--summary",
+            summary.to_str().expect("path"),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let run: Value =
+            serde_json::from_slice(&std::fs::read(&summary).expect("summary")).expect("JSON");
+        let mut args = vec!["metrics", csv.to_str().expect("path"), "--json"];
+        args.extend_from_slice(extra);
+        let out = stopgo(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let metrics: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let ring = scenario.starts_with("ring");
+        assert_eq!(metrics["ring"], ring, "{scenario}");
+        assert_eq!(metrics["string_stable"], run["string_stable"], "{scenario}");
+        assert_eq!(
+            metrics["max_amplification"], run["max_amplification"],
+            "{scenario}"
+        );
+        let worst = run["vehicles"]
+            .as_array()
+            .expect("vehicles")
+            .iter()
+            .filter(|v| v["amplification"].is_number())
+            .max_by(|a, b| {
+                let (a, b) = (&a["amplification"], &b["amplification"]);
+                a.as_f64().unwrap().total_cmp(&b.as_f64().unwrap())
+            })
+            .expect("amplifications");
+        assert_eq!(
+            metrics["max_amplification_vehicle"], worst["vehicle"],
+            "{scenario}"
+        );
+        assert_eq!(metrics["tet_s"], run["tet_s"], "{scenario}");
+        // Sugiyama's ring is string unstable (its wave grows to several times the dip),
+        // the braking platoon stable.
+        assert_eq!(run["string_stable"], !ring, "{scenario}");
+        if ring {
+            assert!(run["max_amplification"].as_f64().expect("amplification") > 2.0);
+            // Without the reference the ring has no verdict, never a leader's "yes".
+            let out = stopgo(&["metrics", csv.to_str().expect("path"), "--json"]);
+            let bare: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+            assert!(bare["string_stable"].is_null() && bare["max_amplification"].is_null());
+        } else {
+            let out = stopgo(&[
+                "metrics",
+                csv.to_str().expect("path"),
+                "--ring-reference",
+                "1",
+            ]);
+            assert_eq!(out.status.code(), Some(2));
+            assert!(String::from_utf8_lossy(&out.stderr).contains("open road"));
+        }
     }
 }

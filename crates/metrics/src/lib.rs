@@ -9,7 +9,8 @@
 //!   [`SafetyAccumulator`];
 //! - each vehicle's speed amplitude at the forcing frequency (DFT bin over whole periods) or
 //!   half its peak-to-peak speed, its amplification over the leader's, and a string-stability
-//!   verdict: [`AmplitudeAccumulator`], [`StringStability`];
+//!   verdict: [`AmplitudeAccumulator`], [`StringStability`]; on a ring, relative to the
+//!   disturbance's own dip ([`ring_reference_mps`]);
 //! - the same for any trajectory CSV (SPEC §5), simulated or measured:
 //!   [`TrajectoryReader`], [`trajectory_metrics`] (behind `stopgo metrics`).
 //!
@@ -57,6 +58,7 @@ mod drac;
 mod error;
 mod parallel;
 mod phasor;
+mod ring_amplification;
 mod safety_accumulator;
 mod safety_config;
 mod safety_report;
@@ -74,6 +76,7 @@ pub use dft_window::DftWindow;
 pub use drac::drac_mps2;
 pub use error::MetricsError;
 pub use parallel::PARALLEL_VEHICLES;
+pub use ring_amplification::ring_reference_mps;
 pub use safety_accumulator::SafetyAccumulator;
 pub use safety_config::{check_spacing_bounds, SafetyConfig};
 pub use safety_report::{Collision, SafetyReport, SafetyTotals, VehicleSafety};

@@ -1,6 +1,7 @@
 //! TTC, TET, TIT, DRAC, gaps, spacing bounds and collisions, accumulated sample by sample.
 
 use rayon::prelude::*;
+use stopgo_model::decimal::DecimalStep;
 
 use crate::error::{check_len, MetricsError};
 use crate::parallel::{PARALLEL_VEHICLES, VEHICLE_CHUNK};
@@ -209,6 +210,7 @@ impl SafetyAccumulator {
     /// Platoon totals so far: O(vehicles), no allocation.
     pub fn totals(&self) -> SafetyTotals {
         let dt = self.config.sample_interval_s;
+        let step = DecimalStep::new(dt);
         let mut totals = SafetyTotals {
             tet_s: 0.0,
             tit_s2: 0.0,
@@ -217,12 +219,16 @@ impl SafetyAccumulator {
             collided: false,
         };
         let (mut min_ttc, mut min_gap) = (f64::INFINITY, f64::INFINITY);
+        // Counts of samples, then one product: a sum of k·Δt terms carries float noise
+        // (stopgo_model::decimal).
+        let mut exposed_samples = 0u64;
         for s in &self.vehicles {
-            totals.tet_s += s.exposed_samples as f64 * dt;
+            exposed_samples += s.exposed_samples;
             totals.tit_s2 += s.tit_sum_s * dt;
             min_ttc = min_ttc.min(s.min_ttc_s);
             min_gap = min_gap.min(s.min_gap_m);
         }
+        totals.tet_s = step.times(exposed_samples);
         totals.collided = self.first_collision_s.iter().any(|t| !t.is_nan());
         totals.min_ttc_s = finite_or_none(min_ttc);
         totals.min_gap_m = finite_or_none(min_gap);
@@ -232,6 +238,7 @@ impl SafetyAccumulator {
     /// The report so far, without consuming the accumulator.
     pub fn report(&self) -> SafetyReport {
         let dt = self.config.sample_interval_s;
+        let step = DecimalStep::new(dt);
         let thr = self.config.ttc_threshold_s;
         let vehicles: Vec<VehicleSafety> = self
             .vehicles
@@ -240,14 +247,14 @@ impl SafetyAccumulator {
             .enumerate()
             .map(|(vehicle, (s, &collision_s))| VehicleSafety {
                 vehicle,
-                tet_s: s.exposed_samples as f64 * dt,
+                tet_s: step.times(s.exposed_samples),
                 tit_s2: s.tit_sum_s * dt,
                 min_ttc_s: finite_or_none(s.min_ttc_s),
                 min_gap_m: finite_or_none(s.min_gap_m),
                 min_spacing_m: finite_or_none(s.min_spacing_m),
                 max_spacing_m: finite_or_none(s.max_spacing_m),
                 drac_max_mps2: finite_or_none(s.drac_max_mps2),
-                spacing_violations_s: s.violation_samples as f64 * dt,
+                spacing_violations_s: step.times(s.violation_samples),
                 first_collision_s: (!collision_s.is_nan()).then_some(collision_s),
             })
             .collect();
@@ -265,7 +272,8 @@ impl SafetyAccumulator {
             samples: self.samples,
             spacing_min_m: self.config.spacing_min_m,
             spacing_max_m: self.config.spacing_max_m,
-            tet_s: vehicles.iter().map(|v| v.tet_s).sum(),
+            // Counted in samples, then multiplied (see `totals`).
+            tet_s: step.times(self.vehicles.iter().map(|s| s.exposed_samples).sum()),
             tit_s2: vehicles.iter().map(|v| v.tit_s2).sum(),
             min_ttc_s: fold_min(|v| v.min_ttc_s),
             min_gap_m: fold_min(|v| v.min_gap_m),
@@ -273,7 +281,8 @@ impl SafetyAccumulator {
                 .iter()
                 .filter_map(|v| v.drac_max_mps2)
                 .reduce(f64::max),
-            spacing_violations_s: vehicles.iter().map(|v| v.spacing_violations_s).sum(),
+            spacing_violations_s: step
+                .times(self.vehicles.iter().map(|s| s.violation_samples).sum()),
             collided: first_collision.is_some(),
             first_collision,
             vehicles,
@@ -306,6 +315,38 @@ mod tests {
             acc.observe(*t, &sample).unwrap();
         }
         acc.finish()
+    }
+
+    /// 153 exposed samples of Δt = 0.05 s are 7.65 s, the decimal: not the f64 sum of 153
+    /// times 0.05 (7.649999999999981), nor 153.0 × 0.05 rounded anew at each step. A
+    /// follower 20 m behind, closing at 10 m/s (TTC 2 s < TTC* = 3 s) for 153 samples and
+    /// outside the bounds for all of them.
+    #[test]
+    fn tet_of_153_steps_of_005_is_765() {
+        let config = SafetyConfig::new(3.0, 0.05)
+            .unwrap()
+            .with_spacing_bounds(Some(30.0), None)
+            .unwrap();
+        let steps: Vec<Step> = (0..153)
+            .map(|k| (k as f64 * 0.05, [10.0, 20.0], [NAN, 25.0], [NAN, 20.0]))
+            .collect();
+        let r = run(config, &steps);
+        assert_eq!(r.vehicles[1].tet_s.to_string(), "7.65");
+        assert_eq!(r.tet_s.to_string(), "7.65");
+        assert_eq!(r.spacing_violations_s.to_string(), "7.65");
+        let mut acc = SafetyAccumulator::new(config, 2).unwrap();
+        for (t, v, h, g) in &steps {
+            let sample = Sample {
+                speed_mps: v,
+                spacing_m: h,
+                gap_m: g,
+            };
+            acc.observe(*t, &sample).unwrap();
+        }
+        assert_eq!(acc.totals().tet_s.to_string(), "7.65");
+        // Three samples: 0.15, where 3.0 × 0.05 is 0.15000000000000002.
+        let r = run(config, &steps[..3]);
+        assert_eq!(r.tet_s.to_string(), "0.15");
     }
 
     /// Two vehicles, Δt = 0.5 s, TTC* = 3 s, bounds 7 ≤ h ≤ 14 m, length 5 m (h = gap + 5).

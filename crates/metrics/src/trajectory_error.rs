@@ -79,6 +79,11 @@ pub enum TrajectoryError {
     #[error("only one time step (t = {t_s} s): the sampling interval cannot be inferred")]
     SingleStep { t_s: f64 },
     /// The settings do not fit the data (e.g. ω above the Nyquist frequency of the sampling).
+    #[error(
+        "a ring reference amplitude was given, but this is an open road (its first vehicle has no spacing): amplification there is over the leader"
+    )]
+    RingReferenceOnOpenRoad,
+
     #[error(transparent)]
     Metrics(#[from] MetricsError),
 }
@@ -101,6 +106,7 @@ impl TrajectoryError {
             | Self::BadDelimiter { .. }
             | Self::NoRows
             | Self::SingleStep { .. }
+            | Self::RingReferenceOnOpenRoad
             | Self::Metrics(_) => None,
         }
     }

@@ -51,6 +51,12 @@ pub struct TrajectoryMetricsConfig {
     pub amplitude: AmplitudeSpec,
     /// The file's field delimiter ([`TrajectoryReader::with_delimiter`]).
     pub delimiter: u8,
+    /// On a ring (the file's first vehicle has a spacing: it follows the last), the amplitude
+    /// amplifications are relative to, m/s: the dip the disturbance alone imposes,
+    /// [`ring_reference_mps`](crate::ring_reference_mps), as in the run's summary. `None`: a
+    /// ring's amplifications and verdict are unknown. Refused on an open road, whose
+    /// reference is its leader.
+    pub ring_reference_mps: Option<f64>,
 }
 
 impl Default for TrajectoryMetricsConfig {
@@ -62,6 +68,7 @@ impl Default for TrajectoryMetricsConfig {
             spacing_max_m: None,
             amplitude: AmplitudeSpec::PeakToPeak { start_s: None },
             delimiter: DEFAULT_DELIMITER,
+            ring_reference_mps: None,
         }
     }
 }
@@ -82,6 +89,11 @@ pub struct TrajectoryMetrics {
     pub sample_interval_s: f64,
     /// Whether the file has a `spacing` column (used where filled; else from positions).
     pub spacing_from_file: bool,
+    /// Whether the file is a ring: its first vehicle has a spacing at the first time (it
+    /// follows the last), where an open road's leader has none.
+    pub ring: bool,
+    /// The ring's reference amplitude used, m/s ([`TrajectoryMetricsConfig::ring_reference_mps`]).
+    pub ring_reference_mps: Option<f64>,
     /// Safety metrics.
     pub safety: SafetyReport,
     /// Amplitudes.
@@ -103,6 +115,16 @@ pub struct MetricsSummary {
     pub min_gap_m: Option<f64>,
     /// Whether any gap reached 0.
     pub collided: bool,
+    /// Whether the file is a ring (its first vehicle has a spacing).
+    pub ring: bool,
+    /// Largest amplification, as the run's summary has it: of a follower over the leader on
+    /// an open road; of any vehicle over the ring's reference amplitude on a ring (`null`
+    /// there without one).
+    pub max_amplification: Option<f64>,
+    /// The vehicle (its id in the file) with it.
+    pub max_amplification_vehicle: Option<u64>,
+    /// No amplification above 1 + 10⁻³ (`null` when there is none to judge).
+    pub string_stable: Option<bool>,
     /// Per vehicle, ascending id.
     pub vehicles: Vec<VehicleSummary>,
 }
@@ -126,7 +148,7 @@ pub struct VehicleSummary {
     pub spacing_violations_s: f64,
     /// Speed amplitude, m/s.
     pub speed_amplitude_mps: Option<f64>,
-    /// Over the first vehicle's.
+    /// Over the first vehicle's (open road) or the ring's reference amplitude.
     pub amplification: Option<f64>,
 }
 
@@ -218,6 +240,7 @@ fn one_pass<R: BufRead>(
     let spacing_from_file = reader.has_spacing_column();
     let mut accumulators: Option<(SafetyAccumulator, AmplitudeAccumulator)> = None;
     let (mut t_start_s, mut t_end_s, mut dt) = (0.0, 0.0, 0.0);
+    let mut ring = false;
     while let Some(step) = reader.next_step()? {
         if accumulators.is_none() {
             // Δt is known once the first row of the second step has been read.
@@ -227,6 +250,12 @@ fn one_pass<R: BufRead>(
             let n = step.vehicle_ids.len();
             t_start_s = step.t_s;
             dt = interval;
+            // The reader fills the first vehicle's spacing only from a spacing cell, which
+            // SPEC §5 leaves empty for an open road's leader.
+            ring = step.sample.spacing_m.first().is_some_and(|s| !s.is_nan());
+            if config.ring_reference_mps.is_some() && !ring {
+                return Err(TrajectoryError::RingReferenceOnOpenRoad);
+            }
             let safety = SafetyConfig::new(config.ttc_threshold_s, dt)?
                 .with_spacing_bounds(config.spacing_min_m, config.spacing_max_m)?;
             let amplitude = amplitude_config(config.amplitude, t_start_s, end_s, dt)?;
@@ -246,6 +275,10 @@ fn one_pass<R: BufRead>(
     // next_step fails on an empty file, so at least one step was read; one step only is
     // refused above.
     let (safety, amplitude) = accumulators.ok_or(TrajectoryError::NoRows)?;
+    let mut amplitude = amplitude.finish();
+    if ring {
+        amplitude.relative_to_ring(config.ring_reference_mps);
+    }
     Ok(TrajectoryMetrics {
         vehicle_ids,
         steps,
@@ -253,8 +286,10 @@ fn one_pass<R: BufRead>(
         t_end_s,
         sample_interval_s: dt,
         spacing_from_file,
+        ring,
+        ring_reference_mps: config.ring_reference_mps,
         safety: safety.finish(),
-        amplitude: amplitude.finish(),
+        amplitude,
     })
 }
 
@@ -279,6 +314,7 @@ impl TrajectoryMetrics {
                 amplification: a.amplification,
             })
             .collect();
+        let st = &self.amplitude.string_stability;
         MetricsSummary {
             ttc_threshold_s: self.safety.ttc_threshold_s,
             tet_s: self.safety.tet_s,
@@ -286,6 +322,12 @@ impl TrajectoryMetrics {
             min_ttc_s: self.safety.min_ttc_s,
             min_gap_m: self.safety.min_gap_m,
             collided: self.safety.collided,
+            ring: self.ring,
+            max_amplification: st.max_amplification,
+            max_amplification_vehicle: st
+                .worst_vehicle
+                .and_then(|i| self.vehicle_ids.get(i).copied()),
+            string_stable: st.string_stable,
             vehicles,
         }
     }
@@ -314,6 +356,15 @@ impl TrajectoryMetrics {
                 "from positions (open road, ordered by id)"
             }
         );
+        let _ = writeln!(
+            out,
+            "road: {}",
+            if self.ring {
+                "ring (the first vehicle has a spacing: it follows the last)"
+            } else {
+                "open (the first vehicle leads)"
+            }
+        );
         let bound =
             |b: Option<f64>| b.map_or_else(|| "none".to_owned(), |v| format!("{} m", num(v)));
         let _ = writeln!(
@@ -323,11 +374,15 @@ impl TrajectoryMetrics {
             bound(s.spacing_min_m),
             bound(s.spacing_max_m)
         );
-        let reference = id(a.reference_vehicle);
+        let reference = match (self.ring, self.ring_reference_mps) {
+            (false, _) => format!("vehicle {}", id(a.reference_vehicle)),
+            (true, Some(r)) => format!("the ring's reference amplitude {} m/s", num(r)),
+            (true, None) => "nothing (a ring has no leader: see --ring-reference)".to_owned(),
+        };
         let _ = match (a.method, a.omega_rad_s, a.window_end_s) {
             (AmplitudeKind::Dft, Some(w), Some(end)) => writeln!(
                 out,
-                "speed amplitude: DFT at omega = {} rad/s over [{}, {}) s ({} samples); amplification over vehicle {}",
+                "speed amplitude: DFT at omega = {} rad/s over [{}, {}) s ({} samples); amplification over {}",
                 num(w),
                 num(a.window_start_s),
                 num(end),
@@ -336,7 +391,7 @@ impl TrajectoryMetrics {
             ),
             _ => writeln!(
                 out,
-                "speed amplitude: half peak-to-peak from t = {} s ({} samples); amplification over vehicle {}",
+                "speed amplitude: half peak-to-peak from t = {} s ({} samples); amplification over {}",
                 num(a.window_start_s),
                 a.samples,
                 reference
@@ -427,6 +482,10 @@ impl TrajectoryMetrics {
                 id(worst),
                 num(st.tolerance)
             ),
+            _ if self.ring && a.vehicles.iter().all(|v| v.amplification.is_none()) => writeln!(
+                out,
+                "string stable: unknown (a ring has no leader: give --ring-reference, half |accel| x duration of its disturbance, as `run` does)"
+            ),
             _ => writeln!(out, "string stable: unknown (no amplitude to compare against)"),
         };
         out
@@ -485,6 +544,51 @@ mod tests {
         assert_eq!(m.safety.vehicles[1].min_gap_m, Some(5.0));
         let table = m.table();
         assert!(table.contains("collided: no"), "{table}");
+    }
+
+    /// A ring of two whose vehicles swing by 0.5 and 1.5 m/s (half peak to peak): over a
+    /// reference of 1 m/s, amplifications 0.5 and 1.5, the first vehicle (no leader on a
+    /// ring) counting too; without a reference, unknown; on an open road, refused.
+    #[test]
+    fn ring_amplification_is_over_the_reference() {
+        let text = "t,vehicle,x,v,spacing,gap\n\
+                    0,0,50,10,50,45\n0,1,0,10,50,45\n\
+                    1,0,60,9,50,45\n1,1,10,7,50,45\n\
+                    2,0,70,10,50,45\n2,1,20,10,50,45\n";
+        let with = |r| TrajectoryMetricsConfig {
+            ring_reference_mps: r,
+            ..TrajectoryMetricsConfig::default()
+        };
+        let m = metrics(text, &with(Some(1.0))).unwrap();
+        assert!(m.ring);
+        let s = m.summary();
+        assert_eq!(s.vehicles[0].amplification, Some(0.5));
+        assert_eq!(s.vehicles[1].amplification, Some(1.5));
+        assert_eq!(
+            (
+                s.string_stable,
+                s.max_amplification,
+                s.max_amplification_vehicle
+            ),
+            (Some(false), Some(1.5), Some(1))
+        );
+        let m = metrics(&text.replace("0,1,0,10", "0,1,0,11"), &with(Some(2.0))).unwrap();
+        assert_eq!(m.summary().string_stable, Some(true));
+        let s = metrics(text, &with(None)).unwrap().summary();
+        assert!(s.ring);
+        assert_eq!((s.string_stable, s.max_amplification), (None, None));
+        assert!(s.vehicles.iter().all(|v| v.amplification.is_none()));
+        let table = metrics(text, &with(None)).unwrap().table();
+        assert!(table.contains("a ring has no leader"), "{table}");
+        let open = "t,vehicle,x,v\n0,0,50,10\n0,1,0,10\n1,0,60,9\n1,1,10,7\n";
+        assert!(matches!(
+            metrics(open, &with(Some(1.0))),
+            Err(TrajectoryError::RingReferenceOnOpenRoad)
+        ));
+        let s = metrics(open, &with(None)).unwrap().summary();
+        assert!(!s.ring);
+        assert_eq!(s.max_amplification_vehicle, Some(1));
+        assert_eq!(s.string_stable, Some(false));
     }
 
     #[test]

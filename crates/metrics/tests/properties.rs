@@ -7,6 +7,7 @@ use stopgo_metrics::{
     drac_mps2, time_to_collision_s, trajectory_metrics, SafetyAccumulator, SafetyConfig,
     SafetyReport, Sample, TrajectoryMetricsConfig,
 };
+use stopgo_model::decimal::decimal_multiple;
 
 /// A random platoon: `speed[k][i]`, `gap[k][i]` (spacing = gap + 5 m), vehicle 0 has none.
 #[derive(Debug, Clone)]
@@ -100,7 +101,14 @@ fn naive(p: &Platoon, i: usize, thr: f64) -> (f64, f64, Option<f64>, Option<f64>
             max_drac = Some(max_drac.map_or(d, |m| m.max(d)));
         }
     }
-    (exposed as f64 * p.dt_s, tit * p.dt_s, min_ttc, max_drac)
+    // TET is a count of samples times Δt, the decimal product when Δt is a short decimal
+    // (3 · 0.2 is 0.6, not 0.6000000000000001).
+    (
+        decimal_multiple(exposed, p.dt_s),
+        tit * p.dt_s,
+        min_ttc,
+        max_drac,
+    )
 }
 
 proptest! {

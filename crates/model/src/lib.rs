@@ -94,6 +94,7 @@
 pub mod accel_bounds;
 pub mod car_following;
 pub mod cav;
+pub mod decimal;
 pub mod equilibrium;
 pub mod error;
 pub mod hdv;

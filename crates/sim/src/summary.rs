@@ -8,8 +8,8 @@
 use rayon::prelude::*;
 use serde::Serialize;
 use stopgo_metrics::{
-    AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow, MetricsError,
-    SafetyAccumulator, SafetyConfig, SafetyReport, Sample, PARALLEL_VEHICLES,
+    ring_reference_mps, AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow,
+    MetricsError, SafetyAccumulator, SafetyConfig, SafetyReport, Sample, PARALLEL_VEHICLES,
 };
 
 use crate::leader::Leader;
@@ -220,10 +220,8 @@ impl SummaryObserver {
                 .fold(f64::INFINITY, f64::min);
             AmplitudeConfig::peak_to_peak(if start.is_finite() { start } else { 0.0 }, interval)
         });
-        // Open road: amplification is relative to the leader. On a ring every vehicle of a
-        // wave swings alike, so relative to the disturbed one it would read ≈ 1 whatever the
-        // wave does: there the reference is the dip the disturbance alone imposes, half of
-        // |accel| · duration (a wave that grows beyond it amplifies; one that dies, damps).
+        // Open road: amplification is relative to the leader. On a ring, to the dip the
+        // first disturbance alone imposes (stopgo_metrics::ring_reference_mps).
         let reference = 0;
         let ring_reference_mps = if population.is_open_road() {
             None
@@ -231,8 +229,7 @@ impl SummaryObserver {
             setup
                 .overrides
                 .first()
-                .map(|d| 0.5 * (d.accel_mps2 * d.duration_s).abs())
-                .filter(|r| *r > 0.0)
+                .and_then(|d| ring_reference_mps(d.accel_mps2, d.duration_s))
         };
         let amplitude = AmplitudeAccumulator::new(config.with_reference_vehicle(reference), n).ok();
         let offset = usize::from(population.is_open_road());
@@ -364,30 +361,7 @@ impl Observer for SummaryObserver {
         let mut amp: Option<AmplitudeReport> = self.amplitude.as_ref().map(|a| a.report());
         if let Some(a) = amp.as_mut().filter(|_| !self.open_road) {
             // See `new`: on a ring, relative to the disturbance's own dip (or nothing).
-            for v in &mut a.vehicles {
-                v.amplification = match (v.speed_amplitude_mps, self.ring_reference_mps) {
-                    (Some(x), Some(r)) => Some(x / r),
-                    _ => None,
-                };
-            }
-            let amplifications: Vec<Option<f64>> =
-                a.vehicles.iter().map(|v| v.amplification).collect();
-            let mut verdict = stopgo_metrics::StringStability::from_amplifications(
-                &amplifications,
-                0,
-                a.string_stability.tolerance,
-            );
-            // Vehicle 0 is part of the ring, not a reference: include it.
-            if let Some(a0) = amplifications[0] {
-                if verdict.max_amplification.is_none_or(|m| a0 > m) {
-                    verdict.max_amplification = Some(a0);
-                    verdict.worst_vehicle = Some(0);
-                }
-                if a0 > 1.0 + verdict.tolerance {
-                    verdict.string_stable = Some(false);
-                }
-            }
-            a.string_stability = verdict;
+            a.relative_to_ring(self.ring_reference_mps);
         }
         let vehicles = self
             .static_rows
