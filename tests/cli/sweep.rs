@@ -62,14 +62,14 @@ fn platoon(duration_s: f64) -> Value {
     })
 }
 
-/// 3 frequencies × 4 seeds = 12 runs of [`platoon`].
+/// 3 frequencies (0.1, 0.3, 0.5 rad/s) × 4 seeds = 12 runs of [`platoon`].
 fn grid(dir: &Path) -> PathBuf {
     write(dir, "base.json", &platoon(120.0));
     write(
         dir,
         "grid.json",
         &json!({"format": 1, "scenario": "base.json",
-                "axes": [{"pointer": "/leader/perturbation/0/omega_rad_s", "linspace": [0.1, 0.3, 3]},
+                "axes": [{"pointer": "/leader/perturbation/0/omega_rad_s", "linspace": [0.1, 0.5, 3]},
                          {"pointer": "/seed", "range": [0, 4]}]}),
     )
 }
@@ -219,10 +219,13 @@ fn rows_are_stopgo_run_of_the_edited_scenario() {
     );
     for run in [0usize, 5, 11] {
         let row = cells(lines[run + 1]);
-        // Product order, last axis fastest; linspace A + (B − A)·i/(N − 1).
+        // Product order, last axis fastest; linspace [0.1, 0.5, 3] is the decimals 0.1, 0.3,
+        // 0.5 as typed (0.1 + 0.4·1/2 in f64 is 0.30000000000000004), their shortest text
+        // in the CSV.
         let (i, seed) = (run / 4, run % 4);
-        let omega = 0.1 + (0.3 - 0.1) * i as f64 / 2.0;
+        let omega = [0.1, 0.3, 0.5][i];
         assert_eq!(row[0], run.to_string());
+        assert_eq!(row[1], ["0.1", "0.3", "0.5"][i]);
         assert_eq!(row[1].parse::<f64>().expect("omega"), omega);
         assert_eq!(row[2], seed.to_string());
 

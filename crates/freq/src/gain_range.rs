@@ -7,16 +7,15 @@ use crate::FreqError;
 /// about as many of JSON, and `--k1 0:1:100000000` must be refused, not allocated.
 pub const MAX_GAIN_GRID_POINTS: usize = 1_000_000;
 
-/// Value `i` of `A:B:N`: `A + (B − A)·i/(N − 1)` (`A` when `N = 1`). The one formula of every
+/// Value `i` of `A:B:N`: `A + (B − A)·i/(N − 1)` (`A` when `N = 1`), the decimal itself when
+/// the ends and the step are short decimals (`0.1:0.5:5` gives 0.4, not
+/// `0.39999999999999997`; [`stopgo_model::decimal::even_value`]). The one formula of every
 /// `A:B:N` (the gain axes here, a sweep's `linspace`).
 pub fn even_value(a: f64, b: f64, n: usize, i: usize) -> f64 {
-    if n == 1 {
-        return a;
-    }
-    a + (b - a) * i as f64 / (n - 1) as f64
+    stopgo_model::decimal::even_value(a, b, n, i)
 }
 
-/// `A + (B − A)·i/(N − 1)` for `i = 0..N` (`[A]` when `N = 1`).
+/// [`even_value`] for `i = 0..N` (`[A]` when `N = 1`).
 pub fn even_values(a: f64, b: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| even_value(a, b, n, i)).collect()
 }
@@ -67,4 +66,27 @@ pub fn parse_gain_range(text: &str) -> Result<Vec<f64>, FreqError> {
         )));
     }
     Ok(even_values(a, b, n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimal_ranges_give_the_decimals_typed() {
+        assert_eq!(
+            parse_gain_range("0.1:0.5:5").unwrap(),
+            [0.1, 0.2, 0.3, 0.4, 0.5]
+        );
+        // 0 + 1.2·3/4 in f64 is 0.8999999999999999.
+        assert_eq!(
+            parse_gain_range("0:1.2:5").unwrap(),
+            [0.0, 0.3, 0.6, 0.9, 1.2]
+        );
+        // Thirds stay the f64 quotients.
+        assert_eq!(
+            parse_gain_range("0:1:4").unwrap(),
+            [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]
+        );
+    }
 }

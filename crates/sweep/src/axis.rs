@@ -5,7 +5,9 @@
 //! {"pointer": "/seed", "range": [0, 10]}                           integers start..end (end
 //!                                                                  excluded), optional step
 //! {"pointer": "/leader/perturbation/0/omega_rad_s", "linspace": [0.1, 0.5, 5]}
-//!                                                                  A + (B − A)·i/(N − 1)
+//!                                                                  A + (B − A)·i/(N − 1), the
+//!                                                                  decimal when A, B and the
+//!                                                                  step are short decimals
 //! {"penetration": {"values": [0, 0.1, 0.2], "controller": {...}, ...}}   see `penetration`
 //! ```
 
@@ -339,9 +341,21 @@ mod tests {
         assert_eq!(v.get(0).unwrap().as_f64(), Some(0.1));
         assert_eq!(v.get(4).unwrap().as_f64(), Some(0.5));
         assert_eq!(v.get(5), None);
-        for i in 0..5 {
-            assert_eq!(v.get(i).unwrap().as_f64(), Some(0.1 + 0.4 * i as f64 / 4.0));
-        }
+        // The decimals typed, not 0.1 + 0.4·i/4 (0.30000000000000004, 0.4000000000000001).
+        let values: Vec<f64> = (0..5)
+            .map(|i| v.get(i).unwrap().as_f64().unwrap())
+            .collect();
+        assert_eq!(values, [0.1, 0.2, 0.3, 0.4, 0.5]);
+        // Thirds have no short decimal: the f64 formula, as accurate as it is.
+        let thirds = AxisValues::Linspace {
+            a: 0.0,
+            b: 1.0,
+            n: 4,
+        };
+        let values: Vec<f64> = (0..4)
+            .map(|i| thirds.get(i).unwrap().as_f64().unwrap())
+            .collect();
+        assert_eq!(values, [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]);
         let one = AxisValues::Linspace {
             a: 2.0,
             b: 3.0,
