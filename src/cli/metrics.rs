@@ -46,7 +46,7 @@ pub struct MetricsArgs {
     /// with it (Sugiyama's ring: 0.5 × 2 m/s² × 1 s = 1). Without it a ring's amplifications
     /// and string stability are unknown: a ring has no leader to compare against. Refused on
     /// an open road, whose leader is the reference.
-    #[arg(long, value_name = "M_PER_S", value_parser = parse_reference)]
+    #[arg(long, value_name = "M_PER_S", value_parser = parse_reference, allow_negative_numbers = true)]
     pub ring_reference: Option<f64>,
     /// Field delimiter of the file: one ASCII character such as `;` or `|`, or `tab` (or
     /// `\t`) for a tab. Quoted fields may hold it. Not the quote, a line break, a letter, a

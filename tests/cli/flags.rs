@@ -79,6 +79,11 @@ fn negative_numbers_are_bad_values_of_their_flag() {
         "≥ 0 s",
     );
     refused(
+        &["metrics", "x.csv", "--ring-reference", "-1"],
+        "--ring-reference",
+        "positive speed",
+    );
+    refused(
         &["metrics", "x.csv", "--spacing-min", "x"],
         "--spacing-min",
         "'x'",
