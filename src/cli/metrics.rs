@@ -13,6 +13,12 @@ use stopgo_metrics::{
 use super::CliError;
 
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+    stopgo run scenarios/platoon-brake.json --csv brake.csv && stopgo metrics brake.csv\n  \
+    stopgo metrics brake.csv --ttc-threshold 4 --json              # TET/TIT with TTC* = 4 s\n  \
+    stopgo metrics measured.csv --delimiter ';' --spacing-min 7     # a `;`-separated file\n  \
+    stopgo metrics ring.csv --ring-reference 1                      # a ring: the dip's amplitude\n\n\
+    Exit status: 0 done, 1 failed (I/O), 2 bad input.")]
 pub struct MetricsArgs {
     /// Trajectory CSV (SPEC §5): needs columns t,vehicle,x,v; `length` optional (default 5 m);
     /// `spacing`/`gap` used when present (rings), else spacing from x of the previous id.

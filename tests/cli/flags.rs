@@ -368,3 +368,26 @@ fn a_step_too_coarse_for_the_scenario_is_warned_about() {
     let out = stopgo(&["run", &het, "--dt", "0.8", "--duration", "30"]);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("delay is rounded"));
 }
+
+#[test]
+fn a_sweep_file_given_to_run_points_to_sweep() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps/penetration.json");
+    let out = stopgo(&["run", file.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("sweep file") && err.contains("stopgo sweep"),
+        "{err}"
+    );
+}
+
+#[test]
+fn metrics_help_has_examples_and_exit_status() {
+    let out = stopgo(&["metrics", "--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("Examples:") && text.contains("Exit status"),
+        "{text}"
+    );
+}

@@ -438,6 +438,15 @@ impl LoadedScenario {
                 format!("a scenario is a JSON object, got {}", kind_of(&value)),
             ));
         }
+        // A sweep file (SPEC §4) handed to a scenario command: say which command takes it.
+        if value.get("axes").is_some() && value.get("vehicles").is_none() {
+            return Err(err(
+                String::new(),
+                "this is a sweep file (it has `axes` and no `vehicles`): run it with \
+                 `stopgo sweep FILE`"
+                    .into(),
+            ));
+        }
         list_for_object::check(&value, scenario_schema())
             .map_err(|e| err(e.path, list_for_object::MESSAGE.into()))?;
         let scenario: Scenario = serde_path_to_error::deserialize(&value).map_err(|e| {
