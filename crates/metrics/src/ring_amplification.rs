@@ -21,27 +21,7 @@ impl StringStability {
     /// ([`ring_reference_mps`]): as [`from_amplifications`](Self::from_amplifications), but
     /// every vehicle counts, the first one too.
     pub fn on_ring(amplification: &[Option<f64>], tolerance: f64) -> Self {
-        let mut worst: Option<(usize, f64)> = None;
-        let mut first_amplifying = None;
-        let known = amplification
-            .iter()
-            .enumerate()
-            .filter_map(|(i, a)| a.map(|a| (i, a)));
-        for (vehicle, a) in known {
-            if worst.is_none_or(|(_, w)| a > w) {
-                worst = Some((vehicle, a));
-            }
-            if first_amplifying.is_none() && a > 1.0 + tolerance {
-                first_amplifying = Some(vehicle);
-            }
-        }
-        Self {
-            max_amplification: worst.map(|w| w.1),
-            worst_vehicle: worst.map(|w| w.0),
-            first_amplifying_vehicle: first_amplifying,
-            string_stable: worst.map(|_| first_amplifying.is_none()),
-            tolerance,
-        }
+        Self::over(amplification, 0, tolerance)
     }
 }
 

@@ -42,10 +42,15 @@ impl StringStability {
         reference: usize,
         tolerance: f64,
     ) -> Self {
-        let behind = amplification.iter().enumerate().skip(reference + 1);
+        Self::over(amplification, reference + 1, tolerance)
+    }
+
+    /// The verdict over the vehicles from index `first` on (a ring counts them all).
+    pub(crate) fn over(amplification: &[Option<f64>], first: usize, tolerance: f64) -> Self {
+        let counted = amplification.iter().enumerate().skip(first);
         let mut worst: Option<(usize, f64)> = None;
         let mut first_amplifying = None;
-        for (vehicle, a) in behind.filter_map(|(i, a)| a.map(|a| (i, a))) {
+        for (vehicle, a) in counted.filter_map(|(i, a)| a.map(|a| (i, a))) {
             if worst.is_none_or(|(_, w)| a > w) {
                 worst = Some((vehicle, a));
             }
