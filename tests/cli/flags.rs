@@ -391,3 +391,20 @@ fn metrics_help_has_examples_and_exit_status() {
         "{text}"
     );
 }
+
+#[test]
+fn a_count_written_as_text_is_asked_for_as_a_whole_number() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/platoon-brake.json");
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(base).expect("scenario")).expect("json");
+    s["vehicles"][0]["count"] = serde_json::json!("22");
+    let path = write_json(dir.path(), "count.json", &s);
+    let out = stopgo(&["run", path.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("vehicles[0].count") && err.contains("whole number") && !err.contains("usize"),
+        "{err}"
+    );
+}

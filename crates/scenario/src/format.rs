@@ -453,7 +453,7 @@ impl LoadedScenario {
             let path = e.path().to_string();
             err(
                 if path == "." { String::new() } else { path },
-                e.into_inner().to_string(),
+                plain_expectation(&e.into_inner().to_string()),
             )
         })?;
         if scenario.vehicle_count().is_none() {
@@ -579,7 +579,7 @@ fn tagged<T: serde::de::DeserializeOwned>(
         Ok(t) => Ok(t),
         Err(e) => {
             let inner = e.path().to_string();
-            let message = e.into_inner().to_string();
+            let message = plain_expectation(&e.into_inner().to_string());
             // Tagged enums report field errors without a path: find the field named in the
             // message to say where it is.
             let field = field_in_message(&message);
@@ -591,6 +591,20 @@ fn tagged<T: serde::de::DeserializeOwned>(
             Err(fail(path, message))
         }
     }
+}
+
+/// serde names Rust's integer types (`expected usize`); a scenario's author wrote JSON.
+fn plain_expectation(message: &str) -> String {
+    let mut out = message.to_string();
+    for (rust, json) in [
+        ("expected usize", "expected a whole number ≥ 0"),
+        ("expected u64", "expected a whole number ≥ 0"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected f64", "expected a number"),
+    ] {
+        out = out.replace(rust, json);
+    }
+    out
 }
 
 /// The field a serde message is about (`unknown field `x``, `missing field `x``, or a parameter
