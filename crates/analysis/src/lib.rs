@@ -327,10 +327,11 @@ pub fn gain_search_chain(
         .take_while(|v| v.kind == FreqKind::Hdv)
         .copied()
         .collect();
-    if let Some(h) = hdvs.iter().find(|h| !local_stability(&h.gains, 0.0).stable) {
-        let crit = local_stability(&h.gains, 0.0)
-            .critical_delay_s
-            .unwrap_or(0.0);
+    let unstable = hdvs.iter().find_map(|h| {
+        let s = local_stability(&h.gains, 0.0);
+        (!s.stable).then(|| (h, s.critical_delay_s.unwrap_or(0.0)))
+    });
+    if let Some((h, crit)) = unstable {
         return Err(refuse(format!(
             "vehicle {} (hdv) is locally unstable: its reaction delay {} s is not below its critical delay {crit:.4} s; \
              no CAV gain gives its chain a steady state, so there is nothing to optimise",

@@ -114,27 +114,39 @@ pub const TIE_BREAK: &str =
     "largest fractional n* (min of the fractional n_stable and n_safe minima), then the first \
      in index order (k1 slowest, k3 fastest)";
 
-/// Score of one triple.
+/// Score of one triple: its counts, or why it was not evaluated (the cubes hold −2 then).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Score {
-    n_stable: i32,
-    n_safe: i32,
-    n_star_frac: f64,
+enum Score {
+    Counted {
+        n_stable: i32,
+        n_safe: i32,
+        n_star_frac: f64,
+    },
+    /// Eq. 39–40 fail.
+    Infeasible,
+    /// The CAV's own loop is unstable at its delay.
+    Unstable,
 }
 
-const INFEASIBLE: Score = Score {
-    n_stable: -2,
-    n_safe: -2,
-    n_star_frac: -2.0,
-};
+impl Score {
+    fn n_stable(&self) -> i32 {
+        match self {
+            Score::Counted { n_stable, .. } => *n_stable,
+            _ => -2,
+        }
+    }
 
-/// Excluded for an unstable own loop: scored like an infeasible triple, told apart by the
-/// fractional value.
-const UNSTABLE: Score = Score {
-    n_stable: -2,
-    n_safe: -2,
-    n_star_frac: -3.0,
-};
+    fn n_safe(&self) -> i32 {
+        match self {
+            Score::Counted { n_safe, .. } => *n_safe,
+            _ => -2,
+        }
+    }
+
+    fn n_star(&self) -> i32 {
+        self.n_stable().min(self.n_safe())
+    }
+}
 
 /// The HDV side, computed once: per window frequency, `cumulative[m] = Σ_{i≤m} ln|T_i|` and
 /// its running maximum, rows of `stride = N + 1`.
@@ -186,12 +198,12 @@ impl Prepared {
 
     fn score(&self, g: &LinearGains) -> Score {
         if !is_feasible(g) {
-            return INFEASIBLE;
+            return Score::Infeasible;
         }
         // Without delay the loop s² + K s + k1 is stable once K > 0 (eq. 40), so only a
         // delayed CAV needs the crossing analysis.
         if g.tau_s > 0.0 && !local_stability(g, 0.0).stable {
-            return UNSTABLE;
+            return Score::Unstable;
         }
         let mut n_stable = self.big_n;
         let mut n_safe = self.big_n;
@@ -209,7 +221,7 @@ impl Prepared {
             n_safe = n_safe.min(ng);
             frac = frac.min(fractional(a, cum, ns)).min(fractional(b, cum, ng));
         }
-        Score {
+        Score::Counted {
             n_stable,
             n_safe,
             n_star_frac: frac,
@@ -286,20 +298,25 @@ pub fn gain_search(
     for (row, scores) in rows.iter().enumerate() {
         let (i1, i2) = (row / n2, row % n2);
         for (i3, s) in scores.iter().enumerate() {
-            if s.n_stable == -2 {
-                if s.n_star_frac == UNSTABLE.n_star_frac {
-                    unstable += 1;
-                } else {
+            let (n_stable, n_safe, n_star_frac) = match *s {
+                Score::Counted {
+                    n_stable,
+                    n_safe,
+                    n_star_frac,
+                } => (n_stable, n_safe, n_star_frac),
+                Score::Infeasible => {
                     infeasible += 1;
+                    continue;
                 }
-                continue;
-            }
-            let n_star = s.n_stable.min(s.n_safe);
+                Score::Unstable => {
+                    unstable += 1;
+                    continue;
+                }
+            };
+            let n_star = n_stable.min(n_safe);
             let better = match &best {
                 None => true,
-                Some(b) => {
-                    n_star > b.n_star || (n_star == b.n_star && s.n_star_frac > b.n_star_frac)
-                }
+                Some(b) => n_star > b.n_star || (n_star == b.n_star && n_star_frac > b.n_star_frac),
             };
             if better {
                 best = Some(BestGains {
@@ -307,9 +324,9 @@ pub fn gain_search(
                     k2: input.k2[i2],
                     k3: input.k3[i3],
                     n_star,
-                    n_stable: s.n_stable,
-                    n_safe: s.n_safe,
-                    n_star_frac: s.n_star_frac,
+                    n_stable,
+                    n_safe,
+                    n_star_frac,
                     index: [i1, i2, i3],
                 });
             }
@@ -319,7 +336,7 @@ pub fn gain_search(
     if let Some(b) = &best {
         for (row, scores) in rows.iter().enumerate() {
             for s in scores {
-                if s.n_stable != -2 && s.n_stable.min(s.n_safe) == b.n_star {
+                if matches!(s, Score::Counted { .. }) && s.n_star() == b.n_star {
                     ties += 1;
                     ties_k1_zero += u64::from(input.k1[row / n2] == 0.0);
                 }
@@ -337,9 +354,9 @@ pub fn gain_search(
         k1: input.k1.to_vec(),
         k2: input.k2.to_vec(),
         k3: input.k3.to_vec(),
-        n_stable: cube(&|s| s.n_stable),
-        n_safe: cube(&|s| s.n_safe),
-        n_star: cube(&|s| s.n_stable.min(s.n_safe)),
+        n_stable: cube(&Score::n_stable),
+        n_safe: cube(&Score::n_safe),
+        n_star: cube(&Score::n_star),
         best,
         omega_bar_rad_s: omega_bar,
         eta: input.eta,

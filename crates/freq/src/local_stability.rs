@@ -19,7 +19,8 @@
 //!    one over every crossing is the critical delay. The first crossing of a loop stable at
 //!    `θ = 0` moves a root into the right half-plane (no root can leave it before one enters).
 //!
-//! For `τ_a = 0` this gives MODEL.md §5b's closed form `ω_x² = (K² + √(K⁴ + 4k1²))/2`,
+//! For `τ_a = 0` this gives MODEL.md §5b's closed form (used directly then; the crossing
+//! method is tested against it) `ω_x² = (K² + √(K⁴ + 4k1²))/2`,
 //! `τ_crit = atan2(ω_x K, k1)/ω_x`. With `k1 = 0` both `P0` and `P1` share the root `s = 0`
 //! (the position is not regulated: a CAV with `k1 = 0` drifts); it is divided out, leaving the
 //! speed loop `τ_a s² + s + K e^{−sθ}` (`τ_crit = π/(2K)` without lag).
@@ -87,6 +88,29 @@ fn critical_delay(g: &LinearGains, actuator_lag_s: f64) -> Option<f64> {
     if !finite || actuator_lag_s < 0.0 {
         return Some(0.0);
     }
+    if actuator_lag_s == 0.0 {
+        return closed_form(g);
+    }
+    crossing_delay(g, actuator_lag_s)
+}
+
+/// MODEL.md §5b's closed form for the loop without lag, `s² + (K s + k1) e^{−sθ}`: Hurwitz at
+/// θ = 0 iff K > 0 and k1 ≥ 0 (k1 = 0: the speed loop `s + K e^{−sθ}`). It allocates nothing:
+/// the gain search calls it per triple.
+fn closed_form(g: &LinearGains) -> Option<f64> {
+    let k = g.k_total();
+    if !(k > 0.0 && g.k1 >= 0.0) {
+        return Some(0.0);
+    }
+    if g.k1 == 0.0 {
+        return Some(std::f64::consts::PI / (2.0 * k));
+    }
+    let wx = ((k * k + (k.powi(4) + 4.0 * g.k1 * g.k1).sqrt()) / 2.0).sqrt();
+    Some((wx * k).atan2(g.k1) / wx)
+}
+
+/// The crossing method of the module docs, for any lag.
+fn crossing_delay(g: &LinearGains, actuator_lag_s: f64) -> Option<f64> {
     let (p0, p1) = loop_polynomials(g, actuator_lag_s);
     if !is_hurwitz(&add(&p0, &p1)) {
         return Some(0.0);
@@ -283,16 +307,6 @@ mod tests {
         }
     }
 
-    /// MODEL.md §5b's closed form.
-    fn closed_form(g: &LinearGains) -> f64 {
-        let k = g.k_total();
-        if g.k1 == 0.0 {
-            return PI / (2.0 * k);
-        }
-        let wx = ((k * k + (k.powi(4) + 4.0 * g.k1 * g.k1).sqrt()) / 2.0).sqrt();
-        (wx * k).atan2(g.k1) / wx
-    }
-
     /// The number of roots in the right half-plane by the argument principle (Stépán's
     /// formula for a retarded quasi-polynomial of degree n: Z = n/2 − Δarg f(jω)|₀^∞ / π),
     /// from a dense walk of f(jω) = P0(jω) + P1(jω) e^{−jωθ}: independent of the crossing
@@ -338,9 +352,10 @@ mod tests {
             (0.0, 1.0, 0.5),
             (2.0, 0.0, 0.0),
         ] {
+            // The crossing method (used with lag) against the closed form (used without).
             let g = gains(k1, k2, k3, 0.0);
-            let c = local_stability(&g, 0.0).critical_delay_s.unwrap();
-            let exact = closed_form(&g);
+            let c = crossing_delay(&g, 0.0).unwrap();
+            let exact = closed_form(&g).unwrap();
             assert!(
                 (c - exact).abs() <= 1e-12 * exact,
                 "{k1} {k2} {k3}: {c} vs {exact}"
@@ -402,6 +417,7 @@ mod tests {
     #[test]
     fn unstable_without_delay_has_critical_delay_zero() {
         // Negative spacing gain (an OV driver beyond the inflection point of V).
+        assert_eq!(crossing_delay(&gains(-0.1, 0.5, 0.5, 0.0), 0.0), Some(0.0));
         let s = local_stability(&gains(-0.1, 0.5, 0.5, 0.0), 0.0);
         assert_eq!(
             s,

@@ -1,26 +1,11 @@
 //! The serialised documents carry every field SPEC §5 names, with the right types.
 
+mod common;
+
+use common::{MEAN_DRIVER as HDV, PAPER_CAV as CAV};
 use serde_json::Value;
 use stopgo_freq::{
-    analyze_platoon, even_values, gain_search, GainSearchInput, LinearGains, PlatoonVehicle,
-    VehicleKind,
-};
-
-const HDV: LinearGains = LinearGains {
-    k1: 0.04787395339469324,
-    k2: 0.04,
-    k3: 0.185,
-    lambda2_s: 0.0,
-    tau_s: 1.0,
-    ka: 0.0,
-};
-const CAV: LinearGains = LinearGains {
-    k1: 0.0,
-    k2: 1.0,
-    k3: 0.5,
-    lambda2_s: 1.125,
-    tau_s: 0.0,
-    ka: 0.0,
+    analyze_platoon, even_values, gain_search, GainSearchInput, PlatoonVehicle, VehicleKind,
 };
 
 fn is_number_array(v: &Value, len: usize) -> bool {

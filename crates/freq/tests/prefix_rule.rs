@@ -1,17 +1,11 @@
 //! A hand-built platoon where a string-stable HDV makes S_m non-monotone: the count stops at
 //! the first violation (MODEL.md §5), and ω̄ is the max (not the min) of the ω_c,i.
 
+mod common;
+
+use common::{MEAN_DRIVER as U, PAPER_CAV as CAV};
 use stopgo_freq::{chain_counts, critical_frequency, mag2_eq20, LinearGains};
 
-/// The mean delayed driver of MODEL.md §7 (string unstable below 0.3615 rad/s).
-const U: LinearGains = LinearGains {
-    k1: 0.04787395339469324,
-    k2: 0.04,
-    k3: 0.185,
-    lambda2_s: 0.0,
-    tau_s: 1.0,
-    ka: 0.0,
-};
 /// A sluggish, well-damped driver on the flat part of V (OVM, α = 0.5, V' = 0.02, no
 /// delay): string stable at every frequency (F = ω² + 0.23 > 0) and a strong low-pass.
 const S: LinearGains = LinearGains {
@@ -19,14 +13,6 @@ const S: LinearGains = LinearGains {
     k2: 0.5,
     k3: 0.0,
     lambda2_s: 0.0,
-    tau_s: 0.0,
-    ka: 0.0,
-};
-const CAV: LinearGains = LinearGains {
-    k1: 0.0,
-    k2: 1.0,
-    k3: 0.5,
-    lambda2_s: 1.125,
     tau_s: 0.0,
     ka: 0.0,
 };
