@@ -99,26 +99,27 @@ pub fn chain_counts(
     }
     let (ln_ta, ln_1mta) = log_rows(cav, cav.tau_s, omega_rad_s);
     let logs = ChainLogs {
-        ln_ta,
-        ln_1mta,
-        ln_t,
-        ln_1mt,
+        ln_ta: &ln_ta,
+        ln_1mta: &ln_1mta,
+        ln_t: ln_t.iter().map(Vec::as_slice).collect(),
+        ln_1mt: ln_1mt.iter().map(Vec::as_slice).collect(),
     };
     Ok(counts_from_logs(omega_rad_s, &logs, omega_c, eta))
 }
 
 /// Log-magnitudes of a chain over a grid, for [`counts_from_logs`]: the CAV's `ln|T_A|` and
-/// `ln|1 − T_A|`, and per HDV (`[i][j]`: HDV `i`, frequency `j`) `ln|T_i|` and `ln|1 − T_i|`.
+/// `ln|1 − T_A|`, and per HDV (`[i][j]`: HDV `i`, frequency `j`) `ln|T_i|` and `ln|1 − T_i|`,
+/// borrowed from wherever the rows are kept.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct ChainLogs {
+pub struct ChainLogs<'a> {
     /// `ln|T_A(jω)|`.
-    pub ln_ta: Vec<f64>,
+    pub ln_ta: &'a [f64],
     /// `ln|1 − T_A(jω)|`.
-    pub ln_1mta: Vec<f64>,
+    pub ln_1mta: &'a [f64],
     /// `ln|T_i(jω)|`.
-    pub ln_t: Vec<Vec<f64>>,
+    pub ln_t: Vec<&'a [f64]>,
     /// `ln|1 − T_i(jω)|`.
-    pub ln_1mt: Vec<Vec<f64>>,
+    pub ln_1mt: Vec<&'a [f64]>,
 }
 
 pub(crate) fn check_eta(eta: f64) -> Result<(), FreqError> {
@@ -158,7 +159,7 @@ pub(crate) fn log_rows(
 /// come from elsewhere.
 pub fn counts_from_logs(
     omega_rad_s: &[f64],
-    logs: &ChainLogs,
+    logs: &ChainLogs<'_>,
     omega_critical_rad_s: Vec<f64>,
     eta: f64,
 ) -> ChainCounts {
@@ -242,8 +243,8 @@ pub fn counts_from_logs(
 fn spacing_count(
     ln_ta: f64,
     ln_1mta: f64,
-    ln_t: &[Vec<f64>],
-    ln_1mt: &[Vec<f64>],
+    ln_t: &[&[f64]],
+    ln_1mt: &[&[f64]],
     j: usize,
     ln_eta: f64,
 ) -> i32 {

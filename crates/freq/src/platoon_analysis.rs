@@ -390,10 +390,10 @@ pub fn analyze_platoon(
 /// The counts of the CAV `cav` and the HDVs `behind` it.
 fn chain_of(cav: &Rows, behind: &[&Rows], omega_rad_s: &[f64], eta: f64) -> ChainCounts {
     let logs = ChainLogs {
-        ln_ta: cav.ln_t.clone(),
-        ln_1mta: cav.ln_1mt.clone(),
-        ln_t: behind.iter().map(|h| h.ln_t.clone()).collect(),
-        ln_1mt: behind.iter().map(|h| h.ln_1mt.clone()).collect(),
+        ln_ta: &cav.ln_t,
+        ln_1mta: &cav.ln_1mt,
+        ln_t: behind.iter().map(|h| h.ln_t.as_slice()).collect(),
+        ln_1mt: behind.iter().map(|h| h.ln_1mt.as_slice()).collect(),
     };
     let omega_c = behind.iter().map(|h| h.omega_critical_rad_s).collect();
     counts_from_logs(omega_rad_s, &logs, omega_c, eta)

@@ -6,7 +6,8 @@ use common::tau_crit_closed_form;
 use std::sync::atomic::{AtomicU64, Ordering};
 use stopgo_freq::{
     chain_counts, check_gain_grid, even_values, gain_search, geomspace, is_feasible,
-    parse_gain_range, FreqError, GainSearchInput, LinearGains, MAX_GAIN_GRID_POINTS,
+    parse_gain_range, FreqError, GainSearchInput, GainSearchResult, LinearGains,
+    MAX_GAIN_GRID_POINTS,
 };
 
 fn population() -> Vec<LinearGains> {
@@ -231,10 +232,24 @@ fn an_axis_or_a_grid_beyond_the_cap_is_refused_before_it_is_built() {
     ));
 }
 
-#[test]
-fn a_delayed_cav_with_an_unstable_own_loop_is_excluded_and_counted() {
+/// The search over [`population`] on 60 frequencies, η = 2.
+fn search_population(cav: LinearGains, k1: &[f64], k2: &[f64], k3: &[f64]) -> GainSearchResult {
     let hdvs = population();
     let omega = geomspace(0.01, 2.0, 60).expect("valid");
+    let input = GainSearchInput {
+        hdvs: &hdvs,
+        cav,
+        eta: 2.0,
+        omega_rad_s: &omega,
+        k1,
+        k2,
+        k3,
+    };
+    gain_search(&input, None).expect("valid")
+}
+
+#[test]
+fn a_delayed_cav_with_an_unstable_own_loop_is_excluded_and_counted() {
     let cav = LinearGains {
         k1: 0.0,
         k2: 0.0,
@@ -244,16 +259,7 @@ fn a_delayed_cav_with_an_unstable_own_loop_is_excluded_and_counted() {
         ka: 0.0,
     };
     let (k1, k2, k3) = ([0.0, 0.3, 1.0], even_values(0.2, 3.0, 8), [0.5, 1.5]);
-    let input = GainSearchInput {
-        hdvs: &hdvs,
-        cav,
-        eta: 2.0,
-        omega_rad_s: &omega,
-        k1: &k1,
-        k2: &k2,
-        k3: &k3,
-    };
-    let r = gain_search(&input, None).expect("valid");
+    let r = search_population(cav, &k1, &k2, &k3);
     let (mut unstable, mut infeasible) = (0, 0);
     for (i1, &a) in k1.iter().enumerate() {
         for (i2, &b) in k2.iter().enumerate() {
@@ -293,8 +299,6 @@ fn a_delayed_cav_with_an_unstable_own_loop_is_excluded_and_counted() {
 #[test]
 fn the_best_point_on_an_upper_end_is_named() {
     // One k1, k3 axis stopping short: the paper's optimum wants k3 large.
-    let hdvs = population();
-    let omega = geomspace(0.01, 2.0, 60).expect("valid");
     let cav = LinearGains {
         k1: 0.0,
         k2: 0.0,
@@ -304,16 +308,7 @@ fn the_best_point_on_an_upper_end_is_named() {
         ka: 0.0,
     };
     let (k1, k2, k3) = ([0.0], even_values(0.0, 2.0, 11), even_values(0.0, 0.3, 4));
-    let input = GainSearchInput {
-        hdvs: &hdvs,
-        cav,
-        eta: 2.0,
-        omega_rad_s: &omega,
-        k1: &k1,
-        k2: &k2,
-        k3: &k3,
-    };
-    let r = gain_search(&input, None).expect("valid");
+    let r = search_population(cav, &k1, &k2, &k3);
     let best = r.best.expect("feasible");
     let on_upper = |axis: &[f64], i: usize| i + 1 == axis.len();
     let want: Vec<String> = [
