@@ -23,6 +23,7 @@ fn hdvs(n: usize) -> Vec<LinearGains> {
                 lambda2_s: 0.0,
                 tau_s: 1.0 / (25.0 * alpha),
                 ka: 0.0,
+                actuator_lag_s: 0.0,
             }
         })
         .collect()
@@ -35,6 +36,7 @@ const CAV: LinearGains = LinearGains {
     lambda2_s: 1.125,
     tau_s: 0.0,
     ka: 0.0,
+    actuator_lag_s: 0.0,
 };
 
 fn bench(c: &mut Criterion) {

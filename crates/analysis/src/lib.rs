@@ -278,7 +278,7 @@ pub fn locally_unstable(loaded: &LoadedScenario, pop: &Population) -> Vec<Unstab
     vehicles
         .iter()
         .filter_map(|v| {
-            let s = local_stability(&v.gains, 0.0);
+            let s = local_stability(&v.gains);
             (!s.stable).then(|| UnstableVehicle {
                 vehicle: v.vehicle,
                 kind: v.kind,
@@ -328,7 +328,7 @@ pub fn gain_search_chain(
         .copied()
         .collect();
     let unstable = hdvs.iter().find_map(|h| {
-        let s = local_stability(&h.gains, 0.0);
+        let s = local_stability(&h.gains);
         (!s.stable).then(|| (h, s.critical_delay_s.unwrap_or(0.0)))
     });
     if let Some((h, crit)) = unstable {
@@ -718,7 +718,7 @@ fn compare(
         let spacing_predicted_m =
             position_amplitude_m * product.abs() * v.one_minus_transfer(w).abs();
         let spacing_amplitude_m = spacing_of(i);
-        let locally_stable = local_stability(&v.gains, 0.0).stable;
+        let locally_stable = local_stability(&v.gains).stable;
         product = product * t;
         max_pred = max_pred.max(settings.amplitude_mps * product.abs());
         let (a_i, a_prev) = (amp_of(i), amp_of(i - 1));

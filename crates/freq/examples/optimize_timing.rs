@@ -21,6 +21,7 @@ fn hdvs(n: usize) -> Vec<LinearGains> {
                 lambda2_s: 0.0,
                 tau_s: 1.0 / (25.0 * alpha),
                 ka: 0.0,
+                actuator_lag_s: 0.0,
             }
         })
         .collect()
@@ -34,6 +35,7 @@ fn main() -> Result<(), FreqError> {
         lambda2_s: 1.125,
         tau_s: 0.0,
         ka: 0.0,
+        actuator_lag_s: 0.0,
     };
     let omega = geomspace(0.001, 2.0, 500)?;
     let population = hdvs(60);

@@ -16,6 +16,9 @@ pub enum FreqError {
     /// A delay below zero: nobody reacts before seeing.
     #[error("tau_s must be >= 0 (got {0})")]
     NegativeDelay(f64),
+    /// A lag below zero: an actuator cannot anticipate its command.
+    #[error("actuator_lag_s must be >= 0 (got {0})")]
+    NegativeActuatorLag(f64),
     /// `|ka| >= 1` keeps `|T(jw)|` at or above 1 as `w -> inf`, so no finite critical
     /// frequency exists.
     #[error("|ka| = {0} >= 1: |T(jw)| does not fall below 1 at high frequency, no finite critical frequency")]

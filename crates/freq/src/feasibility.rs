@@ -3,8 +3,11 @@
 //! For a delay-free CAV without feed-forward, `|T_A(jω)| ≤ 1` at every ω iff
 //! `K_A² − k3² − 2 k1 ≥ 0` (eq. 39 = eq. 29, `F` of eq. 21 at `τ = 0` is
 //! `ω² + K_A² − k3² − 2k1`); with gains `≥ 0` (eq. 40) and `K_A > 0` the closed loop is
-//! stable as well. A CAV with a communication delay or feed-forward `ka` has no such closed
-//! form: then "feasible" means the exact scan of [`critical_frequency`] finds no band.
+//! stable as well. A CAV with a communication delay, feed-forward `ka` or an actuator lag
+//! has no such closed form: then "feasible" means the exact scan of [`critical_frequency`]
+//! finds no band (`sup_ω |T_A| ≤ 1`, MODEL.md §5b), and the gain search checks the loop's
+//! own stability apart ([`crate::local_stability()`]): with a lag, `K_A > 0` no longer
+//! implies it.
 
 use crate::critical_frequency::critical_frequency;
 use stopgo_model::LinearGains;
@@ -30,7 +33,8 @@ fn eq39_holds(g: &LinearGains) -> bool {
 const EQ39_ULPS: f64 = 8.0;
 
 /// Eq. 39 and eq. 40: gains `≥ 0`, `K_A > 0`, and `|T_A| ≤ 1` at every frequency (by eq. 39
-/// when `tau_s = 0` and `ka = 0`, by the exact scan otherwise; `|ka| ≥ 1` is infeasible).
+/// when `tau_s = 0`, `ka = 0` and no actuator lag, by the exact scan otherwise; `|ka| ≥ 1`
+/// without lag is infeasible).
 pub fn is_feasible(g: &LinearGains) -> bool {
     let signs = g.k1 >= 0.0 && g.k2 >= 0.0 && g.k3 >= 0.0;
     // `is_nan` keeps a NaN gain infeasible.
@@ -38,7 +42,7 @@ pub fn is_feasible(g: &LinearGains) -> bool {
     if !signs || k.is_nan() || k <= 0.0 {
         return false;
     }
-    if g.tau_s == 0.0 && g.ka == 0.0 {
+    if g.tau_s == 0.0 && g.ka == 0.0 && g.actuator_lag_s == 0.0 {
         return eq39_holds(g);
     }
     match critical_frequency(g) {
@@ -59,6 +63,7 @@ mod tests {
             lambda2_s: 1.125,
             tau_s: 0.0,
             ka: 0.0,
+            actuator_lag_s: 0.0,
         }
     }
 

@@ -8,8 +8,10 @@
 //!
 //! - An infeasible triple (eq. 39 or eq. 40 fails, see [`is_feasible`]) is not evaluated and
 //!   scores −2 in `n_stable`, `n_safe` and `n_star` alike; so does a triple whose own loop is
-//!   unstable at the CAV's delay ([`local_stability()`], MODEL.md §5b: a CAV with `tau_s > 0`
-//!   and large gains), counted apart in `unstable_triples`.
+//!   unstable at the CAV's delay and actuator lag ([`local_stability()`], MODEL.md §5b: a CAV
+//!   with `tau_s > 0` and large gains, or a lag with `K_A ≤ τ_a k1`), counted apart in
+//!   `unstable_triples`. With a lag, feasibility is `sup_ω |T_A| ≤ 1` by the exact scan
+//!   instead of eq. 39 ([`is_feasible`]).
 //! - `best` is the triple with the largest `n_star`; ties go to the largest fractional `n*`
 //!   (`min` of the two fractional minima: the continuous margin behind the integer count),
 //!   then to the first in index order (`k1` slowest, `k3` fastest). `None` when no triple is
@@ -200,9 +202,9 @@ impl Prepared {
         if !is_feasible(g) {
             return Score::Infeasible;
         }
-        // Without delay the loop s² + K s + k1 is stable once K > 0 (eq. 40), so only a
-        // delayed CAV needs the crossing analysis.
-        if g.tau_s > 0.0 && !local_stability(g, 0.0).stable {
+        // Without delay or lag the loop s² + K s + k1 is stable once K > 0 (eq. 40), so only
+        // a delayed or lagged CAV needs the crossing analysis.
+        if (g.tau_s > 0.0 || g.actuator_lag_s > 0.0) && !local_stability(g).stable {
             return Score::Unstable;
         }
         let mut n_stable = self.big_n;

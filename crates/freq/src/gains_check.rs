@@ -3,7 +3,7 @@
 use crate::FreqError;
 use stopgo_model::LinearGains;
 
-/// Every field finite and the delay non-negative. Signs of the gains are free: a linearised
+/// Every field finite, the delay and the actuator lag non-negative. Signs of the gains are free: a linearised
 /// IDM or an unusual controller may have any sign, and the formulas hold for all of them.
 pub fn check_gains(g: &LinearGains) -> Result<(), FreqError> {
     let fields = [
@@ -13,6 +13,7 @@ pub fn check_gains(g: &LinearGains) -> Result<(), FreqError> {
         ("lambda2_s", g.lambda2_s),
         ("tau_s", g.tau_s),
         ("ka", g.ka),
+        ("actuator_lag_s", g.actuator_lag_s),
     ];
     for (field, value) in fields {
         if !value.is_finite() {
@@ -21,6 +22,9 @@ pub fn check_gains(g: &LinearGains) -> Result<(), FreqError> {
     }
     if g.tau_s < 0.0 {
         return Err(FreqError::NegativeDelay(g.tau_s));
+    }
+    if g.actuator_lag_s < 0.0 {
+        return Err(FreqError::NegativeActuatorLag(g.actuator_lag_s));
     }
     Ok(())
 }

@@ -24,12 +24,12 @@
 //!
 //! // The mean human driver of MODEL.md §7: FVDM α = 0.04, β = 0.185, V' = 1.19685, τ = 1 s.
 //! let hdv = LinearGains { k1: 0.04 * 1.196848834867331, k2: 0.04, k3: 0.185,
-//!                         lambda2_s: 0.0, tau_s: 1.0, ka: 0.0 };
+//!                         lambda2_s: 0.0, tau_s: 1.0, ka: 0.0, actuator_lag_s: 0.0 };
 //! let crit = critical_frequency(&hdv)?;
 //! assert!((crit.omega_critical_rad_s - 0.3615263342612101).abs() < 1e-9);
 //!
 //! // The paper's optimum CAV (k1 = 0, k2 = η k3) in front of 60 such drivers.
-//! let cav = LinearGains { k1: 0.0, k2: 1.0, k3: 0.5, lambda2_s: 1.125, tau_s: 0.0, ka: 0.0 };
+//! let cav = LinearGains { k1: 0.0, k2: 1.0, k3: 0.5, lambda2_s: 1.125, tau_s: 0.0, ka: 0.0, actuator_lag_s: 0.0 };
 //! assert!(is_feasible(&cav));
 //! let omega = geomspace(0.001, 2.0, 500)?;
 //! let counts = chain_counts(&cav, &vec![hdv; 60], 2.0, &omega)?;

@@ -30,8 +30,8 @@
 //!
 //! // Jiang's FVDM driver, α = 0.41, β = 0.5, V' = 1.19685 at the 45 mph equilibrium.
 //! let g = LinearGains { k1: 0.41 * 1.196848834867331, k2: 0.41, k3: 0.5,
-//!                       lambda2_s: 0.0, tau_s: 1.2, ka: 0.0 };
-//! let s = local_stability(&g, 0.0);
+//!                       lambda2_s: 0.0, tau_s: 1.2, ka: 0.0, actuator_lag_s: 0.0 };
+//! let s = local_stability(&g);
 //! assert!(!s.stable);
 //! let crit = s.critical_delay_s.unwrap();
 //! assert!(crit > 1.0 && crit < 1.1, "{crit}");
@@ -51,10 +51,10 @@ pub struct LocalStability {
     pub critical_delay_s: Option<f64>,
 }
 
-/// The loop of the module docs for gains `g` (own delay `g.tau_s`) and actuator lag
-/// `actuator_lag_s` (0 for none). Gains that are not finite are reported unstable.
-pub fn local_stability(g: &LinearGains, actuator_lag_s: f64) -> LocalStability {
-    let critical_delay_s = critical_delay(g, actuator_lag_s);
+/// The loop of the module docs for gains `g` (own delay `g.tau_s`, actuator lag
+/// `g.actuator_lag_s`). Gains that are not finite are reported unstable.
+pub fn local_stability(g: &LinearGains) -> LocalStability {
+    let critical_delay_s = critical_delay(g, g.actuator_lag_s);
     let stable = match critical_delay_s {
         None => true,
         Some(c) => g.tau_s < c,
@@ -210,7 +210,7 @@ fn is_hurwitz(p: &[f64]) -> bool {
 /// The positive real roots of `p` (ascending coefficients), each once: the roots of a
 /// polynomial are isolated by those of its derivative (between two consecutive critical
 /// points it is monotonic), recursively, and each bracket is bisected to full precision.
-fn positive_roots(p: &[f64]) -> Vec<f64> {
+pub(crate) fn positive_roots(p: &[f64]) -> Vec<f64> {
     let mut p = p.to_vec();
     while p.len() > 1 && p.last() == Some(&0.0) {
         p.pop();
@@ -293,6 +293,13 @@ fn bisect(p: &[f64], mut a: f64, mut b: f64, mut fa: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn with_lag(g: &LinearGains, lag: f64) -> LinearGains {
+        LinearGains {
+            actuator_lag_s: lag,
+            ..*g
+        }
+    }
     use crate::Complex;
     use std::f64::consts::PI;
 
@@ -304,6 +311,7 @@ mod tests {
             lambda2_s: 0.0,
             tau_s,
             ka: 0.0,
+            actuator_lag_s: 0.0,
         }
     }
 
@@ -367,10 +375,10 @@ mod tests {
     fn jiang_driver_loses_stability_near_1_06_s() {
         // MODEL.md §5b: α = 0.41, β = 0.5 near τ ≈ 1.06 s; the §7 drivers near 3.3 s.
         let jiang = gains(0.41 * 1.196848834867331, 0.41, 0.5, 1.0);
-        let c = local_stability(&jiang, 0.0).critical_delay_s.unwrap();
+        let c = local_stability(&jiang).critical_delay_s.unwrap();
         assert!((c - 1.06).abs() < 0.01, "{c}");
         let mean = gains(0.04 * 1.196848834867331, 0.04, 0.185, 1.0);
-        let c = local_stability(&mean, 0.0).critical_delay_s.unwrap();
+        let c = local_stability(&mean).critical_delay_s.unwrap();
         assert!((c - 3.3).abs() < 0.05, "{c}");
     }
 
@@ -384,11 +392,13 @@ mod tests {
             (0.0, 1.0, 0.5, 0.4),
         ] {
             let g0 = gains(k1, k2, k3, 0.0);
-            let c = local_stability(&g0, lag).critical_delay_s.unwrap();
+            let c = local_stability(&with_lag(&g0, lag))
+                .critical_delay_s
+                .unwrap();
             for (tau, stable) in [(0.9 * c, true), (1.1 * c, false)] {
                 let g = gains(k1, k2, k3, tau);
                 assert_eq!(
-                    local_stability(&g, lag).stable,
+                    local_stability(&with_lag(&g, lag)).stable,
                     stable,
                     "{k1} {k2} {k3} {lag}"
                 );
@@ -406,7 +416,9 @@ mod tests {
     fn at_the_critical_delay_a_root_sits_on_the_axis() {
         let g0 = gains(0.5, 0.4, 0.6, 0.0);
         let lag = 0.3;
-        let c = local_stability(&g0, lag).critical_delay_s.unwrap();
+        let c = local_stability(&with_lag(&g0, lag))
+            .critical_delay_s
+            .unwrap();
         let (p0, p1) = loop_polynomials(&g0, lag);
         let q = sub(&abs2_on_axis(&p0), &abs2_on_axis(&p1));
         let w = positive_roots(&q)[0];
@@ -418,7 +430,7 @@ mod tests {
     fn unstable_without_delay_has_critical_delay_zero() {
         // Negative spacing gain (an OV driver beyond the inflection point of V).
         assert_eq!(crossing_delay(&gains(-0.1, 0.5, 0.5, 0.0), 0.0), Some(0.0));
-        let s = local_stability(&gains(-0.1, 0.5, 0.5, 0.0), 0.0);
+        let s = local_stability(&gains(-0.1, 0.5, 0.5, 0.0));
         assert_eq!(
             s,
             LocalStability {
@@ -427,7 +439,7 @@ mod tests {
             }
         );
         // Lag so large that the cubic fails Routh: τ_a K k1 ... a2 a1 = K < a3 a0 = τ_a k1.
-        let s = local_stability(&gains(1.0, 0.1, 0.1, 0.0), 1.0);
+        let s = local_stability(&with_lag(&gains(1.0, 0.1, 0.1, 0.0), 1.0));
         assert!(!s.stable);
         assert_eq!(s.critical_delay_s, Some(0.0));
     }

@@ -277,7 +277,7 @@ pub fn analyze_platoon(
         let g = &v.gains;
         check_gains(g).map_err(|e| e.for_vehicle(v.vehicle))?;
         let (ln_t, ln_1mt) = log_rows(g, v.predecessor_delay_s, omega_rad_s);
-        let stability = local_stability(g, 0.0);
+        let stability = local_stability(g);
         let omega_critical_rad_s = match v.kind {
             VehicleKind::Hdv => {
                 let h = analyze_hdv(v, &ln_t, stability, omega_rad_s)?;

@@ -8,7 +8,9 @@
 //!
 //! `ka` is the CACC feed-forward on the predecessor's acceleration (eq. 4): the numerator
 //! becomes `ka s² + k3 s + k1`; `ka = 0` gives the paper's eq. 16 (HDV) and, with `τ = 0`,
-//! eq. 19 (CAV). A CAV has a delay only when its `tau_s > 0` (communication delay).
+//! eq. 19 (CAV). A CAV has a delay only when its `tau_s > 0` (communication delay). An
+//! actuator lag `τ_a` (the acceleration follows the command through `τ_a ȧ = u − a`)
+//! multiplies the denominator's `s²` by `1 + τ_a s` (MODEL.md §5b).
 
 use crate::Complex;
 use stopgo_model::LinearGains;
@@ -38,7 +40,10 @@ impl Parts {
     ) -> Self {
         let w = omega_rad_s;
         let num = Complex::new(g.k1 - g.ka * w * w, g.k3 * w) * predecessor;
-        let den = Complex::new(-w * w, 0.0) + Complex::new(g.k1, g.k_total() * w) * own;
+        // s² (1 + τ_a s) at s = jω: −ω² − j τ_a ω³ (−0 imaginary part without lag: the
+        // same bits as −ω²).
+        let den = Complex::new(-w * w, -g.actuator_lag_s * w * w * w)
+            + Complex::new(g.k1, g.k_total() * w) * own;
         Self { num, den }
     }
 

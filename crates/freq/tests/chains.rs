@@ -126,6 +126,7 @@ fn a_locally_unstable_driver_nulls_its_chain_and_says_so() {
         lambda2_s: 0.0,
         tau_s: 1.2,
         ka: 0.0,
+        actuator_lag_s: 0.0,
     };
     let v = platoon(&[(C, CAV), (H, U), (H, jiang), (C, CAV), (H, U)]);
     let a = analyze_platoon(&v, 2.0, &[0.1, 0.2]).expect("valid");

@@ -23,6 +23,7 @@ fn gains() -> impl Strategy<Value = LinearGains> {
             lambda2_s,
             tau_s,
             ka,
+            actuator_lag_s: 0.0,
         })
 }
 
@@ -145,6 +146,7 @@ fn a_band_away_from_zero() {
         lambda2_s: 1.125,
         tau_s: 0.9756097560975611,
         ka: 0.0,
+        actuator_lag_s: 0.0,
     };
     let c = critical_frequency(&g).expect("valid");
     assert!(!c.unstable_at_low_frequency);
@@ -164,6 +166,7 @@ fn long_delay_many_bands() {
         lambda2_s: 0.0,
         tau_s: 40.0,
         ka: 0.0,
+        actuator_lag_s: 0.0,
     };
     let c = critical_frequency(&g).expect("valid");
     // Count the bands by brute force: entries into F < 0 on a fine grid.

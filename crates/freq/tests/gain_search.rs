@@ -22,6 +22,7 @@ fn population() -> Vec<LinearGains> {
                 lambda2_s: 0.0,
                 tau_s: 1.0 / (25.0 * alpha),
                 ka: 0.0,
+                actuator_lag_s: 0.0,
             }
         })
         .collect();
@@ -34,6 +35,7 @@ fn population() -> Vec<LinearGains> {
             lambda2_s: 0.0,
             tau_s: 0.0,
             ka: 0.0,
+            actuator_lag_s: 0.0,
         },
     );
     v
@@ -115,6 +117,7 @@ fn search_equals_per_triple_counts() {
         lambda2_s: 1.125,
         tau_s: 0.0,
         ka: 0.0,
+        actuator_lag_s: 0.0,
     });
 }
 
@@ -128,6 +131,7 @@ fn search_equals_per_triple_counts_with_delay_and_feed_forward() {
         lambda2_s: 0.6,
         tau_s: 0.2,
         ka: 0.3,
+        actuator_lag_s: 0.0,
     });
 }
 
@@ -144,6 +148,7 @@ fn all_infeasible_has_no_best() {
             lambda2_s: 0.0,
             tau_s: 0.0,
             ka: 0.0,
+            actuator_lag_s: 0.0,
         },
         eta: 2.0,
         omega_rad_s: &omega,
@@ -216,6 +221,7 @@ fn an_axis_or_a_grid_beyond_the_cap_is_refused_before_it_is_built() {
             lambda2_s: 1.0,
             tau_s: 0.0,
             ka: 0.0,
+            actuator_lag_s: 0.0,
         },
         eta: 2.0,
         omega_rad_s: &[0.1, 0.2],
@@ -257,6 +263,7 @@ fn a_delayed_cav_with_an_unstable_own_loop_is_excluded_and_counted() {
         lambda2_s: 0.6,
         tau_s: 0.8,
         ka: 0.0,
+        actuator_lag_s: 0.0,
     };
     let (k1, k2, k3) = ([0.0, 0.3, 1.0], even_values(0.2, 3.0, 8), [0.5, 1.5]);
     let r = search_population(cav, &k1, &k2, &k3);
@@ -306,6 +313,7 @@ fn the_best_point_on_an_upper_end_is_named() {
         lambda2_s: 1.125,
         tau_s: 0.0,
         ka: 0.0,
+        actuator_lag_s: 0.0,
     };
     let (k1, k2, k3) = ([0.0], even_values(0.0, 2.0, 11), even_values(0.0, 0.3, 4));
     let r = search_population(cav, &k1, &k2, &k3);

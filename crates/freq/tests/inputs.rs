@@ -12,6 +12,7 @@ const G: LinearGains = LinearGains {
     lambda2_s: 0.0,
     tau_s: 1.0,
     ka: 0.0,
+    actuator_lag_s: 0.0,
 };
 
 #[test]

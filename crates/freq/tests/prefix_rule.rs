@@ -15,6 +15,7 @@ const S: LinearGains = LinearGains {
     lambda2_s: 0.0,
     tau_s: 0.0,
     ka: 0.0,
+    actuator_lag_s: 0.0,
 };
 
 /// `S_m` from the closed forms alone: eq. 27 gives `|T_A|` (k1 = 0: `k3 / |jω + K_A|`),

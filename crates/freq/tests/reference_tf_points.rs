@@ -129,7 +129,7 @@ fn local_stability_agrees_with_the_rightmost_root() {
         let re = h["rightmost_char_root"][0].as_f64().expect("re");
         // No reference root lies so near the axis that the verdict is a matter of rounding.
         assert!(re.abs() > 1e-3, "{name}: {re}");
-        let s = local_stability(&g, 0.0);
+        let s = local_stability(&g);
         assert_eq!(s.stable, re < 0.0, "{name}: root {re}, {s:?}");
         unstable += usize::from(!s.stable);
     }

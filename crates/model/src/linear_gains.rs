@@ -5,7 +5,8 @@
 /// `δa_i = k1 (δh − λ2 δv) − k2 δv + k3 δ(dv) + ka δa_{i−1}`, every input seen `tau_s` late,
 /// with `δ` the deviation from equilibrium. Transfer function from the predecessor's position
 /// `T(s) = (ka s² + k3 s + k1) e^{-sτ} / (s² + K s e^{-sτ} + k1 e^{-sτ})`, `K = k2 + k3 + k1 λ2`
-/// (paper eq. 16 when `ka = 0`; `ka` is the CACC acceleration feed-forward of eq. 4).
+/// (paper eq. 16 when `ka = 0`; `ka` is the CACC acceleration feed-forward of eq. 4). With an
+/// actuator lag the denominator's `s²` becomes `s² (1 + τ_a s)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearGains {
     /// Spacing gain, 1/s².
@@ -21,6 +22,10 @@ pub struct LinearGains {
     /// Feed-forward gain on the predecessor's acceleration (CACC eq. 4), dimensionless;
     /// 0 for every other model.
     pub ka: f64,
+    /// First-order lag between the command and the acceleration, `τ_a ȧ = u − a`, s (0: the
+    /// acceleration is the command). Not part of the law: the vehicle's actuator
+    /// (MODEL.md §5b); it multiplies the `s²` of the denominator by `1 + τ_a s`.
+    pub actuator_lag_s: f64,
 }
 
 impl LinearGains {

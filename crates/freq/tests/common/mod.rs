@@ -41,6 +41,7 @@ pub fn gains(v: &Value) -> LinearGains {
         lambda2_s: num(v, "lam2"),
         tau_s: v["tau"].as_f64().unwrap_or(0.0),
         ka: 0.0,
+        actuator_lag_s: 0.0,
     }
 }
 
@@ -73,6 +74,7 @@ pub const MEAN_DRIVER: LinearGains = LinearGains {
     lambda2_s: 0.0,
     tau_s: 1.0,
     ka: 0.0,
+    actuator_lag_s: 0.0,
 };
 
 /// The paper's optimum CAV, k1 = 0: `T_A = k3 / (s + k2 + k3)`.
@@ -83,6 +85,7 @@ pub const PAPER_CAV: LinearGains = LinearGains {
     lambda2_s: 1.125,
     tau_s: 0.0,
     ka: 0.0,
+    actuator_lag_s: 0.0,
 };
 
 /// MODEL.md §5b's closed form for the critical delay of s² + (K s + k1) e^{−sτ}:

@@ -125,6 +125,7 @@ impl CarFollowing for LinearCavParams {
                 lambda2_s: self.lambda2_s,
                 tau_s: 0.0,
                 ka: 0.0,
+                actuator_lag_s: 0.0,
             },
             predecessor_delay_s: self.comm_delay_s,
         })

@@ -92,6 +92,7 @@ impl CarFollowing for FvdmParams {
             lambda2_s: 0.0,
             tau_s: self.tau_s,
             ka: 0.0,
+            actuator_lag_s: 0.0,
         }
         .into())
     }

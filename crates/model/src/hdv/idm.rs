@@ -154,6 +154,7 @@ impl CarFollowing for IdmParams {
             lambda2_s: 0.0,
             tau_s: self.tau_s,
             ka: 0.0,
+            actuator_lag_s: 0.0,
         }
         .into())
     }

@@ -98,6 +98,7 @@ impl CarFollowing for LinearHdvParams {
             lambda2_s: self.lambda2_s,
             tau_s: self.tau_s,
             ka: 0.0,
+            actuator_lag_s: 0.0,
         }
         .into())
     }
