@@ -96,6 +96,30 @@ fn rows_by_time(text: &str) -> BTreeMap<(String, String), String> {
         .collect()
 }
 
+/// Noisy drivers and lagged vehicles across the platoon's parallel units: the noise is
+/// drawn per driver and the lag states follow every position and speed, so the bytes do not
+/// depend on the threads either.
+#[test]
+fn imperfect_runs_are_byte_identical_across_thread_counts() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut scenario = wide_platoon(20_000, 0.5);
+    scenario["vehicles"][0]["actuator_lag_s"] = json!(0.4);
+    scenario["vehicles"][1]["actuator_lag_s"] = json!(0.2);
+    scenario["vehicles"][1]["model"]["noise"] =
+        json!({"ou": {"sd_mps2": 0.2, "correlation_s": 1.0}});
+    let scenario = write(dir.path(), "imperfect.json", &scenario);
+    let csv = |threads: &str| {
+        let path = dir.path().join(format!("t{threads}.csv"));
+        ok(
+            &["run", s(&scenario), "--quiet", "--csv", s(&path)],
+            threads,
+        );
+        std::fs::read(path).expect("csv")
+    };
+    let one = csv("1");
+    assert!(one == csv("2"), "CSV with 2 threads differs from 1 thread");
+}
+
 #[test]
 fn runs_are_byte_identical_across_thread_counts_and_record_every_only_thins() {
     let dir = tempfile::tempdir().expect("tempdir");

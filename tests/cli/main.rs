@@ -11,6 +11,7 @@ mod determinism;
 mod ensemble;
 mod faults;
 mod flags;
+mod imperfections;
 mod k1_zero_drift;
 mod metrics;
 mod plot;

@@ -176,6 +176,11 @@ pub fn linearise_population(
             v_star_mps: v,
             source,
         };
+        // The actuator's lag is the vehicle's, not the law's: the models linearise without it.
+        let lagged = |g: LinearGains| LinearGains {
+            actuator_lag_s: veh.actuator_lag_s,
+            ..g
+        };
         let lin = match veh.driver {
             Driver::Leader => continue,
             Driver::Hdv(m) => {
@@ -184,7 +189,7 @@ pub fn linearise_population(
                     vehicle: i,
                     kind: FreqKind::Hdv,
                     model: m.name(),
-                    gains: split.gains,
+                    gains: lagged(split.gains),
                     predecessor_delay_s: split.predecessor_delay_s,
                 }
             }
@@ -194,7 +199,7 @@ pub fn linearise_population(
                     vehicle: i,
                     kind: FreqKind::Cav,
                     model: c.name(),
-                    gains: split.gains,
+                    gains: lagged(split.gains),
                     predecessor_delay_s: split.predecessor_delay_s,
                 }
             }
@@ -881,6 +886,49 @@ mod tests {
         let den = Complex::new(k1 - w * w, (k2 + k3 + k1 * l2) * w);
         let by_hand = 0.5 / w * (num / den).abs();
         assert!((v.vehicles[0].spacing_predicted_m / by_hand - 1.0).abs() < 1e-14);
+    }
+
+    /// A linear CAV whose acceleration lags its command (τ_a = 0.6 s), and a lagged human
+    /// driver behind it, against MODEL.md §5b's `T_A = (k1 + k3 s) / (τ_a s³ + s² + K s + k1)`:
+    /// the measured ratios, phases and spacings within 1e-6 of the lagged prediction, which
+    /// differs from the unlagged one by far more.
+    #[test]
+    fn a_lagged_linear_cav_follows_the_lagged_transfer_function() {
+        let l = loaded(
+            r#"{"format": 1, "name": "lag", "equilibrium_speed_mps": 20,
+            "vehicles": [
+              {"type": "cav", "count": 1, "actuator_lag_s": 0.6, "controller": {"type": "linear", "k1": 0.2, "k2": 0.6, "k3": 0.5, "lambda2_s": 1.125, "lambda3_m": 7}},
+              {"type": "hdv", "count": 2, "actuator_lag_s": 0.3, "model": {"type": "linear", "k1": 0.05, "k2": 0.3, "k3": 0.3, "tau_s": 0.5, "spacing_m": 30}}],
+            "time": {"dt_s": 0.05, "duration_s": 10}}"#,
+        );
+        let pop = stopgo_scenario::build_population(&l).unwrap();
+        let w = 0.4_f64;
+        let s = ValidationSettings {
+            omega_rad_s: w,
+            amplitude_mps: 0.5,
+            periods: 60,
+        };
+        let v = validate(&l, &pop, &s, &AtomicBool::new(false)).unwrap();
+        assert_eq!(v.end, ValidationEnd::Completed);
+        assert!(v.locally_unstable.is_empty());
+        for r in &v.vehicles {
+            let (e, p, g) = (
+                r.ratio_rel_error.unwrap(),
+                r.phase_error_rad.unwrap(),
+                r.spacing_rel_error.unwrap(),
+            );
+            assert!(e.abs() < 1e-6, "vehicle {}: ratio {e:e}", r.vehicle);
+            assert!(p.abs() < 1e-6, "vehicle {}: phase {p:e}", r.vehicle);
+            assert!(g.abs() < 1e-6, "vehicle {}: spacing {g:e}", r.vehicle);
+        }
+        // By hand, the CAV: |T_A(jω)| = |k1 + j k3 ω| / |k1 − ω² + j(Kω − τ_a ω³)|.
+        let (k1, k2, k3, l2, lag) = (0.2, 0.6, 0.5, 1.125, 0.6);
+        let k = k2 + k3 + k1 * l2;
+        let num = Complex::new(k1, k3 * w);
+        let lagged = (num / Complex::new(k1 - w * w, k * w - lag * w.powi(3))).abs();
+        let unlagged = (num / Complex::new(k1 - w * w, k * w)).abs();
+        assert!((v.vehicles[0].abs_t / lagged - 1.0).abs() < 1e-14);
+        assert!((v.vehicles[0].ratio.unwrap() / unlagged - 1.0).abs() > 0.05);
     }
 
     /// Jiang's driver past its critical delay: validate names it and never calls it settled.

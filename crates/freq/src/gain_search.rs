@@ -39,7 +39,8 @@ use stopgo_model::LinearGains;
 pub struct GainSearchInput<'a> {
     /// The HDVs behind the CAV, in order.
     pub hdvs: &'a [LinearGains],
-    /// The CAV: its `lambda2_s`, `tau_s` and `ka` are kept, `k1`, `k2`, `k3` are searched.
+    /// The CAV: its `lambda2_s`, `tau_s`, `ka` and `actuator_lag_s` are kept, `k1`, `k2`,
+    /// `k3` are searched.
     pub cav: LinearGains,
     /// Spacing budget `η`.
     pub eta: f64,

@@ -178,9 +178,9 @@ pub struct VehicleGroup {
     pub count: usize,
     #[serde(default = "five")]
     pub length_m: f64,
-    /// HDV groups: the driver model.
+    /// HDV groups: the driver model, optionally with its acceleration noise (`noise`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "Option<HdvModelSpec>")]
+    #[schemars(with = "Option<HdvModelWithNoise>")]
     pub model: Option<Value>,
     /// CAV groups: the controller.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -192,6 +192,41 @@ pub struct VehicleGroup {
     /// CAV groups: age of the predecessor data, s (may also be given in the controller).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub comm_delay_s: Option<f64>,
+    /// First-order lag between the law's command and the vehicle's acceleration,
+    /// `τ_a ȧ = u − a`, s (≥ 0; default 0, none). Any group: a CAV's actuator, or a human's
+    /// car. The frequency domain includes it (MODEL.md §5b).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator_lag_s: Option<f64>,
+}
+
+/// A human driver's acceleration noise (SPEC §7), added to the model's acceleration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum NoiseSpec {
+    /// An Ornstein–Uhlenbeck process: stationary sd `sd_mps2`, autocorrelation
+    /// `e^{−|Δt|/correlation_s}`; one seeded stream per driver, held within a step.
+    Ou(stopgo_sim::OuNoise),
+}
+
+impl NoiseSpec {
+    /// The process the simulation runs.
+    pub fn ou(&self) -> stopgo_sim::OuNoise {
+        match self {
+            NoiseSpec::Ou(n) => *n,
+        }
+    }
+}
+
+/// The schema of an HDV group's `model` (the file's form; it is parsed in two parts, the
+/// noise apart from the model).
+#[derive(JsonSchema)]
+#[allow(dead_code)]
+struct HdvModelWithNoise {
+    #[serde(flatten)]
+    model: HdvModelSpec,
+    /// Acceleration noise of each driver of the group (default: none).
+    #[serde(default)]
+    noise: Option<NoiseSpec>,
 }
 
 /// The initial state.
@@ -361,6 +396,8 @@ pub struct LoadedScenario {
     pub scenario: Scenario,
     /// Per group, the HDV model or CAV controller.
     pub groups: Vec<GroupModel>,
+    /// Per group, its drivers' acceleration noise (`model.noise`), if any.
+    pub noise: Vec<Option<stopgo_sim::OuNoise>>,
     /// The scenario text as read (for logs that explain themselves).
     pub text: String,
     /// Name used in messages.
@@ -475,11 +512,25 @@ impl LoadedScenario {
             }
         }
         let mut groups = Vec::with_capacity(scenario.vehicles.len());
+        let mut noise = Vec::with_capacity(scenario.vehicles.len());
         for (i, g) in scenario.vehicles.iter().enumerate() {
             let here = format!("vehicles[{i}]");
+            if let Some(lag) = g.actuator_lag_s {
+                if !(lag.is_finite() && lag >= 0.0) {
+                    return Err(err(
+                        format!("{here}.actuator_lag_s"),
+                        format!("must be a time ≥ 0 s, got {lag}"),
+                    ));
+                }
+            }
+            let mut group_noise = None;
             let model = match (g.kind, &g.model, &g.controller) {
                 (GroupKind::Hdv, Some(m), None) => {
-                    GroupModel::Hdv(tagged::<HdvModelSpec>(m, &format!("{here}.model"), file)?)
+                    let mut m = m.clone();
+                    if let Some(n) = m.as_object_mut().and_then(|o| o.remove("noise")) {
+                        group_noise = Some(parse_noise(&n, &format!("{here}.model.noise"), file)?);
+                    }
+                    GroupModel::Hdv(tagged::<HdvModelSpec>(&m, &format!("{here}.model"), file)?)
                 }
                 (GroupKind::Cav, None, Some(c)) => {
                     let mut c = c.clone();
@@ -529,10 +580,12 @@ impl LoadedScenario {
                 ));
             }
             groups.push(model);
+            noise.push(group_noise);
         }
         Ok(LoadedScenario {
             scenario,
             groups,
+            noise,
             text,
             file: file.to_string(),
             base_dir: base_dir.to_path_buf(),
@@ -548,6 +601,38 @@ impl LoadedScenario {
             message: message.into(),
         }
     }
+}
+
+/// A group's `model.noise`, checked: σ > 0 and θ > 0, finite.
+fn parse_noise(v: &Value, here: &str, file: &str) -> Result<stopgo_sim::OuNoise, ScenarioError> {
+    let fail = |path: String, message: String| ScenarioError {
+        file: file.to_string(),
+        path,
+        line_col: None,
+        message,
+    };
+    let spec: NoiseSpec = serde_path_to_error::deserialize(v).map_err(|e| {
+        let inner = e.path().to_string();
+        let path = if inner == "." {
+            here.to_string()
+        } else {
+            format!("{here}.{inner}")
+        };
+        fail(path, plain_expectation(&e.into_inner().to_string()))
+    })?;
+    let n = spec.ou();
+    for (field, value, unit) in [
+        ("sd_mps2", n.sd_mps2, "an acceleration"),
+        ("correlation_s", n.correlation_s, "a time"),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(fail(
+                format!("{here}.ou.{field}"),
+                format!("must be {unit} > 0, got {value}"),
+            ));
+        }
+    }
+    Ok(n)
 }
 
 /// Deserialises an internally tagged value with the path of the error kept: serde's tagged

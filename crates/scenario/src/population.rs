@@ -95,6 +95,8 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
             accel_min_mps2: f64::NEG_INFINITY,
             accel_max_mps2: f64::INFINITY,
             group: None,
+            actuator_lag_s: 0.0,
+            noise: None,
         });
     }
     let last_len = s.vehicles.last().map_or(5.0, |g| g.length_m);
@@ -120,6 +122,8 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
                 accel_min_mps2: lo,
                 accel_max_mps2: hi,
                 group: Some(gi),
+                actuator_lag_s: g.actuator_lag_s.unwrap_or(0.0),
+                noise: loaded.noise.get(gi).copied().flatten(),
             })
         };
         match model {

@@ -47,6 +47,13 @@ pub enum StepWarning {
         duration_s: f64,
         steps_per: f64,
     },
+    #[error("dt = {dt_s} s is longer than {what} ({scale_s} s): {consequence}")]
+    LongerThanTimeScale {
+        what: String,
+        dt_s: f64,
+        scale_s: f64,
+        consequence: &'static str,
+    },
     #[error(
         "dt = {dt_s} s over {duration_s} s is {steps} steps, fewer than {MIN_STEPS}: the run \
          says little"
@@ -134,6 +141,28 @@ pub fn step_warnings(prepared: &Prepared) -> Vec<StepWarning> {
             });
         }
     }
+    for (g, group) in prepared.loaded.scenario.vehicles.iter().enumerate() {
+        if let Some(lag_s) = group.actuator_lag_s.filter(|&l| l > 0.0 && dt_s > l) {
+            warnings.push(StepWarning::LongerThanTimeScale {
+                what: format!("the actuator lag vehicles[{g}].actuator_lag_s"),
+                dt_s,
+                scale_s: lag_s,
+                consequence: "the lag's response is not resolved (Euler is unstable from \
+                              dt = 2 τ_a, RK4 from 2.79 τ_a)",
+            });
+        }
+        if let Some(noise) = prepared.loaded.noise.get(g).copied().flatten() {
+            if dt_s > noise.correlation_s {
+                warnings.push(StepWarning::LongerThanTimeScale {
+                    what: format!("the noise's correlation time vehicles[{g}].model.noise"),
+                    dt_s,
+                    scale_s: noise.correlation_s,
+                    consequence: "the noise, held for a step, is nearly white at this step \
+                                  and its effect depends on dt",
+                });
+            }
+        }
+    }
     let steps = prepared.settings.steps;
     if steps < MIN_STEPS {
         warnings.push(StepWarning::FewSteps {
@@ -165,6 +194,35 @@ mod tests {
         );
         let loaded = LoadedScenario::from_text(&text, "two.json", Path::new(".")).unwrap();
         Prepared::new(loaded, &Overrides::default()).unwrap()
+    }
+
+    #[test]
+    fn a_step_longer_than_the_lag_or_the_noise_correlation_is_named() {
+        let text = r#"{"format": 1, "name": "lagged", "road": {"type": "ring", "length_m": 230},
+          "vehicles": [{"type": "hdv", "count": 22, "actuator_lag_s": 0.2, "model": {"type": "idm",
+              "noise": {"ou": {"sd_mps2": 0.1, "correlation_s": 0.25}}}}],
+          "time": {"dt_s": 0.3, "duration_s": 100}}"#;
+        let loaded = LoadedScenario::from_text(text, "l.json", Path::new(".")).unwrap();
+        let w = step_warnings(&Prepared::new(loaded, &Overrides::default()).unwrap());
+        let text: Vec<String> = w.iter().map(ToString::to_string).collect();
+        assert!(
+            text.iter()
+                .any(|t| t.contains("vehicles[0].actuator_lag_s")),
+            "{text:?}"
+        );
+        assert!(
+            text.iter().any(|t| t.contains("vehicles[0].model.noise")),
+            "{text:?}"
+        );
+        let fine = r#"{"format": 1, "name": "lagged", "road": {"type": "ring", "length_m": 230},
+          "vehicles": [{"type": "hdv", "count": 22, "actuator_lag_s": 0.2, "model": {"type": "idm",
+              "noise": {"ou": {"sd_mps2": 0.1, "correlation_s": 0.25}}}}],
+          "time": {"dt_s": 0.1, "duration_s": 100}}"#;
+        let loaded = LoadedScenario::from_text(fine, "l.json", Path::new(".")).unwrap();
+        assert_eq!(
+            step_warnings(&Prepared::new(loaded, &Overrides::default()).unwrap()),
+            vec![]
+        );
     }
 
     #[test]

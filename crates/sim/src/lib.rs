@@ -1,6 +1,7 @@
 //! stopgo-sim: the simulation core — the vehicles of a run ([`population`]), the leader's
 //! prescribed motion ([`leader`]), the platoon as a delay-differential system ([`platoon`]),
-//! the loop that integrates it ([`simulation`]), and the [`observer::Observer`] trait through
+//! the drivers' acceleration noise ([`driver_noise`]), the loop that integrates it
+//! ([`simulation`]), and the [`observer::Observer`] trait through
 //! which the loop tells the world what happens. The run's [`summary`] is one such observer;
 //! [`background::Background`] runs any observer on a thread of its own.
 //!
@@ -23,6 +24,7 @@
 //! let vehicle = Vehicle {
 //!     kind: VehicleKind::Hdv, length_m: 5.0, driver,
 //!     accel_min_mps2: f64::NEG_INFINITY, accel_max_mps2: f64::INFINITY, group: Some(0),
+//!     actuator_lag_s: 0.0, noise: None,
 //! };
 //! let population = Population {
 //!     vehicles: vec![vehicle; 2],
@@ -43,6 +45,7 @@
 //! ```
 
 pub mod background;
+pub mod driver_noise;
 pub mod leader;
 pub mod observer;
 pub mod platoon;
@@ -50,6 +53,7 @@ pub mod population;
 pub mod simulation;
 pub mod summary;
 
+pub use driver_noise::{DriverNoise, OuNoise};
 pub use leader::{Leader, Perturbation, Trace};
 pub use observer::{Cadence, Observer, ObserverError, VehicleKind};
 pub use platoon::Override;

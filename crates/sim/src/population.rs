@@ -6,6 +6,7 @@ use stopgo_model::{
     CavController, HdvModel, InputDelays, ModelError, OptimalVelocity, Road, SteadyStates,
 };
 
+use crate::driver_noise::OuNoise;
 use crate::observer::VehicleKind;
 /// What drives a vehicle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,6 +28,10 @@ pub struct Vehicle {
     pub accel_max_mps2: f64,
     /// Index of the scenario group (None for the leader).
     pub group: Option<usize>,
+    /// First-order lag between the command and the acceleration, s (0: none; SPEC §7).
+    pub actuator_lag_s: f64,
+    /// The driver's acceleration noise, if any (SPEC §7 `model.noise`).
+    pub noise: Option<OuNoise>,
 }
 
 /// The scenario's vehicles in their initial equilibrium.

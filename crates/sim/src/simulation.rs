@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use stopgo_dde::{Config, FnHistory, Integrator, Method, StepOutcome};
 use stopgo_model::ring_predecessor;
 
+use crate::driver_noise::DriverNoise;
 use crate::leader::Leader;
 use crate::observer::{
     Cadence, EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
@@ -136,7 +137,17 @@ impl Simulation {
         overrides: Vec<Override>,
         settings: RunSettings,
     ) -> Result<Self, RunError> {
-        let platoon = Platoon::new(pop, leader, overrides);
+        let mut platoon = Platoon::new(pop, leader, overrides);
+        if pop.vehicles.iter().any(|v| v.noise.is_some()) {
+            let offset = usize::from(pop.is_open_road());
+            let noise: Vec<_> = pop.vehicles[offset..].iter().map(|v| v.noise).collect();
+            platoon.set_driver_noise(DriverNoise::new(
+                &noise,
+                offset,
+                settings.seed,
+                settings.dt_s,
+            ));
+        }
         let history = FnHistory(|t: f64, y: &mut [f64], dy: &mut [f64]| {
             Platoon::equilibrium_state(pop, t, y, dy)
         });
@@ -261,12 +272,14 @@ impl Simulation {
                     });
                 }
             }
+            self.platoon.end_step();
             let t = self.integrator.t_s();
             let mut synced = self.sync(t);
             // A step can overshoot standstill by a little: vehicles do not reverse.
             if synced.reversing {
+                let motion = self.platoon.motion_components();
                 self.integrator.project(|y| {
-                    for v in y.iter_mut().skip(1).step_by(2) {
+                    for v in y[..motion].iter_mut().skip(1).step_by(2) {
                         *v = v.max(0.0);
                     }
                 });

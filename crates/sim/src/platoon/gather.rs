@@ -218,7 +218,7 @@ impl Layout {
                 accel_out[k] = accel(&params[k], seen(k));
             }
         }
-        self.reuse_piece(vehicles, s.y, out);
+        self.reuse_piece(vehicles, &s, out);
     }
 
     /// Evaluates a piece vehicle by vehicle, for models that read the predecessor's
@@ -256,8 +256,15 @@ impl Layout {
                 self.leader_seen(s.t - self.delays_s[pl]).2
             } else if self.delays_s[pl] == 0.0 && i > 0 {
                 // Computed earlier in this pass: the predecessor's current acceleration (its
-                // unit is this one, see `Platoon::units`).
-                out.dy[2 * (i - 1 - out.first) + 1]
+                // unit is this one, see `Platoon::units`), after its noise and lag.
+                let k = i - 1 - self.offset;
+                if s.actuation.rewrites(k) {
+                    let command = out.accel_mps2[i - 1 - out.first];
+                    s.actuation
+                        .actual_accel_mps2(self, k, command, s.noise_mps2, s.y)
+                } else {
+                    out.dy[2 * (i - 1 - out.first) + 1]
+                }
             } else {
                 let j = ring_predecessor(i, self.n);
                 pred.derivative(2 * (j - self.offset) + 1)
@@ -286,7 +293,7 @@ impl Layout {
             }
         }
         if !M::READS_LEADER_ACCEL {
-            self.reuse_piece(vehicles, s.y, out);
+            self.reuse_piece(vehicles, &s, out);
         }
     }
 }

@@ -126,7 +126,7 @@ impl Layout {
         for piece in &unit.pieces {
             let v = piece.vehicles.clone();
             if s.same_time && s.past.all_settled(piece.lags.clone()) {
-                self.reuse_piece(v, s.y, out);
+                self.reuse_piece(v, &s, out);
                 continue;
             }
             let seg = &segments[piece.segment];

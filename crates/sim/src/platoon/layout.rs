@@ -112,6 +112,10 @@ pub(super) struct Stage<'a> {
     /// Gather through the flat table where it applies, and evaluate the pieces that vectorise
     /// in one loop; off (tests), every piece goes vehicle by vehicle through the lag views.
     pub(super) flat: bool,
+    /// What turns commands into accelerations, and the drivers' noise of this step (empty:
+    /// none), for a CACC that reads a predecessor's acceleration of this pass.
+    pub(super) actuation: &'a super::actuation::Actuation,
+    pub(super) noise_mps2: &'a [f64],
 }
 
 impl Layout {
@@ -138,15 +142,33 @@ impl Layout {
     }
 
     /// Writes `dy` from the accelerations held for `vehicles` (just computed, or those of the
-    /// previous evaluation at the same time), as [`Layout::write`] does.
+    /// previous evaluation at the same time), as [`Layout::write`] does; with the drivers'
+    /// noise of this step added (then the bounds again) when the run has any, in the same
+    /// pass.
     #[inline(always)]
-    pub(super) fn reuse_piece(&self, vehicles: Range<usize>, y: &[f64], out: &mut UnitOut<'_>) {
+    pub(super) fn reuse_piece(&self, vehicles: Range<usize>, s: &Stage<'_>, out: &mut UnitOut<'_>) {
         let c = 2 * (vehicles.start - self.offset)..2 * (vehicles.end - self.offset);
         let local = vehicles.start - out.first..vehicles.end - out.first;
         let dy = &mut out.dy[2 * local.start..2 * local.end];
         let accel = &out.accel_mps2[local];
-        for ((dy, y), &a) in dy.chunks_exact_mut(2).zip(y[c].chunks_exact(2)).zip(accel) {
+        let rows = dy
+            .chunks_exact_mut(2)
+            .zip(s.y[c].chunks_exact(2))
+            .zip(accel);
+        if s.noise_mps2.is_empty() {
+            for ((dy, y), &a) in rows {
+                let v = y[1];
+                dy[0] = v;
+                dy[1] = if v <= 0.0 { a.max(0.0) } else { a };
+            }
+            return;
+        }
+        let followers = vehicles.start - self.offset..vehicles.end - self.offset;
+        let noise = &s.noise_mps2[followers];
+        let (lo, hi) = (&self.accel_min[vehicles.clone()], &self.accel_max[vehicles]);
+        for ((((dy, y), &a), &xi), (&lo, &hi)) in rows.zip(noise).zip(lo.iter().zip(hi)) {
             let v = y[1];
+            let a = (a + xi).max(lo).min(hi);
             dy[0] = v;
             dy[1] = if v <= 0.0 { a.max(0.0) } else { a };
         }

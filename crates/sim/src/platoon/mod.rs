@@ -36,6 +36,7 @@
 //! units of parallel work and their evaluation on rayon's threads). This file holds the
 //! system itself.
 
+mod actuation;
 mod gather;
 mod kernels;
 mod layout;
@@ -44,8 +45,10 @@ mod units;
 use stopgo_dde::{DelaySystem, Past, StageKey};
 use stopgo_model::{ring_predecessor, CavRun, HdvRun};
 
+use crate::driver_noise::DriverNoise;
 use crate::leader::Leader;
 use crate::population::{Driver, Population};
+use actuation::Actuation;
 use layout::{Layout, Models, Segment, Stage, PREFETCH_FROM};
 use units::{eval_units, Unit};
 
@@ -75,6 +78,9 @@ pub struct Platoon {
     accel_mps2: Vec<f64>,
     accel_key: Option<StageKey>,
     fast: FastPaths,
+    /// Noise and actuator lags: what turns commands into accelerations.
+    actuation: Actuation,
+    noise: Option<DriverNoise>,
 }
 
 /// The platoon's fast paths, each of which must give the plain evaluation's bits (tests turn
@@ -184,14 +190,34 @@ impl Platoon {
             prefetch: n - offset >= PREFETCH_FROM,
         };
         let units = Self::units(&layout, &segments, &reads_pass_accel, unit_vehicles);
+        let lags_s: Vec<f64> = pop.vehicles[offset..]
+            .iter()
+            .map(|v| v.actuator_lag_s)
+            .collect();
         Platoon {
             accel_mps2: vec![0.0; n - offset],
             accel_key: None,
             fast: FastPaths::ALL,
+            actuation: Actuation::new(&lags_s, 2 * (n - offset)),
+            noise: None,
             layout,
             segments,
             units,
             overrides,
+        }
+    }
+
+    /// Adds the drivers' acceleration noise ([`DriverNoise`], one value per follower).
+    pub fn set_driver_noise(&mut self, noise: DriverNoise) {
+        self.actuation.set_noisy(!noise.is_empty());
+        self.noise = (!noise.is_empty()).then_some(noise);
+    }
+
+    /// Moves the time-stepped parts (the drivers' noise) to the next step: called by the loop
+    /// after each step, before the new point's derivative is asked for.
+    pub fn end_step(&mut self) {
+        if let Some(noise) = &mut self.noise {
+            noise.advance();
         }
     }
 
@@ -211,9 +237,18 @@ impl Platoon {
         2 * (vehicle - self.layout.offset)
     }
 
-    /// The vehicle a state component belongs to.
+    /// The vehicle a state component belongs to (its position, speed or lag state).
     pub fn vehicle_of(&self, component: usize) -> usize {
-        component / 2 + self.layout.offset
+        let follower = match self.actuation.follower_of_state(component) {
+            Some(k) => k,
+            None => component / 2,
+        };
+        follower + self.layout.offset
+    }
+
+    /// Position and speed components (`2 · followers`); the lag states follow them.
+    pub fn motion_components(&self) -> usize {
+        2 * self.followers()
     }
 
     /// The open-road leader, if any.
@@ -229,7 +264,8 @@ impl Platoon {
         })
     }
 
-    /// The initial state (and history) at time `t_s ≤ 0`: equilibrium motion.
+    /// The initial state (and history) at time `t_s ≤ 0`: equilibrium motion, every lagged
+    /// vehicle's acceleration 0.
     pub fn equilibrium_state(pop: &Population, t_s: f64, y: &mut [f64], dy: &mut [f64]) {
         let offset = usize::from(pop.is_open_road());
         for i in offset..pop.len() {
@@ -239,6 +275,9 @@ impl Platoon {
             dy[c] = pop.v_star_mps;
             dy[c + 1] = 0.0;
         }
+        let lags = 2 * (pop.len() - offset);
+        y[lags..].fill(0.0);
+        dy[lags..].fill(0.0);
     }
 
     /// Follower count (state components / 2).
@@ -251,7 +290,7 @@ impl DelaySystem for Platoon {
     type Event = ();
 
     fn dim(&self) -> usize {
-        2 * self.followers()
+        2 * self.followers() + self.actuation.states()
     }
 
     fn delays_s(&self) -> &[f64] {
@@ -260,6 +299,7 @@ impl DelaySystem for Platoon {
 
     fn rhs(&mut self, t: f64, y: &[f64], past: &Past<'_>, dy: &mut [f64]) {
         let key = past.stage_key();
+        let noise_mps2 = self.noise.as_ref().map_or(&[][..], |n| n.values_mps2());
         let stage = Stage {
             t,
             y,
@@ -267,6 +307,8 @@ impl DelaySystem for Platoon {
             same_time: self.fast.reuse_settled && self.accel_key == Some(key),
             wide: self.fast.simd,
             flat: self.fast.flat_gather,
+            actuation: &self.actuation,
+            noise_mps2,
         };
         self.accel_key = Some(key);
         eval_units(
@@ -277,6 +319,10 @@ impl DelaySystem for Platoon {
             dy,
             &mut self.accel_mps2,
         );
+        if !self.actuation.is_ideal() {
+            self.actuation
+                .apply(&self.layout, y, dy, &self.accel_mps2, noise_mps2);
+        }
         let offset = self.layout.offset;
         for o in &self.overrides {
             if t >= o.start_s && t < o.end_s {

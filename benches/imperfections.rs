@@ -1,0 +1,80 @@
+//! What the imperfections of SPEC §7 cost (issue 20's budget: within 1.3× the ideal run):
+//! each case beside the same run without it. Throughput in vehicle-steps (followers × steps).
+//!
+//! `cargo bench --bench imperfections`.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use serde_json::{json, Value};
+use stopgo_scenario::format::LoadedScenario;
+use stopgo_scenario::prepare::{Overrides, Prepared};
+use stopgo_sim::observer::Observer;
+
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenarios")
+}
+
+fn prepared(name: &str, edit: impl FnOnce(&mut Value)) -> Prepared {
+    let path = scenarios_dir().join(format!("{name}.json"));
+    let text = std::fs::read_to_string(&path).expect("bench scenario");
+    let mut value: Value = serde_json::from_str(&text).expect("bench scenario JSON");
+    edit(&mut value);
+    let loaded = LoadedScenario::from_value(value, text, name, &scenarios_dir()).expect("valid");
+    Prepared::new(loaded, &Overrides::default()).expect("prepared")
+}
+
+/// One whole run with its summary, as `stopgo run` makes it.
+fn run(p: &Prepared) -> u64 {
+    let mut sim = p.simulation().expect("simulation");
+    let mut s = p.summary_observer().expect("summary");
+    let mut observers: Vec<&mut dyn Observer> = vec![&mut s];
+    let end = sim
+        .run(&mut observers, &AtomicBool::new(false))
+        .expect("run");
+    end.steps * p.population.len() as u64
+}
+
+fn vehicle_steps(p: &Prepared) -> u64 {
+    let followers = p.population.len() - usize::from(p.population.is_open_road());
+    followers as u64 * p.settings.steps
+}
+
+fn bench_imperfections(c: &mut Criterion) {
+    let mut g = c.benchmark_group("imperfections");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    let ring = |noise: bool| {
+        prepared("ring-fvdm-1000", |v| {
+            v["time"]["duration_s"] = 300.into();
+            if noise {
+                v["vehicles"][0]["model"]["noise"] =
+                    json!({"ou": {"sd_mps2": 0.1, "correlation_s": 2.0}});
+            }
+        })
+    };
+    let lagged = |lag: bool| {
+        prepared("ring-fvdm-1000", |v| {
+            v["time"]["duration_s"] = 300.into();
+            if lag {
+                v["vehicles"][0]["actuator_lag_s"] = 0.3.into();
+            }
+        })
+    };
+    let cases = [
+        ("ring_fvdm_1000", "ideal", ring(false)),
+        ("ring_fvdm_1000", "ou_noise", ring(true)),
+        ("ring_fvdm_1000", "actuator_lag_every_driver", lagged(true)),
+    ];
+    for (name, label, p) in &cases {
+        g.throughput(Throughput::Elements(vehicle_steps(p)));
+        g.bench_function(BenchmarkId::new(*name, label), |b| b.iter(|| run(p)));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_imperfections);
+criterion_main!(benches);

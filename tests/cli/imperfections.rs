@@ -1,0 +1,135 @@
+//! Imperfect vehicles and drivers (SPEC §7, issue 20): the drivers' acceleration noise, the
+//! actuator lag; what they show, that the seed fixes them, and the input they refuse.
+
+use std::path::Path;
+
+use serde_json::{json, Value};
+
+use crate::common::{run_summary, stopgo, write_json};
+
+fn shipped(name: &str) -> Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
+    serde_json::from_str(&std::fs::read_to_string(path).expect("shipped scenario")).expect("JSON")
+}
+
+fn late_amplitude(summary: &Value) -> f64 {
+    summary["late_speed_amplitude_mps"]
+        .as_f64()
+        .expect("late amplitude")
+}
+
+/// Sugiyama et al. (2008): 22 drivers on a 230 m ring, nobody brakes on purpose, and a jam
+/// forms anyway. Without noise the uniform flow of the shipped scenario stays uniform to
+/// rounding (no disturbance, the exact equilibrium); with it, the stop-and-go wave grows
+/// to speeds swinging by more than the mean speed, for every seed tried.
+#[test]
+fn noise_alone_forms_the_jam_on_sugiyamas_ring() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let noisy = shipped("ring-sugiyama-noise.json");
+    assert!(noisy.get("disturbances").is_none());
+    let mut quiet = noisy.clone();
+    quiet["vehicles"][0]["model"]
+        .as_object_mut()
+        .expect("model")
+        .remove("noise");
+    let quiet = run_summary(&write_json(dir.path(), "quiet.json", &quiet), &[]);
+    assert!(late_amplitude(&quiet) < 1e-9, "{quiet}");
+    let v_star = quiet["equilibrium_speed_mps"].as_f64().expect("v*");
+    for seed in ["1", "2", "3"] {
+        let s = run_summary(
+            &write_json(dir.path(), "noisy.json", &noisy),
+            &["--seed", seed],
+        );
+        assert_eq!(s["collided"], false);
+        assert!(late_amplitude(&s) > v_star, "seed {seed}: {s}");
+    }
+}
+
+#[test]
+fn the_seed_fixes_the_noise_and_another_seed_changes_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut scenario = shipped("ring-sugiyama-noise.json");
+    scenario["time"]["duration_s"] = json!(30.0);
+    let path = write_json(dir.path(), "s.json", &scenario);
+    let csv = |seed: &str, name: &str| {
+        let out_path = dir.path().join(name);
+        let out = stopgo(&[
+            "run",
+            path.to_str().expect("path"),
+            "--quiet",
+            "--seed",
+            seed,
+            "--csv",
+            out_path.to_str().expect("path"),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read(out_path).expect("csv")
+    };
+    let a = csv("5", "a.csv");
+    assert_eq!(a, csv("5", "b.csv"));
+    assert_ne!(a, csv("6", "c.csv"));
+}
+
+fn refused(scenario: &Value, field: &str) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = write_json(dir.path(), "bad.json", scenario);
+    let out = stopgo(&["run", path.to_str().expect("path"), "--quiet"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains(field), "{field} not named: {err}");
+}
+
+fn ring_with(group: Value) -> Value {
+    json!({"format": 1, "name": "bad", "road": {"type": "ring", "length_m": 230.0},
+           "vehicles": [group], "time": {"dt_s": 0.1, "duration_s": 1.0}})
+}
+
+fn idm(noise: Value) -> Value {
+    json!({"type": "idm", "v0_mps": 30.0, "noise": noise})
+}
+
+#[test]
+fn bad_imperfections_are_refused_naming_the_field() {
+    let ou = |sd: f64, theta: f64| json!({"ou": {"sd_mps2": sd, "correlation_s": theta}});
+    refused(
+        &ring_with(json!({"type": "hdv", "count": 22, "actuator_lag_s": -0.1,
+                          "model": {"type": "idm"}})),
+        "vehicles[0].actuator_lag_s",
+    );
+    refused(
+        &ring_with(json!({"type": "hdv", "count": 22, "model": idm(ou(0.0, 1.0))})),
+        "vehicles[0].model.noise.ou.sd_mps2",
+    );
+    refused(
+        &ring_with(json!({"type": "hdv", "count": 22, "model": idm(ou(0.1, -1.0))})),
+        "vehicles[0].model.noise.ou.correlation_s",
+    );
+    refused(
+        &ring_with(json!({"type": "hdv", "count": 22,
+                          "model": idm(json!({"brownian": {"sd_mps2": 0.1}}))})),
+        "vehicles[0].model.noise",
+    );
+    refused(
+        &ring_with(
+            json!({"type": "cav", "count": 22, "controller": {"type": "acc",
+                          "noise": ou(0.1, 1.0)}}),
+        ),
+        "vehicles[0].controller",
+    );
+}
+
+#[test]
+fn the_schema_documents_the_imperfections() {
+    let out = stopgo(&["schema"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for field in ["actuator_lag_s", "noise", "sd_mps2", "correlation_s"] {
+        assert!(text.contains(field), "{field} missing from the schema");
+    }
+}
