@@ -217,16 +217,38 @@ impl NoiseSpec {
     }
 }
 
-/// The schema of an HDV group's `model` (the file's form; it is parsed in two parts, the
-/// noise apart from the model).
-#[derive(JsonSchema)]
-#[allow(dead_code)]
-struct HdvModelWithNoise {
-    #[serde(flatten)]
-    model: HdvModelSpec,
-    /// Acceleration noise of each driver of the group (default: none).
-    #[serde(default)]
-    noise: Option<NoiseSpec>,
+/// The schema of an HDV group's `model`: each model's, with the optional `noise` beside its
+/// fields (the file's form; it is parsed in two parts, the noise apart from the model). Not
+/// `#[serde(flatten)]`: that would drop each model's `additionalProperties: false`.
+struct HdvModelWithNoise;
+
+impl JsonSchema for HdvModelWithNoise {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "HdvModelWithNoise".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let mut schema = HdvModelSpec::json_schema(generator);
+        let noise = serde_json::to_value(generator.subschema_for::<Option<NoiseSpec>>())
+            .unwrap_or(Value::Bool(true));
+        let mut noise = noise;
+        if let Some(obj) = noise.as_object_mut() {
+            obj.insert(
+                "description".into(),
+                "Acceleration noise of each driver of the group (default: none).".into(),
+            );
+        }
+        let variants = schema
+            .as_object_mut()
+            .and_then(|o| o.get_mut("oneOf"))
+            .and_then(Value::as_array_mut);
+        for variant in variants.into_iter().flatten() {
+            if let Some(props) = variant.get_mut("properties").and_then(Value::as_object_mut) {
+                props.insert("noise".into(), noise.clone());
+            }
+        }
+        schema
+    }
 }
 
 /// The initial state.
