@@ -25,7 +25,7 @@ use crate::progress::Progress;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
     stopgo optimize scenarios/paper-het-delay.json --k1 0:1:21 --k2 0:1:21 --k3 0:1:21\n  \
-    stopgo optimize scenarios/paper-het-delay.json --json > opt.json --plot fig2.svg\n\n\
+    stopgo optimize scenarios/paper-het-delay.json --plot fig2.svg --json > opt.json\n\n\
     A:B:N is N evenly spaced values from A to B, both included. Exit status: 0 done, 1 failed, 2 bad input.")]
 pub struct OptimizeArgs {
     /// Scenario file (JSON, format 1) with at least one CAV.
@@ -153,6 +153,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
                 k3: b.k3,
                 n_star: b.n_star,
             }),
+            scenario: Some(loaded.scenario.name.clone()),
         };
         let picture = GainHeatmaps::from_doc(&doc, &loaded.file, Some(title))?;
         save(&picture, out)?;

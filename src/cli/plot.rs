@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use clap::{Args, Subcommand};
 
 use super::CliError;
-use crate::plot::common::{save, Format, OutputSpec};
-use crate::plot::gain::GainPlot;
+use crate::plot::common::{save, Format, OutputSpec, DEFAULT_DPI};
+use crate::plot::gain::{GainPlot, Labels};
 use crate::plot::heatmap::{HeatmapOptions, SpeedHeatmap};
 use crate::plot::nstar::NstarFigure;
 use crate::plot::optimize::GainHeatmaps;
@@ -50,26 +50,58 @@ pub struct OutputArgs {
     /// Replace an existing output file.
     #[arg(long)]
     pub force: bool,
-    /// Title (default: the kind of picture and the input).
+    /// Title (default: the kind of picture, and the scenario's name where the input has one).
     #[arg(long)]
     pub title: Option<String>,
-    /// Width in pixels.
+    /// Width in pixels at 100 dpi. Text and lines grow with the picture (by the smaller of
+    /// its width and height ratios to the default size).
     #[arg(long, value_name = "PX", value_parser = super::flags::count_u32, allow_negative_numbers = true)]
     pub width: Option<u32>,
-    /// Height in pixels.
+    /// Height in pixels at 100 dpi.
     #[arg(long, value_name = "PX", value_parser = super::flags::count_u32, allow_negative_numbers = true)]
     pub height: Option<u32>,
+    /// Resolution: the picture is --width × --height at 100 dpi, so --dpi 300 gives a PNG
+    /// three times as many pixels wide and high, the same picture. An SVG's size (its width,
+    /// height, text and line widths in px) grows alike.
+    #[arg(long, value_name = "DPI", default_value_t = DEFAULT_DPI, value_parser = super::flags::count_u32, allow_negative_numbers = true)]
+    pub dpi: u32,
 }
 
 impl OutputArgs {
     fn spec(&self, default: (u32, u32)) -> Result<OutputSpec, CliError> {
-        OutputSpec::new(
+        OutputSpec::scaled(
             "--out",
             self.out.clone(),
             self.force,
-            self.width.unwrap_or(default.0),
-            self.height.unwrap_or(default.1),
+            (
+                self.width.unwrap_or(default.0),
+                self.height.unwrap_or(default.1),
+            ),
+            self.dpi,
+            default,
         )
+    }
+}
+
+/// Axis labels instead of the picture's own.
+#[derive(Debug, Args)]
+pub struct AxisLabelArgs {
+    /// Label of the x axis (default: the quantity and its unit).
+    #[arg(long, value_name = "TEXT")]
+    pub xlabel: Option<String>,
+    /// Label of the y axis (default: the quantity and its unit; for sweep columns see
+    /// docs/pictures.md).
+    #[arg(long, value_name = "TEXT")]
+    pub ylabel: Option<String>,
+}
+
+impl AxisLabelArgs {
+    fn with_title(&self, title: &Option<String>) -> Labels {
+        Labels {
+            title: title.clone(),
+            x: self.xlabel.clone(),
+            y: self.ylabel.clone(),
+        }
     }
 }
 
@@ -100,6 +132,8 @@ pub struct TrajectoryArgs {
     #[command(flatten)]
     pub output: OutputArgs,
     #[command(flatten)]
+    pub labels: AxisLabelArgs,
+    #[command(flatten)]
     pub run: RunArgs,
     /// Ring length in metres (default: from vehicle 0's spacing when the file is a ring).
     #[arg(long, value_name = "M", value_parser = super::flags::length_m, allow_negative_numbers = true)]
@@ -119,6 +153,8 @@ pub struct HeatmapArgs {
     #[command(flatten)]
     pub output: OutputArgs,
     #[command(flatten)]
+    pub labels: AxisLabelArgs,
+    #[command(flatten)]
     pub run: RunArgs,
 }
 
@@ -128,6 +164,8 @@ pub struct GainArgs {
     pub scenario: PathBuf,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub labels: AxisLabelArgs,
 }
 
 #[derive(Debug, Args)]
@@ -137,6 +175,8 @@ pub struct NstarArgs {
     pub scenarios: Vec<PathBuf>,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub labels: AxisLabelArgs,
 }
 
 #[derive(Debug, Args)]
@@ -153,6 +193,8 @@ pub struct SweepArgs {
     pub input: PathBuf,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub labels: AxisLabelArgs,
     /// Column on the x axis: its whole name, or the end of an axis pointer (`tau_s`).
     #[arg(long, value_name = "COL")]
     pub x: String,
@@ -170,9 +212,10 @@ pub struct SweepArgs {
     pub log_y: bool,
 }
 
-/// Plot width left of the colour bar and margins, px.
+/// Plot width left of the colour bar and margins, px of the drawing.
 fn plot_width_px(spec: &OutputSpec) -> usize {
-    spec.width_px.saturating_sub(230).max(50) as usize
+    let s = spec.scale;
+    spec.canvas_px().0.saturating_sub(s.px(230.0)).max(50) as usize
 }
 
 /// Pixels per time sample: two in a PNG; three in an SVG, where every sample is text in the
@@ -185,7 +228,8 @@ fn px_per_sample(spec: &OutputSpec) -> usize {
 }
 
 fn plot_height_px(spec: &OutputSpec) -> usize {
-    spec.height_px.saturating_sub(120).max(50) as usize
+    let s = spec.scale;
+    spec.canvas_px().1.saturating_sub(s.px(120.0)).max(50) as usize
 }
 
 pub fn run(args: PlotArgs) -> Result<(), CliError> {
@@ -206,6 +250,8 @@ fn draw(kind: PlotKind) -> Result<(), CliError> {
                 speed_max_mps: a.run.speed_max,
                 levels: usize::from(a.run.levels),
                 title: a.output.title.clone(),
+                x_label: a.labels.xlabel.clone(),
+                y_label: a.labels.ylabel.clone(),
             };
             let picture = TrajectoryDiagram::from_file(&a.input, &options)?;
             save(&picture, spec)
@@ -220,18 +266,21 @@ fn draw(kind: PlotKind) -> Result<(), CliError> {
                 speed_max_mps: a.run.speed_max,
                 levels: usize::from(a.run.levels),
                 title: a.output.title.clone(),
+                x_label: a.labels.xlabel.clone(),
+                y_label: a.labels.ylabel.clone(),
             };
             let picture = SpeedHeatmap::from_file(&a.input, &options)?;
             save(&picture, spec)
         }
         PlotKind::Gain(a) => {
             let spec = a.output.spec((1000, 650))?;
-            let picture = GainPlot::from_file(&a.scenario, a.output.title.clone())?;
+            let picture = GainPlot::from_file(&a.scenario, &a.labels.with_title(&a.output.title))?;
             save(&picture, spec)
         }
         PlotKind::Nstar(a) => {
             let spec = a.output.spec((1000, 650))?;
-            let picture = NstarFigure::from_files(&a.scenarios, a.output.title.clone())?;
+            let picture =
+                NstarFigure::from_files(&a.scenarios, &a.labels.with_title(&a.output.title))?;
             save(&picture, spec)
         }
         PlotKind::Optimize(a) => {
@@ -248,6 +297,8 @@ fn draw(kind: PlotKind) -> Result<(), CliError> {
                 log_x: a.log_x,
                 log_y: a.log_y,
                 title: a.output.title.clone(),
+                x_label: a.labels.xlabel,
+                y_label: a.labels.ylabel,
             };
             let picture = SweepChart::from_file(&a.input, &options)?;
             if picture.skipped_rows > 0 {

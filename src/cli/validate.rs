@@ -19,9 +19,9 @@ use super::CliError;
 
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
-    stopgo validate scenarios/paper-small.json                        # at the most unfavourable ω\n  \
-    stopgo validate scenarios/paper-small.json --omega 0.2 --amplitude 0.005\n  \
-    stopgo validate scenarios/paper-small.json --max-error 1e-4       # exit 1 above it\n\n\
+    stopgo validate scenarios/paper-het-delay-3.json                  # at the most unfavourable ω\n  \
+    stopgo validate scenarios/paper-het-delay-3.json --omega 0.2 --amplitude 0.005\n  \
+    stopgo validate scenarios/paper-het-delay-3.json --max-error 1e-4 # exit 1 above it\n\n\
     The default ω is the frequency that limits n* (stopgo analyze), or, without a CAV or an \
     amplifying HDV, the grid frequency where the whole platoon's gain Π|T_j| peaks. \
     The run lasts --periods forcing periods (default 40); the last quarter is measured and \

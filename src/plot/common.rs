@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use image::ImageEncoder;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -15,7 +14,7 @@ use crate::output::PendingFile;
 pub const FONT: &str = "sans-serif";
 
 /// DejaVu Sans cut to Latin, Greek and the few math signs the labels use (45 KB instead of
-/// 760 KB): the PNG backend rasterises text with it, and both backends measure text with it.
+/// 760 KB): plotters measures text with it and the PNG rasteriser draws text with it.
 /// Licence (Bitstream Vera, DejaVu changes public domain) beside it in `font/LICENSE`.
 static FONT_BYTES: &[u8] = include_bytes!("font/DejaVuSans-subset.ttf");
 
@@ -29,9 +28,41 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for CliEr
     }
 }
 
-/// Text style of the given size in pixels.
-pub fn font(size_px: u32) -> TextStyle<'static> {
-    (FONT, size_px).into_font().into()
+/// How big text, lines and margins are drawn: sizes written for the default picture at
+/// 100 dpi, times `dpi / 100`, times how much larger than its default the picture is (the
+/// smaller of the two side ratios, so a wide picture does not get tall text).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scale(pub f64);
+
+impl Scale {
+    /// Scale of a `width × height` picture (at 100 dpi) whose kind's default is `default`.
+    pub fn of(width_px: u32, height_px: u32, default: (u32, u32), dpi: u32) -> Scale {
+        let size = (f64::from(width_px) / f64::from(default.0.max(1)))
+            .min(f64::from(height_px) / f64::from(default.1.max(1)))
+            // Below half size labels would be unreadable; they collide a little instead.
+            .max(0.5);
+        Scale(size * f64::from(dpi) / 100.0)
+    }
+
+    /// A length in pixels, at least 1.
+    pub fn px(&self, base: f64) -> u32 {
+        (base * self.0).round().max(1.0) as u32
+    }
+
+    /// A signed length in pixels (legend offsets).
+    pub fn ipx(&self, base: f64) -> i32 {
+        (base * self.0).round() as i32
+    }
+
+    /// Text style of base size `size` (pixels at scale 1).
+    pub fn font(&self, size: f64) -> TextStyle<'static> {
+        (FONT, size * self.0).into_font().into()
+    }
+
+    /// Line style of base width `width`.
+    pub fn stroke(&self, colour: RGBColor, width: f64) -> ShapeStyle {
+        colour.stroke_width(self.px(width))
+    }
 }
 
 fn register_font() -> Result<(), CliError> {
@@ -65,17 +96,26 @@ pub struct OutputSpec {
     /// The file being written, whole or not at all.
     pending: PendingFile,
     format: Format,
+    /// Size at 100 dpi.
     pub width_px: u32,
     pub height_px: u32,
+    pub dpi: u32,
+    /// Size of text and lines (see [`Scale`]).
+    pub scale: Scale,
 }
 
 /// Smallest and largest picture side, px: below, labels collide; above, a PNG is a memory hog.
 pub const MIN_SIDE_PX: u32 = 200;
 pub const MAX_SIDE_PX: u32 = 8000;
+/// Default resolution: `--width`/`--height` are pixels at this dpi.
+pub const DEFAULT_DPI: u32 = 100;
+pub const MIN_DPI: u32 = 25;
+pub const MAX_DPI: u32 = 1200;
 
 impl OutputSpec {
     /// Checks the size and the target before any work is done (see
-    /// [`PendingFile::create`]: the same rules as every other output file).
+    /// [`PendingFile::create`]: the same rules as every other output file). At 100 dpi, with
+    /// text and lines at the size of a picture of this size; see [`OutputSpec::scaled`].
     pub fn new(
         flag: &str,
         path: PathBuf,
@@ -83,6 +123,27 @@ impl OutputSpec {
         width_px: u32,
         height_px: u32,
     ) -> Result<Self, CliError> {
+        Self::scaled(
+            flag,
+            path,
+            force,
+            (width_px, height_px),
+            DEFAULT_DPI,
+            (width_px, height_px),
+        )
+    }
+
+    /// A picture of `size` px at 100 dpi, drawn at `dpi` (the file has `size × dpi / 100`
+    /// pixels), with text and lines grown in proportion to `size / default` (see [`Scale`]).
+    pub fn scaled(
+        flag: &str,
+        path: PathBuf,
+        force: bool,
+        size: (u32, u32),
+        dpi: u32,
+        default: (u32, u32),
+    ) -> Result<Self, CliError> {
+        let (width_px, height_px) = size;
         for (name, side) in [("--width", width_px), ("--height", height_px)] {
             if !(MIN_SIDE_PX..=MAX_SIDE_PX).contains(&side) {
                 return Err(CliError::BadInput(format!(
@@ -90,63 +151,100 @@ impl OutputSpec {
                 )));
             }
         }
-        Ok(OutputSpec {
+        if !(MIN_DPI..=MAX_DPI).contains(&dpi) {
+            return Err(CliError::BadInput(format!(
+                "--dpi {dpi}: must be between {MIN_DPI} and {MAX_DPI}"
+            )));
+        }
+        let out = OutputSpec {
             format: Format::of(flag, &path)?,
             pending: PendingFile::create(&path, force)?,
             width_px,
             height_px,
-        })
+            dpi,
+            scale: Scale::of(width_px, height_px, default, dpi),
+        };
+        let (w, h) = out.canvas_px();
+        if w.max(h) > MAX_SIDE_PX {
+            return Err(CliError::BadInput(format!(
+                "--width {width_px} --height {height_px} at --dpi {dpi} is {w} × {h} px: \
+                 a side may be at most {MAX_SIDE_PX} px"
+            )));
+        }
+        Ok(out)
     }
 
     pub fn format(&self) -> Format {
         self.format
     }
+
+    /// Pixels of the drawing: the size times `dpi / 100`.
+    pub fn canvas_px(&self) -> (u32, u32) {
+        let f = |side: u32| (u64::from(side) * u64::from(self.dpi) / 100) as u32;
+        (f(self.width_px), f(self.height_px))
+    }
 }
 
-/// A picture that can be drawn on any plotters backend.
+/// A picture that can be drawn on any plotters backend, its text and lines at `scale`.
 pub trait Picture {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError>;
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        scale: Scale,
+    ) -> Result<(), CliError>;
 }
 
 /// Draws the picture and writes it whole or not at all (a failed drawing leaves nothing
-/// behind).
+/// behind). A PNG is the SVG rasterised with anti-aliasing, its text in the embedded font.
 pub fn save<P: Picture>(picture: &P, out: OutputSpec) -> Result<(), CliError> {
     register_font()?;
-    let (width, height) = (out.width_px, out.height_px);
+    let svg = svg_text(picture, out.canvas_px(), out.scale)?;
     let bytes = match out.format {
-        Format::Svg => {
-            let mut text = String::new();
-            {
-                let root = SVGBackend::with_string(&mut text, (width, height)).into_drawing_area();
-                root.fill(&WHITE)?;
-                picture.draw(&root)?;
-                root.present()?;
-            }
-            // Opacity 1 is SVG's default: dropping it makes dense pictures a tenth smaller.
-            text.replace(" opacity=\"1\"", "").into_bytes()
-        }
-        Format::Png => {
-            let mut rgb = vec![0u8; width as usize * height as usize * 3];
-            {
-                let root =
-                    BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
-                root.fill(&WHITE)?;
-                picture.draw(&root)?;
-                root.present()?;
-            }
-            let mut png = Vec::new();
-            image::codecs::png::PngEncoder::new(&mut png)
-                .write_image(&rgb, width, height, image::ColorType::Rgb8)
-                .map_err(|e| {
-                    CliError::Failed(format!(
-                        "{}: cannot encode the PNG: {e}",
-                        out.pending.target().display()
-                    ))
-                })?;
-            png
-        }
+        Format::Svg => svg.into_bytes(),
+        Format::Png => rasterise(&svg, out.canvas_px()).map_err(|e| {
+            CliError::Failed(format!(
+                "{}: cannot make the PNG: {e}",
+                out.pending.target().display()
+            ))
+        })?,
     };
     out.pending.write_and_commit(&bytes)
+}
+
+fn svg_text<P: Picture>(picture: &P, size: (u32, u32), scale: Scale) -> Result<String, CliError> {
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        picture.draw(&root, scale)?;
+        root.present()?;
+    }
+    // Opacity 1 is SVG's default: dropping it makes dense pictures a tenth smaller.
+    Ok(text.replace(" opacity=\"1\"", ""))
+}
+
+/// An SVG as PNG bytes of `size` pixels; `sans-serif` is the embedded font.
+pub fn rasterise(svg: &str, size: (u32, u32)) -> Result<Vec<u8>, String> {
+    use resvg::{tiny_skia, usvg};
+    let mut options = usvg::Options::default();
+    let fonts = options.fontdb_mut();
+    fonts.load_font_data(FONT_BYTES.to_vec());
+    let family = fonts
+        .faces()
+        .next()
+        .and_then(|f| f.families.first())
+        .map(|(name, _)| name.clone())
+        .ok_or("the embedded font cannot be read")?;
+    fonts.set_sans_serif_family(family);
+    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| e.to_string())?;
+    let mut pixmap = tiny_skia::Pixmap::new(size.0, size.1).ok_or("the picture has no pixels")?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        tiny_skia::Transform::identity(),
+        &mut pixmap.as_mut(),
+    );
+    pixmap.encode_png().map_err(|e| e.to_string())
 }
 
 /// A colour map: colours at positions 0..=1, linear in between.
@@ -253,8 +351,8 @@ impl Levels {
     }
 }
 
-/// Width of the colour bar area at the right of a picture, px.
-pub const COLOUR_BAR_WIDTH_PX: u32 = 110;
+/// Width of the colour bar area at the right of a picture, px at scale 1.
+pub const COLOUR_BAR_WIDTH_PX: f64 = 110.0;
 
 /// A vertical colour bar of the levels with its axis label, in `area`.
 pub fn draw_colour_bar<DB: DrawingBackend>(
@@ -263,12 +361,13 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
     label: &str,
     top_margin_px: u32,
     bottom_margin_px: u32,
+    s: Scale,
 ) -> Result<(), CliError> {
     let mut chart = ChartBuilder::on(area)
         .margin_top(top_margin_px)
         .margin_bottom(bottom_margin_px)
-        .margin_right(10)
-        .y_label_area_size(70)
+        .margin_right(s.px(10.0))
+        .y_label_area_size(s.px(70.0))
         .build_cartesian_2d(0.0..1.0, levels.min..levels.max)?;
     chart
         .configure_mesh()
@@ -276,8 +375,9 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
         .disable_y_mesh()
         .disable_x_axis()
         .y_desc(label)
-        .y_label_style(font(13))
-        .axis_desc_style(font(14))
+        .y_label_formatter(&|v: &f64| tick_label(*v))
+        .y_label_style(s.font(13.0))
+        .axis_desc_style(s.font(14.0))
         .draw()?;
     chart.draw_series((0..levels.count).map(|i| {
         let (lo, hi) = levels.bounds(i);
@@ -286,36 +386,188 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The unit of an SI-suffixed name (`tet_s` → s, `min_gap_m` → m), for axis labels.
-pub fn unit_of(name: &str) -> Option<&'static str> {
-    // Longest suffixes first: `_s2` before `_s`, `_mps2` before `_mps`.
-    const SUFFIXES: [(&str, &str); 11] = [
-        ("_rad_s", "rad/s"),
-        ("_per_s", "1/s"),
-        ("_per_m", "1/m"),
-        ("_mps2", "m/s²"),
-        ("_mps", "m/s"),
-        ("_s2", "s²"),
-        ("_s", "s"),
-        ("_m", "m"),
-        ("_km", "km"),
-        ("_hz", "Hz"),
-        ("_ms", "ms"),
-    ];
-    let lower = name.to_ascii_lowercase();
-    SUFFIXES
-        .iter()
-        .find(|(suffix, _)| lower.ends_with(suffix))
-        .map(|&(_, unit)| unit)
-}
-
-/// `name (unit)` when the name carries an SI suffix, else the name.
-pub fn label_with_unit(name: &str) -> String {
-    match unit_of(name) {
-        Some(unit) => format!("{name} ({unit})"),
-        None => name.to_string(),
+/// A tick value as a reader writes it: `2`, `2.5`, `0.001`, `1e-7` (never `2.` or
+/// `2.4999999`).
+pub fn tick_label(v: f64) -> String {
+    if !v.is_finite() {
+        return v.to_string();
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-4..1e7).contains(&a) {
+        let s = format!("{v:.6e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        return format!("{mantissa}e{exponent}");
+    }
+    // Six significant digits absorb the rounding of tick arithmetic.
+    let decimals = if a == 0.0 {
+        0
+    } else {
+        (5 - a.log10().floor() as i32).clamp(0, 10) as usize
+    };
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
     }
 }
+
+/// Width a y axis needs for its tick labels and its rotated description, px: the widest of
+/// the labels given, measured in the font they are drawn in.
+pub fn y_label_area_px<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    labels: &[String],
+    s: Scale,
+) -> u32 {
+    let style = s.font(TICK_FONT);
+    let widest = labels
+        .iter()
+        .map(|l| area.estimate_text_size(l, &style).map_or(0, |(w, _)| w))
+        .max()
+        .unwrap_or(0);
+    // Tick marks, a gap, the rotated description and a margin.
+    widest + s.px(1.7 * DESC_FONT + 12.0)
+}
+
+/// Labels of about `n` round ticks (1, 2 or 5 × 10^k apart) over `[lo, hi]`, for sizing an
+/// axis; a log axis gets its decades.
+pub fn tick_labels(lo: f64, hi: f64, log: bool) -> Vec<String> {
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) || (log && lo <= 0.0) {
+        return vec![tick_label(lo), tick_label(hi)];
+    }
+    if log {
+        let (a, b) = (lo.log10().ceil() as i32, hi.log10().floor() as i32);
+        return (a..=b.max(a)).map(|k| tick_label(10f64.powi(k))).collect();
+    }
+    let raw = (hi - lo) / 10.0;
+    let decade = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * decade)
+        .find(|&st| st >= raw)
+        .unwrap_or(10.0 * decade);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last.max(first))
+        .take(100)
+        .map(|k| tick_label(k as f64 * step))
+        .collect()
+}
+
+/// Base sizes of text: captions, axis descriptions, tick labels (px at scale 1).
+pub const CAPTION_FONT: f64 = 20.0;
+pub const DESC_FONT: f64 = 16.0;
+pub const TICK_FONT: f64 = 14.0;
+
+/// The symbol of a parameter name without its unit suffix (`tau` → τ), when it has one.
+fn symbol_of(stem: &str) -> Option<&'static str> {
+    Some(match stem {
+        "tau" => "τ",
+        "alpha" => "α",
+        "beta" => "β",
+        "omega" => "ω",
+        "eta" => "η",
+        "lambda2" => "λ2",
+        "lambda3" => "λ3",
+        "tet" => "TET",
+        "tit" => "TIT",
+        "min_ttc" => "min TTC",
+        "ttc_threshold" => "TTC threshold",
+        "drac" => "DRAC",
+        _ => return None,
+    })
+}
+
+/// Names of measures without a unit (ratios and counts): labelled `(–)`.
+fn is_dimensionless(stem: &str) -> bool {
+    stem.contains("amplification") || stem.contains("n_star") || stem.ends_with("ratio")
+}
+
+/// A column or JSON pointer as an axis label (docs/pictures.md): the last segment's unit
+/// suffix becomes the unit (`_s` → s, `_mps` → m/s, …), its stem a symbol (`tau` → τ) or
+/// words (`min_gap` → min gap), and a pointer says what it belongs to:
+/// `/vehicles/1/model/tau_s` → `τ of vehicle group 1 (s)`,
+/// `/leader/perturbation/0/omega_rad_s` → `ω of leader perturbation 0 (rad/s)`,
+/// `max_amplification` → `max amplification (–)`.
+pub fn axis_label(name: &str) -> String {
+    let segments: Vec<&str> = name.split('/').filter(|s| !s.is_empty()).collect();
+    let Some(&last) = segments.last() else {
+        return name.to_string();
+    };
+    let (stem, unit) = split_unit(last);
+    let what = symbol_of(stem).map_or_else(|| stem.replace('_', " "), str::to_string);
+    let owner = match segments.as_slice() {
+        ["vehicles", g, _, ..] => format!(" of vehicle group {g}"),
+        ["leader", "perturbation", k, _, ..] => format!(" of leader perturbation {k}"),
+        ["leader", _, ..] => " of the leader".to_string(),
+        _ => String::new(),
+    };
+    match unit {
+        Some(u) => format!("{what}{owner} ({u})"),
+        None if is_dimensionless(stem) => format!("{what}{owner} (–)"),
+        None => format!("{what}{owner}"),
+    }
+}
+
+/// A legend entry for one value of a column: `ω = 0.2 rad/s`, `seed = 3`.
+pub fn value_label(name: &str, value: &str) -> String {
+    let last = name.rsplit('/').find(|s| !s.is_empty()).unwrap_or(name);
+    let (stem, unit) = split_unit(last);
+    let what = symbol_of(stem).map_or_else(|| stem.replace('_', " "), str::to_string);
+    match unit {
+        Some(u) => format!("{what} = {value} {u}"),
+        None => format!("{what} = {value}"),
+    }
+}
+
+/// A name's stem and the unit of its SI suffix: `min_gap_m` → (`min_gap`, m).
+fn split_unit(name: &str) -> (&str, Option<&'static str>) {
+    let lower = name.to_ascii_lowercase();
+    for (suffix, unit) in SUFFIXES {
+        if lower.ends_with(suffix) && lower.len() > suffix.len() {
+            return (&name[..name.len() - suffix.len()], Some(unit));
+        }
+    }
+    (name, None)
+}
+
+/// Unit suffixes, longest first: `_s2` before `_s`, `_mps2` before `_mps`.
+const SUFFIXES: [(&str, &str); 11] = [
+    ("_rad_s", "rad/s"),
+    ("_per_s", "1/s"),
+    ("_per_m", "1/m"),
+    ("_mps2", "m/s²"),
+    ("_mps", "m/s"),
+    ("_s2", "s²"),
+    ("_s", "s"),
+    ("_m", "m"),
+    ("_km", "km"),
+    ("_hz", "Hz"),
+    ("_ms", "ms"),
+];
+
+/// The `p`-th and `100 − p`-th percentiles of the finite values (nearest rank), or `None`
+/// without any.
+pub fn robust_range(values: &mut Vec<f64>, p: f64) -> Option<(f64, f64)> {
+    values.retain(|v| v.is_finite());
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    let last = values.len() - 1;
+    let rank = |q: f64| values[((q / 100.0 * last as f64).round() as usize).min(last)];
+    Some((rank(p), rank(100.0 - p)))
+}
+
+/// Percentile at each end of the default speed colour scale: a few extreme samples (a
+/// leader's swing, a start-up transient) must not flatten the rest into one colour.
+pub const SPEED_PERCENTILE: f64 = 1.0;
 
 /// A linear axis range around the data, with `pad` of the span on each side; a flat or empty
 /// range becomes a unit range around its value.
@@ -387,29 +639,62 @@ pub fn quietest_corner(points: impl IntoIterator<Item = (f64, f64)>) -> SeriesLa
         .clone()
 }
 
-/// The file name for titles.
-pub fn file_name(path: &Path) -> String {
-    path.file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| path.display().to_string())
+/// Series colours: Tableau 20, its ten strong colours first, then their light partners —
+/// twenty that stay apart in print.
+const TAB20: [(u8, u8, u8); 20] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+    (174, 199, 232),
+    (255, 187, 120),
+    (152, 223, 138),
+    (255, 152, 150),
+    (197, 176, 213),
+    (196, 156, 148),
+    (247, 182, 210),
+    (199, 199, 199),
+    (219, 219, 141),
+    (158, 218, 229),
+];
+
+/// Colour of the i-th series (repeating after 20, then with [`series_dash`]).
+pub fn series_colour(i: usize) -> RGBColor {
+    let (r, g, b) = TAB20[i % TAB20.len()];
+    RGBColor(r, g, b)
 }
 
-/// Distinct line colours for series (Tableau 10: distinguishable, print well).
-pub fn series_colour(i: usize) -> RGBColor {
-    const TABLEAU: [(u8, u8, u8); 10] = [
-        (31, 119, 180),
-        (255, 127, 14),
-        (44, 160, 44),
-        (214, 39, 40),
-        (148, 103, 189),
-        (140, 86, 75),
-        (227, 119, 194),
-        (127, 127, 127),
-        (188, 189, 34),
-        (23, 190, 207),
-    ];
-    let (r, g, b) = TABLEAU[i % TABLEAU.len()];
-    RGBColor(r, g, b)
+/// Dash and gap (px at scale 1) of the i-th series: solid for the first 20, then dashed,
+/// then dotted, so that series 21 is not series 1 again.
+pub fn series_dash(i: usize) -> Option<(f64, f64)> {
+    match (i / TAB20.len()) % 3 {
+        0 => None,
+        1 => Some((8.0, 4.0)),
+        _ => Some((2.0, 3.0)),
+    }
+}
+
+/// Splits a line at missing values: each run of consecutive finite points is one piece.
+pub fn split_at_gaps(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    for &(x, y) in points {
+        if x.is_finite() && y.is_finite() {
+            current.push((x, y));
+        } else if !current.is_empty() {
+            out.push(std::mem::take(&mut current));
+        }
+    }
+    if !current.is_empty() {
+        out.push(current);
+    }
+    out
 }
 
 #[cfg(test)]
@@ -445,6 +730,10 @@ mod tests {
         assert_eq!(flat.index(3.0), 2);
     }
 
+    fn unit_of(name: &str) -> Option<&'static str> {
+        split_unit(name).1
+    }
+
     #[test]
     fn units_come_from_the_suffix() {
         assert_eq!(unit_of("tit_s2"), Some("s²"));
@@ -453,8 +742,120 @@ mod tests {
         assert_eq!(unit_of("/leader/perturbation/0/omega_rad_s"), Some("rad/s"));
         assert_eq!(unit_of("/vehicles/1/model/alpha_per_s"), Some("1/s"));
         assert_eq!(unit_of("max_amplification"), None);
-        assert_eq!(label_with_unit("min_ttc_s"), "min_ttc_s (s)");
-        assert_eq!(label_with_unit("/seed"), "/seed");
+        // A suffix alone is a name, not a unit.
+        assert_eq!(unit_of("_s"), None);
+    }
+
+    #[test]
+    fn axis_labels_are_symbols_owners_and_units() {
+        assert_eq!(
+            axis_label("/vehicles/1/model/tau_s"),
+            "τ of vehicle group 1 (s)"
+        );
+        assert_eq!(
+            axis_label("/leader/perturbation/0/omega_rad_s"),
+            "ω of leader perturbation 0 (rad/s)"
+        );
+        assert_eq!(
+            axis_label("/vehicles/0/controller/lambda3_m"),
+            "λ3 of vehicle group 0 (m)"
+        );
+        assert_eq!(
+            axis_label("/vehicles/1/model/alpha_per_s"),
+            "α of vehicle group 1 (1/s)"
+        );
+        assert_eq!(axis_label("max_amplification"), "max amplification (–)");
+        assert_eq!(axis_label("min_gap_m"), "min gap (m)");
+        assert_eq!(axis_label("tit_s2"), "TIT (s²)");
+        assert_eq!(axis_label("min_ttc_s"), "min TTC (s)");
+        assert_eq!(axis_label("/vehicles/1/count"), "count of vehicle group 1");
+        assert_eq!(axis_label("/seed"), "seed");
+        assert_eq!(axis_label("string_stable"), "string stable");
+        assert_eq!(
+            value_label("/leader/perturbation/0/omega_rad_s", "0.2"),
+            "ω = 0.2 rad/s"
+        );
+        assert_eq!(value_label("/seed", "3"), "seed = 3");
+    }
+
+    #[test]
+    fn tick_labels_read_like_numbers() {
+        assert_eq!(tick_label(2.0), "2");
+        assert_eq!(tick_label(2.5), "2.5");
+        assert_eq!(tick_label(2.4999999999), "2.5");
+        assert_eq!(tick_label(-0.0), "0");
+        assert_eq!(tick_label(0.0), "0");
+        assert_eq!(tick_label(0.001), "0.001");
+        assert_eq!(tick_label(1200.0), "1200");
+        assert_eq!(tick_label(1e-7), "1e-7");
+        assert_eq!(tick_label(-3.25e9), "-3.25e9");
+        assert_eq!(tick_label(0.1 + 0.2), "0.3");
+    }
+
+    #[test]
+    fn tick_labels_for_sizing() {
+        assert_eq!(
+            tick_labels(0.0, 10.0, false).first().map(String::as_str),
+            Some("0")
+        );
+        assert_eq!(
+            tick_labels(-1.37, 11.2, false).last().map(String::as_str),
+            Some("11")
+        );
+        assert_eq!(
+            tick_labels(7.7e-4, 1300.0, true),
+            ["0.001", "0.01", "0.1", "1", "10", "100", "1000"]
+        );
+    }
+
+    #[test]
+    fn robust_range_drops_the_extremes() {
+        // 98 samples at 20 m/s, one at 0 and one at 40: the 1st–99th percentiles are 20.
+        let mut v = vec![20.0; 98];
+        v.extend([0.0, 40.0, f64::NAN]);
+        assert_eq!(robust_range(&mut v, 1.0), Some((20.0, 20.0)));
+        let mut ramp: Vec<f64> = (0..=100).map(f64::from).collect();
+        assert_eq!(robust_range(&mut ramp, 1.0), Some((1.0, 99.0)));
+        assert_eq!(robust_range(&mut vec![f64::NAN], 1.0), None);
+    }
+
+    #[test]
+    fn palette_has_twenty_distinct_colours_then_dashes() {
+        let colours: std::collections::HashSet<(u8, u8, u8)> = (0..20)
+            .map(series_colour)
+            .map(|c| (c.0, c.1, c.2))
+            .collect();
+        assert_eq!(colours.len(), 20);
+        assert!(series_dash(19).is_none() && series_dash(20).is_some());
+        assert_ne!(series_dash(20), series_dash(40));
+    }
+
+    #[test]
+    fn lines_split_at_missing_points() {
+        let nan = f64::NAN;
+        let p = [
+            (1.0, 1.0),
+            (2.0, 2.0),
+            (3.0, nan),
+            (4.0, 4.0),
+            (5.0, nan),
+            (6.0, nan),
+        ];
+        assert_eq!(
+            split_at_gaps(&p),
+            vec![vec![(1.0, 1.0), (2.0, 2.0)], vec![(4.0, 4.0)]]
+        );
+        assert!(split_at_gaps(&[(1.0, nan)]).is_empty());
+    }
+
+    #[test]
+    fn scale_follows_size_and_dpi() {
+        assert_eq!(Scale::of(1000, 650, (1000, 650), 100), Scale(1.0));
+        assert_eq!(Scale::of(1000, 650, (1000, 650), 200), Scale(2.0));
+        // The smaller ratio: a wide picture keeps its text height.
+        assert_eq!(Scale::of(3000, 650, (1000, 650), 100), Scale(1.0));
+        assert_eq!(Scale::of(3000, 1950, (1000, 650), 100), Scale(3.0));
+        assert_eq!(Scale::of(200, 200, (1000, 650), 100), Scale(0.5));
     }
 
     #[test]

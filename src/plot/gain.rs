@@ -9,7 +9,10 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{file_name, finite_range, font, series_colour, CliError, ColorMap, Picture};
+use super::common::{
+    finite_range, series_colour, tick_label, tick_labels, y_label_area_px, CliError, ColorMap,
+    Picture, Scale, CAPTION_FONT, DESC_FONT, TICK_FONT,
+};
 use super::scenario_analysis::ScenarioAnalysis;
 
 /// One vehicle's `|T(jω)|`.
@@ -34,15 +37,17 @@ pub struct GainPlot {
     pub first_vehicle: usize,
     pub omega_bar_rad_s: f64,
     pub title: String,
+    pub x_label: String,
+    pub y_label: String,
 }
 
 impl GainPlot {
-    pub fn from_file(path: &Path, title: Option<String>) -> Result<Self, CliError> {
+    pub fn from_file(path: &Path, labels: &Labels) -> Result<Self, CliError> {
         let s = ScenarioAnalysis::from_file(path)?;
-        Ok(Self::from_analysis(&s, title))
+        Ok(Self::from_analysis(&s, labels))
     }
 
-    pub fn from_analysis(s: &ScenarioAnalysis, title: Option<String>) -> GainPlot {
+    pub fn from_analysis(s: &ScenarioAnalysis, labels: &Labels) -> GainPlot {
         let a = &s.analysis;
         let hdv: Vec<GainCurve> = a
             .hdv
@@ -71,13 +76,10 @@ impl GainPlot {
         let vehicles = || hdv.iter().chain(&cav).map(|c| c.vehicle);
         let last_vehicle = vehicles().max().unwrap_or(0);
         let first_vehicle = vehicles().min().unwrap_or(0);
-        let title = title.unwrap_or_else(|| {
-            format!(
-                "Frequency response |T(jω)| — {} ({})",
-                s.name,
-                file_name(Path::new(&s.file))
-            )
-        });
+        let title = labels
+            .title
+            .clone()
+            .unwrap_or_else(|| format!("Frequency response |T(jω)| — {}", s.name));
         GainPlot {
             omega_rad_s: a.omega_rad_s.clone(),
             hdv,
@@ -87,6 +89,14 @@ impl GainPlot {
             first_vehicle,
             omega_bar_rad_s: a.omega_bar_rad_s,
             title,
+            x_label: labels
+                .x
+                .clone()
+                .unwrap_or_else(|| "frequency ω (rad/s)".into()),
+            y_label: labels
+                .y
+                .clone()
+                .unwrap_or_else(|| "magnitude |T(jω)| (–)".into()),
         }
     }
 
@@ -101,11 +111,65 @@ impl GainPlot {
     }
 }
 
-/// Smallest magnitude shown: below, curves run along the bottom of the chart.
+/// Smallest magnitude shown: a curve below it leaves the chart through its bottom edge.
 const FLOOR: f64 = 1e-3;
 
+/// An empty series, to carry a legend entry for a curve drawn in pieces.
+fn no_points() -> std::iter::Empty<PathElement<(f64, f64)>> {
+    std::iter::empty()
+}
+
+/// Title and axis labels given on the command line (`None`: the picture's own).
+#[derive(Debug, Clone, Default)]
+pub struct Labels {
+    pub title: Option<String>,
+    pub x: Option<String>,
+    pub y: Option<String>,
+}
+
+/// The pieces of a log–log curve at or above `floor`: a piece ends where the curve crosses
+/// the floor (interpolated in log–log coordinates), so nothing is drawn below the axis.
+pub fn pieces_above(points: &[(f64, f64)], floor: f64) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    let ok = |p: (f64, f64)| p.0 > 0.0 && p.1 >= floor && p.1.is_finite();
+    let crossing = |a: (f64, f64), b: (f64, f64)| {
+        // y is below the floor (or 0) at one end: place the floor along log y.
+        let (la, lb, lf) = (a.1.max(1e-300).ln(), b.1.max(1e-300).ln(), floor.ln());
+        let f = ((lf - la) / (lb - la)).clamp(0.0, 1.0);
+        ((a.0.ln() + f * (b.0.ln() - a.0.ln())).exp(), floor)
+    };
+    for k in 0..points.len() {
+        let p = points[k];
+        let prev = k.checked_sub(1).map(|j| points[j]);
+        match (ok(p), prev) {
+            (true, Some(q)) if !ok(q) && q.0 > 0.0 && q.1.is_finite() => {
+                current.push(crossing(q, p));
+                current.push(p);
+            }
+            (true, _) => current.push(p),
+            (false, Some(q)) if ok(q) => {
+                if p.0 > 0.0 && p.1.is_finite() {
+                    current.push(crossing(q, p));
+                }
+                out.push(std::mem::take(&mut current));
+            }
+            (false, _) => {}
+        }
+    }
+    if !current.is_empty() {
+        out.push(current);
+    }
+    out.retain(|piece| piece.len() >= 2);
+    out
+}
+
 impl Picture for GainPlot {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        s: Scale,
+    ) -> Result<(), CliError> {
         let w = &self.omega_rad_s;
         let (w_lo, w_hi) =
             finite_range(w.iter().copied().filter(|&x| x > 0.0)).unwrap_or((1e-3, 2.0));
@@ -120,32 +184,41 @@ impl Picture for GainPlot {
             finite_range(curves().flatten().copied().filter(|&x| x > 0.0)).unwrap_or((0.1, 1.0));
         let y_hi = (all.1 * 1.3).max(1.5);
         let y_lo = (all.0 / 1.3).clamp(FLOOR, 0.5);
-        let clamp = move |y: f64| y.clamp(y_lo, y_hi);
+        let pieces = |abs_t: &[f64]| {
+            let points: Vec<(f64, f64)> = w.iter().copied().zip(abs_t.iter().copied()).collect();
+            pieces_above(&points, y_lo)
+        };
+        let ticks = tick_labels(y_lo, y_hi, true);
         let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, font(20))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
+            .caption(&self.title, s.font(CAPTION_FONT))
+            .margin(s.px(12.0))
+            .x_label_area_size(s.px(45.0))
+            .y_label_area_size(y_label_area_px(root, &ticks, s))
             .build_cartesian_2d((w_lo..w_hi).log_scale(), (y_lo..y_hi).log_scale())?;
         chart
             .configure_mesh()
             .light_line_style(RGBColor(235, 235, 235))
-            .x_desc("frequency ω (rad/s)")
-            .y_desc("magnitude |T(jω)|")
-            .label_style(font(14))
-            .axis_desc_style(font(16))
+            .bold_line_style(RGBColor(215, 215, 215).stroke_width(s.px(1.0)))
+            .axis_style(BLACK.stroke_width(s.px(1.0)))
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .x_label_formatter(&|v: &f64| tick_label(*v))
+            .y_label_formatter(&|v: &f64| tick_label(*v))
+            .label_style(s.font(TICK_FONT))
+            .axis_desc_style(s.font(DESC_FONT))
             .draw()?;
+        let len = s.ipx(20.0);
         let grey = RGBColor(120, 120, 120);
         chart
             .draw_series(DashedLineSeries::new(
                 [(w_lo, 1.0), (w_hi, 1.0)],
-                6,
-                4,
-                grey.stroke_width(1),
+                s.px(6.0),
+                s.px(4.0),
+                s.stroke(grey, 1.0),
             ))?
             .label("|T| = 1")
             .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
+                PathElement::new(vec![(x, y), (x + len, y)], s.stroke(grey, 1.0))
             });
         let n = self.hdv.len();
         let labelled: Vec<usize> = if n <= 6 {
@@ -155,11 +228,12 @@ impl Picture for GainPlot {
         };
         for (i, c) in self.hdv.iter().enumerate() {
             let colour = Self::hdv_colour(i, n);
-            let series = chart.draw_series(LineSeries::new(
-                w.iter().zip(&c.abs_t).map(|(&x, &y)| (x, clamp(y))),
-                colour.stroke_width(if n > 20 { 1 } else { 2 }),
-            ))?;
+            let style = s.stroke(colour, if n > 20 { 1.0 } else { 2.0 });
+            for piece in pieces(&c.abs_t) {
+                chart.draw_series(LineSeries::new(piece, style))?;
+            }
             if labelled.contains(&i) {
+                let series = chart.draw_series(no_points())?;
                 let label = match c.omega_critical_rad_s {
                     Some(wc) if wc > 0.0 => {
                         format!("HDV {}: |T_i|, ω_c = {:.4} rad/s", c.vehicle, wc)
@@ -167,7 +241,7 @@ impl Picture for GainPlot {
                     _ => format!("HDV {}: |T_i| (stable at every ω)", c.vehicle),
                 };
                 series.label(label).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    PathElement::new(vec![(x, y), (x + len, y)], s.stroke(colour, 2.0))
                 });
             }
         }
@@ -184,66 +258,104 @@ impl Picture for GainPlot {
                 .draw_series(
                     marks
                         .iter()
-                        .map(|&p| Circle::new(p, 4, BLACK.stroke_width(1))),
+                        .map(|&p| Circle::new(p, s.px(4.0), s.stroke(BLACK, 1.0))),
                 )?
                 .label("ω_c of each HDV")
-                .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.stroke_width(1)));
+                .legend(move |(x, y)| {
+                    Circle::new((x + len / 2, y), s.px(4.0), s.stroke(BLACK, 1.0))
+                });
         }
         for (j, c) in self.cav.iter().enumerate() {
-            let series = chart.draw_series(LineSeries::new(
-                w.iter().zip(&c.abs_t).map(|(&x, &y)| (x, clamp(y))),
-                BLACK.stroke_width(3),
-            ))?;
+            for piece in pieces(&c.abs_t) {
+                chart.draw_series(LineSeries::new(piece, s.stroke(BLACK, 3.0)))?;
+            }
             if j == 0 {
+                let series = chart.draw_series(no_points())?;
                 let label = if self.cav.len() == 1 {
                     format!("CAV {}: |T_A|", c.vehicle)
                 } else {
                     format!("CAVs: |T_A| ({} of them)", self.cav.len())
                 };
-                series.label(label).legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3))
+                series.label(label).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + len, y)], s.stroke(BLACK, 3.0))
                 });
             }
         }
         let red = series_colour(3);
         if n + self.cav.len() > 1 {
-            chart
-                .draw_series(LineSeries::new(
-                    w.iter().zip(&self.product).map(|(&x, &y)| (x, clamp(y))),
-                    red.stroke_width(3),
-                ))?
-                .label(format!(
-                    "Π|T|: vehicle {} to {} (leader → last)",
-                    self.first_vehicle, self.last_vehicle
-                ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], red.stroke_width(3))
-                });
+            for piece in pieces(&self.product) {
+                chart.draw_series(LineSeries::new(piece, s.stroke(red, 3.0)))?;
+            }
+            {
+                chart
+                    .draw_series(no_points())?
+                    .label(format!(
+                        "Π|T|: vehicle {} to {} (leader → last)",
+                        self.first_vehicle, self.last_vehicle
+                    ))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + len, y)], s.stroke(red, 3.0))
+                    });
+            }
         }
         let wb = self.omega_bar_rad_s;
         if wb > w_lo && wb < w_hi {
             chart
                 .draw_series(DashedLineSeries::new(
                     [(wb, y_lo), (wb, y_hi)],
-                    8,
-                    5,
-                    BLACK.stroke_width(1),
+                    s.px(8.0),
+                    s.px(5.0),
+                    s.stroke(BLACK, 1.0),
                 ))?
                 .label(format!("max ω_c = {wb:.4} rad/s (ω̄)"))
-                .legend(|(x, y)| {
-                    PathElement::new(
-                        vec![(x + 10, y - 7), (x + 10, y + 7)],
-                        BLACK.stroke_width(1),
-                    )
+                .legend(move |(x, y)| {
+                    let (h, dx) = (s.ipx(7.0), len / 2);
+                    PathElement::new(vec![(x + dx, y - h), (x + dx, y + h)], s.stroke(BLACK, 1.0))
                 });
         }
         chart
             .configure_series_labels()
+            .legend_area_size(s.px(30.0))
+            .margin(s.px(10.0))
             .position(SeriesLabelPosition::LowerLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .label_font(font(14))
+            .label_font(s.font(TICK_FONT))
             .draw()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn curves_stop_at_the_floor_instead_of_running_along_it() {
+        // Down through the floor 0.01 between ω = 1 and 100 (log y from 1 to 10⁻⁴: the floor
+        // at half way, ω = 10), then back up through it between 1000 and 10⁴.
+        let p = [
+            (1.0, 1.0),
+            (100.0, 1e-4),
+            (1000.0, 1e-5),
+            (10000.0, 1.0),
+            (100000.0, 2.0),
+        ];
+        let pieces = pieces_above(&p, 0.01);
+        assert_eq!(pieces.len(), 2, "{pieces:?}");
+        assert_eq!(pieces[0][0], (1.0, 1.0));
+        let (x, y) = pieces[0][1];
+        assert!((x - 10.0).abs() < 1e-9 && y == 0.01, "{x} {y}");
+        // log y from 10⁻⁵ to 1 between 10³ and 10⁴: 0.01 is 3/5 of the way, ω = 10^(3.6).
+        let (x, y) = pieces[1][0];
+        assert!(
+            (x - 10f64.powf(3.6)).abs() < 1e-6 * x && y == 0.01,
+            "{x} {y}"
+        );
+        assert_eq!(&pieces[1][1..], &[(10000.0, 1.0), (100000.0, 2.0)]);
+        // Nothing below the floor survives.
+        assert!(pieces.iter().flatten().all(|&(_, y)| y >= 0.01));
+        assert_eq!(pieces_above(&[(1.0, 2.0), (2.0, 3.0)], 0.01).len(), 1);
+        assert!(pieces_above(&[(1.0, 1e-9), (2.0, 1e-9)], 0.01).is_empty());
     }
 }

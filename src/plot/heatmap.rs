@@ -12,10 +12,12 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::common::{
-    colour_range, draw_colour_bar, file_name, finite_range, font, CliError, ColorMap, Levels,
-    Picture, COLOUR_BAR_WIDTH_PX,
+    colour_range, draw_colour_bar, robust_range, tick_label, y_label_area_px, CliError, ColorMap,
+    Levels, Picture, Scale, CAPTION_FONT, COLOUR_BAR_WIDTH_PX, DESC_FONT, SPEED_PERCENTILE,
+    TICK_FONT,
 };
 use super::run_csv::{RunCsv, TimeWindow};
+use super::trajectory::speed_scale_label;
 
 /// How the heatmap is made.
 #[derive(Debug, Clone)]
@@ -29,6 +31,8 @@ pub struct HeatmapOptions {
     pub speed_max_mps: Option<f64>,
     pub levels: usize,
     pub title: Option<String>,
+    pub x_label: Option<String>,
+    pub y_label: Option<String>,
 }
 
 /// One time bin: mean speed of each row over its steps.
@@ -58,20 +62,21 @@ pub struct SpeedHeatmap {
     pub rows: Vec<(usize, usize)>,
     pub vehicle_ids: Vec<u64>,
     pub levels: Levels,
+    pub speed_label: String,
     pub title: String,
+    pub x_label: Option<String>,
+    pub y_label: Option<String>,
 }
 
 impl SpeedHeatmap {
     pub fn from_file(path: &Path, options: &HeatmapOptions) -> Result<Self, CliError> {
         let mut run = RunCsv::open(path)?;
-        let file = run.file.clone();
         let target = options.time_bins.max(2);
         let mut stride = 1usize;
         let mut bins: Vec<TimeBin> = Vec::new();
         let mut rows: Vec<(usize, usize)> = Vec::new();
         let mut vehicle_ids: Vec<u64> = Vec::new();
         let mut dt_s = f64::NAN;
-        let mut speed_range: Option<(f64, f64)> = None;
         let mut offered = 0usize;
         run.for_each_step(options.window, |step, steps_in_window| {
             // The file's length is known from the second step: bins of the stride that gives
@@ -115,20 +120,18 @@ impl SpeedHeatmap {
             }
             Ok(())
         })?;
-        for bin in &bins {
-            let r = finite_range((0..rows.len()).map(|r| bin.mean_mps(r)));
-            speed_range = match (speed_range, r) {
-                (Some((a, b)), Some((c, d))) => Some((a.min(c), b.max(d))),
-                (a, None) => a,
-                (None, r) => r,
-            };
-        }
+        // The range of the cells drawn, so the bar matches what is seen.
+        let mut cells: Vec<f64> = bins
+            .iter()
+            .flat_map(|bin| (0..rows.len()).map(|r| bin.mean_mps(r)))
+            .collect();
+        let speed_range = robust_range(&mut cells, SPEED_PERCENTILE);
         if !dt_s.is_finite() {
             dt_s = 1.0;
         }
         let (lo, hi) = colour_range(speed_range, options.speed_min_mps, options.speed_max_mps)?;
         let title = options.title.clone().unwrap_or_else(|| {
-            let mut t = format!("Speed heatmap — {}", file_name(Path::new(&file)));
+            let mut t = "Speed heatmap".to_string();
             if rows.len() < vehicle_ids.len() {
                 t.push_str(&format!(
                     " ({} vehicles in {} rows)",
@@ -144,7 +147,10 @@ impl SpeedHeatmap {
             rows,
             vehicle_ids,
             levels: Levels::new(lo, hi, options.levels, ColorMap::SPEED),
+            speed_label: speed_scale_label(options.speed_min_mps, options.speed_max_mps),
             title,
+            x_label: options.x_label.clone(),
+            y_label: options.y_label.clone(),
         })
     }
 
@@ -202,22 +208,33 @@ fn merge_pairs(bins: Vec<TimeBin>) -> Vec<TimeBin> {
 }
 
 impl Picture for SpeedHeatmap {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        s: Scale,
+    ) -> Result<(), CliError> {
         let (w, _) = root.dim_in_pixel();
-        let (main, bar) = root.split_horizontally(w.saturating_sub(COLOUR_BAR_WIDTH_PX));
+        let (main, bar) = root.split_horizontally(w.saturating_sub(s.px(COLOUR_BAR_WIDTH_PX)));
         let t_lo = self.bins.first().map_or(0.0, |b| b.t_first_s);
         let t_hi = self.bins.last().map_or(1.0, |b| b.t_last_s + self.dt_s);
         let n = self.vehicle_ids.len().max(1);
         // Rows are centred on their vehicle's position in the file, vehicle 0 on top.
         let y_top = -0.5;
         let y_bottom = n as f64 - 0.5;
-        let mut chart = ChartBuilder::on(&main)
-            .caption(&self.title, font(20))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(t_lo..t_hi, y_bottom..y_top)?;
         let ids = &self.vehicle_ids;
+        let widest: Vec<String> = ids
+            .iter()
+            .max()
+            .map(|m| m.to_string())
+            .into_iter()
+            .collect();
+        let (margin, x_area) = (s.px(12.0), s.px(45.0));
+        let mut chart = ChartBuilder::on(&main)
+            .caption(&self.title, s.font(CAPTION_FONT))
+            .margin(margin)
+            .x_label_area_size(x_area)
+            .y_label_area_size(y_label_area_px(&main, &widest, s))
+            .build_cartesian_2d(t_lo..t_hi, y_bottom..y_top)?;
         let contiguous = ids.iter().enumerate().all(|(i, &id)| id == i as u64);
         let label = |y: &f64| {
             let i = y.round();
@@ -232,16 +249,18 @@ impl Picture for SpeedHeatmap {
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc("time t (s)")
-            .y_desc(if contiguous {
+            .axis_style(BLACK.stroke_width(s.px(1.0)))
+            .x_desc(self.x_label.as_deref().unwrap_or("time t (s)"))
+            .y_desc(self.y_label.as_deref().unwrap_or(if contiguous {
                 "vehicle"
             } else {
                 "vehicle id (file order)"
-            })
+            }))
+            .x_label_formatter(&|v: &f64| tick_label(*v))
             .y_label_formatter(&label)
             .y_labels(n.min(20))
-            .label_style(font(14))
-            .axis_desc_style(font(16))
+            .label_style(s.font(TICK_FONT))
+            .axis_desc_style(s.font(DESC_FONT))
             .draw()?;
         let runs = self.runs();
         chart.draw_series(runs.iter().map(|&(a, b, row, level)| {
@@ -251,7 +270,14 @@ impl Picture for SpeedHeatmap {
                 self.levels.colour(level).filled(),
             )
         }))?;
-        draw_colour_bar(&bar, &self.levels, "speed v (m/s)", 45, 57)?;
+        draw_colour_bar(
+            &bar,
+            &self.levels,
+            &self.speed_label,
+            s.px(45.0),
+            margin + x_area,
+            s,
+        )?;
         Ok(())
     }
 }

@@ -8,7 +8,11 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{finite_range, font, series_colour, CliError, Picture};
+use super::common::{
+    finite_range, series_colour, series_dash, y_label_area_px, CliError, Picture, Scale,
+    CAPTION_FONT, DESC_FONT, TICK_FONT,
+};
+use super::gain::Labels;
 use super::scenario_analysis::ScenarioAnalysis;
 
 /// One scenario's curves.
@@ -31,6 +35,8 @@ pub struct NstarCurves {
 pub struct NstarFigure {
     pub scenarios: Vec<NstarCurves>,
     pub title: String,
+    pub x_label: String,
+    pub y_label: String,
 }
 
 impl NstarCurves {
@@ -57,7 +63,7 @@ impl NstarCurves {
 }
 
 impl NstarFigure {
-    pub fn from_files(paths: &[PathBuf], title: Option<String>) -> Result<Self, CliError> {
+    pub fn from_files(paths: &[PathBuf], labels: &Labels) -> Result<Self, CliError> {
         if paths.is_empty() {
             return Err(CliError::BadInput(
                 "nstar needs at least one scenario file".into(),
@@ -80,15 +86,30 @@ impl NstarFigure {
                 s.name = format!("{} ({short})", s.name);
             }
         }
-        let title = title.unwrap_or_else(|| {
+        let title = labels.title.clone().unwrap_or_else(|| {
             "HDVs one CAV keeps stable and safe: n_stable(ω), n_safe(ω)".to_string()
         });
-        Ok(NstarFigure { scenarios, title })
+        Ok(NstarFigure {
+            scenarios,
+            title,
+            x_label: labels
+                .x
+                .clone()
+                .unwrap_or_else(|| "frequency ω (rad/s)".into()),
+            y_label: labels
+                .y
+                .clone()
+                .unwrap_or_else(|| "HDVs behind the CAV, n".into()),
+        })
     }
 }
 
 impl Picture for NstarFigure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        s: Scale,
+    ) -> Result<(), CliError> {
         let omegas = || {
             self.scenarios
                 .iter()
@@ -107,17 +128,21 @@ impl Picture for NstarFigure {
             f64::from(n_lo) - 0.04 * span - 0.5,
             f64::from(n_hi) + 0.12 * span + 0.5,
         );
+        let ticks = [n_lo.to_string(), n_hi.to_string()];
         let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, font(20))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
+            .caption(&self.title, s.font(CAPTION_FONT))
+            .margin(s.px(12.0))
+            .x_label_area_size(s.px(45.0))
+            .y_label_area_size(y_label_area_px(root, &ticks, s))
             .build_cartesian_2d((w_lo..w_hi).log_scale(), y_lo..y_hi)?;
         chart
             .configure_mesh()
             .light_line_style(RGBColor(235, 235, 235))
-            .x_desc("frequency ω (rad/s)")
-            .y_desc("HDVs behind the CAV, n")
+            .bold_line_style(RGBColor(215, 215, 215).stroke_width(s.px(1.0)))
+            .axis_style(BLACK.stroke_width(s.px(1.0)))
+            .x_label_formatter(&|v: &f64| super::common::tick_label(*v))
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
             .y_label_formatter(&|y: &f64| {
                 if (y - y.round()).abs() < 1e-9 {
                     format!("{y:.0}")
@@ -125,11 +150,18 @@ impl Picture for NstarFigure {
                     String::new()
                 }
             })
-            .label_style(font(14))
-            .axis_desc_style(font(16))
+            .label_style(s.font(TICK_FONT))
+            .axis_desc_style(s.font(DESC_FONT))
             .draw()?;
+        let sc = s;
+        let (len, short) = (s.ipx(24.0), s.ipx(9.0));
+        let line = sc.px(2.0);
         for (i, s) in self.scenarios.iter().enumerate() {
             let colour = series_colour(i);
+            let style = colour.stroke_width(line);
+            // Past 20 scenarios colours repeat: n_stable is then dotted, told apart by shape.
+            let (solid_dash, solid_gap) =
+                series_dash(i).map_or((0, 0), |(d, g)| (sc.px(d), sc.px(g)));
             let points = |n: &[i32]| -> Vec<(f64, f64)> {
                 s.omega_rad_s
                     .iter()
@@ -138,43 +170,50 @@ impl Picture for NstarFigure {
                     .map(|(&w, &n)| (w, f64::from(n)))
                     .collect()
             };
-            chart
-                .draw_series(LineSeries::new(points(&s.n_stable), colour.stroke_width(2)))?
+            let stable = if solid_dash == 0 {
+                chart.draw_series(LineSeries::new(points(&s.n_stable), style))?
+            } else {
+                chart.draw_series(DashedLineSeries::new(
+                    points(&s.n_stable),
+                    solid_dash,
+                    solid_gap,
+                    style,
+                ))?
+            };
+            stable
                 .label(format!(
                     "{}: n_stable (n* = {} of {} HDVs)",
                     s.name, s.n_star, s.chain_hdvs
                 ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + len, y)], style));
             chart
                 .draw_series(DashedLineSeries::new(
                     points(&s.n_safe),
-                    7,
-                    4,
-                    colour.stroke_width(2),
+                    sc.px(7.0),
+                    sc.px(4.0),
+                    style,
                 ))?
                 .label(format!("{}: n_safe (η = {})", s.name, s.eta))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 9, y)], colour.stroke_width(2))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + short, y)], style));
             let wb = s.omega_bar_rad_s;
             if wb > w_lo && wb < w_hi {
                 chart.draw_series(DashedLineSeries::new(
                     [(wb, y_lo), (wb, y_hi)],
-                    2,
-                    4,
-                    colour.stroke_width(1),
+                    sc.px(2.0),
+                    sc.px(4.0),
+                    sc.stroke(colour, 1.0),
                 ))?;
             }
         }
         chart
             .configure_series_labels()
+            .legend_area_size(sc.px(30.0))
+            .margin(sc.px(10.0))
             // The low-frequency corner is empty: every count saturates there.
             .position(SeriesLabelPosition::LowerLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .label_font(font(14))
+            .label_font(sc.font(TICK_FONT))
             .draw()?;
         Ok(())
     }
@@ -202,7 +241,7 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let path = tmp.path().join("homo.json");
         std::fs::write(&path, scenario).unwrap();
-        let fig = NstarFigure::from_files(&[path], None).unwrap();
+        let fig = NstarFigure::from_files(&[path], &Labels::default()).unwrap();
         let c = &fig.scenarios[0];
         let want = |key: &str| -> Vec<i32> {
             s[key]

@@ -9,7 +9,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Deserialize;
 
-use super::common::{file_name, font, CliError, ColorMap, Picture};
+use super::common::{tick_label, CliError, ColorMap, Picture, Scale, CAPTION_FONT};
 
 /// The fields of the `optimize --json` document (SPEC §5) the picture needs.
 #[derive(Debug, Clone, Deserialize)]
@@ -21,6 +21,9 @@ pub struct OptimizeDoc {
     pub n_star: Vec<Vec<Vec<i32>>>,
     #[serde(default)]
     pub best: Option<BestPoint>,
+    /// The scenario's name (for the title).
+    #[serde(default)]
+    pub scenario: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize)]
@@ -164,7 +167,12 @@ impl GainHeatmaps {
             .unwrap_or(0)
             .max(0);
         let title = title.unwrap_or_else(|| {
-            let name = file_name(Path::new(file));
+            // The scenario's name when the document has it, else its file.
+            let name = doc.scenario.clone().unwrap_or_else(|| {
+                Path::new(file)
+                    .file_name()
+                    .map_or_else(|| file.to_string(), |n| n.to_string_lossy().into_owned())
+            });
             match doc.best {
                 Some(b) => format!(
                     "Gain search n* — {name}: best (k1, k2, k3) = ({}, {}, {}), n* = {}",
@@ -260,19 +268,24 @@ fn unit(gain: &str) -> &'static str {
     }
 }
 
-/// Width of the legend column, px.
-const LEGEND_WIDTH_PX: u32 = 130;
+/// Width of the legend column, px at scale 1.
+const LEGEND_WIDTH_PX: f64 = 130.0;
 
 impl Picture for GainHeatmaps {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
-        let body = root.titled(&self.title, font(20))?;
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        s: Scale,
+    ) -> Result<(), CliError> {
+        let body = root.titled(&self.title, s.font(CAPTION_FONT))?;
         let (w, _) = body.dim_in_pixel();
-        let (panels_area, legend_area) = body.split_horizontally(w.saturating_sub(LEGEND_WIDTH_PX));
+        let (panels_area, legend_area) =
+            body.split_horizontally(w.saturating_sub(s.px(LEGEND_WIDTH_PX)));
         let areas = panels_area.split_evenly((1, self.panels.len().max(1)));
         for (panel, area) in self.panels.iter().zip(&areas) {
-            self.draw_panel(panel, area)?;
+            self.draw_panel(panel, area, s)?;
         }
-        self.draw_legend(&legend_area)
+        self.draw_legend(&legend_area, s)
     }
 }
 
@@ -281,6 +294,7 @@ impl GainHeatmaps {
         &self,
         p: &Panel,
         area: &DrawingArea<DB, Shift>,
+        s: Scale,
     ) -> Result<(), CliError> {
         let xe = cell_edges(&p.x);
         let ye = cell_edges(&p.y);
@@ -297,18 +311,21 @@ impl GainHeatmaps {
             short(p.fixed_value)
         );
         let mut chart = ChartBuilder::on(area)
-            .caption(caption, font(16))
-            .margin(10)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
+            .caption(caption, s.font(16.0))
+            .margin(s.px(10.0))
+            .x_label_area_size(s.px(45.0))
+            .y_label_area_size(s.px(60.0))
             .build_cartesian_2d(x0..x1, y0..y1)?;
         chart
             .configure_mesh()
             .disable_mesh()
             .x_desc(format!("{} ({})", p.x_name, unit(p.x_name)))
             .y_desc(format!("{} ({})", p.y_name, unit(p.y_name)))
-            .label_style(font(13))
-            .axis_desc_style(font(15))
+            .axis_style(BLACK.stroke_width(s.px(1.0)))
+            .x_label_formatter(&|v: &f64| tick_label(*v))
+            .y_label_formatter(&|v: &f64| tick_label(*v))
+            .label_style(s.font(13.0))
+            .axis_desc_style(s.font(15.0))
             .x_labels(6)
             .y_labels(6)
             .draw()?;
@@ -332,8 +349,8 @@ impl GainHeatmaps {
         if let Some((i, j)) = p.best {
             let at = (p.x[i], p.y[j]);
             chart.draw_series([
-                Circle::new(at, 7, WHITE.stroke_width(3)),
-                Circle::new(at, 7, BLACK.stroke_width(1)),
+                Circle::new(at, s.px(7.0), WHITE.stroke_width(s.px(3.0))),
+                Circle::new(at, s.px(7.0), BLACK.stroke_width(s.px(1.0))),
             ])?;
         }
         Ok(())
@@ -343,6 +360,7 @@ impl GainHeatmaps {
     fn draw_legend<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,
+        s: Scale,
     ) -> Result<(), CliError> {
         let lo = f64::from(INFEASIBLE) - 0.5;
         let hi = f64::from(self.n_max) + 0.5;
@@ -351,10 +369,10 @@ impl GainHeatmaps {
         let step = (f64::from(n_max + 1) / 15.0).ceil().max(1.0) as i32;
         let shown = move |n: i32| n < 0 || n % step == 0 || n == n_max;
         let mut chart = ChartBuilder::on(area)
-            .margin_top(40)
-            .margin_bottom(55)
-            .margin_right(10)
-            .y_label_area_size(85)
+            .margin_top(s.px(40.0))
+            .margin_bottom(s.px(55.0))
+            .margin_right(s.px(10.0))
+            .y_label_area_size(s.px(85.0))
             .build_cartesian_2d(0.0..1.0, lo..hi)?;
         // One tick per count (a span of n_max + 3 with as many labels gives a step of 1);
         // the formatter keeps the special counts and about fifteen others.
@@ -376,8 +394,8 @@ impl GainHeatmaps {
             .y_desc("n* (HDVs kept stable and safe)")
             .y_label_formatter(&label)
             .y_labels((n_max + 3) as usize)
-            .label_style(font(13))
-            .axis_desc_style(font(14))
+            .label_style(s.font(13.0))
+            .axis_desc_style(s.font(14.0))
             .draw()?;
         chart.draw_series((INFEASIBLE..=n_max).map(|n| {
             let y = f64::from(n);
@@ -413,6 +431,7 @@ mod tests {
                 k3: 0.4,
                 n_star: 14,
             }),
+            scenario: None,
         }
     }
 

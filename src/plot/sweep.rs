@@ -1,7 +1,9 @@
 //! Line charts of a sweep CSV (SPEC §4): one column against another, one line per value of a
 //! grouping column. Every row is a marker; the line joins the mean at each x, so repeated
 //! runs (seeds) show their spread around it. `true`/`false` cells count as 1/0, empty cells
-//! are missing and their rows left out.
+//! are missing: a row without x is left out; a row with x but without y (a run that collided
+//! has no amplification) is a cross on the bottom edge, and the line breaks there, since a
+//! mean over the runs that have a value would claim one that does not exist.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -10,8 +12,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::common::{
-    file_name, finite_range, font, label_with_unit, padded_range, quietest_corner, series_colour,
-    CliError, Picture,
+    axis_label, finite_range, padded_range, quietest_corner, series_colour, series_dash,
+    split_at_gaps, tick_label, tick_labels, value_label, y_label_area_px, CliError, Picture, Scale,
+    CAPTION_FONT, DESC_FONT, TICK_FONT,
 };
 
 /// What to draw.
@@ -23,6 +26,9 @@ pub struct SweepOptions {
     pub log_x: bool,
     pub log_y: bool,
     pub title: Option<String>,
+    /// Axis labels instead of the columns' (see [`axis_label`]).
+    pub x_label: Option<String>,
+    pub y_label: Option<String>,
 }
 
 /// One line: its rows' points and the mean at each x.
@@ -31,7 +37,10 @@ pub struct SweepSeries {
     /// `group = value`, or empty without a group.
     pub label: String,
     pub points: Vec<(f64, f64)>,
+    /// Mean y at each x, NaN where a row at that x has no y (the line breaks there).
     pub means: Vec<(f64, f64)>,
+    /// x of the rows without a y.
+    pub missing: Vec<f64>,
 }
 
 /// The chart, ready to draw.
@@ -43,7 +52,7 @@ pub struct SweepChart {
     pub log_x: bool,
     pub log_y: bool,
     pub title: String,
-    /// Rows left out for a missing x or y.
+    /// Rows without an x or a y (or ≤ 0 on a log axis): not drawn as a point.
     pub skipped_rows: usize,
 }
 
@@ -181,6 +190,7 @@ impl SweepChart {
             None => None,
         };
         // Group key: numeric groups sort by value, others by text.
+        // Per group: (x, y) of each row with an x; y NaN when it has none.
         let mut groups: BTreeMap<GroupKey, Vec<(f64, f64)>> = BTreeMap::new();
         let mut skipped_rows = 0;
         for (line, cells) in &table.rows {
@@ -194,21 +204,24 @@ impl SweepChart {
                 })
             };
             let (x, y) = (value(xi)?, value(yi)?);
-            let (Some(x), Some(y)) = (x, y) else {
+            let Some(x) = x.filter(|&x| !(options.log_x && x <= 0.0)) else {
                 skipped_rows += 1;
                 continue;
             };
-            if (options.log_x && x <= 0.0) || (options.log_y && y <= 0.0) {
-                skipped_rows += 1;
-                continue;
-            }
+            let y = match y.filter(|&y| !(options.log_y && y <= 0.0)) {
+                Some(y) => y,
+                None => {
+                    skipped_rows += 1;
+                    f64::NAN
+                }
+            };
             let key = match gi {
                 Some(g) => GroupKey::of(cells[g].trim()),
                 None => GroupKey::Text(String::new()),
             };
             groups.entry(key).or_default().push((x, y));
         }
-        if groups.is_empty() {
+        if !groups.values().flatten().any(|p| p.1.is_finite()) {
             return Err(bad(format!(
                 "no row has both `{}` and `{}` ({skipped_rows} rows without one)",
                 table.header[xi], table.header[yi]
@@ -216,31 +229,50 @@ impl SweepChart {
         }
         let series = groups
             .into_iter()
-            .map(|(key, mut points)| {
-                points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let means = means_by_x(&points);
-                // A pointer's last segment names the axis well enough in a legend.
+            .map(|(key, mut rows)| {
+                rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let means = means_by_x(&rows);
                 let label = match gi {
-                    Some(g) => format!("{} = {}", last_segment(&table.header[g]), key.text()),
+                    Some(g) => value_label(&table.header[g], key.text()),
                     None => String::new(),
                 };
+                let (points, missing): (Vec<_>, Vec<_>) =
+                    rows.iter().copied().partition(|p| p.1.is_finite());
                 SweepSeries {
                     label,
                     points,
                     means,
+                    missing: missing.into_iter().map(|p| p.0).collect(),
                 }
             })
             .collect();
         let (x_label, y_label) = (
-            label_with_unit(&table.header[xi]),
-            label_with_unit(&table.header[yi]),
+            options
+                .x_label
+                .clone()
+                .unwrap_or_else(|| axis_label(&table.header[xi])),
+            options
+                .y_label
+                .clone()
+                .unwrap_or_else(|| axis_label(&table.header[yi])),
         );
+        // The columns' names without their units: the axes carry those.
         let title = options.title.clone().unwrap_or_else(|| {
+            let name = |c: &str| {
+                let l = axis_label(c);
+                match l.rfind(" (") {
+                    Some(i) if l.ends_with(')') => l[..i].to_string(),
+                    _ => l,
+                }
+            };
+            let y = name(&table.header[yi]);
+            let mut y = y.chars();
+            let first = y.next().map(|c| c.to_uppercase().collect::<String>());
             format!(
-                "{} against {} — {}",
-                table.header[yi],
-                table.header[xi],
-                file_name(Path::new(file))
+                "{}{} against {}",
+                first.unwrap_or_default(),
+                y.as_str(),
+                name(&table.header[xi])
             )
         });
         Ok(SweepChart {
@@ -291,12 +323,7 @@ impl Ord for OrderedF64 {
     }
 }
 
-/// `omega_rad_s` of `/leader/perturbation/0/omega_rad_s`; a plain name as it is.
-pub fn last_segment(name: &str) -> &str {
-    name.rsplit('/').find(|s| !s.is_empty()).unwrap_or(name)
-}
-
-/// Mean y at each distinct x of points sorted by x.
+/// Mean y at each distinct x of points sorted by x: NaN if any y there is NaN.
 pub fn means_by_x(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut out: Vec<(f64, f64, usize)> = Vec::new();
     for &(x, y) in points {
@@ -314,7 +341,11 @@ pub fn means_by_x(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 }
 
 impl Picture for SweepChart {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        s: Scale,
+    ) -> Result<(), CliError> {
         let all = || self.series.iter().flat_map(|s| s.points.iter());
         let (x_lo, x_hi) = finite_range(all().map(|p| p.0)).unwrap_or((0.0, 1.0));
         let (y_lo, y_hi) = finite_range(all().map(|p| p.1)).unwrap_or((0.0, 1.0));
@@ -342,10 +373,17 @@ impl Picture for SweepChart {
             )
         }));
         match (self.log_x, self.log_y) {
-            (false, false) => self.draw_on(root, x0..x1, y0..y1, corner),
-            (true, false) => self.draw_on(root, (x0..x1).log_scale(), y0..y1, corner),
-            (false, true) => self.draw_on(root, x0..x1, (y0..y1).log_scale(), corner),
-            (true, true) => self.draw_on(root, (x0..x1).log_scale(), (y0..y1).log_scale(), corner),
+            (false, false) => self.draw_on(root, s, x0..x1, (y0, y1), y0..y1, corner),
+            (true, false) => self.draw_on(root, s, (x0..x1).log_scale(), (y0, y1), y0..y1, corner),
+            (false, true) => self.draw_on(root, s, x0..x1, (y0, y1), (y0..y1).log_scale(), corner),
+            (true, true) => self.draw_on(
+                root,
+                s,
+                (x0..x1).log_scale(),
+                (y0, y1),
+                (y0..y1).log_scale(),
+                corner,
+            ),
         }
     }
 }
@@ -364,7 +402,9 @@ impl SweepChart {
     fn draw_on<DB, X, Y>(
         &self,
         root: &DrawingArea<DB, Shift>,
+        s: Scale,
         x: X,
+        (y_bottom, y_top): (f64, f64),
         y: Y,
         corner: SeriesLabelPosition,
     ) -> Result<(), CliError>
@@ -375,40 +415,85 @@ impl SweepChart {
         X::CoordDescType: plotters::coord::ranged1d::ValueFormatter<f64>,
         Y::CoordDescType: plotters::coord::ranged1d::ValueFormatter<f64>,
     {
+        let ticks = tick_labels(y_bottom, y_top, self.log_y);
         let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, font(20))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(75)
+            .caption(&self.title, s.font(CAPTION_FONT))
+            .margin(s.px(12.0))
+            .x_label_area_size(s.px(45.0))
+            .y_label_area_size(y_label_area_px(root, &ticks, s))
             .build_cartesian_2d(x, y)?;
         chart
             .configure_mesh()
             .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(215, 215, 215).stroke_width(s.px(1.0)))
+            .axis_style(BLACK.stroke_width(s.px(1.0)))
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
-            .label_style(font(14))
-            .axis_desc_style(font(16))
+            .x_label_formatter(&|v: &f64| tick_label(*v))
+            .y_label_formatter(&|v: &f64| tick_label(*v))
+            .label_style(s.font(TICK_FONT))
+            .axis_desc_style(s.font(DESC_FONT))
             .draw()?;
-        for (i, s) in self.series.iter().enumerate() {
+        let line_px = s.px(2.0);
+        for (i, series) in self.series.iter().enumerate() {
             let colour = series_colour(i);
-            let line = chart.draw_series(LineSeries::new(
-                s.means.iter().copied(),
-                colour.stroke_width(2),
-            ))?;
-            if !s.label.is_empty() {
-                line.label(s.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+            let style = colour.stroke_width(line_px);
+            let dash = series_dash(i).map(|(d, g)| (s.px(d), s.px(g)));
+            // A mean between two gaps is its marker alone.
+            for piece in split_at_gaps(&series.means)
+                .into_iter()
+                .filter(|p| p.len() > 1)
+            {
+                match dash {
+                    None => chart.draw_series(LineSeries::new(piece, style))?,
+                    Some((d, g)) => chart.draw_series(DashedLineSeries::new(piece, d, g, style))?,
+                };
             }
-            chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+            if !series.label.is_empty() {
+                let len = s.ipx(20.0);
+                chart
+                    .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
+                    .label(series.label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + len, y)], style));
+            }
+            let r = s.px(3.0);
+            chart.draw_series(
+                series
+                    .points
+                    .iter()
+                    .map(|&p| Circle::new(p, r, colour.filled())),
+            )?;
+            let cross = s.px(4.0);
+            chart.draw_series(
+                series
+                    .missing
+                    .iter()
+                    .map(|&x| Cross::new((x, y_bottom), cross, colour.stroke_width(s.px(1.5)))),
+            )?;
         }
-        if self.series.iter().any(|s| !s.label.is_empty()) {
+        if self.series.iter().any(|s| !s.missing.is_empty()) {
+            // An empty series names the crosses in the legend.
+            let grey = RGBColor(90, 90, 90).stroke_width(s.px(1.5));
+            let cross = s.px(4.0);
+            let step = s.ipx(10.0);
+            chart
+                .draw_series(std::iter::empty::<Cross<(f64, f64), u32>>())?
+                .label("× on the bottom edge: no value (e.g. a collision)")
+                .legend(move |(x, y)| Cross::new((x + step, y), cross, grey));
+        }
+        if self
+            .series
+            .iter()
+            .any(|s| !s.label.is_empty() || !s.missing.is_empty())
+        {
             chart
                 .configure_series_labels()
+                .legend_area_size(s.px(30.0))
+                .margin(s.px(10.0))
                 .position(corner)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .label_font(font(14))
+                .label_font(s.font(TICK_FONT))
                 .draw()?;
         }
         Ok(())
@@ -449,13 +534,21 @@ mod tests {
             log_x: false,
             log_y: false,
             title: None,
+            x_label: None,
+            y_label: None,
         };
         let c = SweepChart::from_table(&t, "s.csv", &o).unwrap();
         assert_eq!(c.skipped_rows, 1);
         // Numeric groups by value: 2 before 10.
         assert_eq!(c.series[0].label, "g = 2");
-        assert_eq!(c.series[1].means, vec![(1.0, 3.0), (3.0, 6.0)]);
+        // The row at x = 2 has no y: its mean is missing and the line breaks there.
+        let means = &c.series[1].means;
+        assert_eq!((means[0], means[2]), ((1.0, 3.0), (3.0, 6.0)));
+        assert!(means[1].0 == 2.0 && means[1].1.is_nan());
         assert_eq!(c.series[1].points.len(), 3);
+        assert_eq!(c.series[1].missing, vec![2.0]);
+        assert_eq!(c.x_label, "a");
+        assert_eq!(c.title, "Y against a");
         let o = SweepOptions {
             y: "flag".into(),
             group: None,

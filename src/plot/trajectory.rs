@@ -6,9 +6,10 @@
 //! file streams: every `stride`-th is kept, the stride chosen from the file's length (read
 //! from its last row) to keep at most `time_samples` — two or three pixels a sample — and
 //! doubled if twice that many pile up anyway. At most `max_vehicles` lines are drawn (every
-//! k-th vehicle, CAVs always). Colour uses the speed
-//! range of every sample in the window, not only the kept ones, so a brief full stop still
-//! sets the scale.
+//! k-th vehicle, CAVs always). The colour scale runs from the 1st to the 99th
+//! percentile of the drawn samples' speeds (faster and slower ones take the end colours), so
+//! that a leader's swing or a start-up transient does not paint the platoon in one colour;
+//! `--speed-min`/`--speed-max` fix it.
 
 use std::path::Path;
 
@@ -16,8 +17,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::common::{
-    colour_range, draw_colour_bar, file_name, finite_range, font, padded_range, CliError, ColorMap,
-    Levels, Picture, COLOUR_BAR_WIDTH_PX,
+    colour_range, draw_colour_bar, finite_range, padded_range, robust_range, tick_label,
+    tick_labels, y_label_area_px, CliError, ColorMap, Levels, Picture, Scale, CAPTION_FONT,
+    COLOUR_BAR_WIDTH_PX, DESC_FONT, SPEED_PERCENTILE, TICK_FONT,
 };
 use super::run_csv::{is_cav, ring_length_from, RunCsv, TimeWindow};
 
@@ -39,6 +41,8 @@ pub struct TrajectoryOptions {
     /// Colour levels.
     pub levels: usize,
     pub title: Option<String>,
+    pub x_label: Option<String>,
+    pub y_label: Option<String>,
 }
 
 /// The thinned diagram, ready to draw.
@@ -50,7 +54,11 @@ pub struct TrajectoryDiagram {
     /// Ring length when positions wrap, m.
     pub ring_length_m: Option<f64>,
     pub levels: Levels,
+    /// The colour bar's label (says where its range comes from).
+    pub speed_label: String,
     pub title: String,
+    pub x_label: String,
+    pub y_label: String,
 }
 
 /// One vehicle's kept samples.
@@ -73,7 +81,6 @@ impl TrajectoryDiagram {
     /// Reads and thins a trajectory CSV.
     pub fn from_file(path: &Path, options: &TrajectoryOptions) -> Result<Self, CliError> {
         let mut run = RunCsv::open(path)?;
-        let file = run.file.clone();
         // Taken out: the step callback cannot borrow `run` while it streams.
         let kinds = std::mem::take(&mut run.kinds);
         if let Some(l) = options.ring_length_m {
@@ -92,7 +99,6 @@ impl TrajectoryDiagram {
         let mut vehicle_stride = 1usize;
         let mut vehicle_count = 0usize;
         let mut inferred_ring: Option<f64> = None;
-        let mut speed_range: Option<(f64, f64)> = None;
         // The last step is drawn even when thinning skips it, so every line reaches the end.
         let mut last: Option<(f64, Vec<(f64, f64)>)> = None;
         let max_vehicles = options.max_vehicles.max(1);
@@ -118,10 +124,6 @@ impl TrajectoryDiagram {
                     }
                 }
             }
-            speed_range = merge_range(
-                speed_range,
-                finite_range(step.sample.speed_mps.iter().copied()),
-            );
             let sample: Vec<(f64, f64)> = picks
                 .iter()
                 .map(|&i| (step.position_m[i], step.sample.speed_mps[i]))
@@ -159,9 +161,12 @@ impl TrajectoryDiagram {
         } else {
             options.ring_length_m.or(inferred_ring)
         };
-        let (lo, hi) = colour_range(speed_range, options.speed_min_mps, options.speed_max_mps)?;
+        let mut speeds: Vec<f64> = lines.iter().flat_map(|l| l.v_mps.iter().copied()).collect();
+        let robust = robust_range(&mut speeds, SPEED_PERCENTILE);
+        let (lo, hi) = colour_range(robust, options.speed_min_mps, options.speed_max_mps)?;
+        let speed_label = speed_scale_label(options.speed_min_mps, options.speed_max_mps);
         let title = options.title.clone().unwrap_or_else(|| {
-            let mut t = format!("Time–space diagram — {}", file_name(Path::new(&file)));
+            let mut t = "Time–space diagram".to_string();
             if vehicle_stride > 1 {
                 t.push_str(&format!(
                     " (1 in {vehicle_stride} of {vehicle_count} vehicles drawn)"
@@ -169,12 +174,25 @@ impl TrajectoryDiagram {
             }
             t
         });
+        let y_label = options
+            .y_label
+            .clone()
+            .unwrap_or_else(|| match ring_length_m {
+                Some(l) => format!("position on the ring, x mod {} m (m)", trim_number(l)),
+                None => "position x (m)".to_string(),
+            });
         Ok(TrajectoryDiagram {
             t_s,
             lines,
             ring_length_m,
             levels: Levels::new(lo, hi, options.levels, ColorMap::SPEED),
+            speed_label,
             title,
+            x_label: options
+                .x_label
+                .clone()
+                .unwrap_or_else(|| "time t (s)".to_string()),
+            y_label,
         })
     }
 
@@ -241,11 +259,13 @@ impl TrajectoryDiagram {
     }
 }
 
-fn merge_range(a: Option<(f64, f64)>, b: Option<(f64, f64)>) -> Option<(f64, f64)> {
-    match (a, b) {
-        (Some((a0, a1)), Some((b0, b1))) => Some((a0.min(b0), a1.max(b1))),
-        (a, None) => a,
-        (None, b) => b,
+/// The colour bar's label: where the ends of its range come from.
+pub fn speed_scale_label(min_mps: Option<f64>, max_mps: Option<f64>) -> String {
+    match (min_mps, max_mps) {
+        (Some(_), Some(_)) => "speed v (m/s)".to_string(),
+        (None, None) => "speed v (m/s), 1st–99th percentile".to_string(),
+        (Some(_), None) => "speed v (m/s), top: 99th percentile".to_string(),
+        (None, Some(_)) => "speed v (m/s), bottom: 1st percentile".to_string(),
     }
 }
 
@@ -260,67 +280,84 @@ pub fn keep_even<T: Copy>(v: &mut Vec<T>) {
 }
 
 impl Picture for TrajectoryDiagram {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), CliError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        s: Scale,
+    ) -> Result<(), CliError> {
         let (w, _) = root.dim_in_pixel();
-        let (main, bar) = root.split_horizontally(w.saturating_sub(COLOUR_BAR_WIDTH_PX));
+        let (main, bar) = root.split_horizontally(w.saturating_sub(s.px(COLOUR_BAR_WIDTH_PX)));
         let (t_lo, t_hi) = match (self.t_s.first(), self.t_s.last()) {
             (Some(&a), Some(&b)) if b > a => (a, b),
             (Some(&a), _) => (a - 0.5, a + 0.5),
             _ => (0.0, 1.0),
         };
         let (y_lo, y_hi) = self.position_range();
+        let ticks = tick_labels(y_lo, y_hi, false);
+        let x_area = s.px(45.0);
+        let margin = s.px(12.0);
         let mut chart = ChartBuilder::on(&main)
-            .caption(&self.title, font(20))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
+            .caption(&self.title, s.font(CAPTION_FONT))
+            .margin(margin)
+            .x_label_area_size(x_area)
+            .y_label_area_size(y_label_area_px(&main, &ticks, s))
             .build_cartesian_2d(t_lo..t_hi, y_lo..y_hi)?;
-        let y_desc = match self.ring_length_m {
-            Some(l) => format!("position on the ring, x mod {} m (m)", trim_number(l)),
-            None => "position x (m)".to_string(),
-        };
         chart
             .configure_mesh()
             .light_line_style(RGBColor(235, 235, 235))
-            .x_desc("time t (s)")
-            .y_desc(y_desc)
-            .label_style(font(14))
-            .axis_desc_style(font(16))
+            .bold_line_style(RGBColor(215, 215, 215).stroke_width(s.px(1.0)))
+            .axis_style(BLACK.stroke_width(s.px(1.0)))
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .x_label_formatter(&|v: &f64| tick_label(*v))
+            .y_label_formatter(&|v: &f64| tick_label(*v))
+            .label_style(s.font(TICK_FONT))
+            .axis_desc_style(s.font(DESC_FONT))
             .draw()?;
-        let width = if self.lines.len() <= 40 { 2 } else { 1 };
+        let width = if self.lines.len() <= 40 { 2.0 } else { 1.0 };
         let mut cav_labelled = false;
         for line in &self.lines {
             let pieces = self.pieces(line);
             if line.cav {
                 // Outline first: the coloured line on top keeps its speed colour.
+                let outline = BLACK.stroke_width(s.px(width + 3.0));
                 for (j, p) in pieces.iter().enumerate() {
-                    let series = chart.draw_series(LineSeries::new(
-                        p.points.iter().copied(),
-                        BLACK.stroke_width(width + 3),
-                    ))?;
+                    let series =
+                        chart.draw_series(LineSeries::new(p.points.iter().copied(), outline))?;
                     if !cav_labelled && j == 0 {
                         cav_labelled = true;
-                        series.label("CAV (black outline)").legend(|(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(4))
+                        let (len, legend) = (s.ipx(20.0), BLACK.stroke_width(s.px(4.0)));
+                        series.label("CAV (black outline)").legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + len, y)], legend)
                         });
                     }
                 }
             }
             for p in pieces {
                 let colour = self.levels.colour(p.level);
-                chart.draw_series(LineSeries::new(p.points, colour.stroke_width(width)))?;
+                chart.draw_series(LineSeries::new(p.points, s.stroke(colour, width)))?;
             }
         }
         if cav_labelled {
             chart
                 .configure_series_labels()
+                .legend_area_size(s.px(30.0))
+                .margin(s.px(10.0))
                 .position(SeriesLabelPosition::UpperRight)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .label_font(font(14))
+                .label_font(s.font(TICK_FONT))
                 .draw()?;
         }
-        draw_colour_bar(&bar, &self.levels, "speed v (m/s)", 45, 57)?;
+        // Level with the chart: below the caption, above the x labels.
+        draw_colour_bar(
+            &bar,
+            &self.levels,
+            &self.speed_label,
+            s.px(45.0),
+            margin + x_area,
+            s,
+        )?;
         Ok(())
     }
 }

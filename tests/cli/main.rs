@@ -8,6 +8,7 @@ mod common;
 mod analyze;
 mod corpus;
 mod determinism;
+mod doc_commands;
 mod ensemble;
 mod faults;
 mod flags;

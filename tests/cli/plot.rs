@@ -462,12 +462,199 @@ fn sweep_lines_by_group() {
         s(&out),
     ]);
     assert!(has_text(&svg, "g = 2") && has_text(&svg, "g = 10"));
-    assert!(has_text(&svg, "/vehicles/1/model/tau_s (s)") && has_text(&svg, "tet_s (s)"));
+    assert!(has_text(&svg, "τ of vehicle group 1 (s)") && has_text(&svg, "TET (s)"));
     // One marker per row with both values.
     assert_eq!(count(&svg, "circle"), 4);
-    // Group 10's mean line has a point per distinct x: 1 and 3.
+    // Group 10 has no value at x = 2: its line does not join x = 1 to x = 3 across it, and
+    // the missing row is a cross (two line elements) on the bottom edge.
     let orange = elements(&svg, "polyline", "stroke", "#FF7F0E");
-    assert!(orange.iter().any(|e| points(e).len() == 2), "{orange:?}");
+    assert!(orange.iter().all(|e| points(e).len() < 3), "{orange:?}");
+    assert!(has_text(&svg, "no value"));
+}
+
+/// The mean line of x = 1..5 with no value at x = 3 is two polylines (1–2 and 4–5); with
+/// the value there, one of five points.
+#[test]
+fn sweep_lines_break_at_missing_values() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let draw = |y3: &str, name: &str| {
+        let text = format!("run,/a_s,y\n0,1,1\n1,2,2\n2,3,{y3}\n3,4,1\n4,5,2\n");
+        let csv = write(dir.path(), &format!("{name}.csv"), &text);
+        let out = dir.path().join(format!("{name}.svg"));
+        let svg = plot(&[
+            "plot",
+            "sweep",
+            s(&csv),
+            "--x",
+            "a_s",
+            "--y",
+            "y",
+            "--out",
+            s(&out),
+        ]);
+        elements(&svg, "polyline", "stroke", "#1F77B4")
+            .iter()
+            .map(|e| points(e).len())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(draw("", "gap"), vec![2, 2]);
+    assert_eq!(draw("3", "whole"), vec![5]);
+}
+
+/// Pixels of an RGB colour `c` that lie strictly between white and `c`: anti-aliased edges
+/// of a line of that colour. Returns how many distinct such shades the picture has.
+fn shades_between_white_and(png: &[u8], c: (u8, u8, u8)) -> usize {
+    let pixmap = resvg::tiny_skia::Pixmap::decode_png(png).expect("decode png");
+    let mut shades = std::collections::BTreeSet::new();
+    for p in pixmap.pixels() {
+        let p = p.demultiply();
+        let px = [p.red(), p.green(), p.blue()];
+        let full = [c.0, c.1, c.2];
+        // The fraction of the colour mixed into white, from the channel that moves most.
+        let t = (255.0 - f64::from(px[0])) / (255.0 - f64::from(full[0]));
+        if !(0.1..0.9).contains(&t) {
+            continue;
+        }
+        let on_mix = (0..3).all(|k| {
+            let want = 255.0 - t * (255.0 - f64::from(full[k]));
+            (f64::from(px[k]) - want).abs() <= 6.0
+        });
+        if on_mix {
+            shades.insert((t * 20.0).round() as i32);
+        }
+    }
+    shades.len()
+}
+
+#[test]
+fn png_lines_are_anti_aliased() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // One diagonal line, corner to corner, in the first series colour (31, 119, 180).
+    let csv = write(dir.path(), "d.csv", "run,x,y\n0,0,0\n1,1,1\n");
+    let out = dir.path().join("d.png");
+    let o = stopgo(&[
+        "plot",
+        "sweep",
+        s(&csv),
+        "--x",
+        "x",
+        "--y",
+        "y",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = std::fs::read(&out).expect("png");
+    // A hard-edged line has none of these shades; an anti-aliased one many.
+    let shades = shades_between_white_and(&png, (31, 119, 180));
+    assert!(
+        shades > 2,
+        "only {shades} shades between white and the line's colour"
+    );
+}
+
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+    (be(16), be(20))
+}
+
+/// Font sizes of an SVG's texts.
+fn font_sizes(svg: &str) -> Vec<f64> {
+    svg.match_indices("font-size=\"")
+        .map(|(i, m)| {
+            let v = &svg[i + m.len()..];
+            v[..v.find('"').expect("end")].parse().expect("number")
+        })
+        .collect()
+}
+
+#[test]
+fn axis_labels_can_be_set() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let csv = write(dir.path(), "l.csv", "run,x,y\n0,0,0\n1,1,1\n");
+    let out = dir.path().join("l.svg");
+    let svg = plot(&[
+        "plot",
+        "sweep",
+        s(&csv),
+        "--x",
+        "x",
+        "--y",
+        "y",
+        "--out",
+        s(&out),
+        "--xlabel",
+        "delay τ (s)",
+        "--ylabel",
+        "gain G (dB)",
+    ]);
+    assert!(has_text(&svg, "delay τ (s)") && has_text(&svg, "gain G (dB)"));
+    let wave = write(dir.path(), "wave.csv", &ring_wave_csv(10, 120.0, 30.0));
+    let out = dir.path().join("t.svg");
+    let svg = plot(&[
+        "plot",
+        "trajectory",
+        s(&wave),
+        "--out",
+        s(&out),
+        "--xlabel",
+        "Zeit (s)",
+        "--ylabel",
+        "Ort (m)",
+    ]);
+    assert!(has_text(&svg, "Zeit (s)") && has_text(&svg, "Ort (m)"));
+    assert!(!has_text(&svg, "time t (s)"));
+}
+
+#[test]
+fn dpi_scales_pixels_and_text() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let wave = write(dir.path(), "wave.csv", &ring_wave_csv(10, 120.0, 30.0));
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["plot", "trajectory", s(&wave), "--out", s(&out)];
+        args.extend_from_slice(extra);
+        let o = stopgo(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(&out).expect("output")
+    };
+    let size = ["--width", "600", "--height", "400"];
+    assert_eq!(png_size(&run("a.png", &size)), (600, 400));
+    let dpi200 = [&size[..], &["--dpi", "200"]].concat();
+    assert_eq!(png_size(&run("b.png", &dpi200)), (1200, 800));
+    let max = |v: Vec<f64>| v.into_iter().fold(0.0, f64::max);
+    let base = max(font_sizes(&String::from_utf8(run("a.svg", &size)).unwrap()));
+    let twice = max(font_sizes(
+        &String::from_utf8(run("b.svg", &dpi200)).unwrap(),
+    ));
+    assert!(
+        base > 10.0 && (twice / base - 2.0).abs() < 0.02,
+        "{base} → {twice}"
+    );
+    // A picture three times the default size has text about three times as large.
+    let big = ["--width", "3300", "--height", "1950"];
+    let tripled = max(font_sizes(&String::from_utf8(run("c.svg", &big)).unwrap()));
+    let default = max(font_sizes(&String::from_utf8(run("d.svg", &[])).unwrap()));
+    assert!(
+        (tripled / default - 3.0).abs() < 0.05,
+        "{default} → {tripled}"
+    );
+    // Still only .svg and .png; and a resolution that makes a side too long is refused.
+    for (name, args, needle) in [
+        ("x.jpg", vec!["--dpi", "200"], ".png"),
+        ("e.svg", vec!["--dpi", "0"], "--dpi"),
+        ("e.png", vec!["--dpi", "1300"], "--dpi"),
+        ("e.svg", vec!["--width", "5000", "--dpi", "300"], "8000"),
+    ] {
+        let out = dir.path().join(name);
+        let mut all = vec!["plot", "trajectory", s(&wave), "--out", s(&out)];
+        all.extend(args);
+        let o = stopgo(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{all:?}: {err}");
+        assert!(err.contains(needle), "{all:?}: {err}");
+    }
 }
 
 const MEAN_DRIVERS: &str = r#"{"format": 1, "name": "mean-drivers", "equilibrium_speed_mps": 20.1168,
