@@ -35,6 +35,9 @@ struct Doc {
     words: Vec<String>,
     /// The comment after `#`, if any.
     comment: String,
+    /// Named in prose (`stopgo analyze --json`): a reference to a command, often without
+    /// its arguments, so checked but never run.
+    inline: bool,
 }
 
 /// Shell-like words: quotes group, `\` at a line's end was already joined.
@@ -91,6 +94,13 @@ fn command_of(line: &str, source: String) -> Option<Doc> {
     } else {
         return None;
     };
+    // `stopgo (binary: …)` names the program, not a command.
+    if rest
+        .first()
+        .is_some_and(|w| !w.starts_with(|c: char| c.is_ascii_alphanumeric() || c == '-'))
+    {
+        return None;
+    }
     let end = rest
         .iter()
         .position(|w| {
@@ -104,6 +114,7 @@ fn command_of(line: &str, source: String) -> Option<Doc> {
         source,
         words: rest[..end].to_vec(),
         comment,
+        inline: false,
     })
 }
 
@@ -146,7 +157,8 @@ fn markdown_commands(rel: &str) -> Vec<Doc> {
         let after = &rest[open + 1..];
         let Some(close) = after.find('`') else { break };
         let span = after[..close].replace("\\|", "|").replace('\n', " ");
-        out.extend(command_of(span.trim(), format!("{rel}:{line}")));
+        let command = command_of(span.trim(), format!("{rel}:{line}"));
+        out.extend(command.map(|d| Doc { inline: true, ..d }));
         line += after[..close].matches('\n').count();
         rest = &after[close + 1..];
     }
@@ -182,6 +194,8 @@ fn subcommands(help: &str) -> Vec<String> {
         .skip_while(|l| !l.starts_with("Commands:"))
         .skip(1)
         .take_while(|l| l.starts_with(' '))
+        // A name is indented by two; deeper lines continue a description.
+        .filter(|l| l.len() - l.trim_start().len() == 2)
         .filter_map(|l| l.split_whitespace().next())
         .filter(|&c| c != "help")
         .map(str::to_string)
@@ -259,10 +273,14 @@ fn cli() -> Cli {
 /// A placeholder such as `SCENARIO`, `F.csv`, `A:B:N` or `scenarios/NAME.json`: a word in
 /// capitals.
 fn is_placeholder(word: &str) -> bool {
-    word.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-        .any(|w| {
-            w.chars().any(|c| c.is_ascii_uppercase()) && !w.chars().any(|c| c.is_ascii_lowercase())
-        })
+    // A shell variable (`scenarios/paper-$p.json`) is one too.
+    word.contains('$')
+        || word
+            .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .any(|w| {
+                w.chars().any(|c| c.is_ascii_uppercase())
+                    && !w.chars().any(|c| c.is_ascii_lowercase())
+            })
 }
 
 /// A word without a synopsis' brackets and ellipses.
@@ -315,7 +333,7 @@ fn check(doc: &Doc, cli: &Cli, tmp: &Path) -> Result<bool, String> {
             .map(String::as_str)
             .collect()
     };
-    let mut runnable = !placeholder;
+    let mut runnable = !placeholder && !doc.inline;
     let mut args: Vec<String> = Vec::new();
     for &w in &words {
         for part in w.split('|') {

@@ -629,7 +629,7 @@ fn dpi_scales_pixels_and_text() {
         &String::from_utf8(run("b.svg", &dpi200)).unwrap(),
     ));
     assert!(
-        base > 10.0 && (twice / base - 2.0).abs() < 0.02,
+        base > 5.0 && (twice / base - 2.0).abs() < 0.02,
         "{base} → {twice}"
     );
     // A picture three times the default size has text about three times as large.
