@@ -351,8 +351,26 @@ impl Levels {
     }
 }
 
-/// Width of the colour bar area at the right of a picture, px at scale 1.
-pub const COLOUR_BAR_WIDTH_PX: f64 = 110.0;
+/// Width of the bar itself and the margin right of it, px at scale 1.
+const COLOUR_BAR_PX: f64 = 40.0;
+
+/// Width of the colour bar area at the right of a picture, px: its tick labels, measured,
+/// its rotated label and the bar.
+pub fn colour_bar_width_px<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    levels: &Levels,
+    s: Scale,
+) -> u32 {
+    bar_label_area_px(area, levels, s) + s.px(COLOUR_BAR_PX)
+}
+
+fn bar_label_area_px<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    levels: &Levels,
+    s: Scale,
+) -> u32 {
+    y_label_area_px(area, &tick_labels(levels.min, levels.max, false), s)
+}
 
 /// A vertical colour bar of the levels with its axis label, in `area`.
 pub fn draw_colour_bar<DB: DrawingBackend>(
@@ -367,7 +385,7 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
         .margin_top(top_margin_px)
         .margin_bottom(bottom_margin_px)
         .margin_right(s.px(10.0))
-        .y_label_area_size(s.px(70.0))
+        .y_label_area_size(bar_label_area_px(area, levels, s))
         .build_cartesian_2d(0.0..1.0, levels.min..levels.max)?;
     chart
         .configure_mesh()

@@ -12,8 +12,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::common::{
-    colour_range, draw_colour_bar, robust_range, tick_label, y_label_area_px, CliError, ColorMap,
-    Levels, Picture, Scale, CAPTION_FONT, COLOUR_BAR_WIDTH_PX, DESC_FONT, SPEED_PERCENTILE,
+    colour_bar_width_px, colour_range, draw_colour_bar, robust_range, tick_label, y_label_area_px,
+    CliError, ColorMap, Levels, Picture, Scale, CAPTION_FONT, DESC_FONT, SPEED_PERCENTILE,
     TICK_FONT,
 };
 use super::run_csv::{RunCsv, TimeWindow};
@@ -214,7 +214,8 @@ impl Picture for SpeedHeatmap {
         s: Scale,
     ) -> Result<(), CliError> {
         let (w, _) = root.dim_in_pixel();
-        let (main, bar) = root.split_horizontally(w.saturating_sub(s.px(COLOUR_BAR_WIDTH_PX)));
+        let (main, bar) =
+            root.split_horizontally(w.saturating_sub(colour_bar_width_px(root, &self.levels, s)));
         let t_lo = self.bins.first().map_or(0.0, |b| b.t_first_s);
         let t_hi = self.bins.last().map_or(1.0, |b| b.t_last_s + self.dt_s);
         let n = self.vehicle_ids.len().max(1);

@@ -347,7 +347,9 @@ impl Picture for SweepChart {
         s: Scale,
     ) -> Result<(), CliError> {
         let all = || self.series.iter().flat_map(|s| s.points.iter());
-        let (x_lo, x_hi) = finite_range(all().map(|p| p.0)).unwrap_or((0.0, 1.0));
+        // The crosses of missing values are on the x axis too.
+        let missing = self.series.iter().flat_map(|s| s.missing.iter().copied());
+        let (x_lo, x_hi) = finite_range(all().map(|p| p.0).chain(missing)).unwrap_or((0.0, 1.0));
         let (y_lo, y_hi) = finite_range(all().map(|p| p.1)).unwrap_or((0.0, 1.0));
         let (x0, x1) = if self.log_x {
             log_range(x_lo, x_hi)

@@ -17,9 +17,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::common::{
-    colour_range, draw_colour_bar, finite_range, padded_range, robust_range, tick_label,
-    tick_labels, y_label_area_px, CliError, ColorMap, Levels, Picture, Scale, CAPTION_FONT,
-    COLOUR_BAR_WIDTH_PX, DESC_FONT, SPEED_PERCENTILE, TICK_FONT,
+    colour_bar_width_px, colour_range, draw_colour_bar, finite_range, padded_range, robust_range,
+    tick_label, tick_labels, y_label_area_px, CliError, ColorMap, Levels, Picture, Scale,
+    CAPTION_FONT, DESC_FONT, SPEED_PERCENTILE, TICK_FONT,
 };
 use super::run_csv::{is_cav, ring_length_from, RunCsv, TimeWindow};
 
@@ -286,7 +286,8 @@ impl Picture for TrajectoryDiagram {
         s: Scale,
     ) -> Result<(), CliError> {
         let (w, _) = root.dim_in_pixel();
-        let (main, bar) = root.split_horizontally(w.saturating_sub(s.px(COLOUR_BAR_WIDTH_PX)));
+        let (main, bar) =
+            root.split_horizontally(w.saturating_sub(colour_bar_width_px(root, &self.levels, s)));
         let (t_lo, t_hi) = match (self.t_s.first(), self.t_s.last()) {
             (Some(&a), Some(&b)) if b > a => (a, b),
             (Some(&a), _) => (a - 0.5, a + 0.5),
