@@ -198,7 +198,8 @@ pub struct SweepArgs {
     /// Column on the x axis: its whole name, or the end of an axis pointer (`tau_s`).
     #[arg(long, value_name = "COL")]
     pub x: String,
-    /// Column on the y axis (`true`/`false` count as 1/0; empty cells are skipped).
+    /// Column on the y axis (`true`/`false` count as 1/0; a row with an empty cell is a cross
+    /// on the bottom edge, and the line breaks there).
     #[arg(long, value_name = "COL")]
     pub y: String,
     /// One line per value of this column.
@@ -303,7 +304,7 @@ fn draw(kind: PlotKind) -> Result<(), CliError> {
             let picture = SweepChart::from_file(&a.input, &options)?;
             if picture.skipped_rows > 0 {
                 eprintln!(
-                    "stopgo plot: {} rows left out (an empty cell in --x or --y, or ≤ 0 on a log axis)",
+                    "stopgo plot: {} rows without a point (an empty cell in --x or --y, or ≤ 0 on a log axis); those with an x are crosses on the bottom edge",
                     picture.skipped_rows
                 );
             }
