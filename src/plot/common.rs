@@ -812,14 +812,12 @@ mod tests {
 
     #[test]
     fn tick_labels_for_sizing() {
+        // A step of 1, 2 or 5 × 10^k giving at most about ten ticks.
         assert_eq!(
-            tick_labels(0.0, 10.0, false).first().map(String::as_str),
-            Some("0")
+            tick_labels(-1.37, 11.2, false),
+            ["0", "2", "4", "6", "8", "10"]
         );
-        assert_eq!(
-            tick_labels(-1.37, 11.2, false).last().map(String::as_str),
-            Some("11")
-        );
+        assert_eq!(tick_labels(19.8, 20.25, false).len(), 10);
         assert_eq!(
             tick_labels(7.7e-4, 1300.0, true),
             ["0.001", "0.01", "0.1", "1", "10", "100", "1000"]
