@@ -1,13 +1,16 @@
-//! `stopgo metrics TRAJECTORY.csv [--ttc-threshold S] [--ring-reference M_PER_S] [--json]`: the safety
-//! and wave metrics of any trajectory file (SPEC §5), simulated or measured. All the work is
-//! in `stopgo_metrics::trajectory_metrics`; this module maps arguments and errors.
+//! `stopgo metrics TRAJECTORY [--ttc-threshold S] [--ring-reference M_PER_S] [--json]`: the
+//! safety and wave metrics of any trajectory file, a CSV (SPEC §5) or SUMO's FCD XML,
+//! simulated or measured. All the work is in `stopgo_metrics::trajectory_metrics`; this
+//! module maps arguments and errors.
 
 use std::fs::File;
 use std::io::BufReader;
 use std::path::PathBuf;
 
 use stopgo_metrics::{
-    check_delimiter, trajectory_metrics, AmplitudeSpec, TrajectoryError, TrajectoryMetricsConfig,
+    check_delimiter, trajectory_metrics, AmplitudeSpec, ColumnMap, CsvOptions, FcdOptions,
+    TrajectoryError, TrajectoryFormat, TrajectoryMetricsConfig, VehicleLengths,
+    SUMO_DEFAULT_LENGTH_M,
 };
 
 use super::CliError;
@@ -17,12 +20,33 @@ use super::CliError;
     stopgo run scenarios/platoon-brake.json --csv brake.csv && stopgo metrics brake.csv\n  \
     stopgo metrics brake.csv --ttc-threshold 4 --json              # TET/TIT with TTC* = 4 s\n  \
     stopgo metrics measured.csv --delimiter ';' --spacing-min 7     # a `;`-separated file\n  \
-    stopgo metrics ring.csv --ring-reference 1                      # a ring: the dip's amplitude\n\n\
+    stopgo metrics ring.csv --ring-reference 1                      # a ring: the dip's amplitude\n  \
+    stopgo metrics platoon.fcd.xml --vtypes platoon.rou.xml         # SUMO FCD, lengths by vType\n  \
+    stopgo metrics sumo.csv --delimiter ';' --columns t=timestep_time,vehicle=vehicle_id,x=vehicle_pos,v=vehicle_speed\n\n\
     Exit status: 0 done, 1 failed (I/O), 2 bad input.")]
 pub struct MetricsArgs {
-    /// Trajectory CSV (SPEC §5): needs columns t,vehicle,x,v; `length` optional (default 5 m);
-    /// `spacing`/`gap` used when present (rings), else spacing from x of the previous id.
+    /// Trajectory file: a CSV (SPEC §5) with columns t,vehicle,x,v (other names with
+    /// --columns; SUMO's xml2csv names are found without), `length` optional, `spacing`/`gap`
+    /// used when present (rings), else spacing from x of the previous id (numbers ascending,
+    /// names such as veh0 in name order); or SUMO's FCD XML (one lane, each vehicle follows
+    /// the one ahead by `pos`).
     pub trajectory: PathBuf,
+    /// The file's format: by default from its extension (.xml, .fcd.xml: fcd; .csv: csv),
+    /// else from its first character (`<`: fcd).
+    #[arg(long, value_enum)]
+    pub format: Option<FormatArg>,
+    /// CSV columns with other names than stopgo's, as ROLE=COLUMN pairs: roles t, vehicle,
+    /// x, v, length, spacing, gap; e.g. `t=time,vehicle=id,x=pos,v=speed`.
+    #[arg(long, value_name = "ROLE=COLUMN,...", value_parser = parse_columns)]
+    pub columns: Option<ColumnMap>,
+    /// Length in metres of a vehicle without one: a CSV without a `length` cell, an FCD
+    /// vehicle whose type has no length in --vtypes (default SUMO's 5 m).
+    #[arg(long, value_name = "M", default_value_t = SUMO_DEFAULT_LENGTH_M, value_parser = super::flags::length_m, allow_negative_numbers = true)]
+    pub length_m: f64,
+    /// With an FCD file: a SUMO route or additional file whose <vType id length> give the
+    /// lengths of the vehicles of each type (the FCD's `type`, else <vehicle id type> there).
+    #[arg(long, value_name = "FILE")]
+    pub vtypes: Option<PathBuf>,
     /// TTC threshold TTC* in seconds for TET and TIT.
     #[arg(long, value_name = "S", default_value_t = 3.0, value_parser = super::flags::positive_s, allow_negative_numbers = true)]
     pub ttc_threshold: f64,
@@ -59,6 +83,35 @@ pub struct MetricsArgs {
     /// digit, `.`, `+` or `-`.
     #[arg(long, value_name = "C", default_value = ",", value_parser = parse_delimiter)]
     pub delimiter: u8,
+}
+
+/// `--format`'s values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// A trajectory CSV.
+    Csv,
+    /// SUMO's FCD XML.
+    Fcd,
+}
+
+fn parse_columns(text: &str) -> Result<ColumnMap, String> {
+    ColumnMap::parse(text).map_err(|e| e.to_string())
+}
+
+/// The lengths file of `--vtypes`.
+fn read_vtypes(path: &std::path::Path) -> Result<VehicleLengths, CliError> {
+    let file = path.display().to_string();
+    let input =
+        File::open(path).map_err(|e| CliError::BadInput(format!("{file}: cannot open: {e}")))?;
+    if input.metadata().is_ok_and(|m| !m.is_file()) {
+        return Err(CliError::BadInput(format!(
+            "{file}: is not a regular file (--vtypes needs a SUMO route or additional file)"
+        )));
+    }
+    VehicleLengths::from_sumo_xml(BufReader::new(input)).map_err(|e| match e {
+        TrajectoryError::Io(io) => CliError::Failed(format!("{file}: cannot read: {io}")),
+        other => CliError::BadInput(format!("{file}: {other}")),
+    })
 }
 
 /// `--ring-reference`'s value: a positive finite speed.
@@ -102,6 +155,22 @@ fn parse_delimiter(text: &str) -> Result<u8, String> {
 
 pub fn run(args: MetricsArgs) -> Result<(), CliError> {
     let file = args.trajectory.display().to_string();
+    let format = match args.format {
+        Some(FormatArg::Csv) => Some(TrajectoryFormat::Csv),
+        Some(FormatArg::Fcd) => Some(TrajectoryFormat::Fcd),
+        None => TrajectoryFormat::from_path(&args.trajectory),
+    };
+    let lengths = match &args.vtypes {
+        Some(path) => {
+            if format == Some(TrajectoryFormat::Csv) {
+                return Err(CliError::BadInput(
+                    "--vtypes gives the lengths of an FCD file; a CSV has a `length` column (or --length-m)".into(),
+                ));
+            }
+            read_vtypes(path)?
+        }
+        None => VehicleLengths::default(),
+    };
     let config = TrajectoryMetricsConfig {
         ttc_threshold_s: args.ttc_threshold,
         spacing_min_m: args.spacing_min,
@@ -115,7 +184,16 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
                 start_s: args.amplitude_start,
             },
         },
-        delimiter: args.delimiter,
+        format,
+        csv: CsvOptions {
+            delimiter: args.delimiter,
+            columns: args.columns.unwrap_or_default(),
+            default_length_m: args.length_m,
+        },
+        fcd: FcdOptions {
+            lengths,
+            default_length_m: args.length_m,
+        },
         ring_reference_mps: args.ring_reference,
     };
     // A file that cannot be opened is bad input (exit 2); failing to read an open one is not.
@@ -123,13 +201,13 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
         .map_err(|e| CliError::BadInput(format!("{file}: cannot open: {e}")))?;
     if input.metadata().is_ok_and(|m| m.is_dir()) {
         return Err(CliError::BadInput(format!(
-            "{file}: is a directory, not a trajectory CSV"
+            "{file}: is a directory, not a trajectory file"
         )));
     }
     // A device or a pipe could be endless (/dev/zero): the reader needs a file it can seek.
     if input.metadata().is_ok_and(|m| !m.is_file()) {
         return Err(CliError::BadInput(format!(
-            "{file}: is not a regular file (a trajectory CSV is read twice: to find its end, then streamed)"
+            "{file}: is not a regular file (a trajectory file may be read twice: to find its end, then streamed)"
         )));
     }
     let metrics = trajectory_metrics(BufReader::with_capacity(1 << 16, input), &config).map_err(
@@ -138,6 +216,9 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
             other => CliError::BadInput(format!("{file}: {other}")),
         },
     )?;
+    for warning in &metrics.warnings {
+        eprintln!("warning: {file}: {warning}");
+    }
     let text = if args.json {
         let mut json = serde_json::to_string_pretty(&metrics.summary())
             .map_err(|e| CliError::Failed(format!("cannot write JSON: {e}")))?;

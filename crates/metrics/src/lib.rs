@@ -53,9 +53,11 @@
 mod amplitude_accumulator;
 mod amplitude_config;
 mod amplitude_report;
+mod column_map;
 mod dft_window;
 mod drac;
 mod error;
+mod fcd_reader;
 mod parallel;
 mod phasor;
 mod ring_amplification;
@@ -63,18 +65,23 @@ mod safety_accumulator;
 mod safety_config;
 mod safety_report;
 mod sample;
+mod step_source;
 mod string_stability;
 mod trajectory_error;
+mod trajectory_format;
 mod trajectory_metrics;
 mod trajectory_reader;
 mod ttc;
+mod vehicle_lengths;
 
 pub use amplitude_accumulator::AmplitudeAccumulator;
 pub use amplitude_config::{AmplitudeConfig, AmplitudeMethod};
 pub use amplitude_report::{AmplitudeKind, AmplitudeReport, VehicleAmplitude};
+pub use column_map::{ColumnMap, ROLE_NAMES};
 pub use dft_window::DftWindow;
 pub use drac::drac_mps2;
 pub use error::MetricsError;
+pub use fcd_reader::{FcdOptions, FcdReader};
 pub use parallel::PARALLEL_VEHICLES;
 pub use ring_amplification::ring_reference_mps;
 pub use safety_accumulator::SafetyAccumulator;
@@ -83,12 +90,14 @@ pub use safety_report::{Collision, SafetyReport, SafetyTotals, VehicleSafety};
 pub use sample::Sample;
 pub use string_stability::{StringStability, DEFAULT_STABILITY_TOLERANCE};
 pub use trajectory_error::TrajectoryError;
+pub use trajectory_format::TrajectoryFormat;
 pub use trajectory_metrics::{
     trajectory_metrics, trajectory_metrics_file, AmplitudeSpec, MetricsSummary, TrajectoryMetrics,
     TrajectoryMetricsConfig, VehicleSummary,
 };
 pub use trajectory_reader::{
-    check_delimiter, clean_cell, last_time_s, last_time_s_delimited, TrajectoryReader,
+    check_delimiter, clean_cell, last_time_s, last_time_s_delimited, CsvOptions, TrajectoryReader,
     TrajectoryStep, DEFAULT_DELIMITER, DEFAULT_LENGTH_M, SAMPLING_TOLERANCE,
 };
 pub use ttc::time_to_collision_s;
+pub use vehicle_lengths::{VehicleLengths, SUMO_DEFAULT_LENGTH_M};

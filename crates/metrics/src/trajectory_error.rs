@@ -18,11 +18,17 @@ pub enum TrajectoryError {
     #[error("line {line}: not UTF-8 text")]
     NotText { line: u64 },
     /// A required column is not in the header.
-    #[error("line 1: missing column `{column}` (the header needs t, vehicle, x and v)")]
+    #[error("line 1: missing column `{column}` (the header needs t, vehicle, x and v; --columns maps other names)")]
     MissingColumn { column: &'static str },
+    /// A column named by a column map is not in the header.
+    #[error("line 1: missing column `{column}` (given for `{role}` by the column map)")]
+    MissingMappedColumn { column: String, role: &'static str },
     /// A column the reader uses appears twice in the header.
     #[error("line 1: column `{column}` appears twice")]
-    DuplicateColumn { column: &'static str },
+    DuplicateColumn { column: String },
+    /// A column map that cannot be read.
+    #[error("column map `{text}`: {reason} (write ROLE=COLUMN pairs such as t=time,vehicle=id,x=pos,v=speed)")]
+    BadColumnMap { text: String, reason: String },
     /// A row that stops before a column the reader needs.
     #[error("line {line}: no value for column `{column}` (the row has too few fields)")]
     MissingField { line: u64, column: &'static str },
@@ -52,15 +58,23 @@ pub enum TrajectoryError {
     MissingVehicle {
         first_line: u64,
         last_line: u64,
-        vehicle: u64,
+        vehicle: String,
         t_s: f64,
     },
     /// A vehicle that was not in the first time step.
     #[error("line {line}: vehicle {vehicle} at t = {t_s} s is not in the first time step")]
-    UnexpectedVehicle { line: u64, vehicle: u64, t_s: f64 },
+    UnexpectedVehicle {
+        line: u64,
+        vehicle: String,
+        t_s: f64,
+    },
     /// Two rows for one vehicle at one time.
     #[error("line {line}: vehicle {vehicle} appears twice at t = {t_s} s")]
-    DuplicateVehicle { line: u64, vehicle: u64, t_s: f64 },
+    DuplicateVehicle {
+        line: u64,
+        vehicle: String,
+        t_s: f64,
+    },
     /// Sampling that is not uniform (relative tolerance 1e-6 on each interval).
     #[error(
         "line {line}: t = {t_s} s is {interval_s} s after the previous time, but the sampling \
@@ -84,6 +98,39 @@ pub enum TrajectoryError {
     )]
     RingReferenceOnOpenRoad,
 
+    /// XML that cannot be read (an FCD or a vehicle-type file).
+    #[error("line {line}: not valid XML: {message}")]
+    Xml { line: u64, message: String },
+    /// An element without an attribute the reader needs.
+    #[error("line {line}: <{element}> has no `{attribute}` attribute")]
+    MissingAttribute {
+        line: u64,
+        element: &'static str,
+        attribute: &'static str,
+    },
+    /// An attribute whose value is not what it must be.
+    #[error("line {line}: attribute `{attribute}`: `{text}` is not {expected}")]
+    BadAttribute {
+        line: u64,
+        attribute: &'static str,
+        text: String,
+        expected: &'static str,
+    },
+    /// A vehicle on another lane than the first vehicle's.
+    #[error(
+        "line {line}: vehicle {vehicle} is on lane {lane} at t = {t_s} s, but the platoon is on lane {first_lane}: stopgo metrics reads one lane (filter the FCD to it first)"
+    )]
+    SeveralLanes {
+        line: u64,
+        vehicle: String,
+        lane: String,
+        first_lane: String,
+        t_s: f64,
+    },
+    /// An FCD file without a vehicle.
+    #[error("no <timestep> with a <vehicle> in the file")]
+    NoVehicles,
+
     #[error(transparent)]
     Metrics(#[from] MetricsError),
 }
@@ -92,7 +139,10 @@ impl TrajectoryError {
     /// The line at fault, when there is one (the first line of the range for a missing vehicle).
     pub fn line(&self) -> Option<u64> {
         match self {
-            Self::Empty | Self::MissingColumn { .. } | Self::DuplicateColumn { .. } => Some(1),
+            Self::Empty
+            | Self::MissingColumn { .. }
+            | Self::MissingMappedColumn { .. }
+            | Self::DuplicateColumn { .. } => Some(1),
             Self::NotText { line }
             | Self::MissingField { line, .. }
             | Self::NonNumeric { line, .. }
@@ -100,11 +150,17 @@ impl TrajectoryError {
             | Self::UnsortedTime { line, .. }
             | Self::UnexpectedVehicle { line, .. }
             | Self::DuplicateVehicle { line, .. }
-            | Self::NonUniformSampling { line, .. } => Some(*line),
+            | Self::NonUniformSampling { line, .. }
+            | Self::Xml { line, .. }
+            | Self::MissingAttribute { line, .. }
+            | Self::BadAttribute { line, .. }
+            | Self::SeveralLanes { line, .. } => Some(*line),
             Self::MissingVehicle { first_line, .. } => Some(*first_line),
             Self::Io(_)
             | Self::BadDelimiter { .. }
+            | Self::BadColumnMap { .. }
             | Self::NoRows
+            | Self::NoVehicles
             | Self::SingleStep { .. }
             | Self::RingReferenceOnOpenRoad
             | Self::Metrics(_) => None,

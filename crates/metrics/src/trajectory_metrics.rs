@@ -12,11 +12,14 @@ use crate::amplitude_config::AmplitudeConfig;
 use crate::amplitude_report::{AmplitudeKind, AmplitudeReport};
 use crate::dft_window::DftWindow;
 use crate::error::MetricsError;
+use crate::fcd_reader::{FcdOptions, FcdReader};
 use crate::safety_accumulator::SafetyAccumulator;
 use crate::safety_config::SafetyConfig;
 use crate::safety_report::SafetyReport;
+use crate::step_source::StepSource;
 use crate::trajectory_error::TrajectoryError;
-use crate::trajectory_reader::{last_time_s_delimited, TrajectoryReader, DEFAULT_DELIMITER};
+use crate::trajectory_format::TrajectoryFormat;
+use crate::trajectory_reader::{last_time_s_delimited, CsvOptions, TrajectoryReader};
 
 /// How to measure the speed amplitudes of a file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,7 +42,7 @@ pub enum AmplitudeSpec {
 }
 
 /// Settings of [`trajectory_metrics`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrajectoryMetricsConfig {
     /// TTC*, s.
     pub ttc_threshold_s: f64,
@@ -49,8 +52,12 @@ pub struct TrajectoryMetricsConfig {
     pub spacing_max_m: Option<f64>,
     /// The amplitude measure.
     pub amplitude: AmplitudeSpec,
-    /// The file's field delimiter ([`TrajectoryReader::with_delimiter`]).
-    pub delimiter: u8,
+    /// The file's format; `None`: from its first bytes ([`TrajectoryFormat::from_content`]).
+    pub format: Option<TrajectoryFormat>,
+    /// How to read a CSV: delimiter, column names, default length.
+    pub csv: CsvOptions,
+    /// How to find lengths in an FCD file.
+    pub fcd: FcdOptions,
     /// On a ring (the file's first vehicle has a spacing: it follows the last), the amplitude
     /// amplifications are relative to, m/s: the dip the disturbance alone imposes,
     /// [`ring_reference_mps`](crate::ring_reference_mps), as in the run's summary. `None`: a
@@ -67,7 +74,9 @@ impl Default for TrajectoryMetricsConfig {
             spacing_min_m: None,
             spacing_max_m: None,
             amplitude: AmplitudeSpec::PeakToPeak { start_s: None },
-            delimiter: DEFAULT_DELIMITER,
+            format: None,
+            csv: CsvOptions::default(),
+            fcd: FcdOptions::default(),
             ring_reference_mps: None,
         }
     }
@@ -77,8 +86,16 @@ impl Default for TrajectoryMetricsConfig {
 /// `vehicle_ids[i]` of the file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrajectoryMetrics {
-    /// Vehicle ids of the file, ascending.
+    /// Vehicle ids of the file in platoon order: ascending numbers; for names (a CSV of
+    /// names, any FCD) their numbers by first appearance.
     pub vehicle_ids: Vec<u64>,
+    /// The file's ids when they are names (`veh0`), in platoon order.
+    pub vehicle_names: Option<Vec<String>>,
+    /// The format read.
+    pub format: TrajectoryFormat,
+    /// Things about the file a user should know, one sentence each (stopgo prints them to
+    /// stderr): e.g. ids that seem numbered back to front.
+    pub warnings: Vec<String>,
     /// Time steps read.
     pub steps: u64,
     /// First time in the file, s.
@@ -125,15 +142,18 @@ pub struct MetricsSummary {
     pub max_amplification_vehicle: Option<u64>,
     /// No amplification above 1 + 10⁻³ (`null` when there is none to judge).
     pub string_stable: Option<bool>,
-    /// Per vehicle, ascending id.
+    /// Per vehicle, in platoon order (ascending id for numbers).
     pub vehicles: Vec<VehicleSummary>,
 }
 
 /// One vehicle of [`MetricsSummary`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VehicleSummary {
-    /// The id in the file.
+    /// The id in the file (for names: its number by first appearance).
     pub vehicle: u64,
+    /// The file's id when ids are names (`veh0`); absent for numbers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
     /// TET, s.
     pub tet_s: f64,
     /// TIT, s².
@@ -161,12 +181,14 @@ pub fn trajectory_metrics_file(
     trajectory_metrics(BufReader::with_capacity(1 << 16, file), config)
 }
 
-/// Reads a trajectory CSV ([`TrajectoryReader`]) and feeds every step to a
-/// [`SafetyAccumulator`] and an [`AmplitudeAccumulator`]: the same code the runner uses.
+/// Reads a trajectory file, a CSV ([`TrajectoryReader`]) or SUMO FCD ([`FcdReader`]), and
+/// feeds every step to a [`SafetyAccumulator`] and an [`AmplitudeAccumulator`]: the same code
+/// the runner uses.
 ///
 /// For a sine the DFT window ends at the last time of the file, which the streaming pass
-/// needs before it gets there: it is read from the end of the input first (hence `Seek`);
-/// if that last line is unreadable, the full pass reports why.
+/// needs before it gets there: a CSV's is read from the end of the input first (hence
+/// `Seek`); if that last line is unreadable, the full pass reports why. An FCD file is read
+/// twice then (its end is the end of the first pass).
 pub fn trajectory_metrics<R: BufRead + Seek>(
     mut input: R,
     config: &TrajectoryMetricsConfig,
@@ -178,21 +200,25 @@ pub fn trajectory_metrics<R: BufRead + Seek>(
         spacing_max_m: config.spacing_max_m,
     }
     .validate()?;
-    let end_s = match config.amplitude {
-        AmplitudeSpec::Sine { .. } => {
+    let format = match config.format {
+        Some(format) => format,
+        None => TrajectoryFormat::from_content(input.fill_buf()?),
+    };
+    let end_s = match (config.amplitude, format) {
+        (AmplitudeSpec::Sine { .. }, TrajectoryFormat::Csv) => {
             let time_column =
-                TrajectoryReader::with_delimiter(&mut input, config.delimiter)?.time_column();
-            last_time_s_delimited(&mut input, time_column, config.delimiter)?
+                TrajectoryReader::with_options(&mut input, &config.csv)?.time_column();
+            last_time_s_delimited(&mut input, time_column, config.csv.delimiter)?
         }
-        AmplitudeSpec::PeakToPeak { .. } => None,
+        _ => None,
     };
     input.seek(SeekFrom::Start(0))?;
-    let metrics = one_pass(&mut input, config, end_s)?;
+    let metrics = one_pass(&mut input, config, format, end_s)?;
     if matches!(config.amplitude, AmplitudeSpec::Sine { .. }) && end_s != Some(metrics.t_end_s) {
         // The tail read and the full read disagree on the end (odd bytes after the last
-        // row): the full read is the truth, so measure again with its end.
+        // row, or an FCD file): the full read is the truth, so measure again with its end.
         input.seek(SeekFrom::Start(0))?;
-        return one_pass(&mut input, config, Some(metrics.t_end_s));
+        return one_pass(&mut input, config, format, Some(metrics.t_end_s));
     }
     Ok(metrics)
 }
@@ -234,13 +260,37 @@ fn amplitude_config(
 fn one_pass<R: BufRead>(
     input: R,
     config: &TrajectoryMetricsConfig,
+    format: TrajectoryFormat,
     end_s: Option<f64>,
 ) -> Result<TrajectoryMetrics, TrajectoryError> {
-    let mut reader = TrajectoryReader::with_delimiter(input, config.delimiter)?;
+    match format {
+        TrajectoryFormat::Csv => measure(
+            TrajectoryReader::with_options(input, &config.csv)?,
+            config,
+            format,
+            end_s,
+        ),
+        TrajectoryFormat::Fcd => measure(
+            FcdReader::new(input, config.fcd.clone()),
+            config,
+            format,
+            end_s,
+        ),
+    }
+}
+
+fn measure<S: StepSource>(
+    mut reader: S,
+    config: &TrajectoryMetricsConfig,
+    format: TrajectoryFormat,
+    end_s: Option<f64>,
+) -> Result<TrajectoryMetrics, TrajectoryError> {
     let spacing_from_file = reader.has_spacing_column();
+    let by_id = reader.ordered_by_id();
     let mut accumulators: Option<(SafetyAccumulator, AmplitudeAccumulator)> = None;
     let (mut t_start_s, mut t_end_s, mut dt) = (0.0, 0.0, 0.0);
     let mut ring = false;
+    let mut backwards: Option<(usize, f64, f64)> = None;
     while let Some(step) = reader.next_step()? {
         if accumulators.is_none() {
             // Δt is known once the first row of the second step has been read.
@@ -255,6 +305,9 @@ fn one_pass<R: BufRead>(
             ring = step.sample.spacing_m.first().is_some_and(|s| !s.is_nan());
             if config.ring_reference_mps.is_some() && !ring {
                 return Err(TrajectoryError::RingReferenceOnOpenRoad);
+            }
+            if by_id && !ring {
+                backwards = back_to_front(step.sample.spacing_m).map(|(i, s)| (i, s, step.t_s));
             }
             let safety = SafetyConfig::new(config.ttc_threshold_s, dt)?
                 .with_spacing_bounds(config.spacing_min_m, config.spacing_max_m)?;
@@ -272,6 +325,7 @@ fn one_pass<R: BufRead>(
     }
     let steps = reader.steps();
     let vehicle_ids = reader.vehicle_ids().to_vec();
+    let vehicle_names = reader.vehicle_names();
     // next_step fails on an empty file, so at least one step was read; one step only is
     // refused above.
     let (safety, amplitude) = accumulators.ok_or(TrajectoryError::NoRows)?;
@@ -279,8 +333,24 @@ fn one_pass<R: BufRead>(
     if ring {
         amplitude.relative_to_ring(config.ring_reference_mps);
     }
+    let shown = |i: usize| match &vehicle_names {
+        Some(names) => names.get(i).cloned().unwrap_or_default(),
+        None => vehicle_ids.get(i).map_or_else(String::new, u64::to_string),
+    };
+    let mut warnings = Vec::new();
+    if let Some((i, spacing_m, t_s)) = backwards {
+        warnings.push(format!(
+            "vehicle ids seem numbered back to front: at t = {t_s} s vehicle {} is {} m ahead              of vehicle {}, which it should follow (vehicle i follows i − 1 in id order), so              its spacing is negative and it counts as collided; number the ids from the              front, or give SUMO's FCD, which is ordered by position",
+            shown(i),
+            -spacing_m,
+            shown(i - 1),
+        ));
+    }
     Ok(TrajectoryMetrics {
         vehicle_ids,
+        vehicle_names,
+        format,
+        warnings,
         steps,
         t_start_s,
         t_end_s,
@@ -293,6 +363,18 @@ fn one_pass<R: BufRead>(
     })
 }
 
+/// The first follower whose spacing is negative at the first step (it is ahead of the
+/// vehicle it follows by id), with that spacing: ids numbered from the back give this for
+/// every follower.
+fn back_to_front(spacing_m: &[f64]) -> Option<(usize, f64)> {
+    spacing_m
+        .iter()
+        .enumerate()
+        .skip(1)
+        .find(|(_, s)| **s < 0.0)
+        .map(|(i, s)| (i, *s))
+}
+
 impl TrajectoryMetrics {
     /// The `--json` summary.
     pub fn summary(&self) -> MetricsSummary {
@@ -302,8 +384,13 @@ impl TrajectoryMetrics {
             .iter()
             .zip(&self.amplitude.vehicles)
             .zip(&self.vehicle_ids)
-            .map(|((s, a), &vehicle)| VehicleSummary {
+            .enumerate()
+            .map(|(i, ((s, a), &vehicle))| VehicleSummary {
                 vehicle,
+                name: self
+                    .vehicle_names
+                    .as_ref()
+                    .and_then(|names| names.get(i).cloned()),
                 tet_s: s.tet_s,
                 tit_s2: s.tit_s2,
                 min_ttc_s: s.min_ttc_s,
@@ -336,10 +423,12 @@ impl TrajectoryMetrics {
     pub fn table(&self) -> String {
         let s = &self.safety;
         let a = &self.amplitude;
-        let id = |i: usize| {
-            self.vehicle_ids
+        let id = |i: usize| match &self.vehicle_names {
+            Some(names) => names.get(i).cloned().unwrap_or_else(|| i.to_string()),
+            None => self
+                .vehicle_ids
                 .get(i)
-                .map_or_else(|| i.to_string(), u64::to_string)
+                .map_or_else(|| i.to_string(), u64::to_string),
         };
         let mut out = String::new();
         let _ = writeln!(
@@ -350,10 +439,11 @@ impl TrajectoryMetrics {
             num(self.t_start_s),
             num(self.t_end_s),
             num(self.sample_interval_s),
-            if self.spacing_from_file {
-                "from the file's spacing column where filled, else from positions"
-            } else {
-                "from positions (open road, ordered by id)"
+            match (self.format, self.spacing_from_file) {
+                (TrajectoryFormat::Fcd, _) =>
+                    "from positions (SUMO FCD, one lane: each vehicle follows the one ahead by pos)",
+                (_, true) => "from the file's spacing column where filled, else from positions",
+                (_, false) => "from positions (open road, ordered by id)",
             }
         );
         let _ = writeln!(

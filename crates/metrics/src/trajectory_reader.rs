@@ -1,9 +1,11 @@
 //! Streaming reader of trajectory CSV files (SPEC §5), simulated or measured.
 
+use std::collections::HashMap;
 use std::io::{self, Read, Seek, SeekFrom};
 
 use csv::ByteRecord;
 
+use crate::column_map::{ColumnMap, ROLE_COUNT, ROLE_NAMES, SUMO_NAMES};
 use crate::sample::Sample;
 use crate::trajectory_error::TrajectoryError;
 use stopgo_model::ring_predecessor;
@@ -52,7 +54,11 @@ pub struct TrajectoryReader<R> {
     record: ByteRecord,
     delimiter: u8,
     columns: Columns,
+    default_length_m: f64,
     time_cache: TimeCache,
+    id_table: IdTable,
+    // Platoon slot of each name's number (names only: numbers are found by binary search).
+    slot_of_name: Vec<usize>,
     ids: Vec<u64>,
     x_m: Vec<f64>,
     speed_mps: Vec<f64>,
@@ -102,8 +108,7 @@ enum Role {
     Gap = 6,
 }
 
-const ROLE_NAMES: [&str; 7] = ["t", "vehicle", "x", "v", "length", "spacing", "gap"];
-const ROLES: [Role; 7] = [
+const ROLES: [Role; ROLE_COUNT] = [
     Role::T,
     Role::Vehicle,
     Role::X,
@@ -116,12 +121,18 @@ const ROLES: [Role; 7] = [
 /// Position of each role's field in a row.
 #[derive(Debug, Clone, Copy)]
 struct Columns {
-    index: [Option<usize>; 7],
+    index: [Option<usize>; ROLE_COUNT],
 }
 
 impl Columns {
-    fn from_header(header: &ByteRecord, line: u64) -> Result<Self, TrajectoryError> {
-        let mut index = [None; 7];
+    /// Each role's column: the name `map` gives it, else stopgo's own name, else SUMO's
+    /// (`xml2csv.py`), in that order of preference.
+    fn from_header(
+        header: &ByteRecord,
+        line: u64,
+        map: &ColumnMap,
+    ) -> Result<Self, TrajectoryError> {
+        let mut names = Vec::with_capacity(header.len());
         for (i, field) in header.iter().enumerate() {
             let text = std::str::from_utf8(field).map_err(|_| TrajectoryError::NotText { line })?;
             let text = if i == 0 {
@@ -129,23 +140,49 @@ impl Columns {
             } else {
                 text
             };
-            let name = clean_cell(text).to_ascii_lowercase();
-            let role = ROLES
-                .iter()
-                .copied()
-                .find(|r| ROLE_NAMES[*r as usize] == name);
-            if let Some(role) = role {
-                if index[role as usize].replace(i).is_some() {
-                    return Err(TrajectoryError::DuplicateColumn {
-                        column: ROLE_NAMES[role as usize],
-                    });
+            names.push(clean_cell(text).to_ascii_lowercase());
+        }
+        let find = |name: &str| -> Result<Option<usize>, usize> {
+            let mut hits = names.iter().enumerate().filter(|(_, n)| *n == name);
+            match (hits.next(), hits.next()) {
+                (Some((i, _)), None) => Ok(Some(i)),
+                (None, _) => Ok(None),
+                (Some(_), Some(_)) => Err(0),
+            }
+        };
+        let mut index = [None; ROLE_COUNT];
+        for role in ROLES {
+            let r = role as usize;
+            let candidates: Vec<&str> = match map.mapped(r) {
+                Some(name) => vec![name],
+                None => std::iter::once(ROLE_NAMES[r])
+                    .chain(SUMO_NAMES[r])
+                    .collect(),
+            };
+            for name in candidates {
+                match find(name) {
+                    Ok(Some(i)) => {
+                        index[r] = Some(i);
+                        break;
+                    }
+                    Ok(None) => {}
+                    Err(_) => {
+                        return Err(TrajectoryError::DuplicateColumn {
+                            column: name.to_owned(),
+                        })
+                    }
                 }
             }
-        }
-        for role in [Role::T, Role::Vehicle, Role::X, Role::V] {
-            if index[role as usize].is_none() {
-                return Err(TrajectoryError::MissingColumn {
-                    column: ROLE_NAMES[role as usize],
+            let required = matches!(role, Role::T | Role::Vehicle | Role::X | Role::V);
+            if index[r].is_none() && (required || map.mapped(r).is_some()) {
+                return Err(match map.mapped(r) {
+                    Some(name) => TrajectoryError::MissingMappedColumn {
+                        column: name.to_owned(),
+                        role: ROLE_NAMES[r],
+                    },
+                    None => TrajectoryError::MissingColumn {
+                        column: ROLE_NAMES[r],
+                    },
                 });
             }
         }
@@ -154,6 +191,108 @@ impl Columns {
 
     fn has(&self, role: Role) -> bool {
         self.index[role as usize].is_some()
+    }
+}
+
+/// How a reader reads a file: its delimiter, its column names, the length of a vehicle
+/// without one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CsvOptions {
+    /// The field delimiter ([`check_delimiter`]).
+    pub delimiter: u8,
+    /// Column names other than stopgo's.
+    pub columns: ColumnMap,
+    /// Length of a vehicle when the file has no `length` column or an empty cell, m.
+    pub default_length_m: f64,
+}
+
+impl Default for CsvOptions {
+    fn default() -> Self {
+        Self {
+            delimiter: DEFAULT_DELIMITER,
+            columns: ColumnMap::default(),
+            default_length_m: DEFAULT_LENGTH_M,
+        }
+    }
+}
+
+/// Vehicle ids as the file writes them: all numbers, or all names (`veh0`, `car_12`). Names
+/// get numbers by first appearance; a platoon of names is ordered by name, digit runs
+/// compared as numbers (`veh2` before `veh10`).
+#[derive(Debug, Default)]
+struct IdTable {
+    names: Option<bool>,
+    number_of: HashMap<Box<[u8]>, u64>,
+    texts: Vec<String>,
+}
+
+impl IdTable {
+    /// The number of an id cell. The first row decides: a number there makes every id a
+    /// number, anything else makes every id a name.
+    fn id(&mut self, cell: &[u8], line: u64) -> Result<u64, TrajectoryError> {
+        let names = *self.names.get_or_insert_with(|| {
+            !cell.is_empty() && std::str::from_utf8(cell).is_ok_and(|t| t.parse::<f64>().is_err())
+        });
+        if !names || cell.is_empty() {
+            return parse_vehicle(cell, line);
+        }
+        if let Some(&n) = self.number_of.get(cell) {
+            return Ok(n);
+        }
+        let text = std::str::from_utf8(cell).map_err(|_| TrajectoryError::NotText { line })?;
+        let n = self.texts.len() as u64;
+        self.texts.push(text.to_owned());
+        self.number_of.insert(cell.into(), n);
+        Ok(n)
+    }
+
+    fn uses_names(&self) -> bool {
+        self.names == Some(true)
+    }
+
+    fn text(&self, id: u64) -> &str {
+        usize::try_from(id)
+            .ok()
+            .and_then(|i| self.texts.get(i))
+            .map_or("", String::as_str)
+    }
+}
+
+/// The order of names: text, with each run of ASCII digits compared as a number.
+pub(crate) fn natural_cmp(a: &str, b: &str) -> std::cmp::Ordering {
+    fn chunks(s: &str) -> impl Iterator<Item = (bool, &str)> {
+        let mut rest = s;
+        std::iter::from_fn(move || {
+            let first = rest.chars().next()?;
+            let digits = first.is_ascii_digit();
+            let end = rest
+                .find(|c: char| c.is_ascii_digit() != digits)
+                .unwrap_or(rest.len());
+            let (chunk, tail) = rest.split_at(end);
+            rest = tail;
+            Some((digits, chunk))
+        })
+    }
+    let mut left = chunks(a);
+    let mut right = chunks(b);
+    loop {
+        match (left.next(), right.next()) {
+            (None, None) => return a.cmp(b),
+            (None, Some(_)) => return std::cmp::Ordering::Less,
+            (Some(_), None) => return std::cmp::Ordering::Greater,
+            (Some((true, x)), Some((true, y))) => {
+                let (x, y) = (x.trim_start_matches('0'), y.trim_start_matches('0'));
+                let order = x.len().cmp(&y.len()).then_with(|| x.cmp(y));
+                if order.is_ne() {
+                    return order;
+                }
+            }
+            (Some((_, x)), Some((_, y))) => {
+                if x != y {
+                    return x.cmp(y);
+                }
+            }
+        }
     }
 }
 
@@ -301,6 +440,8 @@ fn parse_row(
     line: u64,
     columns: &Columns,
     cache: &mut TimeCache,
+    ids: &mut IdTable,
+    default_length_m: f64,
 ) -> Result<Row, TrajectoryError> {
     let cell = |role: Role| -> Result<&[u8], TrajectoryError> {
         columns.index[role as usize]
@@ -327,10 +468,10 @@ fn parse_row(
     Ok(Row {
         line,
         t_s: cache.value,
-        vehicle: parse_vehicle(cell(Role::Vehicle)?, line)?,
+        vehicle: ids.id(cell(Role::Vehicle)?, line)?,
         x_m: parse_number(cell(Role::X)?, line, "x")?,
         v_mps: parse_number(cell(Role::V)?, line, "v")?,
-        length_m: optional(Role::Length, DEFAULT_LENGTH_M)?,
+        length_m: optional(Role::Length, default_length_m)?,
         spacing_m: optional(Role::Spacing, f64::NAN)?,
         gap_m: optional(Role::Gap, f64::NAN)?,
     })
@@ -345,6 +486,18 @@ impl<R: Read> TrajectoryReader<R> {
     /// Reads the header of a file whose fields are separated by `delimiter` (`b';'`,
     /// `b'\t'`, …: see [`check_delimiter`]).
     pub fn with_delimiter(input: R, delimiter: u8) -> Result<Self, TrajectoryError> {
+        Self::with_options(
+            input,
+            &CsvOptions {
+                delimiter,
+                ..CsvOptions::default()
+            },
+        )
+    }
+
+    /// Reads the header of a file as `options` describe it.
+    pub fn with_options(input: R, options: &CsvOptions) -> Result<Self, TrajectoryError> {
+        let delimiter = options.delimiter;
         let csv = csv::ReaderBuilder::new()
             .delimiter(check_delimiter(delimiter)?)
             // The header is read as a row: its line, blank lines before it and a BOM are
@@ -366,8 +519,13 @@ impl<R: Read> TrajectoryReader<R> {
             csv,
             record: ByteRecord::new(),
             delimiter,
-            columns: Columns { index: [None; 7] },
+            columns: Columns {
+                index: [None; ROLE_COUNT],
+            },
+            default_length_m: options.default_length_m,
             time_cache: TimeCache::default(),
+            id_table: IdTable::default(),
+            slot_of_name: Vec::new(),
             ids: Vec::new(),
             x_m: Vec::new(),
             speed_mps: Vec::new(),
@@ -383,13 +541,24 @@ impl<R: Read> TrajectoryReader<R> {
             finished: false,
         };
         let line = reader.next_record()?.ok_or(TrajectoryError::Empty)?;
-        reader.columns = Columns::from_header(&reader.record, line)?;
+        reader.columns = Columns::from_header(&reader.record, line, &options.columns)?;
         Ok(reader)
     }
 
-    /// Vehicle ids in ascending order (empty before the first step).
+    /// Vehicle ids in platoon order (empty before the first step): ascending numbers, or,
+    /// for a file of names, the names' numbers by first appearance in name order.
     pub fn vehicle_ids(&self) -> &[u64] {
         &self.ids
+    }
+
+    /// The file's ids in platoon order when they are names (`veh0`), `None` for numbers.
+    pub fn vehicle_names(&self) -> Option<Vec<String>> {
+        self.id_table.uses_names().then(|| {
+            self.ids
+                .iter()
+                .map(|&id| self.id_table.text(id).to_owned())
+                .collect()
+        })
     }
 
     /// Whether the file has a `spacing` column (its non-empty cells are used; empty ones
@@ -455,9 +624,15 @@ impl<R: Read> TrajectoryReader<R> {
 
     fn read_row(&mut self) -> Result<Option<Row>, TrajectoryError> {
         match self.next_record()? {
-            Some(line) => {
-                parse_row(&self.record, line, &self.columns, &mut self.time_cache).map(Some)
-            }
+            Some(line) => parse_row(
+                &self.record,
+                line,
+                &self.columns,
+                &mut self.time_cache,
+                &mut self.id_table,
+                self.default_length_m,
+            )
+            .map(Some),
             None => Ok(None),
         }
     }
@@ -524,7 +699,7 @@ impl<R: Read> TrajectoryReader<R> {
             return Err(TrajectoryError::MissingVehicle {
                 first_line: first.line,
                 last_line,
-                vehicle: self.ids.get(missing).copied().unwrap_or(0),
+                vehicle: self.shown(self.ids.get(missing).copied().unwrap_or(0)),
                 t_s,
             });
         }
@@ -547,33 +722,17 @@ impl<R: Read> TrajectoryReader<R> {
     }
 
     fn check_next_time(&mut self, row: &Row, t_s: f64) -> Result<(), TrajectoryError> {
-        if row.t_s < t_s {
-            return Err(TrajectoryError::UnsortedTime {
-                line: row.line,
-                t_s: row.t_s,
-                previous_t_s: t_s,
-            });
-        }
-        let interval_s = row.t_s - t_s;
-        match self.interval_s {
-            None => self.interval_s = Some(interval_s),
-            Some(expected_s) => {
-                if (interval_s - expected_s).abs() > SAMPLING_TOLERANCE * expected_s {
-                    return Err(TrajectoryError::NonUniformSampling {
-                        line: row.line,
-                        t_s: row.t_s,
-                        interval_s,
-                        expected_s,
-                    });
-                }
-            }
-        }
-        Ok(())
+        check_interval(&mut self.interval_s, t_s, row.t_s, row.line)
     }
 
     fn define_platoon(&mut self, mut rows: Vec<Row>) -> Result<(), TrajectoryError> {
         // Stable sort: of two rows with one id, the later line is the duplicate.
-        rows.sort_by_key(|r| r.vehicle);
+        if self.id_table.uses_names() {
+            let table = &self.id_table;
+            rows.sort_by(|a, b| natural_cmp(table.text(a.vehicle), table.text(b.vehicle)));
+        } else {
+            rows.sort_by_key(|r| r.vehicle);
+        }
         if let Some(pair) = rows.windows(2).find(|p| p[0].vehicle == p[1].vehicle) {
             let dup = if pair[0].line > pair[1].line {
                 pair[0]
@@ -582,11 +741,22 @@ impl<R: Read> TrajectoryReader<R> {
             };
             return Err(TrajectoryError::DuplicateVehicle {
                 line: dup.line,
-                vehicle: dup.vehicle,
+                vehicle: self.shown(dup.vehicle),
                 t_s: dup.t_s,
             });
         }
         let n = rows.len();
+        if self.id_table.uses_names() {
+            self.slot_of_name = vec![usize::MAX; self.id_table.texts.len()];
+            for (slot, row) in rows.iter().enumerate() {
+                if let Some(s) = usize::try_from(row.vehicle)
+                    .ok()
+                    .and_then(|k| self.slot_of_name.get_mut(k))
+                {
+                    *s = slot;
+                }
+            }
+        }
         self.ids = rows.iter().map(|r| r.vehicle).collect();
         self.x_m = rows.iter().map(|r| r.x_m).collect();
         self.speed_mps = rows.iter().map(|r| r.v_mps).collect();
@@ -601,21 +771,28 @@ impl<R: Read> TrajectoryReader<R> {
 
     fn place(&mut self, row: &Row, stamp: u64, cursor: &mut usize) -> Result<(), TrajectoryError> {
         // Rows usually come in id order: try the slot after the last one first.
+        let unexpected = || TrajectoryError::UnexpectedVehicle {
+            line: row.line,
+            vehicle: self.shown(row.vehicle),
+            t_s: row.t_s,
+        };
         let i = if self.ids.get(*cursor) == Some(&row.vehicle) {
             *cursor
+        } else if self.id_table.uses_names() {
+            usize::try_from(row.vehicle)
+                .ok()
+                .and_then(|k| self.slot_of_name.get(k).copied())
+                .filter(|&slot| slot != usize::MAX)
+                .ok_or_else(unexpected)?
         } else {
-            self.ids.binary_search(&row.vehicle).map_err(|_| {
-                TrajectoryError::UnexpectedVehicle {
-                    line: row.line,
-                    vehicle: row.vehicle,
-                    t_s: row.t_s,
-                }
-            })?
+            self.ids
+                .binary_search(&row.vehicle)
+                .map_err(|_| unexpected())?
         };
         if self.seen[i] == stamp {
             return Err(TrajectoryError::DuplicateVehicle {
                 line: row.line,
-                vehicle: row.vehicle,
+                vehicle: self.shown(row.vehicle),
                 t_s: row.t_s,
             });
         }
@@ -627,6 +804,15 @@ impl<R: Read> TrajectoryReader<R> {
         self.spacing_cell_m[i] = row.spacing_m;
         self.gap_cell_m[i] = row.gap_m;
         Ok(())
+    }
+
+    /// An id as the file writes it.
+    fn shown(&self, id: u64) -> String {
+        if self.id_table.uses_names() {
+            self.id_table.text(id).to_owned()
+        } else {
+            id.to_string()
+        }
     }
 
     fn derive_spacing_and_gap(&mut self) {
@@ -650,6 +836,39 @@ impl<R: Read> TrajectoryReader<R> {
             };
         }
     }
+}
+
+/// Checks that `t_s` (on `line`) comes after `previous_t_s` by the sampling interval: the
+/// first difference sets it (`interval_s`), every later one must match it to
+/// [`SAMPLING_TOLERANCE`].
+pub(crate) fn check_interval(
+    interval_s: &mut Option<f64>,
+    previous_t_s: f64,
+    t_s: f64,
+    line: u64,
+) -> Result<(), TrajectoryError> {
+    if t_s < previous_t_s {
+        return Err(TrajectoryError::UnsortedTime {
+            line,
+            t_s,
+            previous_t_s,
+        });
+    }
+    let interval = t_s - previous_t_s;
+    match *interval_s {
+        None => *interval_s = Some(interval),
+        Some(expected_s) => {
+            if (interval - expected_s).abs() > SAMPLING_TOLERANCE * expected_s {
+                return Err(TrajectoryError::NonUniformSampling {
+                    line,
+                    t_s,
+                    interval_s: interval,
+                    expected_s,
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The time of a comma-separated trajectory CSV's last non-blank line: see
@@ -796,7 +1015,7 @@ mod tests {
         ));
         assert!(matches!(
             read_all("t,vehicle,x,v,x\n"),
-            Err(TrajectoryError::DuplicateColumn { column: "x" })
+            Err(TrajectoryError::DuplicateColumn { column }) if column == "x"
         ));
         assert!(matches!(read_all(ok_head), Err(TrajectoryError::NoRows)));
         // Line 3: non-numeric speed.
@@ -816,8 +1035,8 @@ mod tests {
             })
         ));
         assert!(matches!(
-            read_all("t,vehicle,x,v\n0,a,1,2\n"),
-            Err(TrajectoryError::BadVehicleId { line: 2, .. })
+            read_all("t,vehicle,x,v\n0,0,1,2\n0,a,1,2\n"),
+            Err(TrajectoryError::BadVehicleId { line: 3, .. })
         ));
         assert!(matches!(
             read_all("t,vehicle,x,v\n0,-1,1,2\n"),
@@ -833,14 +1052,14 @@ mod tests {
         let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,0,2,1\n2,0,3,1\n2,1,2,1\n";
         let e = read_all(text).unwrap_err();
         assert!(
-            matches!(e, TrajectoryError::MissingVehicle { first_line: 4, last_line: 4, vehicle: 1, t_s } if t_s == 1.0),
+            matches!(&e, TrajectoryError::MissingVehicle { first_line: 4, last_line: 4, vehicle, t_s } if *t_s == 1.0 && vehicle == "1"),
             "{e}"
         );
         // Missing at the last step too.
         let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,1,2,1\n";
         assert!(matches!(
             read_all(text),
-            Err(TrajectoryError::MissingVehicle { vehicle: 0, .. })
+            Err(TrajectoryError::MissingVehicle { vehicle, .. }) if vehicle == "0"
         ));
         // A newcomer at line 6, a duplicate at line 3 (first step) and line 6 (later step).
         let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,0,2,1\n1,1,1,1\n1,2,0,1\n";
@@ -848,27 +1067,27 @@ mod tests {
             read_all(text),
             Err(TrajectoryError::UnexpectedVehicle {
                 line: 6,
-                vehicle: 2,
+                vehicle,
                 ..
-            })
+            }) if vehicle == "2"
         ));
         let text = "t,vehicle,x,v\n0,0,1,1\n0,0,0,1\n";
         assert!(matches!(
             read_all(text),
             Err(TrajectoryError::DuplicateVehicle {
                 line: 3,
-                vehicle: 0,
+                vehicle,
                 ..
-            })
+            }) if vehicle == "0"
         ));
         let text = "t,vehicle,x,v\n0,0,1,1\n0,1,0,1\n1,1,2,1\n1,1,1,1\n";
         assert!(matches!(
             read_all(text),
             Err(TrajectoryError::DuplicateVehicle {
                 line: 5,
-                vehicle: 1,
+                vehicle,
                 ..
-            })
+            }) if vehicle == "1"
         ));
         // Interval 0.1 then 0.2 at line 4.
         let text = "t,vehicle,x,v\n0,0,1,1\n0.1,0,2,1\n0.3,0,3,1\n";
@@ -1020,9 +1239,9 @@ mod tests {
             Err(TrajectoryError::MissingVehicle {
                 first_line: 5,
                 last_line: 5,
-                vehicle: 1,
+                vehicle,
                 ..
-            })
+            }) if vehicle == "1"
         ));
     }
 

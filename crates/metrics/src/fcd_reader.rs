@@ -1,0 +1,463 @@
+//! Streaming reader of SUMO's FCD XML (`--fcd-output`): one lane, vehicles ordered by
+//! position at every step.
+
+use std::collections::HashMap;
+use std::io::BufRead;
+
+use quick_xml::events::{BytesStart, Event};
+
+use crate::sample::Sample;
+use crate::trajectory_error::TrajectoryError;
+use crate::trajectory_reader::{check_interval, TrajectoryStep};
+use crate::vehicle_lengths::{xml_error, LineCount, VehicleLengths, SUMO_DEFAULT_LENGTH_M};
+
+/// How vehicle lengths are found for an FCD file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FcdOptions {
+    /// Lengths by type (a SUMO route or additional file), if given.
+    pub lengths: VehicleLengths,
+    /// The length of a vehicle whose type has none, m (SUMO's 5 m unless told).
+    pub default_length_m: f64,
+}
+
+impl Default for FcdOptions {
+    fn default() -> Self {
+        Self {
+            lengths: VehicleLengths::default(),
+            default_length_m: SUMO_DEFAULT_LENGTH_M,
+        }
+    }
+}
+
+/// One `<vehicle>` of a timestep.
+#[derive(Debug, Clone, Copy)]
+struct FcdVehicle {
+    line: u64,
+    number: u64,
+    pos_m: f64,
+    speed_mps: f64,
+}
+
+/// Reads `<fcd-export><timestep time><vehicle id pos speed lane type/>…` one timestep at a
+/// time, in O(vehicles) memory.
+///
+/// - Vehicle ids are names: each gets a number by first appearance, kept for the whole file.
+/// - The vehicles of the first timestep that has any are the platoon, ordered front to back
+///   by `pos` (the distance of the front bumper along the lane): every later timestep must
+///   hold exactly them. Empty timesteps before it (SUMO writes them before the first
+///   departure) are skipped.
+/// - One lane: every vehicle must stay on the lane of the first one (`lane` attribute).
+/// - At every timestep each vehicle follows the one just ahead of it by `pos` (an overtaking
+///   changes who follows whom); spacing and gap come from positions and the leader's length.
+/// - Lengths: the FCD's `type` of the vehicle, else its `<vehicle type>` in the lengths file,
+///   names a `<vType length>` there; else the default.
+/// - Sampling must be uniform, as for a CSV.
+pub struct FcdReader<R> {
+    xml: quick_xml::Reader<R>,
+    buf: Vec<u8>,
+    lines: LineCount,
+    options: FcdOptions,
+    number_of: HashMap<String, u64>,
+    names: Vec<String>,
+    // The platoon slot of each number (usize::MAX: not in the platoon).
+    slot_of: Vec<usize>,
+    lane: Option<String>,
+    rows: Vec<FcdVehicle>,
+    // The timestep read ahead: its time and lines, and its vehicles.
+    pending: Option<(f64, u64, u64)>,
+    pending_rows: Vec<FcdVehicle>,
+    order: Vec<usize>,
+    ids: Vec<u64>,
+    x_m: Vec<f64>,
+    speed_mps: Vec<f64>,
+    length_m: Vec<f64>,
+    spacing_m: Vec<f64>,
+    gap_m: Vec<f64>,
+    seen: Vec<u64>,
+    steps: u64,
+    interval_s: Option<f64>,
+    finished: bool,
+}
+
+impl<R: BufRead> FcdReader<R> {
+    /// A reader of `input`, lengths as `options` say.
+    pub fn new(input: R, options: FcdOptions) -> Self {
+        let mut xml = quick_xml::Reader::from_reader(input);
+        xml.config_mut().trim_text(false);
+        Self {
+            xml,
+            buf: Vec::new(),
+            lines: LineCount::default(),
+            options,
+            number_of: HashMap::new(),
+            names: Vec::new(),
+            slot_of: Vec::new(),
+            lane: None,
+            rows: Vec::new(),
+            pending: None,
+            pending_rows: Vec::new(),
+            order: Vec::new(),
+            ids: Vec::new(),
+            x_m: Vec::new(),
+            speed_mps: Vec::new(),
+            length_m: Vec::new(),
+            spacing_m: Vec::new(),
+            gap_m: Vec::new(),
+            seen: Vec::new(),
+            steps: 0,
+            interval_s: None,
+            finished: false,
+        }
+    }
+
+    /// Vehicle numbers (by first appearance) in platoon order: front to back at the first
+    /// step.
+    pub fn vehicle_ids(&self) -> &[u64] {
+        &self.ids
+    }
+
+    /// The FCD ids in platoon order.
+    pub fn vehicle_names(&self) -> Vec<String> {
+        self.ids.iter().map(|&n| self.name(n).to_owned()).collect()
+    }
+
+    /// Steps returned so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn name(&self, number: u64) -> &str {
+        usize::try_from(number)
+            .ok()
+            .and_then(|i| self.names.get(i))
+            .map_or("", String::as_str)
+    }
+
+    /// The next timestep with vehicles, `None` at the end of the file.
+    pub fn next_step(&mut self) -> Result<Option<TrajectoryStep<'_>>, TrajectoryError> {
+        // One timestep is read ahead, so that Δt is known with the first (as for a CSV).
+        if self.pending.is_none() && !self.finished {
+            self.pending = self.read_nonempty()?;
+            std::mem::swap(&mut self.rows, &mut self.pending_rows);
+        }
+        let Some((t_s, first_line, last_line)) = self.pending.take() else {
+            self.finished = true;
+            return if self.steps == 0 {
+                Err(TrajectoryError::NoVehicles)
+            } else {
+                Ok(None)
+            };
+        };
+        std::mem::swap(&mut self.rows, &mut self.pending_rows);
+        if self.steps == 0 {
+            self.define_platoon();
+        } else {
+            self.place(t_s, first_line, last_line)?;
+        }
+        if !self.finished {
+            self.pending = self.read_nonempty()?;
+            std::mem::swap(&mut self.rows, &mut self.pending_rows);
+            match self.pending {
+                Some((next_t_s, next_line, _)) => {
+                    check_interval(&mut self.interval_s, t_s, next_t_s, next_line)?
+                }
+                None => self.finished = true,
+            }
+        }
+        self.derive_spacing_and_gap();
+        self.steps += 1;
+        Ok(Some(TrajectoryStep {
+            t_s,
+            first_line,
+            last_line,
+            vehicle_ids: &self.ids,
+            position_m: &self.x_m,
+            length_m: &self.length_m,
+            sample: Sample {
+                speed_mps: &self.speed_mps,
+                spacing_m: &self.spacing_m,
+                gap_m: &self.gap_m,
+            },
+            sample_interval_s: self.interval_s,
+        }))
+    }
+
+    /// The next timestep into `self.rows`, skipping empty ones before the first vehicle.
+    fn read_nonempty(&mut self) -> Result<Option<(f64, u64, u64)>, TrajectoryError> {
+        loop {
+            match self.read_timestep()? {
+                Some(_) if self.rows.is_empty() && self.ids.is_empty() => {}
+                other => return Ok(other),
+            }
+        }
+    }
+
+    /// Reads up to the end of the next `<timestep>` into `self.rows`: its time and lines, or
+    /// `None` at the end of the document.
+    fn read_timestep(&mut self) -> Result<Option<(f64, u64, u64)>, TrajectoryError> {
+        // The event borrows the buffer while `vehicle` needs `self`: lend the buffer out.
+        let mut buf = std::mem::take(&mut self.buf);
+        let result = self.read_timestep_into(&mut buf);
+        self.buf = buf;
+        result
+    }
+
+    fn read_timestep_into(
+        &mut self,
+        buf: &mut Vec<u8>,
+    ) -> Result<Option<(f64, u64, u64)>, TrajectoryError> {
+        self.rows.clear();
+        let mut current: Option<(f64, u64)> = None;
+        loop {
+            buf.clear();
+            let event = self
+                .xml
+                .read_event_into(buf)
+                .map_err(|e| xml_error(&self.lines, &e))?;
+            let line = self.lines.line();
+            self.lines.count(&event);
+            let time = |e: &BytesStart<'_>| {
+                number_attribute(e, b"time", "time", line)?.ok_or(
+                    TrajectoryError::MissingAttribute {
+                        line,
+                        element: "timestep",
+                        attribute: "time",
+                    },
+                )
+            };
+            match event {
+                // An empty element is a whole timestep, without vehicles.
+                Event::Empty(e) if e.name().as_ref() == b"timestep" && current.is_none() => {
+                    return Ok(Some((time(&e)?, line, line)));
+                }
+                Event::Start(e) if e.name().as_ref() == b"timestep" && current.is_none() => {
+                    current = Some((time(&e)?, line));
+                }
+                Event::Start(e) | Event::Empty(e) if e.name().as_ref() == b"vehicle" => {
+                    let Some((t_s, _)) = current else {
+                        return Err(TrajectoryError::Xml {
+                            line,
+                            message: "a <vehicle> outside a <timestep>".into(),
+                        });
+                    };
+                    let row = self.vehicle(&e, line, t_s)?;
+                    self.rows.push(row);
+                }
+                Event::End(e) if e.name().as_ref() == b"timestep" => {
+                    if let Some((t_s, first)) = current {
+                        return Ok(Some((t_s, first, line)));
+                    }
+                }
+                Event::Eof => {
+                    return match current {
+                        Some(_) => Err(TrajectoryError::Xml {
+                            line,
+                            message: "the file ends inside a <timestep>".into(),
+                        }),
+                        None => Ok(None),
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn vehicle(
+        &mut self,
+        e: &BytesStart<'_>,
+        line: u64,
+        t_s: f64,
+    ) -> Result<FcdVehicle, TrajectoryError> {
+        let missing = |attribute| TrajectoryError::MissingAttribute {
+            line,
+            element: "vehicle",
+            attribute,
+        };
+        let (mut id, mut lane, mut kind, mut pos, mut speed) = (None, None, None, None, None);
+        for attr in e.attributes() {
+            let attr = attr.map_err(|err| TrajectoryError::Xml {
+                line,
+                message: err.to_string(),
+            })?;
+            let text = || {
+                attr.unescape_value()
+                    .map_err(|err| TrajectoryError::Xml {
+                        line,
+                        message: err.to_string(),
+                    })
+                    .map(std::borrow::Cow::into_owned)
+            };
+            match attr.key.as_ref() {
+                b"id" => id = Some(text()?),
+                b"lane" => lane = Some(text()?),
+                b"type" => kind = Some(text()?),
+                b"pos" => pos = Some(parse_number(&attr.value, "pos", line)?),
+                b"speed" => speed = Some(parse_number(&attr.value, "speed", line)?),
+                _ => {}
+            }
+        }
+        let id = id.ok_or_else(|| missing("id"))?;
+        let pos_m = pos.ok_or_else(|| missing("pos"))?;
+        let speed_mps = speed.ok_or_else(|| missing("speed"))?;
+        if let Some(lane) = lane {
+            match &self.lane {
+                None => self.lane = Some(lane),
+                Some(first) if *first != lane => {
+                    return Err(TrajectoryError::SeveralLanes {
+                        line,
+                        vehicle: id,
+                        lane,
+                        first_lane: first.clone(),
+                        t_s,
+                    })
+                }
+                Some(_) => {}
+            }
+        }
+        let number = match self.number_of.get(&id) {
+            Some(&n) => n,
+            None => {
+                let n = self.names.len() as u64;
+                if self.ids.is_empty() {
+                    let length = self.options.lengths.length_m(
+                        &id,
+                        kind.as_deref(),
+                        self.options.default_length_m,
+                    );
+                    self.length_m.push(length);
+                } else {
+                    return Err(TrajectoryError::UnexpectedVehicle {
+                        line,
+                        vehicle: id,
+                        t_s,
+                    });
+                }
+                self.names.push(id.clone());
+                self.number_of.insert(id, n);
+                n
+            }
+        };
+        Ok(FcdVehicle {
+            line,
+            number,
+            pos_m,
+            speed_mps,
+        })
+    }
+
+    fn define_platoon(&mut self) {
+        // Front to back; of two at one position, the first in the file leads.
+        let mut rows = self.rows.clone();
+        rows.sort_by(|a, b| b.pos_m.total_cmp(&a.pos_m));
+        // `length_m` was filled by number (first appearance): put it in platoon order.
+        let by_number = std::mem::take(&mut self.length_m);
+        self.slot_of = vec![usize::MAX; self.names.len()];
+        let n = rows.len();
+        self.ids = Vec::with_capacity(n);
+        for (slot, row) in rows.iter().enumerate() {
+            let k = usize::try_from(row.number).unwrap_or(usize::MAX);
+            if let Some(s) = self.slot_of.get_mut(k) {
+                *s = slot;
+            }
+            self.ids.push(row.number);
+            self.length_m
+                .push(by_number.get(k).copied().unwrap_or(SUMO_DEFAULT_LENGTH_M));
+        }
+        self.x_m = rows.iter().map(|r| r.pos_m).collect();
+        self.speed_mps = rows.iter().map(|r| r.speed_mps).collect();
+        self.spacing_m = vec![f64::NAN; n];
+        self.gap_m = vec![f64::NAN; n];
+        self.seen = vec![1; n];
+        self.order = (0..n).collect();
+    }
+
+    fn place(&mut self, t_s: f64, first_line: u64, last_line: u64) -> Result<(), TrajectoryError> {
+        let stamp = self.steps + 1;
+        for row in &self.rows {
+            let slot = usize::try_from(row.number)
+                .ok()
+                .and_then(|k| self.slot_of.get(k).copied())
+                .filter(|&s| s != usize::MAX)
+                .ok_or_else(|| TrajectoryError::UnexpectedVehicle {
+                    line: row.line,
+                    vehicle: self.name(row.number).to_owned(),
+                    t_s,
+                })?;
+            if self.seen[slot] == stamp {
+                return Err(TrajectoryError::DuplicateVehicle {
+                    line: row.line,
+                    vehicle: self.name(row.number).to_owned(),
+                    t_s,
+                });
+            }
+            self.seen[slot] = stamp;
+            self.x_m[slot] = row.pos_m;
+            self.speed_mps[slot] = row.speed_mps;
+        }
+        if self.rows.len() != self.ids.len() {
+            let missing = self.seen.iter().position(|&s| s != stamp).unwrap_or(0);
+            return Err(TrajectoryError::MissingVehicle {
+                first_line,
+                last_line,
+                vehicle: self
+                    .name(self.ids.get(missing).copied().unwrap_or(0))
+                    .to_owned(),
+                t_s,
+            });
+        }
+        Ok(())
+    }
+
+    fn derive_spacing_and_gap(&mut self) {
+        let x = &self.x_m;
+        // Nearly sorted from the step before: insertion sort is linear then.
+        for i in 1..self.order.len() {
+            let mut j = i;
+            while j > 0 && x[self.order[j - 1]] < x[self.order[j]] {
+                self.order.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        if let Some(&front) = self.order.first() {
+            self.spacing_m[front] = f64::NAN;
+            self.gap_m[front] = f64::NAN;
+        }
+        for pair in self.order.windows(2) {
+            let (ahead, me) = (pair[0], pair[1]);
+            let spacing = x[ahead] - x[me];
+            self.spacing_m[me] = spacing;
+            self.gap_m[me] = spacing - self.length_m[ahead];
+        }
+    }
+}
+
+fn parse_number(raw: &[u8], attribute: &'static str, line: u64) -> Result<f64, TrajectoryError> {
+    std::str::from_utf8(raw)
+        .ok()
+        .and_then(|t| t.trim().parse::<f64>().ok())
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| TrajectoryError::BadAttribute {
+            line,
+            attribute,
+            text: String::from_utf8_lossy(raw).into_owned(),
+            expected: "a finite number",
+        })
+}
+
+fn number_attribute(
+    e: &BytesStart<'_>,
+    name: &[u8],
+    attribute: &'static str,
+    line: u64,
+) -> Result<Option<f64>, TrajectoryError> {
+    for attr in e.attributes() {
+        let attr = attr.map_err(|err| TrajectoryError::Xml {
+            line,
+            message: err.to_string(),
+        })?;
+        if attr.key.as_ref() == name {
+            return parse_number(&attr.value, attribute, line).map(Some);
+        }
+    }
+    Ok(None)
+}
