@@ -18,6 +18,7 @@ mod reference_time_domain;
 mod run;
 mod standstill_spacing;
 mod summary;
+mod sumo;
 mod sweep;
 mod validate;
 mod verdicts;

@@ -195,7 +195,11 @@ def main():
     args = generate(a.out, a.vehicles, a.step_length_s, a.duration_s, a.threshold_s, netconvert)
     subprocess.run([sumo] + args, cwd=a.out, check=True)
     truth = ssm_truth(os.path.join(a.out, "ssm.xml"), a.threshold_s, a.step_length_s)
-    truth.update({"threshold_s": a.threshold_s, "step_length_s": a.step_length_s,
+    truth.update({"description": "TET, TIT and minimum TTC of platoon.fcd.xml as SUMO's SSM "
+                  "device measured them (TTC per step of each ego and its direct leader, "
+                  "summed after Minderhoud & Bovy by tools/sumo-ssm/ssm_case.py)",
+                  "command": "python3 tools/sumo-ssm/ssm_case.py " + " ".join(sys.argv[1:]),
+                  "threshold_s": a.threshold_s, "step_length_s": a.step_length_s,
                   "vehicle_count": a.vehicles, "duration_s": a.duration_s,
                   "sumo_version": subprocess.run([sumo, "--version"], capture_output=True,
                                                  text=True).stdout.splitlines()[0]})

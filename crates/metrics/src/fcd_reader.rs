@@ -461,3 +461,111 @@ fn number_attribute(
     }
     Ok(None)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A vehicle as (id, pos, speed); a timestep as (time, vehicles).
+    type Vehicle<'a> = (&'a str, f64, f64);
+    /// Spacings and gaps of one step.
+    type Spacings = (Vec<f64>, Vec<f64>);
+
+    fn fcd(steps: &[(f64, &[Vehicle<'_>])]) -> String {
+        let mut text = String::from("<fcd-export>\n");
+        for (t, vehicles) in steps {
+            text.push_str(&format!("  <timestep time=\"{t}\">\n"));
+            for (id, pos, speed) in *vehicles {
+                text.push_str(&format!(
+                    "    <vehicle id=\"{id}\" pos=\"{pos}\" speed=\"{speed}\" lane=\"e_0\"/>\n"
+                ));
+            }
+            text.push_str("  </timestep>\n");
+        }
+        text.push_str("</fcd-export>\n");
+        text
+    }
+
+    fn read(text: &str) -> Result<Vec<Spacings>, TrajectoryError> {
+        let mut r = FcdReader::new(text.as_bytes(), FcdOptions::default());
+        let mut out = Vec::new();
+        while let Some(step) = r.next_step()? {
+            out.push((step.sample.spacing_m.to_vec(), step.sample.gap_m.to_vec()));
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn each_vehicle_follows_the_one_ahead_by_position_even_after_an_overtaking() {
+        // c overtakes b between t = 0 and t = 1.
+        let text = fcd(&[
+            (
+                0.0,
+                &[("a", 100.0, 10.0), ("c", 50.0, 20.0), ("b", 70.0, 10.0)],
+            ),
+            (
+                1.0,
+                &[("a", 110.0, 10.0), ("b", 80.0, 10.0), ("c", 90.0, 20.0)],
+            ),
+        ]);
+        let steps = read(&text).unwrap();
+        // Slots: a, b, c (front to back at t = 0).
+        assert!(steps[0].0[0].is_nan());
+        assert_eq!(&steps[0].0[1..], [30.0, 20.0]);
+        assert_eq!(&steps[0].1[1..], [25.0, 15.0]);
+        // At t = 1: c follows a (20 m), b follows c (10 m).
+        assert_eq!(&steps[1].0[1..], [10.0, 20.0]);
+        let mut r = FcdReader::new(text.as_bytes(), FcdOptions::default());
+        r.next_step().unwrap();
+        assert_eq!(r.vehicle_names(), ["a", "b", "c"]);
+        // Numbers by first appearance: a 0, c 1, b 2.
+        assert_eq!(r.vehicle_ids(), [0, 2, 1]);
+    }
+
+    #[test]
+    fn vehicles_must_stay_the_same_and_sampling_uniform() {
+        let text = fcd(&[
+            (0.0, &[("a", 100.0, 10.0), ("b", 70.0, 10.0)]),
+            (1.0, &[("a", 110.0, 10.0)]),
+        ]);
+        let e = read(&text).unwrap_err();
+        assert!(
+            matches!(&e, TrajectoryError::MissingVehicle { vehicle, first_line: 6, .. } if vehicle == "b"),
+            "{e}"
+        );
+        let text = fcd(&[
+            (0.0, &[("a", 100.0, 10.0)]),
+            (1.0, &[("a", 110.0, 10.0), ("z", 70.0, 10.0)]),
+        ]);
+        let e = read(&text).unwrap_err();
+        assert!(
+            matches!(&e, TrajectoryError::UnexpectedVehicle { vehicle, line: 7, .. } if vehicle == "z"),
+            "{e}"
+        );
+        let text = fcd(&[
+            (0.0, &[("a", 100.0, 10.0)]),
+            (1.0, &[("a", 110.0, 10.0)]),
+            (3.0, &[("a", 130.0, 10.0)]),
+        ]);
+        assert!(matches!(
+            read(&text),
+            Err(TrajectoryError::NonUniformSampling { line: 8, .. })
+        ));
+        let text = fcd(&[(0.0, &[("a", 100.0, 10.0)]), (1.0, &[("a", 110.0, 10.0)])])
+            .replace("speed=\"10\"", "speed=\"fast\"");
+        let e = read(&text).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("line 3: attribute `speed`: `fast` is not a finite number"),
+            "{e}"
+        );
+        assert!(matches!(
+            read("<fcd-export><timestep time=\"0\"/></fcd-export>"),
+            Err(TrajectoryError::NoVehicles)
+        ));
+        assert!(matches!(
+            read("<fcd-export>\n<timestep time=\"0\">\n<vehicle id=\"a\" pos=\"1\" speed=\"1\"/>"),
+            Err(TrajectoryError::Xml { line: 3, .. })
+        ));
+    }
+}

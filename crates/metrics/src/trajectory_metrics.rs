@@ -340,7 +340,10 @@ fn measure<S: StepSource>(
     let mut warnings = Vec::new();
     if let Some((i, spacing_m, t_s)) = backwards {
         warnings.push(format!(
-            "vehicle ids seem numbered back to front: at t = {t_s} s vehicle {} is {} m ahead              of vehicle {}, which it should follow (vehicle i follows i − 1 in id order), so              its spacing is negative and it counts as collided; number the ids from the              front, or give SUMO's FCD, which is ordered by position",
+            "vehicle ids seem numbered back to front: at t = {t_s} s vehicle {} is {} m ahead \
+             of vehicle {}, which it should follow (vehicle i follows i − 1 in id order), so \
+             its spacing is negative and it counts as collided; number the ids from the \
+             front, or give SUMO's FCD, which is ordered by position",
             shown(i),
             -spacing_m,
             shown(i - 1),

@@ -1312,3 +1312,45 @@ mod tests {
         assert_eq!(last_time_s_delimited(&mut c, 1, b'\t').unwrap(), Some(7.0));
     }
 }
+
+#[cfg(test)]
+mod name_tests {
+    use super::*;
+    use std::io::Cursor;
+
+    #[test]
+    fn names_are_ordered_with_numbers_inside_compared_as_numbers() {
+        use std::cmp::Ordering::*;
+        assert_eq!(natural_cmp("veh2", "veh10"), Less);
+        assert_eq!(natural_cmp("veh10", "veh9"), Greater);
+        assert_eq!(natural_cmp("a", "a1"), Less);
+        // Equal numbers: the whole text decides, so the order stays total.
+        assert_eq!(natural_cmp("veh007", "veh7"), Less);
+        assert_eq!(natural_cmp("car", "bus"), Greater);
+        let text = "t,vehicle,x,v\n0,veh10,70,10\n0,veh2,100,10\n1,veh2,110,10\n1,veh10,80,10\n";
+        let mut r = TrajectoryReader::new(Cursor::new(text)).unwrap();
+        let step = r.next_step().unwrap().unwrap();
+        assert_eq!(step.sample.spacing_m[1], 30.0);
+        assert_eq!(r.vehicle_names().unwrap(), ["veh2", "veh10"]);
+        // Numbers by first appearance.
+        assert_eq!(r.vehicle_ids(), [1, 0]);
+        assert!(r.next_step().unwrap().is_some());
+        // A name among numbers, and an unknown name later.
+        let e = TrajectoryReader::new(Cursor::new("t,vehicle,x,v\n0,1,1,1\n0,b,1,1\n"))
+            .unwrap()
+            .next_step()
+            .unwrap_err();
+        assert!(
+            matches!(e, TrajectoryError::BadVehicleId { line: 3, .. }),
+            "{e}"
+        );
+        let text = "t,vehicle,x,v\n0,a,1,1\n1,b,1,1\n";
+        let mut r = TrajectoryReader::new(Cursor::new(text)).unwrap();
+        r.next_step().unwrap();
+        let e = r.next_step().map(|_| ()).unwrap_err();
+        assert!(
+            matches!(&e, TrajectoryError::UnexpectedVehicle { vehicle, line: 3, .. } if vehicle == "b"),
+            "{e}"
+        );
+    }
+}
