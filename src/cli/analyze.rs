@@ -130,7 +130,7 @@ fn over_seeds(args: &AnalyzeArgs, seeds: SeedRange) -> Result<(), CliError> {
     }
     let a = result.map_err(ensemble_error)?;
     let text = if args.json {
-        a.to_json()
+        a.to_json_pretty()
             .map_err(|e| CliError::Failed(format!("cannot write JSON: {e}")))?
     } else {
         seeds_table(&a)
@@ -204,7 +204,7 @@ fn json(
         map.insert("scenario".into(), Value::from(loaded.scenario.name.clone()));
         map.insert("v_star_mps".into(), Value::from(pop.v_star_mps));
     }
-    let mut text = serde_json::to_string(&doc).map_err(fail)?;
+    let mut text = serde_json::to_string_pretty(&doc).map_err(fail)?;
     text.push('\n');
     Ok(text)
 }

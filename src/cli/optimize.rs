@@ -170,7 +170,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
             map.insert("frequencies".into(), Value::from(omegas.len()));
             map.insert("wall_s".into(), Value::from(wall_s));
         }
-        serde_json::to_string(&doc).map_err(fail)? + "\n"
+        serde_json::to_string_pretty(&doc).map_err(fail)? + "\n"
     } else {
         summary(
             &loaded.scenario.name,

@@ -46,7 +46,7 @@ pub struct RunArgs {
     /// Write FILE in the format of its extension (any case): .mcap an MCAP log (Foxglove,
     /// MCAP readers) of every recorded step, .csv the trajectory CSV (as --csv), .json the
     /// summary (as --summary; with --seeds the ensemble summary). Any other name is refused.
-    #[arg(long, value_name = "FILE.mcap|.csv|.json")]
+    #[arg(long, short, value_name = "FILE.mcap|.csv|.json")]
     pub out: Option<PathBuf>,
     /// Write the trajectory CSV: t,vehicle,kind,x,v,a,spacing,gap.
     #[arg(long, value_name = "FILE.csv")]

@@ -43,7 +43,7 @@ pub struct SweepArgs {
     pub sweep: Option<PathBuf>,
     /// Write the CSV here (as FILE.partial until every row is in); without it, to stdout. The
     /// name must end in .csv (any case).
-    #[arg(long, value_name = "FILE.csv")]
+    #[arg(long, short, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
     /// Worker threads (default: one per core); the CSV is the same for any number.
     #[arg(long, value_name = "N", value_parser = super::flags::count_usize, allow_negative_numbers = true)]

@@ -37,7 +37,7 @@ pub struct ValidateArgs {
     /// Leader's speed amplitude A in m/s.
     #[arg(
         long,
-        value_name = "MPS",
+        value_name = "M_PER_S",
         default_value_t = 0.01,
         allow_negative_numbers = true
     )]

@@ -6,6 +6,7 @@
 mod common;
 
 mod analyze;
+mod conventions;
 mod corpus;
 mod determinism;
 mod ensemble;

@@ -56,9 +56,9 @@ pub struct SeedAnalysis {
 }
 
 impl SeedAnalysis {
-    /// Compact JSON with a final newline, as `analyze --json` writes.
-    pub fn to_json(&self) -> Result<String, serde_json::Error> {
-        serde_json::to_string(self).map(|s| s + "\n")
+    /// Pretty-printed JSON with a final newline, as `analyze --json` writes (every `--json` is).
+    pub fn to_json_pretty(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self).map(|s| s + "\n")
     }
 }
 

@@ -54,7 +54,7 @@ fn one_and_two_threads_give_the_same_bytes() {
             &mut |_, _| {},
         )
         .unwrap()
-        .to_json()
+        .to_json_pretty()
         .unwrap()
     };
     assert_eq!(analysis(1), analysis(2));

@@ -582,15 +582,39 @@ fn tagged<T: serde::de::DeserializeOwned>(
             let message = plain_expectation(&e.into_inner().to_string());
             // Tagged enums report field errors without a path: find the field named in the
             // message to say where it is.
-            let field = field_in_message(&message);
+            let field = field_in_message(&message)
+                .filter(|f| obj.contains_key(f))
+                .or_else(|| culprit_field::<T>(obj, &message));
             let path = match (inner.as_str(), field) {
-                (".", Some(f)) if obj.contains_key(&f) => format!("{here}.{f}"),
-                (".", _) => here.to_string(),
+                (".", Some(f)) => format!("{here}.{f}"),
+                (".", None) => here.to_string(),
                 (p, _) => format!("{here}.{p}"),
             };
             Err(fail(path, message))
         }
     }
+}
+
+/// The field of a tagged object whose value gives `message` (a wrong type such as
+/// `"alpha_per_s": "fast"`, whose message names no field): each field is tried alone beside
+/// the tag. A field of the right type fails only for the fields left out ("missing field"),
+/// so the one that fails with the same message is the culprit. Only run on an error.
+fn culprit_field<T: serde::de::DeserializeOwned>(
+    obj: &serde_json::Map<String, Value>,
+    message: &str,
+) -> Option<String> {
+    let tag = obj.get("type")?;
+    obj.iter()
+        .filter(|(k, _)| k.as_str() != "type")
+        .find(|(k, v)| {
+            let mut alone = serde_json::Map::new();
+            alone.insert("type".into(), tag.clone());
+            alone.insert((*k).clone(), (*v).clone());
+            serde_json::from_value::<T>(Value::Object(alone))
+                .err()
+                .is_some_and(|e| plain_expectation(&e.to_string()) == message)
+        })
+        .map(|(k, _)| k.clone())
 }
 
 /// serde names Rust's integer types (`expected usize`); a scenario's author wrote JSON.

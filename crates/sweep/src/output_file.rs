@@ -115,7 +115,10 @@ pub fn plan(
         _ => PathBuf::from("."),
     };
     if !dir.is_dir() {
-        return Err(refuse(target, "its folder does not exist"));
+        return Err(refuse(
+            target,
+            &format!("folder {} does not exist", dir.display()),
+        ));
     }
     let partial = partial_path(target);
     if resume {
