@@ -155,6 +155,39 @@ fn bench(c: &mut Criterion) {
             })
         },
     );
+
+    // The same trajectory as SUMO's FCD XML (default attributes, 6 decimals), one pass
+    // (peak to peak: a sine would read an FCD file twice).
+    let mut fcd = String::from("<fcd-export>\n");
+    for k in 0..steps {
+        let f = &wave[k % wave.len()];
+        let t = k as f64 * DT_S;
+        let _ = writeln!(fcd, "    <timestep time=\"{t:.2}\">");
+        let mut x = 10_000.0 + 20.0 * t;
+        for i in 0..n {
+            if i > 0 {
+                x -= f.spacing_m[i];
+            }
+            let _ = writeln!(
+                fcd,
+                "        <vehicle id=\"veh{i}\" x=\"{x:.6}\" y=\"-1.600000\" angle=\"90.000000\" \
+                 type=\"car\" speed=\"{:.6}\" pos=\"{x:.6}\" lane=\"road_0\" slope=\"0.000000\"/>",
+                f.speed_mps[i]
+            );
+        }
+        fcd.push_str("    </timestep>\n");
+    }
+    fcd.push_str("</fcd-export>\n");
+    let fcd = fcd.into_bytes();
+    let one_pass = TrajectoryMetricsConfig::default();
+    group.bench_function(
+        format!("fcd {} MB, 10^6 vehicles", fcd.len() / 1_000_000),
+        |b| {
+            b.iter(|| {
+                black_box(trajectory_metrics(Cursor::new(&fcd), &one_pass).expect("valid file"))
+            })
+        },
+    );
     group.finish();
 }
 

@@ -66,7 +66,8 @@ pub enum Command {
     Schema(schema::SchemaArgs),
     /// Pictures: time-space diagrams, heatmaps, gains, n*, sweeps.
     Plot(plot::PlotArgs),
-    /// Safety metrics (TTC, TET, TIT, DRAC, spacing bounds, amplification) of any trajectory CSV.
+    /// Safety metrics (TTC, TET, TIT, DRAC, spacing bounds, amplification) of any trajectory
+    /// file: CSV or SUMO FCD XML.
     Metrics(metrics::MetricsArgs),
 }
 
