@@ -26,16 +26,20 @@ pub const DEFAULT_DELIMITER: u8 = b',';
 /// commas, or by the delimiter given to [`with_delimiter`](Self::with_delimiter), and read
 /// as the `csv` crate reads them: a field may be quoted (RFC 4180), and then hold the
 /// delimiter, doubled quotes and line breaks. Columns are found by name (case-insensitive, in
-/// any order; other columns such as `kind` or `a` are ignored): `t` (s), `vehicle` (a
-/// non-negative integer id), `x` (m), `v` (m/s) are required; `length` (m, default 5),
-/// `spacing` and `gap` (m) are optional. Cells may be padded with spaces; blank lines are
+/// any order; other columns such as `kind` or `a` are ignored): `t` (s), `vehicle` (an id),
+/// `x` (m), `v` (m/s) are required; `length` (m, default [`CsvOptions::default_length_m`]),
+/// `spacing` and `gap` (m) are optional. A [`ColumnMap`] gives other names; without one,
+/// SUMO's `xml2csv` names (`timestep_time`, `vehicle_id`, `vehicle_pos`, `vehicle_speed`)
+/// stand in for missing ones. Ids are non-negative integers, or names (`veh0`) when the first
+/// row's is not a number. Cells may be padded with spaces; blank lines are
 /// skipped; `\r\n` endings are fine. Line numbers in errors count the file's lines (a line
 /// break inside quotes starts a line); a row's is the line it starts on.
 ///
 /// **Steps.** Rows with the same `t` form one step. Time must increase from step to step;
 /// within a step, rows may come in any vehicle order. The vehicles of the first step are the
-/// platoon: every later step must hold exactly them, once each. Vehicles are ordered by id,
-/// and vehicle `i` (in that order) follows vehicle `i − 1`.
+/// platoon: every later step must hold exactly them, once each. Vehicles are ordered by id
+/// (names by name, digit runs compared as numbers: `veh2` before `veh10`), and vehicle `i`
+/// (in that order) follows vehicle `i − 1`.
 ///
 /// **Spacing and gap.** A non-empty `spacing` cell (stopgo's own output, rings included) is
 /// used as it is; otherwise the spacing is `x_{i−1} − x_i`, and the first vehicle has none
