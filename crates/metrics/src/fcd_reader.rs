@@ -1,6 +1,7 @@
 //! Streaming reader of SUMO's FCD XML (`--fcd-output`): one lane, vehicles ordered by
 //! position at every step.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::io::BufRead;
 
@@ -273,40 +274,36 @@ impl<R: BufRead> FcdReader<R> {
             element: "vehicle",
             attribute,
         };
+        // Attribute values are borrowed from the read buffer; only a new vehicle's id, the
+        // first lane and errors allocate (FCD files have millions of vehicle rows).
         let (mut id, mut lane, mut kind, mut pos, mut speed) = (None, None, None, None, None);
-        for attr in e.attributes() {
+        for attr in e.attributes().with_checks(false) {
             let attr = attr.map_err(|err| TrajectoryError::Xml {
                 line,
                 message: err.to_string(),
             })?;
-            let text = || {
-                attr.unescape_value()
-                    .map_err(|err| TrajectoryError::Xml {
-                        line,
-                        message: err.to_string(),
-                    })
-                    .map(std::borrow::Cow::into_owned)
-            };
             match attr.key.as_ref() {
-                b"id" => id = Some(text()?),
-                b"lane" => lane = Some(text()?),
-                b"type" => kind = Some(text()?),
+                b"id" => id = Some(attr.value),
+                b"lane" => lane = Some(attr.value),
+                b"type" => kind = Some(attr.value),
                 b"pos" => pos = Some(parse_number(&attr.value, "pos", line)?),
                 b"speed" => speed = Some(parse_number(&attr.value, "speed", line)?),
                 _ => {}
             }
         }
-        let id = id.ok_or_else(|| missing("id"))?;
+        let id_raw = id.ok_or_else(|| missing("id"))?;
+        let id = text_of(&id_raw, line)?;
         let pos_m = pos.ok_or_else(|| missing("pos"))?;
         let speed_mps = speed.ok_or_else(|| missing("speed"))?;
         if let Some(lane) = lane {
+            let lane = text_of(&lane, line)?;
             match &self.lane {
-                None => self.lane = Some(lane),
-                Some(first) if *first != lane => {
+                None => self.lane = Some(lane.into_owned()),
+                Some(first) if **first != *lane => {
                     return Err(TrajectoryError::SeveralLanes {
                         line,
-                        vehicle: id,
-                        lane,
+                        vehicle: id.into_owned(),
+                        lane: lane.into_owned(),
                         first_lane: first.clone(),
                         t_s,
                     })
@@ -314,11 +311,12 @@ impl<R: BufRead> FcdReader<R> {
                 Some(_) => {}
             }
         }
-        let number = match self.number_of.get(&id) {
+        let number = match self.number_of.get(id.as_ref()) {
             Some(&n) => n,
             None => {
                 let n = self.names.len() as u64;
                 if self.ids.is_empty() {
+                    let kind = kind.as_deref().map(|k| text_of(k, line)).transpose()?;
                     let length = self.options.lengths.length_m(
                         &id,
                         kind.as_deref(),
@@ -328,12 +326,12 @@ impl<R: BufRead> FcdReader<R> {
                 } else {
                     return Err(TrajectoryError::UnexpectedVehicle {
                         line,
-                        vehicle: id,
+                        vehicle: id.into_owned(),
                         t_s,
                     });
                 }
-                self.names.push(id.clone());
-                self.number_of.insert(id, n);
+                self.names.push(id.to_string());
+                self.number_of.insert(id.into_owned(), n);
                 n
             }
         };
@@ -429,6 +427,20 @@ impl<R: BufRead> FcdReader<R> {
             self.gap_m[me] = spacing - self.length_m[ahead];
         }
     }
+}
+
+/// An attribute's raw value as text, unescaped only when it holds a reference (`&amp;`).
+fn text_of(raw: &[u8], line: u64) -> Result<Cow<'_, str>, TrajectoryError> {
+    let text = std::str::from_utf8(raw).map_err(|_| TrajectoryError::NotText { line })?;
+    if !text.contains('&') {
+        return Ok(Cow::Borrowed(text));
+    }
+    quick_xml::escape::unescape(text)
+        .map(|t| Cow::Owned(t.into_owned()))
+        .map_err(|err| TrajectoryError::Xml {
+            line,
+            message: err.to_string(),
+        })
 }
 
 fn parse_number(raw: &[u8], attribute: &'static str, line: u64) -> Result<f64, TrajectoryError> {
