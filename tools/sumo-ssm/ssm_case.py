@@ -146,7 +146,7 @@ def ssm_truth(path, threshold_s, step_length_s):
     return {"tet_s": tet, "tit_s2": tit, "min_ttc_s": min_ttc, "vehicles": per_vehicle}
 
 
-def compare(truth, stopgo_json, step_length_s):
+def compare(truth, stopgo_json):
     """The checks: stopgo's numbers against SSM's. Returns the failures."""
     # SUMO prints TTC's inputs with PRECISION decimals: a TTC from the FCD differs from SSM's
     # own by that rounding, relative 1e-5 at the smallest TTCs here. TET counts samples of
@@ -225,7 +225,7 @@ def main():
     with open(os.path.join(a.out, "stopgo-metrics.json"), "w") as f:
         f.write(run.stdout)
     print("stopgo metrics on the FCD against SSM:")
-    failures = compare(truth, ours, a.step_length_s)
+    failures = compare(truth, ours)
     if failures:
         print("FAILED: %s" % ", ".join(failures))
         return 1
