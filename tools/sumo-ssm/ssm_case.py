@@ -7,7 +7,8 @@ speed; the leader (Krauss, sigma 0) must stop at a bus-stop-like <stop> ahead an
 SSM device on every vehicle (TTC only, trajectories on), the TTC of every encounter at every
 step. From SSM's TTC values this script computes Minderhoud & Bovy's TET and TIT (the SSM
 device has no TET/TIT of its own) and the minimum TTC, then runs `stopgo metrics` on the FCD
-file and compares. Standard library only, plus SUMO on PATH (pip install eclipse-sumo).
+file and compares. Standard library only, plus SUMO: on PATH, or the eclipse-sumo package
+(pip install eclipse-sumo).
 
     python3 ssm_case.py --out DIR [--vehicles 10] [--step-length-s 0.1] [--duration-s 30]
                         [--threshold-s 3] [--stopgo BIN] [--no-compare]
