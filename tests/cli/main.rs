@@ -6,6 +6,7 @@
 mod common;
 
 mod analyze;
+mod conventions;
 mod corpus;
 mod determinism;
 mod doc_commands;
@@ -20,6 +21,7 @@ mod reference_time_domain;
 mod run;
 mod standstill_spacing;
 mod summary;
+mod sumo;
 mod sweep;
 mod validate;
 mod verdicts;
