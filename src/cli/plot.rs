@@ -115,10 +115,10 @@ pub struct RunArgs {
     #[arg(long, value_name = "S", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub to: Option<f64>,
     /// Speed at the bottom of the colour scale, m/s (default: the slowest in the window).
-    #[arg(long, value_name = "MPS", value_parser = super::flags::finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M_PER_S", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub speed_min: Option<f64>,
     /// Speed at the top of the colour scale, m/s (default: the fastest in the window).
-    #[arg(long, value_name = "MPS", value_parser = super::flags::finite, allow_negative_numbers = true)]
+    #[arg(long, value_name = "M_PER_S", value_parser = super::flags::finite, allow_negative_numbers = true)]
     pub speed_max: Option<f64>,
     /// Colour levels of the speed scale.
     #[arg(long, value_name = "N", default_value_t = 12, value_parser = clap::value_parser!(u16).range(2..=256), allow_negative_numbers = true)]

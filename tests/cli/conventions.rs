@@ -19,7 +19,9 @@ fn valid() -> Value {
 }
 
 fn help(command: &str) -> String {
-    let out = stopgo(&[command, "--help"]);
+    let mut args: Vec<&str> = command.split(' ').collect();
+    args.push("--help");
+    let out = stopgo(&args);
     assert!(out.status.success());
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
@@ -33,11 +35,14 @@ fn numeric_flags_name_their_unit() {
         ("validate", "--amplitude <M_PER_S>"),
         ("validate", "--omega <RAD_PER_S>"),
         ("run", "--dt <S>"),
+        ("plot trajectory", "--speed-min <M_PER_S>"),
+        ("plot heatmap", "--speed-max <M_PER_S>"),
     ] {
         assert!(help(command).contains(shown), "{command}: {shown}");
     }
     assert!(!help("metrics").contains("<TTC_THRESHOLD>"));
     assert!(!help("validate").contains("<MPS>"));
+    assert!(!help("plot heatmap").contains("<MPS>"));
 }
 
 #[test]
