@@ -78,8 +78,8 @@ impl Actuation {
     }
 
     /// The speed derivative of follower `k` from its command `command_mps2` (the law within
-    /// its bounds), its noise `noise_mps2` and the stage state `y`; the lag state's derivative
-    /// is written to `dy_lag` when it has one.
+    /// its bounds), its noise `noise_mps2` and the stage state `y`, and, when it is lagged,
+    /// its lag state's index and derivative.
     #[inline(always)]
     fn accel(
         &self,
