@@ -3,28 +3,16 @@
 //!
 //! `cargo bench --bench imperfections`.
 
-use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
+mod common;
+
+use common::{prepared, vehicle_steps};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use serde_json::{json, Value};
-use stopgo_scenario::format::LoadedScenario;
-use stopgo_scenario::prepare::{Overrides, Prepared};
+use serde_json::json;
+use stopgo_scenario::prepare::Prepared;
 use stopgo_sim::observer::Observer;
-
-fn scenarios_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenarios")
-}
-
-fn prepared(name: &str, edit: impl FnOnce(&mut Value)) -> Prepared {
-    let path = scenarios_dir().join(format!("{name}.json"));
-    let text = std::fs::read_to_string(&path).expect("bench scenario");
-    let mut value: Value = serde_json::from_str(&text).expect("bench scenario JSON");
-    edit(&mut value);
-    let loaded = LoadedScenario::from_value(value, text, name, &scenarios_dir()).expect("valid");
-    Prepared::new(loaded, &Overrides::default()).expect("prepared")
-}
 
 /// One whole run with its summary, as `stopgo run` makes it.
 fn run(p: &Prepared) -> u64 {
@@ -35,11 +23,6 @@ fn run(p: &Prepared) -> u64 {
         .run(&mut observers, &AtomicBool::new(false))
         .expect("run");
     end.steps * p.population.len() as u64
-}
-
-fn vehicle_steps(p: &Prepared) -> u64 {
-    let followers = p.population.len() - usize::from(p.population.is_open_road());
-    followers as u64 * p.settings.steps
 }
 
 fn bench_imperfections(c: &mut Criterion) {

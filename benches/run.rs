@@ -5,31 +5,17 @@
 //!
 //! `cargo bench --bench run` (all), or e.g. `cargo bench --bench run -- run/ring_fvdm_rk4`.
 
-use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
+mod common;
+
+use common::{prepared, vehicle_steps};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use serde_json::Value;
 use stopgo_metrics::{SafetyAccumulator, SafetyConfig, Sample};
-use stopgo_scenario::format::LoadedScenario;
-use stopgo_scenario::prepare::{Overrides, Prepared};
+use stopgo_scenario::prepare::Prepared;
 use stopgo_sim::background::Background;
 use stopgo_sim::observer::{Frame, Observer, ObserverError};
-
-fn scenarios_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenarios")
-}
-
-/// A bench scenario with `edit` applied to its JSON.
-fn prepared(name: &str, edit: impl FnOnce(&mut Value)) -> Prepared {
-    let path = scenarios_dir().join(format!("{name}.json"));
-    let text = std::fs::read_to_string(&path).expect("bench scenario");
-    let mut value: Value = serde_json::from_str(&text).expect("bench scenario JSON");
-    edit(&mut value);
-    let loaded = LoadedScenario::from_value(value, text, name, &scenarios_dir()).expect("valid");
-    Prepared::new(loaded, &Overrides::default()).expect("prepared")
-}
 
 /// The ring of `n` FVDM drivers at the spacing of the 1000-driver file, `steps` steps.
 fn ring(n: usize, method: &str, steps: u64) -> Prepared {
@@ -97,11 +83,6 @@ fn run_safety_only(p: &Prepared) -> u64 {
     let end = sim.run(&mut [&mut safety], &cancel).expect("run");
     std::hint::black_box(safety.0.totals());
     end.steps * p.population.len() as u64
-}
-
-fn vehicle_steps(p: &Prepared) -> u64 {
-    let followers = p.population.len() - usize::from(p.population.is_open_road());
-    followers as u64 * p.settings.steps
 }
 
 fn bench_goals(c: &mut Criterion) {
