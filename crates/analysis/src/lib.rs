@@ -553,7 +553,10 @@ impl Observer for Measure {
             follower,
             leader,
             ..
-        } = *event;
+        } = *event
+        else {
+            return Ok(());
+        };
         if self.collision.is_none() {
             self.collision = Some(ValidationEnd::Collision {
                 t_s,

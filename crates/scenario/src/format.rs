@@ -197,6 +197,11 @@ pub struct VehicleGroup {
     /// car. The frequency domain includes it (MODEL.md §5b).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actuator_lag_s: Option<f64>,
+    /// `cacc`/`cacc_multi` groups: the V2V link's message rate, loss and timeout (default:
+    /// every message arrives, continuously). The latency is the controller's
+    /// `comm_delay_s`. docs/imperfections.md has the models.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v2v: Option<stopgo_sim::V2vLink>,
 }
 
 /// A human driver's acceleration noise (SPEC §7), added to the model's acceleration.
@@ -601,6 +606,9 @@ impl LoadedScenario {
                     "only CAVs communicate; a human's delay is the model's tau_s".into(),
                 ));
             }
+            if let Some(link) = &g.v2v {
+                check_v2v(link, &model, &format!("{here}.v2v"), file)?;
+            }
             groups.push(model);
             noise.push(group_noise);
         }
@@ -623,6 +631,53 @@ impl LoadedScenario {
             message: message.into(),
         }
     }
+}
+
+/// A group's `v2v`, checked: on a CACC only, rate > 0, timeout ≥ 0, probabilities in [0, 1].
+fn check_v2v(
+    link: &stopgo_sim::V2vLink,
+    model: &GroupModel,
+    here: &str,
+    file: &str,
+) -> Result<(), ScenarioError> {
+    let fail = |path: String, message: String| ScenarioError {
+        file: file.to_string(),
+        path,
+        line_col: None,
+        message,
+    };
+    if !matches!(
+        model,
+        GroupModel::Cav(CavControllerSpec::Cacc(_) | CavControllerSpec::CaccMulti(_))
+    ) {
+        return Err(fail(
+            here.to_string(),
+            "only a cav group with a cacc or cacc_multi controller has a V2V link".into(),
+        ));
+    }
+    if !(link.rate_hz.is_finite() && link.rate_hz > 0.0) {
+        return Err(fail(
+            format!("{here}.rate_hz"),
+            format!("must be a rate > 0 Hz, got {}", link.rate_hz),
+        ));
+    }
+    if let Some(t) = link.timeout_s {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(fail(
+                format!("{here}.timeout_s"),
+                format!("must be a time ≥ 0 s, got {t}"),
+            ));
+        }
+    }
+    for (field, p) in link.loss.iter().flat_map(|l| l.probabilities()) {
+        if !(0.0..=1.0).contains(&p) {
+            return Err(fail(
+                format!("{here}.loss.{field}"),
+                format!("must be a probability in [0, 1], got {p}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A group's `model.noise`, checked: σ > 0 and θ > 0, finite.

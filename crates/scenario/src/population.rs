@@ -97,6 +97,7 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
             group: None,
             actuator_lag_s: 0.0,
             noise: None,
+            v2v: None,
         });
     }
     let last_len = s.vehicles.last().map_or(5.0, |g| g.length_m);
@@ -124,6 +125,7 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
                 group: Some(gi),
                 actuator_lag_s: g.actuator_lag_s.unwrap_or(0.0),
                 noise: loaded.noise.get(gi).copied().flatten(),
+                v2v: g.v2v,
             })
         };
         match model {

@@ -24,7 +24,7 @@
 //! let vehicle = Vehicle {
 //!     kind: VehicleKind::Hdv, length_m: 5.0, driver,
 //!     accel_min_mps2: f64::NEG_INFINITY, accel_max_mps2: f64::INFINITY, group: Some(0),
-//!     actuator_lag_s: 0.0, noise: None,
+//!     actuator_lag_s: 0.0, noise: None, v2v: None,
 //! };
 //! let population = Population {
 //!     vehicles: vec![vehicle; 2],
@@ -52,6 +52,7 @@ pub mod platoon;
 pub mod population;
 pub mod simulation;
 pub mod summary;
+pub mod v2v;
 
 pub use driver_noise::{DriverNoise, OuNoise};
 pub use leader::{Leader, Perturbation, Trace};
@@ -60,3 +61,4 @@ pub use platoon::Override;
 pub use population::{Driver, Population, Vehicle};
 pub use simulation::{OnCollision, RunError, RunSettings, Simulation};
 pub use summary::{Summary, SummaryObserver, SummarySetup};
+pub use v2v::{LossModel, V2vLink};

@@ -207,6 +207,13 @@ pub enum RunEvent {
         leader: usize,
         gap_m: f64,
     },
+    /// A CACC's V2V messages timed out (`started`) and it drives by its ACC law, or they are
+    /// back (`!started`).
+    Fallback {
+        t_s: f64,
+        vehicle: usize,
+        started: bool,
+    },
 }
 
 /// How the run ended.

@@ -32,6 +32,8 @@ pub struct Vehicle {
     pub actuator_lag_s: f64,
     /// The driver's acceleration noise, if any (SPEC §7 `model.noise`).
     pub noise: Option<OuNoise>,
+    /// A CACC's V2V link (rate, loss, timeout), if its messages are not ideal.
+    pub v2v: Option<crate::v2v::V2vLink>,
 }
 
 /// The scenario's vehicles in their initial equilibrium.

@@ -15,7 +15,8 @@ use crate::observer::{
     Cadence, EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
 };
 use crate::platoon::{Override, Platoon};
-use crate::population::Population;
+use crate::population::{Driver, Population};
+use crate::v2v::{FallbackChange, LinkedVehicle, V2v};
 
 /// What a collision (gap ≤ 0) does to the run.
 #[derive(
@@ -127,6 +128,8 @@ pub struct Simulation {
     colliding: Vec<bool>,
     /// Some entry of `colliding` is set.
     any_colliding: bool,
+    /// V2V fallbacks of the current step, reported as events.
+    fallbacks: Vec<FallbackChange>,
 }
 
 impl Simulation {
@@ -144,6 +147,31 @@ impl Simulation {
             platoon.set_driver_noise(DriverNoise::new(
                 &noise,
                 offset,
+                settings.seed,
+                settings.dt_s,
+            ));
+        }
+        let linked: Vec<LinkedVehicle> = pop
+            .vehicles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, v)| match (v.driver, v.v2v) {
+                (Driver::Cav(c), Some(link)) => Some(LinkedVehicle {
+                    vehicle: i,
+                    link,
+                    comm_delay_s: c.comm_delay_s(),
+                    ahead: c.predecessors() as usize,
+                    v_star_mps: pop.v_star_mps,
+                }),
+                _ => None,
+            })
+            .collect();
+        if !linked.is_empty() {
+            let offset = usize::from(pop.is_open_road());
+            platoon.set_v2v(V2v::new(
+                pop.len() - offset,
+                offset,
+                &linked,
                 settings.seed,
                 settings.dt_s,
             ));
@@ -177,6 +205,7 @@ impl Simulation {
             gap: vec![f64::NAN; n],
             colliding: vec![false; n],
             any_colliding: false,
+            fallbacks: Vec::new(),
         })
     }
 
@@ -272,8 +301,18 @@ impl Simulation {
                     });
                 }
             }
-            self.platoon.end_step();
+            self.platoon.end_step(&mut self.fallbacks);
             let t = self.integrator.t_s();
+            for change in self.fallbacks.drain(..) {
+                let event = RunEvent::Fallback {
+                    t_s: t,
+                    vehicle: change.vehicle,
+                    started: change.started,
+                };
+                for o in observers.iter_mut() {
+                    o.event(&event)?;
+                }
+            }
             let mut synced = self.sync(t);
             // A step can overshoot standstill by a little: vehicles do not reverse.
             if synced.reversing {

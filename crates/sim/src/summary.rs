@@ -38,6 +38,11 @@ pub struct VehicleSummary {
     pub spacing_violations_s: f64,
     pub speed_amplitude_mps: Option<f64>,
     pub amplification: Option<f64>,
+    /// A CACC with a V2V link: how often it fell back to its ACC law, and for how long, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v2v_fallbacks: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v2v_fallback_s: Option<f64>,
 }
 
 /// A collision as the summary reports it.
@@ -77,6 +82,11 @@ pub struct Summary {
     /// Largest half peak-to-peak speed of any vehicle over the last quarter of the run, m/s:
     /// whether a wave is still there at the end (a ring's stop-and-go wave) or has died out.
     pub late_speed_amplitude_mps: Option<f64>,
+    /// With V2V links: the fallbacks of every linked CACC, and their total time, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v2v_fallbacks: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v2v_fallback_s: Option<f64>,
     pub vehicles: Vec<VehicleSummary>,
 }
 
@@ -146,6 +156,7 @@ struct StaticRow {
     model: &'static str,
     alpha_per_s: Option<f64>,
     tau_s: Option<f64>,
+    linked: bool,
 }
 
 /// What the summary needs to know of a run besides its frames.
@@ -169,6 +180,8 @@ pub struct SummaryObserver {
     safety: SafetyAccumulator,
     amplitude: Option<AmplitudeAccumulator>,
     collisions: Vec<CollisionSummary>,
+    /// Per vehicle: fallbacks so far, their closed time, s, and the open one's start.
+    fallbacks: Vec<(u64, f64, Option<f64>)>,
     static_rows: Vec<StaticRow>,
     scenario: String,
     seed: u64,
@@ -250,6 +263,7 @@ impl SummaryObserver {
                     model,
                     alpha_per_s,
                     tau_s,
+                    linked: v.v2v.is_some() && matches!(v.driver, Driver::Cav(_)),
                 }
             })
             .collect();
@@ -257,6 +271,7 @@ impl SummaryObserver {
             safety,
             amplitude,
             collisions: Vec::new(),
+            fallbacks: vec![(0, 0.0, None); n],
             static_rows,
             scenario: settings.scenario_name.clone(),
             seed: settings.seed,
@@ -342,17 +357,31 @@ impl Observer for SummaryObserver {
     }
 
     fn event(&mut self, e: &RunEvent) -> Result<(), ObserverError> {
-        let RunEvent::Collision {
-            t_s,
-            follower,
-            leader,
-            ..
-        } = *e;
-        self.collisions.push(CollisionSummary {
-            t_s,
-            follower,
-            leader,
-        });
+        match *e {
+            RunEvent::Collision {
+                t_s,
+                follower,
+                leader,
+                ..
+            } => self.collisions.push(CollisionSummary {
+                t_s,
+                follower,
+                leader,
+            }),
+            RunEvent::Fallback {
+                t_s,
+                vehicle,
+                started,
+            } => {
+                if let Some(f) = self.fallbacks.get_mut(vehicle) {
+                    match (started, f.2) {
+                        (true, None) => *f = (f.0 + 1, f.1, Some(t_s)),
+                        (false, Some(from)) => *f = (f.0, f.1 + (t_s - from), None),
+                        _ => {}
+                    }
+                }
+            }
+        }
         Ok(())
     }
 
@@ -363,6 +392,13 @@ impl Observer for SummaryObserver {
             // See `new`: on a ring, relative to the disturbance's own dip (or nothing).
             a.relative_to_ring(self.ring_reference_mps);
         }
+        // A fallback still on at the end counts until then.
+        let fallbacks: Vec<(u64, f64)> = self
+            .fallbacks
+            .iter()
+            .map(|&(c, s, open)| (c, s + open.map_or(0.0, |from| end.t_end_s - from)))
+            .collect();
+        let any_linked = self.static_rows.iter().any(|r| r.linked);
         let vehicles = self
             .static_rows
             .iter()
@@ -373,6 +409,7 @@ impl Observer for SummaryObserver {
                      model,
                      alpha_per_s: alpha,
                      tau_s: tau,
+                     linked,
                  }| {
                     let s = &safety.vehicles[i];
                     let a = amp.as_ref().map(|a| a.vehicles[i]);
@@ -392,6 +429,8 @@ impl Observer for SummaryObserver {
                         spacing_violations_s: s.spacing_violations_s,
                         speed_amplitude_mps: a.and_then(|a| a.speed_amplitude_mps),
                         amplification: a.and_then(|a| a.amplification),
+                        v2v_fallbacks: linked.then_some(fallbacks[i].0),
+                        v2v_fallback_s: linked.then_some(fallbacks[i].1),
                     }
                 },
             )
@@ -433,6 +472,8 @@ impl Observer for SummaryObserver {
                 .filter(|(lo, hi)| lo.is_finite() && hi.is_finite())
                 .map(|(lo, hi)| 0.5 * (hi - lo))
                 .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x)))),
+            v2v_fallbacks: any_linked.then(|| fallbacks.iter().map(|f| f.0).sum()),
+            v2v_fallback_s: any_linked.then(|| fallbacks.iter().map(|f| f.1).sum()),
             vehicles,
         });
         Ok(())

@@ -270,6 +270,12 @@ impl Layout {
                 pred.derivative(2 * (j - self.offset) + 1)
             };
             let n = p.predecessors();
+            // A V2V link replaces what the messages carry by the held values.
+            let held = match s.v2v_linked.get(i - self.offset) {
+                Some(true) if M::READS_LEADER_ACCEL => Some(s.v2v_held[i - self.offset]),
+                _ => None,
+            };
+            let aj = held.map_or(aj, |h| h.accel_mps2);
             let obs = Observation {
                 spacing_m: xj - xi,
                 gap_m: xj - xi - self.pred_length_m[i],
@@ -277,7 +283,11 @@ impl Layout {
                 dv_mps: vj - vi,
                 leader_accel_mps2: aj,
                 speed_n_ahead_mps: if n > 1 {
-                    self.speed_ahead(i, n as usize, s.t, &pred, pl)
+                    match held {
+                        Some(h) if h.speed_n_ahead_mps.is_nan() => vj,
+                        Some(h) => h.speed_n_ahead_mps,
+                        None => self.speed_ahead(i, n as usize, s.t, &pred, pl),
+                    }
                 } else {
                     vj
                 },

@@ -116,6 +116,10 @@ pub(super) struct Stage<'a> {
     /// none), for a CACC that reads a predecessor's acceleration of this pass.
     pub(super) actuation: &'a super::actuation::Actuation,
     pub(super) noise_mps2: &'a [f64],
+    /// Per follower, whether its CACC reads V2V through a link ([`crate::v2v`]), and what
+    /// it reads in this step (both empty: no links).
+    pub(super) v2v_linked: &'a [bool],
+    pub(super) v2v_held: &'a [crate::v2v::Held],
 }
 
 impl Layout {

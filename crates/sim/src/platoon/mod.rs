@@ -48,6 +48,7 @@ use stopgo_model::{ring_predecessor, CavRun, HdvRun};
 use crate::driver_noise::DriverNoise;
 use crate::leader::Leader;
 use crate::population::{Driver, Population};
+use crate::v2v::{FallbackChange, V2v};
 use actuation::Actuation;
 use layout::{Layout, Models, Segment, Stage, PREFETCH_FROM};
 use units::{eval_units, Unit};
@@ -81,6 +82,8 @@ pub struct Platoon {
     /// Noise and actuator lags: what turns commands into accelerations.
     actuation: Actuation,
     noise: Option<DriverNoise>,
+    /// The CACCs' V2V links, if any vehicle has one.
+    v2v: Option<V2v>,
 }
 
 /// The platoon's fast paths, each of which must give the plain evaluation's bits (tests turn
@@ -200,6 +203,7 @@ impl Platoon {
             fast: FastPaths::ALL,
             actuation: Actuation::new(&lags_s, 2 * (n - offset)),
             noise: None,
+            v2v: None,
             layout,
             segments,
             units,
@@ -213,11 +217,20 @@ impl Platoon {
         self.noise = (!noise.is_empty()).then_some(noise);
     }
 
-    /// Moves the time-stepped parts (the drivers' noise) to the next step: called by the loop
-    /// after each step, before the new point's derivative is asked for.
-    pub fn end_step(&mut self) {
+    /// Adds the CACCs' V2V links ([`V2v`]).
+    pub fn set_v2v(&mut self, v2v: V2v) {
+        self.v2v = (!v2v.is_empty()).then_some(v2v);
+    }
+
+    /// Moves the time-stepped parts (the drivers' noise, the V2V messages) to the next step:
+    /// called by the loop after each step, before the new point's derivative is asked for.
+    /// Fallbacks that start or end at the new point are pushed to `changes`.
+    pub fn end_step(&mut self, changes: &mut Vec<FallbackChange>) {
         if let Some(noise) = &mut self.noise {
             noise.advance();
+        }
+        if let Some(v2v) = &mut self.v2v {
+            v2v.advance(changes);
         }
     }
 
@@ -300,6 +313,10 @@ impl DelaySystem for Platoon {
     fn rhs(&mut self, t: f64, y: &[f64], past: &Past<'_>, dy: &mut [f64]) {
         let key = past.stage_key();
         let noise_mps2 = self.noise.as_ref().map_or(&[][..], |n| n.values_mps2());
+        let (v2v_linked, v2v_held) = self
+            .v2v
+            .as_ref()
+            .map_or((&[][..], &[][..]), |v| (v.linked(), v.held()));
         let stage = Stage {
             t,
             y,
@@ -309,6 +326,8 @@ impl DelaySystem for Platoon {
             flat: self.fast.flat_gather,
             actuation: &self.actuation,
             noise_mps2,
+            v2v_linked,
+            v2v_held,
         };
         self.accel_key = Some(key);
         eval_units(
@@ -334,5 +353,32 @@ impl DelaySystem for Platoon {
                 };
             }
         }
+        if let Some(v2v) = self.v2v.as_mut().filter(|v| v.sample_due()) {
+            // The first evaluation at a step boundary: what the senders' messages carry.
+            let layout = &self.layout;
+            v2v.record(|i, n| {
+                let (j, k) = (ring_predecessor(i, layout.n), ahead_of(layout, i, n));
+                let accel = if layout.offset == 1 && j == 0 {
+                    layout.leader_seen(t).2
+                } else {
+                    dy[2 * (j - offset) + 1]
+                };
+                let speed = if layout.offset == 1 && k == 0 {
+                    layout.leader_seen(t).1
+                } else {
+                    y[2 * (k - offset) + 1]
+                };
+                (accel, speed)
+            });
+        }
+    }
+}
+
+/// The vehicle `n` ahead of `i` (the leader at most, on an open road).
+fn ahead_of(layout: &Layout, i: usize, n: usize) -> usize {
+    if layout.offset == 1 {
+        i.saturating_sub(n)
+    } else {
+        (i + layout.n * n.div_ceil(layout.n.max(1)) - n) % layout.n
     }
 }

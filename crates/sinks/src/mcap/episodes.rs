@@ -13,6 +13,8 @@ pub(crate) enum EventKind {
     TtcBelowThreshold,
     SpacingBelowMin,
     SpacingAboveMax,
+    FallbackStart,
+    FallbackEnd,
 }
 
 impl EventKind {
@@ -22,6 +24,8 @@ impl EventKind {
             EventKind::TtcBelowThreshold => "ttc_below_threshold",
             EventKind::SpacingBelowMin => "spacing_below_min",
             EventKind::SpacingAboveMax => "spacing_above_max",
+            EventKind::FallbackStart => "v2v_fallback_start",
+            EventKind::FallbackEnd => "v2v_fallback_end",
         }
     }
 }

@@ -118,6 +118,32 @@ pub(crate) fn collision_event(kinds: &[VehicleKind], event: &RunEvent) -> LogEve
                 vehicle_label(kinds, leader)
             ),
         },
+        RunEvent::Fallback {
+            t_s,
+            vehicle,
+            started,
+        } => LogEvent {
+            t_s,
+            level: level::WARNING,
+            name: if started {
+                EventKind::FallbackStart.name()
+            } else {
+                EventKind::FallbackEnd.name()
+            },
+            vehicle: Some(vehicle),
+            value: 0.0,
+            message: if started {
+                format!(
+                    "t = {t_s:.3} s: {} lost its V2V messages and falls back to ACC",
+                    vehicle_label(kinds, vehicle)
+                )
+            } else {
+                format!(
+                    "t = {t_s:.3} s: {} receives V2V messages again (CACC)",
+                    vehicle_label(kinds, vehicle)
+                )
+            },
+        },
     }
 }
 
@@ -221,10 +247,13 @@ impl FrameFormatter {
 
     /// The `/events` message of a collision, if it starts a new episode.
     pub(crate) fn collision(&mut self, event: &RunEvent) -> Option<LogEvent> {
-        let RunEvent::Collision { follower, .. } = *event;
-        self.episodes
-            .collision_onset(follower)
-            .then(|| collision_event(&self.kinds, event))
+        match *event {
+            RunEvent::Collision { follower, .. } => self
+                .episodes
+                .collision_onset(follower)
+                .then(|| collision_event(&self.kinds, event)),
+            RunEvent::Fallback { .. } => Some(collision_event(&self.kinds, event)),
+        }
     }
 
     /// The frame's onsets of unsafe episodes and its `/metrics` message, after its TTC.
