@@ -1,7 +1,7 @@
 //! What the imperfections of SPEC §7 cost (issue 20's budget: within 1.3× the ideal run):
 //! each case beside the same run without it. Throughput in vehicle-steps (followers × steps).
 //!
-//! `cargo bench --bench imperfections`.
+//! `cargo bench --bench imperfections` (`-- cacc_100` for the V2V pair alone).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -64,10 +64,30 @@ fn bench_imperfections(c: &mut Criterion) {
             }
         })
     };
+    // 100 CACCs behind a sine leader; with a 10 Hz link, bursty loss and a timeout (so that
+    // fallbacks start and end) beside the ideal continuous feed-forward.
+    let cacc = |link: bool| {
+        let mut v = json!({"format": 1, "name": "cacc-100", "equilibrium_speed_mps": 25.0,
+            "leader": {"perturbation": [{"type": "sine", "amplitude_mps": 1.0,
+                                         "omega_rad_s": 0.6}]},
+            "vehicles": [{"type": "cav", "count": 100, "controller": {"type": "cacc",
+                "kv": 0.6, "kp": 0.2, "lambda2_s": 0.6, "ka": 0.8, "comm_delay_s": 0.1}}],
+            "time": {"dt_s": 0.05, "duration_s": 300.0, "method": "rk4"}});
+        if link {
+            v["vehicles"][0]["v2v"] = json!({"rate_hz": 10, "timeout_s": 0.3,
+                "loss": {"gilbert_elliott": {"p_good_to_bad": 0.02, "p_bad_to_good": 0.1}}});
+        }
+        let text = v.to_string();
+        let loaded =
+            LoadedScenario::from_value(v, text, "cacc-100", &scenarios_dir()).expect("valid");
+        Prepared::new(loaded, &Overrides::default()).expect("prepared")
+    };
     let cases = [
         ("ring_fvdm_1000", "ideal", ring(false)),
         ("ring_fvdm_1000", "ou_noise", ring(true)),
         ("ring_fvdm_1000", "actuator_lag_every_driver", lagged(true)),
+        ("cacc_100", "ideal", cacc(false)),
+        ("cacc_100", "v2v_bursty_loss", cacc(true)),
     ];
     for (name, label, p) in &cases {
         g.throughput(Throughput::Elements(vehicle_steps(p)));

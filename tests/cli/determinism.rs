@@ -120,6 +120,30 @@ fn imperfect_runs_are_byte_identical_across_thread_counts() {
     assert!(one == csv("2"), "CSV with 2 threads differs from 1 thread");
 }
 
+/// A CACC platoon with bursty V2V loss: the channels are seeded per receiver and change at
+/// step boundaries only, so neither the bytes nor the fallbacks depend on the threads.
+#[test]
+fn v2v_runs_are_byte_identical_across_thread_counts() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut scenario = wide_platoon(20_000, 0.5);
+    scenario["vehicles"][0]["count"] = json!(3);
+    scenario["vehicles"][0]["controller"] =
+        json!({"type": "cacc", "kv": 0.6, "kp": 0.2, "ka": 0.8, "comm_delay_s": 0.1});
+    scenario["vehicles"][0]["v2v"] = json!({"rate_hz": 10, "timeout_s": 0.1,
+        "loss": {"gilbert_elliott": {"p_good_to_bad": 0.3, "p_bad_to_good": 0.3}}});
+    let scenario = write(dir.path(), "v2v.json", &scenario);
+    let csv = |threads: &str| {
+        let path = dir.path().join(format!("t{threads}.csv"));
+        ok(
+            &["run", s(&scenario), "--quiet", "--csv", s(&path)],
+            threads,
+        );
+        std::fs::read(path).expect("csv")
+    };
+    let one = csv("1");
+    assert!(one == csv("2"), "CSV with 2 threads differs from 1 thread");
+}
+
 #[test]
 fn runs_are_byte_identical_across_thread_counts_and_record_every_only_thins() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -133,3 +133,120 @@ fn the_schema_documents_the_imperfections() {
         assert!(text.contains(field), "{field} missing from the schema");
     }
 }
+
+fn open_road_with(group: Value) -> Value {
+    json!({"format": 1, "name": "bad", "equilibrium_speed_mps": 20.0,
+           "leader": {"perturbation": []},
+           "vehicles": [group], "time": {"dt_s": 0.1, "duration_s": 1.0}})
+}
+
+fn cacc_with(v2v: Value) -> Value {
+    json!({"type": "cav", "count": 3, "v2v": v2v,
+           "controller": {"type": "cacc", "kv": 0.6, "kp": 0.2, "ka": 0.8}})
+}
+
+#[test]
+fn bad_v2v_links_are_refused_naming_the_field() {
+    let ge = |p_gb: f64, loss_bad: f64| {
+        json!({"rate_hz": 10, "loss": {"gilbert_elliott":
+            {"p_good_to_bad": p_gb, "p_bad_to_good": 0.2, "loss_bad": loss_bad}}})
+    };
+    refused(
+        &open_road_with(cacc_with(
+            json!({"rate_hz": 10, "loss": {"bernoulli": {"p": 1.5}}}),
+        )),
+        "vehicles[0].v2v.loss.bernoulli.p",
+    );
+    refused(
+        &open_road_with(cacc_with(ge(-0.1, 1.0))),
+        "vehicles[0].v2v.loss.gilbert_elliott.p_good_to_bad",
+    );
+    refused(
+        &open_road_with(cacc_with(ge(0.1, 1.01))),
+        "vehicles[0].v2v.loss.gilbert_elliott.loss_bad",
+    );
+    refused(
+        &open_road_with(cacc_with(json!({"rate_hz": 0}))),
+        "vehicles[0].v2v.rate_hz",
+    );
+    refused(
+        &open_road_with(cacc_with(json!({"rate_hz": 10, "timeout_s": -1}))),
+        "vehicles[0].v2v.timeout_s",
+    );
+    refused(
+        &open_road_with(json!({"type": "cav", "count": 3, "v2v": {"rate_hz": 10},
+                               "controller": {"type": "acc", "kv": 0.6, "kp": 0.2}})),
+        "vehicles[0].v2v",
+    );
+    refused(
+        &open_road_with(json!({"type": "hdv", "count": 3, "v2v": {"rate_hz": 10},
+                               "model": {"type": "idm"}})),
+        "vehicles[0].v2v",
+    );
+}
+
+/// The shipped V2V scenario: bursty loss makes the CACCs fall back to ACC now and then, the
+/// summary counts it and the log has an event for every start and end.
+#[test]
+fn bursty_loss_makes_the_caccs_fall_back_and_the_log_says_when() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = shipped("cacc-v2v-loss.json");
+    let path = write_json(dir.path(), "v2v.json", &scenario);
+    let log = dir.path().join("run.mcap");
+    let out = stopgo(&[
+        "run",
+        path.to_str().expect("path"),
+        "--quiet",
+        "--out",
+        log.to_str().expect("path"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = run_summary(&path, &[]);
+    let fallbacks = summary["v2v_fallbacks"].as_u64().expect("v2v_fallbacks");
+    assert!(fallbacks > 0, "{summary}");
+    let per_vehicle: u64 = summary["vehicles"]
+        .as_array()
+        .expect("vehicles")
+        .iter()
+        .map(|v| v["v2v_fallbacks"].as_u64().expect("per vehicle"))
+        .sum();
+    assert_eq!(per_vehicle, fallbacks);
+    let inspected = stopgo(&["inspect", log.to_str().expect("path"), "--json"]);
+    assert!(
+        inspected.status.success(),
+        "{}",
+        String::from_utf8_lossy(&inspected.stderr)
+    );
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(text.contains("v2v_fallback_start"), "{text}");
+    // Without the link the same platoon is the ideal CACC: no fallbacks reported at all.
+    let mut ideal = scenario.clone();
+    ideal["vehicles"][0]
+        .as_object_mut()
+        .expect("group")
+        .remove("v2v");
+    let ideal = run_summary(&write_json(dir.path(), "ideal.json", &ideal), &[]);
+    assert!(ideal.get("v2v_fallbacks").is_none());
+}
+
+#[test]
+fn the_schema_documents_the_v2v_link() {
+    let out = stopgo(&["schema"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for field in [
+        "v2v",
+        "rate_hz",
+        "timeout_s",
+        "bernoulli",
+        "gilbert_elliott",
+        "p_good_to_bad",
+        "loss_bad",
+    ] {
+        assert!(text.contains(field), "{field} missing from the schema");
+    }
+}

@@ -305,6 +305,9 @@ impl FrameFormatter {
                 o.spacing_max_m.unwrap_or(f64::NAN)
             ),
             EventKind::Collision => format!("t = {t_s:.3} s: {who} collided"),
+            // Reported by the simulation (`collision_event`), never an episode's onset.
+            EventKind::FallbackStart => format!("t = {t_s:.3} s: {who} falls back to ACC"),
+            EventKind::FallbackEnd => format!("t = {t_s:.3} s: {who} back to CACC"),
         }
     }
 
