@@ -151,6 +151,15 @@ pub fn step_warnings(prepared: &Prepared) -> Vec<StepWarning> {
                               dt = 2 τ_a, RK4 from 2.79 τ_a)",
             });
         }
+        if let Some(link) = group.v2v.filter(|l| dt_s > 1.0 / l.rate_hz) {
+            warnings.push(StepWarning::LongerThanTimeScale {
+                what: format!("the V2V message period vehicles[{g}].v2v.rate_hz"),
+                dt_s,
+                scale_s: 1.0 / link.rate_hz,
+                consequence: "messages are sent at step boundaries, one per step at most: \
+                              the link runs at 1/dt",
+            });
+        }
         if let Some(noise) = prepared.loaded.noise.get(g).copied().flatten() {
             if dt_s > noise.correlation_s {
                 warnings.push(StepWarning::LongerThanTimeScale {
@@ -223,6 +232,29 @@ mod tests {
             step_warnings(&Prepared::new(loaded, &Overrides::default()).unwrap()),
             vec![]
         );
+    }
+
+    #[test]
+    fn a_v2v_rate_above_the_step_rate_is_named() {
+        let text = |dt: f64| {
+            format!(
+                r#"{{"format": 1, "name": "v2v", "equilibrium_speed_mps": 20,
+                  "leader": {{"perturbation": []}},
+                  "vehicles": [{{"type": "cav", "count": 3, "v2v": {{"rate_hz": 10}},
+                    "controller": {{"type": "cacc", "kv": 0.6, "kp": 0.2, "ka": 0.8}}}}],
+                  "time": {{"dt_s": {dt}, "duration_s": 100}}}}"#
+            )
+        };
+        let warnings = |dt: f64| {
+            let loaded = LoadedScenario::from_text(&text(dt), "v.json", Path::new(".")).unwrap();
+            step_warnings(&Prepared::new(loaded, &Overrides::default()).unwrap())
+        };
+        let coarse: Vec<String> = warnings(0.2).iter().map(ToString::to_string).collect();
+        assert!(
+            coarse.iter().any(|t| t.contains("vehicles[0].v2v.rate_hz")),
+            "{coarse:?}"
+        );
+        assert_eq!(warnings(0.1), vec![]);
     }
 
     #[test]
