@@ -1,6 +1,7 @@
 //! stopgo-sim: the simulation core — the vehicles of a run ([`population`]), the leader's
 //! prescribed motion ([`leader`]), the platoon as a delay-differential system ([`platoon`]),
-//! the drivers' acceleration noise ([`driver_noise`]), the loop that integrates it
+//! the drivers' acceleration noise ([`driver_noise`]), the CACCs' V2V links ([`v2v`]), the
+//! loop that integrates it
 //! ([`simulation`]), and the [`observer::Observer`] trait through
 //! which the loop tells the world what happens. The run's [`summary`] is one such observer;
 //! [`background::Background`] runs any observer on a thread of its own.
