@@ -1,6 +1,7 @@
 //! stopgo-sim: the simulation core — the vehicles of a run ([`population`]), the leader's
 //! prescribed motion ([`leader`]), the platoon as a delay-differential system ([`platoon`]),
-//! the drivers' acceleration noise ([`driver_noise`]), the loop that integrates it
+//! the drivers' acceleration noise ([`driver_noise`]), the CACCs' V2V links ([`v2v`]), the
+//! loop that integrates it
 //! ([`simulation`]), and the [`observer::Observer`] trait through
 //! which the loop tells the world what happens. The run's [`summary`] is one such observer;
 //! [`background::Background`] runs any observer on a thread of its own.
@@ -24,7 +25,7 @@
 //! let vehicle = Vehicle {
 //!     kind: VehicleKind::Hdv, length_m: 5.0, driver,
 //!     accel_min_mps2: f64::NEG_INFINITY, accel_max_mps2: f64::INFINITY, group: Some(0),
-//!     actuator_lag_s: 0.0, noise: None,
+//!     actuator_lag_s: 0.0, noise: None, v2v: None,
 //! };
 //! let population = Population {
 //!     vehicles: vec![vehicle; 2],
@@ -52,6 +53,7 @@ pub mod platoon;
 pub mod population;
 pub mod simulation;
 pub mod summary;
+pub mod v2v;
 
 pub use driver_noise::{DriverNoise, OuNoise};
 pub use leader::{Leader, Perturbation, Trace};
@@ -60,3 +62,4 @@ pub use platoon::Override;
 pub use population::{Driver, Population, Vehicle};
 pub use simulation::{OnCollision, RunError, RunSettings, Simulation};
 pub use summary::{Summary, SummaryObserver, SummarySetup};
+pub use v2v::{LossModel, V2vLink};
