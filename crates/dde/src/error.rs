@@ -30,4 +30,14 @@ pub enum DdeError {
         max_delay_s: f64,
         dt_s: f64,
     },
+    /// A remap names an old component that does not exist.
+    #[error("component {index} is to come from old component {old}, but there are {dim}")]
+    BadSource {
+        index: usize,
+        old: usize,
+        dim: usize,
+    },
+    /// A remap gives a source for each of `got` components; the new system has `expected`.
+    #[error("a remap gives {got} sources for a system of {expected} components")]
+    SourceCount { got: usize, expected: usize },
 }

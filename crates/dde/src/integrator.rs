@@ -75,14 +75,14 @@ fn history_rows(max_delay_s: f64, dt_s: f64) -> u128 {
 ///
 /// The stepping loop does not allocate.
 pub struct Integrator {
-    method: Method,
-    dt_s: f64,
+    pub(crate) method: Method,
+    pub(crate) dt_s: f64,
     t0_s: f64,
-    n: i64,
-    y: Vec<f64>,
+    pub(crate) n: i64,
+    pub(crate) y: Vec<f64>,
     stage_y: Vec<f64>,
     k: [Vec<f64>; 4],
-    ring: Ring,
+    pub(crate) ring: Ring,
     /// `tables[i].lags[k]`: where lag k falls at the i-th distinct stage time.
     tables: Vec<StageTable>,
     /// The distinct stage times as fractions of the step.

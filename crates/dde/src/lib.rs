@@ -62,6 +62,7 @@ mod history;
 mod integrator;
 mod lag_rows;
 mod method;
+mod remap;
 mod system;
 
 pub use error::DdeError;
@@ -70,4 +71,5 @@ pub use history::{LagView, Past, StageKey};
 pub use integrator::{history_bytes, Config, Integrator, Stats, StepOutcome};
 pub use lag_rows::{GatherOptions, LagRows};
 pub use method::Method;
+pub use remap::Source;
 pub use system::{DelaySystem, FnHistory, InitialHistory};
