@@ -367,6 +367,73 @@ impl Default for AnalysisSpec {
     }
 }
 
+/// A vehicle entering or leaving the lane during the run (SPEC §7 `events`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum EventSpec {
+    /// A vehicle enters the lane in front of vehicle `ahead_of` (an id) at bumper-to-bumper
+    /// gap `gap_m` to it and speed `speed_mps`, having driven at that speed before; it takes
+    /// the next free id (the vehicle count, then one more per earlier cut-in).
+    CutIn {
+        t_s: f64,
+        ahead_of: usize,
+        gap_m: f64,
+        speed_mps: f64,
+        /// The entering vehicle: a group of `vehicles` without `count`.
+        vehicle: EventVehicle,
+    },
+    /// Vehicle `vehicle` (an id, not the leader) leaves the lane.
+    CutOut { t_s: f64, vehicle: usize },
+}
+
+impl EventSpec {
+    pub fn t_s(&self) -> f64 {
+        match self {
+            EventSpec::CutIn { t_s, .. } | EventSpec::CutOut { t_s, .. } => *t_s,
+        }
+    }
+}
+
+/// The vehicle of a cut-in: the fields of a [`VehicleGroup`] but `count`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EventVehicle {
+    #[serde(rename = "type")]
+    pub kind: GroupKind,
+    #[serde(default = "five")]
+    pub length_m: f64,
+    /// HDV: the driver model (without `noise`: driver noise and events do not mix).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Option<HdvModelSpec>")]
+    pub model: Option<Value>,
+    /// CAV: the controller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(with = "Option<CavControllerSpec>")]
+    pub controller: Option<Value>,
+    #[serde(default)]
+    pub accel_bounds_mps2: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comm_delay_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuator_lag_s: Option<f64>,
+}
+
+impl EventVehicle {
+    /// As a group of one vehicle.
+    pub fn group(&self) -> VehicleGroup {
+        VehicleGroup {
+            kind: self.kind,
+            count: 1,
+            length_m: self.length_m,
+            model: self.model.clone(),
+            controller: self.controller.clone(),
+            accel_bounds_mps2: self.accel_bounds_mps2,
+            comm_delay_s: self.comm_delay_s,
+            actuator_lag_s: self.actuator_lag_s,
+        }
+    }
+}
+
 /// A scenario file, format 1 (SPEC §3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -388,6 +455,9 @@ pub struct Scenario {
     pub leader: Option<LeaderSpec>,
     #[serde(default)]
     pub disturbances: Vec<Disturbance>,
+    /// Cut-ins and cut-outs, in time order (SPEC §7; open road only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub events: Vec<EventSpec>,
     /// Groups, in order from the front.
     pub vehicles: Vec<VehicleGroup>,
     #[serde(default)]
@@ -420,6 +490,8 @@ pub struct LoadedScenario {
     pub groups: Vec<GroupModel>,
     /// Per group, its drivers' acceleration noise (`model.noise`), if any.
     pub noise: Vec<Option<stopgo_sim::OuNoise>>,
+    /// Per event, the entering vehicle's model (None for a cut-out).
+    pub event_models: Vec<Option<GroupModel>>,
     /// The scenario text as read (for logs that explain themselves).
     pub text: String,
     /// Name used in messages.
@@ -536,78 +608,38 @@ impl LoadedScenario {
         let mut groups = Vec::with_capacity(scenario.vehicles.len());
         let mut noise = Vec::with_capacity(scenario.vehicles.len());
         for (i, g) in scenario.vehicles.iter().enumerate() {
-            let here = format!("vehicles[{i}]");
-            if let Some(lag) = g.actuator_lag_s {
-                if !(lag.is_finite() && lag >= 0.0) {
-                    return Err(err(
-                        format!("{here}.actuator_lag_s"),
-                        format!("must be a time ≥ 0 s, got {lag}"),
-                    ));
-                }
-            }
-            let mut group_noise = None;
-            let model = match (g.kind, &g.model, &g.controller) {
-                (GroupKind::Hdv, Some(m), None) => {
-                    let mut m = m.clone();
-                    if let Some(n) = m.as_object_mut().and_then(|o| o.remove("noise")) {
-                        group_noise = Some(parse_noise(&n, &format!("{here}.model.noise"), file)?);
-                    }
-                    GroupModel::Hdv(tagged::<HdvModelSpec>(&m, &format!("{here}.model"), file)?)
-                }
-                (GroupKind::Cav, None, Some(c)) => {
-                    let mut c = c.clone();
-                    if let Some(d) = g.comm_delay_s {
-                        match c.as_object_mut() {
-                            Some(obj) if obj.contains_key("comm_delay_s") => {
-                                return Err(err(
-                                    format!("{here}.comm_delay_s"),
-                                    "given both here and in the controller: keep one".into(),
-                                ))
-                            }
-                            Some(obj) => {
-                                obj.insert("comm_delay_s".into(), Value::from(d));
-                            }
-                            None => {}
-                        }
-                    }
-                    GroupModel::Cav(tagged::<CavControllerSpec>(
-                        &c,
-                        &format!("{here}.controller"),
-                        file,
-                    )?)
-                }
-                (GroupKind::Hdv, None, _) => {
-                    return Err(err(here, "an hdv group needs a \"model\"".into()))
-                }
-                (GroupKind::Hdv, Some(_), Some(_)) => {
-                    return Err(err(
-                        format!("{here}.controller"),
-                        "an hdv group has a \"model\", not a \"controller\"".into(),
-                    ))
-                }
-                (GroupKind::Cav, _, None) => {
-                    return Err(err(here, "a cav group needs a \"controller\"".into()))
-                }
-                (GroupKind::Cav, Some(_), Some(_)) => {
-                    return Err(err(
-                        format!("{here}.model"),
-                        "a cav group has a \"controller\", not a \"model\"".into(),
-                    ))
-                }
-            };
-            if g.kind == GroupKind::Hdv && g.comm_delay_s.is_some() {
-                return Err(err(
-                    format!("{here}.comm_delay_s"),
-                    "only CAVs communicate; a human's delay is the model's tau_s".into(),
-                ));
-            }
+            let (model, group_noise) = group_model(g, &format!("vehicles[{i}]"), file)?;
             groups.push(model);
             noise.push(group_noise);
+        }
+        let mut event_models = Vec::with_capacity(scenario.events.len());
+        for (k, e) in scenario.events.iter().enumerate() {
+            event_models.push(match e {
+                EventSpec::CutIn { vehicle, .. } => {
+                    let here = format!("events[{k}].vehicle");
+                    let (model, noise) = group_model(&vehicle.group(), &here, file)?;
+                    if noise.is_some() {
+                        return Err(err(
+                            format!("{here}.model.noise"),
+                            "driver noise and events do not mix (yet)".into(),
+                        ));
+                    }
+                    Some(model)
+                }
+                EventSpec::CutOut { .. } => None,
+            });
+        }
+        if !scenario.events.is_empty() && noise.iter().any(Option::is_some) {
+            return Err(err(
+                "events".into(),
+                "driver noise (model.noise) and events do not mix (yet)".into(),
+            ));
         }
         Ok(LoadedScenario {
             scenario,
             groups,
             noise,
+            event_models,
             text,
             file: file.to_string(),
             base_dir: base_dir.to_path_buf(),
@@ -623,6 +655,87 @@ impl LoadedScenario {
             message: message.into(),
         }
     }
+}
+
+/// A group's model (or controller) and its drivers' noise, checked; `here` names the group in
+/// messages.
+fn group_model(
+    g: &VehicleGroup,
+    here: &str,
+    file: &str,
+) -> Result<(GroupModel, Option<stopgo_sim::OuNoise>), ScenarioError> {
+    let here = here.to_string();
+    let err = |path: String, message: String| ScenarioError {
+        file: file.to_string(),
+        path,
+        line_col: None,
+        message,
+    };
+    if let Some(lag) = g.actuator_lag_s {
+        if !(lag.is_finite() && lag >= 0.0) {
+            return Err(err(
+                format!("{here}.actuator_lag_s"),
+                format!("must be a time ≥ 0 s, got {lag}"),
+            ));
+        }
+    }
+    let mut group_noise = None;
+    let model = match (g.kind, &g.model, &g.controller) {
+        (GroupKind::Hdv, Some(m), None) => {
+            let mut m = m.clone();
+            if let Some(n) = m.as_object_mut().and_then(|o| o.remove("noise")) {
+                group_noise = Some(parse_noise(&n, &format!("{here}.model.noise"), file)?);
+            }
+            GroupModel::Hdv(tagged::<HdvModelSpec>(&m, &format!("{here}.model"), file)?)
+        }
+        (GroupKind::Cav, None, Some(c)) => {
+            let mut c = c.clone();
+            if let Some(d) = g.comm_delay_s {
+                match c.as_object_mut() {
+                    Some(obj) if obj.contains_key("comm_delay_s") => {
+                        return Err(err(
+                            format!("{here}.comm_delay_s"),
+                            "given both here and in the controller: keep one".into(),
+                        ))
+                    }
+                    Some(obj) => {
+                        obj.insert("comm_delay_s".into(), Value::from(d));
+                    }
+                    None => {}
+                }
+            }
+            GroupModel::Cav(tagged::<CavControllerSpec>(
+                &c,
+                &format!("{here}.controller"),
+                file,
+            )?)
+        }
+        (GroupKind::Hdv, None, _) => {
+            return Err(err(here, "an hdv group needs a \"model\"".into()))
+        }
+        (GroupKind::Hdv, Some(_), Some(_)) => {
+            return Err(err(
+                format!("{here}.controller"),
+                "an hdv group has a \"model\", not a \"controller\"".into(),
+            ))
+        }
+        (GroupKind::Cav, _, None) => {
+            return Err(err(here, "a cav group needs a \"controller\"".into()))
+        }
+        (GroupKind::Cav, Some(_), Some(_)) => {
+            return Err(err(
+                format!("{here}.model"),
+                "a cav group has a \"controller\", not a \"model\"".into(),
+            ))
+        }
+    };
+    if g.kind == GroupKind::Hdv && g.comm_delay_s.is_some() {
+        return Err(err(
+            format!("{here}.comm_delay_s"),
+            "only CAVs communicate; a human's delay is the model's tau_s".into(),
+        ));
+    }
+    Ok((model, group_noise))
 }
 
 /// A group's `model.noise`, checked: σ > 0 and θ > 0, finite.

@@ -4,14 +4,15 @@
 
 use std::path::Path;
 
+use stopgo_sim::lane_event::check_events;
 use stopgo_sim::{
-    Leader, Override, Perturbation, Population, RunError, RunSettings, Simulation, SummaryObserver,
-    SummarySetup, Trace,
+    LaneEvent, LaneEventError, Leader, Override, Perturbation, Population, RunError, RunSettings,
+    Simulation, SummaryObserver, SummarySetup, Trace, Vehicle,
 };
 
 use stopgo_metrics::{check_spacing_bounds, MetricsError};
 
-use crate::format::{LoadedScenario, PerturbationSpec, Road, ScenarioError};
+use crate::format::{EventSpec, LoadedScenario, PerturbationSpec, Road, ScenarioError};
 use crate::memory::{human_bytes, memory_fits, run_bytes};
 use crate::population::build_population;
 
@@ -31,6 +32,8 @@ pub struct Prepared {
     pub population: Population,
     pub leader: Option<Leader>,
     pub overrides: Vec<Override>,
+    /// Cut-ins and cut-outs (SPEC §7 `events`), checked against the lane.
+    pub events: Vec<LaneEvent>,
     pub settings: RunSettings,
 }
 
@@ -179,6 +182,8 @@ impl Prepared {
             });
         }
 
+        let events = lane_events(&loaded, &population, steps as f64 * dt)?;
+
         // Memory: the history ring is the only allocation that grows with the delays.
         let max_delay_s = population.max_delay_s();
         let followers = n - usize::from(population.is_open_road());
@@ -215,18 +220,27 @@ impl Prepared {
             population,
             leader,
             overrides,
+            events,
             settings,
         })
     }
 
     /// The simulation, ready to run.
     pub fn simulation(&self) -> Result<Simulation, RunError> {
-        Simulation::new(
+        let mut sim = Simulation::new(
             &self.population,
             self.leader.clone(),
             self.overrides.clone(),
             self.settings.clone(),
-        )
+        )?;
+        if !self.events.is_empty() {
+            sim.set_lane_events(
+                &self.population,
+                self.overrides.clone(),
+                self.events.clone(),
+            );
+        }
+        Ok(sim)
     }
 
     /// Planned end time, s.
@@ -443,4 +457,98 @@ fn unquote(cell: &str) -> &str {
     c.strip_prefix('"')
         .and_then(|c| c.strip_suffix('"'))
         .map_or(c, str::trim)
+}
+
+/// The scenario's `events`, checked (times within the run and in order, gaps and speeds, every
+/// vehicle named there at its time, never the leader) and with each entering vehicle built as
+/// a group of one would be.
+fn lane_events(
+    loaded: &LoadedScenario,
+    population: &Population,
+    t_end_s: f64,
+) -> Result<Vec<LaneEvent>, ScenarioError> {
+    let s = &loaded.scenario;
+    let mut events = Vec::with_capacity(s.events.len());
+    for (k, (e, model)) in s.events.iter().zip(&loaded.event_models).enumerate() {
+        let here = |f: &str| format!("events[{k}].{f}");
+        let t_s = e.t_s();
+        if !(t_s.is_finite() && t_s > 0.0 && t_s <= t_end_s) {
+            return Err(loaded.error(
+                here("t_s"),
+                format!("must be a time in (0, {t_end_s}] s (the run), got {t_s}"),
+            ));
+        }
+        events.push(match (e, model) {
+            (
+                EventSpec::CutIn {
+                    ahead_of,
+                    gap_m,
+                    speed_mps,
+                    vehicle,
+                    ..
+                },
+                Some(model),
+            ) => {
+                if !(gap_m.is_finite() && *gap_m > 0.0) {
+                    return Err(loaded.error(
+                        here("gap_m"),
+                        format!("must be a gap > 0 m (the vehicles would overlap), got {gap_m}"),
+                    ));
+                }
+                if !(speed_mps.is_finite() && *speed_mps >= 0.0) {
+                    return Err(loaded.error(
+                        here("speed_mps"),
+                        format!("must be a speed ≥ 0, got {speed_mps}"),
+                    ));
+                }
+                let mut one = loaded.clone();
+                one.scenario.vehicles = vec![vehicle.group()];
+                one.scenario.events.clear();
+                one.groups = vec![model.clone()];
+                one.noise = vec![None];
+                one.event_models.clear();
+                let built = build_population(&one).map_err(|mut e| {
+                    e.path = e
+                        .path
+                        .replacen("vehicles[0]", &format!("events[{k}].vehicle"), 1);
+                    e
+                })?;
+                let Some(&v) = built.vehicles.last() else {
+                    return Err(loaded.error(here("vehicle"), "no vehicle"));
+                };
+                LaneEvent::CutIn {
+                    t_s,
+                    ahead_of: *ahead_of,
+                    gap_m: *gap_m,
+                    speed_mps: *speed_mps,
+                    vehicle: Vehicle { group: None, ..v },
+                }
+            }
+            (EventSpec::CutOut { vehicle, .. }, _) => LaneEvent::CutOut {
+                t_s,
+                vehicle: *vehicle,
+            },
+            (EventSpec::CutIn { .. }, None) => {
+                return Err(loaded.error(here("vehicle"), "a cut-in needs a vehicle"));
+            }
+        });
+    }
+    check_events(&events, population.len(), population.is_open_road()).map_err(|e| {
+        let path = match e {
+            LaneEventError::Absent { event, .. } | LaneEventError::Leader { event, .. } => {
+                match s.events.get(event) {
+                    Some(EventSpec::CutIn { .. }) => format!("events[{event}].ahead_of"),
+                    _ => format!("events[{event}].vehicle"),
+                }
+            }
+            LaneEventError::Order { event } => format!("events[{event}].t_s"),
+            LaneEventError::Ring => "events".to_string(),
+        };
+        let message = e.to_string();
+        let message = message
+            .split_once(": ")
+            .map_or(message.as_str(), |(_, m)| m);
+        loaded.error(path, message)
+    })?;
+    Ok(events)
 }

@@ -46,6 +46,7 @@
 
 pub mod background;
 pub mod driver_noise;
+pub mod lane_event;
 pub mod leader;
 pub mod observer;
 pub mod platoon;
@@ -54,6 +55,7 @@ pub mod simulation;
 pub mod summary;
 
 pub use driver_noise::{DriverNoise, OuNoise};
+pub use lane_event::{LaneEvent, LaneEventError};
 pub use leader::{Leader, Perturbation, Trace};
 pub use observer::{Cadence, Observer, ObserverError, VehicleKind};
 pub use platoon::Override;

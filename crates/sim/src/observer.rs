@@ -95,6 +95,12 @@ impl OwnedRunInfo {
 /// reads it: at a recorded step always; at a step that is not recorded (only
 /// [`Cadence::EveryStep`] observers see it) only if one of those
 /// [`reads`](Observer::reads) it, and empty otherwise.
+///
+/// In a run with cut-ins or cut-outs (SPEC §7 `events`) the slices cover every id that drives
+/// at some time in the run, NaN for a vehicle not in the lane at this step, and
+/// `predecessor[i]` is the id vehicle `i` follows (None for the leader and for vehicles not in
+/// the lane); without events `predecessor` is empty and vehicle `i` follows `i − 1` (on a
+/// ring, vehicle 0 the last).
 #[derive(Debug, Clone, Copy)]
 pub struct Frame<'a> {
     pub step: u64,
@@ -104,6 +110,7 @@ pub struct Frame<'a> {
     pub a_mps2: &'a [f64],
     pub spacing_m: &'a [f64],
     pub gap_m: &'a [f64],
+    pub predecessor: &'a [Option<usize>],
 }
 
 /// Which per-vehicle slices of a [`Frame`] an observer reads ([`Observer::reads`]).
@@ -147,6 +154,7 @@ pub struct OwnedFrame {
     /// x, v, a, spacing, gap one after the other; `ends[k]` is where slice `k` ends.
     values: Vec<f64>,
     ends: [usize; 5],
+    predecessor: Vec<Option<usize>>,
 }
 
 impl OwnedFrame {
@@ -173,6 +181,8 @@ impl OwnedFrame {
             }
             *end = self.values.len();
         }
+        self.predecessor.clear();
+        self.predecessor.extend_from_slice(frame.predecessor);
     }
 
     /// Borrowed again, as the observer methods take it.
@@ -186,6 +196,7 @@ impl OwnedFrame {
             a_mps2: &self.values[e[1]..e[2]],
             spacing_m: &self.values[e[2]..e[3]],
             gap_m: &self.values[e[3]..e[4]],
+            predecessor: &self.predecessor,
         }
     }
 }
@@ -365,6 +376,7 @@ mod tests {
             a_mps2: &a,
             spacing_m: &h,
             gap_m: &g,
+            predecessor: &[],
         };
         let mut owned = OwnedFrame::default();
         // Filled twice: the second copy replaces the first.

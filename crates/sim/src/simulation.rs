@@ -10,6 +10,7 @@ use stopgo_dde::{Config, FnHistory, Integrator, Method, StepOutcome};
 use stopgo_model::ring_predecessor;
 
 use crate::driver_noise::DriverNoise;
+use crate::lane_event::{relane, sources, total_ids, LaneEvent};
 use crate::leader::Leader;
 use crate::observer::{
     Cadence, EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
@@ -127,6 +128,34 @@ pub struct Simulation {
     colliding: Vec<bool>,
     /// Some entry of `colliding` is set.
     any_colliding: bool,
+    /// Cut-ins and cut-outs, if the run has any.
+    lane: Option<Box<Lane>>,
+    /// Steps taken by the integrators before the current one (each event starts a new one).
+    steps_before: u64,
+}
+
+/// The lane of a run with cut-ins and cut-outs: the population in lane order, which vehicle
+/// is in which slot, and the outputs by id.
+struct Lane {
+    pop: Population,
+    /// Slot → vehicle id.
+    ids: Vec<usize>,
+    events: Vec<LaneEvent>,
+    /// The next event to apply.
+    next: usize,
+    /// The id the next entering vehicle takes.
+    next_id: usize,
+    /// The scenario's overrides, by vehicle id.
+    overrides: Vec<Override>,
+    kinds: Vec<VehicleKind>,
+    lengths_m: Vec<f64>,
+    /// The frame by id (NaN for vehicles not in the lane).
+    x: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    spacing: Vec<f64>,
+    gap: Vec<f64>,
+    predecessor: Vec<Option<usize>>,
 }
 
 impl Simulation {
@@ -177,7 +206,124 @@ impl Simulation {
             gap: vec![f64::NAN; n],
             colliding: vec![false; n],
             any_colliding: false,
+            lane: None,
+            steps_before: 0,
         })
+    }
+
+    /// Adds cut-ins and cut-outs (SPEC §7 `events`, in time order, checked with
+    /// [`check_events`](crate::lane_event::check_events)) to a run built from `pop` with
+    /// `overrides`. Each applies at the first step boundary at or after its time. Driver noise
+    /// is not carried across an event (the scenario refuses the two together).
+    pub fn set_lane_events(
+        &mut self,
+        pop: &Population,
+        overrides: Vec<Override>,
+        events: Vec<LaneEvent>,
+    ) {
+        if events.is_empty() {
+            self.lane = None;
+            return;
+        }
+        let total = total_ids(pop.len(), &events);
+        let mut kinds = self.kinds.clone();
+        let mut lengths_m = self.lengths_m.clone();
+        for e in &events {
+            if let LaneEvent::CutIn { vehicle, .. } = e {
+                kinds.push(vehicle.kind);
+                lengths_m.push(vehicle.length_m);
+            }
+        }
+        self.lane = Some(Box::new(Lane {
+            pop: pop.clone(),
+            ids: (0..pop.len()).collect(),
+            events,
+            next: 0,
+            next_id: pop.len(),
+            overrides,
+            kinds,
+            lengths_m,
+            x: vec![f64::NAN; total],
+            v: vec![f64::NAN; total],
+            a: vec![f64::NAN; total],
+            spacing: vec![f64::NAN; total],
+            gap: vec![f64::NAN; total],
+            predecessor: vec![None; total],
+        }));
+    }
+
+    /// Applies the events due at `t` (the current step boundary); true if any was.
+    fn apply_due_events(&mut self, t: f64) -> Result<bool, RunError> {
+        let mut applied = false;
+        // Within a millionth of a step: the boundary a time on the grid falls on.
+        let due = t + 1e-6 * self.settings.dt_s;
+        while let Some(lane) = self.lane.as_deref_mut() {
+            let Some(event) = lane.events.get(lane.next).filter(|e| e.t_s() <= due).cloned()
+            else {
+                break;
+            };
+            lane.next += 1;
+            let Some(new) = relane(&lane.pop, &lane.ids, &self.x, &event, lane.next_id) else {
+                continue;
+            };
+            let entering = new.from.iter().position(Option::is_none);
+            if entering.is_some() {
+                lane.next_id += 1;
+            }
+            let offset = self.offset;
+            let overrides: Vec<Override> = lane
+                .overrides
+                .iter()
+                .filter_map(|o| {
+                    let slot = new.ids.iter().position(|&id| id == o.vehicle)?;
+                    Some(Override {
+                        vehicle: slot,
+                        ..*o
+                    })
+                })
+                .collect();
+            let platoon = Platoon::new(&new.pop, self.platoon.leader().cloned(), overrides);
+            let sources = sources(&lane.pop, &new, offset);
+            // The entering vehicle's past: its own constant-speed motion up to now.
+            let (x_in, v_in, c_in) = match (entering, &event) {
+                (Some(slot), LaneEvent::CutIn { speed_mps, .. }) => {
+                    (new.pop.x0_m[slot], *speed_mps, 2 * (slot - offset))
+                }
+                _ => (0.0, 0.0, usize::MAX),
+            };
+            let fill = |c: usize, t_s: f64| {
+                if c == c_in {
+                    (x_in + v_in * (t_s - t), v_in)
+                } else if c == c_in.wrapping_add(1) {
+                    (v_in, 0.0)
+                } else {
+                    (0.0, 0.0)
+                }
+            };
+            let integrator = self.integrator.remap(&platoon, &sources, fill)?;
+            self.steps_before += self.integrator.steps();
+            self.integrator = integrator;
+            self.platoon = platoon;
+            let n = new.pop.len();
+            self.kinds = new.pop.vehicles.iter().map(|v| v.kind).collect();
+            self.lengths_m = new.pop.vehicles.iter().map(|v| v.length_m).collect();
+            self.n = n;
+            self.x.resize(n, 0.0);
+            self.v.resize(n, 0.0);
+            self.a.resize(n, 0.0);
+            self.spacing.resize(n, f64::NAN);
+            self.gap.resize(n, f64::NAN);
+            let colliding = &self.colliding;
+            self.colliding = new
+                .from
+                .iter()
+                .map(|f| f.is_some_and(|k| colliding[k]))
+                .collect();
+            lane.pop = new.pop;
+            lane.ids = new.ids;
+            applied = true;
+        }
+        Ok(applied)
     }
 
     /// The work counters of the integrator (steps, right-hand-side evaluations).
@@ -193,14 +339,18 @@ impl Simulation {
         cancel: &AtomicBool,
     ) -> Result<RunEnd, RunError> {
         let wall = Instant::now();
+        let (kinds, lengths_m) = match &self.lane {
+            Some(lane) => (&lane.kinds, &lane.lengths_m),
+            None => (&self.kinds, &self.lengths_m),
+        };
         let info = RunInfo {
             scenario_name: &self.settings.scenario_name,
             seed: self.settings.seed,
             dt_s: self.settings.dt_s,
             steps: self.settings.steps,
             record_every: self.settings.record_every,
-            kinds: &self.kinds,
-            lengths_m: &self.lengths_m,
+            kinds,
+            lengths_m,
             ring_length_m: self.ring_length_m,
         };
         let mut result = Ok(());
@@ -213,19 +363,19 @@ impl Simulation {
         // the second thread gains. On a worker already, it runs in place.
         let end = match result {
             Ok(()) => rayon::scope(|_| self.run_steps(observers, cancel)),
-            Err(e) => Err(e),
+            Err(e) => Err(RunError::from(e)),
         };
         let end = end.and_then(|reason| {
             let mut flushed = Ok(());
             for o in observers.iter_mut() {
                 flushed = flushed.and(o.flush());
             }
-            flushed.map(|()| reason)
+            flushed.map(|()| reason).map_err(RunError::from)
         });
         let (reason, err) = match end {
             Ok(reason) => (reason, None),
-            // An observer failed: finish the others with what was simulated and why it
-            // stopped (not "interrupted": nobody stopped it), then report.
+            // An observer (or the rebuild at an event) failed: finish the others with what was
+            // simulated and why it stopped (not "interrupted": nobody stopped it), then report.
             Err(e) => (
                 EndReason::OutputFailed {
                     message: e.to_string(),
@@ -235,7 +385,7 @@ impl Simulation {
         };
         let run_end = RunEnd {
             reason,
-            steps: self.integrator.steps(),
+            steps: self.steps_before + self.integrator.steps(),
             t_end_s: self.integrator.t_s(),
             wall_s: wall.elapsed().as_secs_f64(),
         };
@@ -244,7 +394,8 @@ impl Simulation {
             finish = finish.and(o.finish(&run_end));
         }
         match (err, finish) {
-            (Some(e), _) | (None, Err(e)) => Err(RunError::Observer(e)),
+            (Some(e), _) => Err(e),
+            (None, Err(e)) => Err(RunError::Observer(e)),
             (None, Ok(())) => Ok(run_end),
         }
     }
@@ -253,7 +404,7 @@ impl Simulation {
         &mut self,
         observers: &mut [&mut dyn Observer],
         cancel: &AtomicBool,
-    ) -> Result<EndReason, ObserverError> {
+    ) -> Result<EndReason, RunError> {
         let steps = self.settings.steps;
         let every = self.settings.record_every.max(1);
         let audience = Audience::of(observers);
@@ -283,6 +434,9 @@ impl Simulation {
                         *v = v.max(0.0);
                     }
                 });
+                synced = self.sync(t);
+            }
+            if self.lane.is_some() && self.apply_due_events(t)? {
                 synced = self.sync(t);
             }
             let collided = self.collisions(t, synced.touching, observers)?;
@@ -392,10 +546,14 @@ impl Simulation {
         for i in self.offset..self.n {
             let hit = self.gap[i] <= 0.0;
             if hit && !self.colliding[i] {
-                let leader = ring_predecessor(i, self.n);
+                let mut leader = ring_predecessor(i, self.n);
+                let mut follower = i;
+                if let Some(lane) = &self.lane {
+                    (follower, leader) = (lane.ids[i], lane.ids[leader]);
+                }
                 let event = RunEvent::Collision {
                     t_s: t,
-                    follower: i,
+                    follower,
                     leader,
                     gap_m: self.gap[i],
                 };
@@ -439,14 +597,48 @@ impl Simulation {
                     .for_each(|(a, d)| copy(a, d));
             }
         }
-        let frame = Frame {
-            step: self.integrator.steps(),
-            t_s: t,
-            x_m: &self.x,
-            v_mps: &self.v,
-            a_mps2: if accelerations { &self.a } else { &[] },
-            spacing_m: &self.spacing,
-            gap_m: &self.gap,
+        let step = self.steps_before + self.integrator.steps();
+        let frame = match self.lane.as_deref_mut() {
+            None => Frame {
+                step,
+                t_s: t,
+                x_m: &self.x,
+                v_mps: &self.v,
+                a_mps2: if accelerations { &self.a } else { &[] },
+                spacing_m: &self.spacing,
+                gap_m: &self.gap,
+                predecessor: &[],
+            },
+            Some(lane) => {
+                for out in [
+                    &mut lane.x,
+                    &mut lane.v,
+                    &mut lane.a,
+                    &mut lane.spacing,
+                    &mut lane.gap,
+                ] {
+                    out.fill(f64::NAN);
+                }
+                lane.predecessor.fill(None);
+                for (slot, &id) in lane.ids.iter().enumerate() {
+                    lane.x[id] = self.x[slot];
+                    lane.v[id] = self.v[slot];
+                    lane.a[id] = self.a[slot];
+                    lane.spacing[id] = self.spacing[slot];
+                    lane.gap[id] = self.gap[slot];
+                    lane.predecessor[id] = slot.checked_sub(1).map(|s| lane.ids[s]);
+                }
+                Frame {
+                    step,
+                    t_s: t,
+                    x_m: &lane.x,
+                    v_mps: &lane.v,
+                    a_mps2: if accelerations { &lane.a } else { &[] },
+                    spacing_m: &lane.spacing,
+                    gap_m: &lane.gap,
+                    predecessor: &lane.predecessor,
+                }
+            }
         };
         for (o, &cadence) in observers.iter_mut().zip(&audience.cadences) {
             if recorded || cadence == Cadence::EveryStep {

@@ -165,6 +165,7 @@ mod tests {
             a_mps2: &a,
             spacing_m: &spacing,
             gap_m: &gap,
+            predecessor: &[],
         };
         sink.record(&frame).unwrap();
         let text = String::from_utf8(sink.into_inner().unwrap()).unwrap();

@@ -119,6 +119,7 @@ impl Synthetic {
             a_mps2: &s.a,
             spacing_m: &s.spacing,
             gap_m: &s.gap,
+            predecessor: &[],
         }
     }
 

@@ -383,6 +383,7 @@ mod tests {
             a_mps2: &v,
             spacing_m: &spacing,
             gap_m: &gap,
+            predecessor: &[],
         });
         f
     }

@@ -214,7 +214,7 @@ fn failed(msg: String) -> ObserverError {
 ///     let t = step as f64 * 0.1;
 ///     let x = [100.0 + 20.0 * t, 70.0 + 20.0 * t];
 ///     sink.record(&Frame { step, t_s: t, x_m: &x, v_mps: &[20.0; 2], a_mps2: &[0.0; 2],
-///                          spacing_m: &[f64::NAN, 30.0], gap_m: &[f64::NAN, 25.0] })?;
+///                          spacing_m: &[f64::NAN, 30.0], gap_m: &[f64::NAN, 25.0], predecessor: &[] })?;
 /// }
 /// sink.finish(&RunEnd { reason: EndReason::Completed, steps: 1, t_end_s: 0.1, wall_s: 0.0 })?;
 /// let bytes = sink.into_inner()?.into_inner();
