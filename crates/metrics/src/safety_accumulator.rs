@@ -207,6 +207,45 @@ impl SafetyAccumulator {
         Ok(())
     }
 
+    /// As [`observe`](Self::observe), for a lane whose order changes (cut-ins and cut-outs):
+    /// vehicle `i` follows `predecessor[i]` (None: the leader, or not in the lane, whose NaN
+    /// gap counts for nothing).
+    pub fn observe_following(
+        &mut self,
+        t_s: f64,
+        sample: &Sample<'_>,
+        predecessor: &[Option<usize>],
+    ) -> Result<(), MetricsError> {
+        let n = self.vehicles.len();
+        check_len("speed", sample.speed_mps.len(), n)?;
+        check_len("spacing", sample.spacing_m.len(), n)?;
+        check_len("gap", sample.gap_m.len(), n)?;
+        check_len("predecessor", predecessor.len(), n)?;
+        self.samples += 1;
+        let (thr, lo, hi) = (
+            self.config.ttc_threshold_s,
+            self.spacing_lo_m,
+            self.spacing_hi_m,
+        );
+        let v = sample.speed_mps;
+        for (i, p) in predecessor.iter().enumerate() {
+            let Some(&ahead) = p.as_ref().filter(|&&p| p < n) else {
+                continue;
+            };
+            self.vehicles[i].update(
+                &mut self.first_collision_s[i],
+                t_s,
+                v[i] - v[ahead],
+                sample.spacing_m[i],
+                sample.gap_m[i],
+                thr,
+                lo,
+                hi,
+            );
+        }
+        Ok(())
+    }
+
     /// Platoon totals so far: O(vehicles), no allocation.
     pub fn totals(&self) -> SafetyTotals {
         let dt = self.config.sample_interval_s;

@@ -259,6 +259,7 @@ impl Prepared {
             ttc_threshold_s: safety.ttc_threshold_s,
             spacing_min_m: safety.spacing_min_m,
             spacing_max_m: safety.spacing_max_m,
+            events: &self.events,
         }
     }
 

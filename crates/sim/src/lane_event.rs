@@ -68,11 +68,14 @@ pub fn check_events(events: &[LaneEvent], n: usize, open_road: bool) -> Result<(
             ahead_of: id, t_s, ..
         }
         | LaneEvent::CutOut { vehicle: id, t_s }) = *e;
-        let slot = lane.iter().position(|&v| v == id).ok_or(LaneEventError::Absent {
-            event: k,
-            vehicle: id,
-            t_s,
-        })?;
+        let slot = lane
+            .iter()
+            .position(|&v| v == id)
+            .ok_or(LaneEventError::Absent {
+                event: k,
+                vehicle: id,
+                t_s,
+            })?;
         if slot == 0 {
             return Err(LaneEventError::Leader {
                 event: k,

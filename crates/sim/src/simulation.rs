@@ -258,7 +258,11 @@ impl Simulation {
         // Within a millionth of a step: the boundary a time on the grid falls on.
         let due = t + 1e-6 * self.settings.dt_s;
         while let Some(lane) = self.lane.as_deref_mut() {
-            let Some(event) = lane.events.get(lane.next).filter(|e| e.t_s() <= due).cloned()
+            let Some(event) = lane
+                .events
+                .get(lane.next)
+                .filter(|e| e.t_s() <= due)
+                .cloned()
             else {
                 break;
             };

@@ -12,12 +12,13 @@ use stopgo_metrics::{
     MetricsError, SafetyAccumulator, SafetyConfig, SafetyReport, Sample, PARALLEL_VEHICLES,
 };
 
+use crate::lane_event::LaneEvent;
 use crate::leader::Leader;
 use crate::observer::{
     Cadence, Frame, FrameFields, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
 };
 use crate::platoon::Override;
-use crate::population::{Driver, Population};
+use crate::population::{Driver, Population, Vehicle};
 use crate::simulation::RunSettings;
 
 /// One follower's line of the summary.
@@ -162,6 +163,9 @@ pub struct SummarySetup<'a> {
     /// Spacing bounds whose violations are reported, m.
     pub spacing_min_m: Option<f64>,
     pub spacing_max_m: Option<f64>,
+    /// Cut-ins and cut-outs: each entering vehicle takes the next id, and the summary has a
+    /// row for every id.
+    pub events: &'a [LaneEvent],
 }
 
 /// Builds the [`Summary`] while the run goes.
@@ -190,7 +194,15 @@ impl SummaryObserver {
         let population = setup.population;
         // Every step is a sample (`cadence`), recorded or not.
         let interval = settings.dt_s;
-        let n = population.len();
+        let entering: Vec<&Vehicle> = setup
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                LaneEvent::CutIn { vehicle, .. } => Some(vehicle),
+                LaneEvent::CutOut { .. } => None,
+            })
+            .collect();
+        let n = population.len() + entering.len();
         let safety = SafetyAccumulator::new(
             SafetyConfig::new(setup.ttc_threshold_s, interval)?
                 .with_spacing_bounds(setup.spacing_min_m, setup.spacing_max_m)?,
@@ -236,6 +248,7 @@ impl SummaryObserver {
         let static_rows = population
             .vehicles
             .iter()
+            .chain(entering.iter().copied())
             .enumerate()
             .skip(offset)
             .map(|(i, v)| {
@@ -314,9 +327,12 @@ impl Observer for SummaryObserver {
             spacing_m: f.spacing_m,
             gap_m: f.gap_m,
         };
-        self.safety
-            .observe(f.t_s, &sample)
-            .map_err(ObserverError::from)?;
+        if f.predecessor.is_empty() {
+            self.safety.observe(f.t_s, &sample)
+        } else {
+            self.safety.observe_following(f.t_s, &sample, f.predecessor)
+        }
+        .map_err(ObserverError::from)?;
         if let Some(a) = &mut self.amplitude {
             a.observe(f.t_s, f.v_mps).map_err(ObserverError::from)?;
         }

@@ -6,6 +6,10 @@
 //! are built as bytes. What could ever need quoting goes through csv's writer: the header, and
 //! the one text field, `kind`, once per kind at the start. Numbers (digits, `.`, `-`, `e`)
 //! and ids cannot need it.
+//!
+//! A run with cut-ins or cut-outs (its frames name each vehicle's predecessor) has a ninth
+//! column, `predecessor` (SPEC §7; empty for the leader), and rows only for the vehicles in
+//! the lane at that step. The header waits for the first frame, which tells which.
 
 use std::io::Write;
 
@@ -19,6 +23,8 @@ pub struct CsvSink<W: Write> {
     kind_cells: Vec<(VehicleKind, Vec<u8>)>,
     line: Vec<u8>,
     floats: zmij::Buffer,
+    /// The header is still to be written (at the first frame, or at the end).
+    header_pending: bool,
 }
 
 impl<W: Write> CsvSink<W> {
@@ -29,6 +35,7 @@ impl<W: Write> CsvSink<W> {
             kind_cells: Vec::new(),
             line: Vec::with_capacity(256),
             floats: zmij::Buffer::new(),
+            header_pending: false,
         }
     }
 
@@ -70,6 +77,20 @@ fn csv_cell(text: &str) -> Vec<u8> {
     cell
 }
 
+impl<W: Write> CsvSink<W> {
+    fn write_header(&mut self, predecessor: bool) -> Result<(), ObserverError> {
+        self.header_pending = false;
+        let header = ["t", "vehicle", "kind", "x", "v", "a", "spacing", "gap"];
+        let line = if predecessor {
+            csv_line(&[&header[..], &["predecessor"]].concat())
+        } else {
+            csv_line(&header)
+        };
+        self.out.write_all(&line)?;
+        Ok(())
+    }
+}
+
 impl<W: Write + Send> Observer for CsvSink<W> {
     fn start(&mut self, info: &RunInfo<'_>) -> Result<(), ObserverError> {
         self.kinds = info.kinds.to_vec();
@@ -79,13 +100,20 @@ impl<W: Write + Send> Observer for CsvSink<W> {
                 self.kind_cells.push((kind, csv_cell(kind.as_str())));
             }
         }
-        let header = ["t", "vehicle", "kind", "x", "v", "a", "spacing", "gap"];
-        self.out.write_all(&csv_line(&header))?;
+        self.header_pending = true;
         Ok(())
     }
 
     fn record(&mut self, f: &Frame<'_>) -> Result<(), ObserverError> {
+        let lane_changes = !f.predecessor.is_empty();
+        if self.header_pending {
+            self.write_header(lane_changes)?;
+        }
         for i in 0..f.x_m.len() {
+            // Not in the lane at this step (before its cut-in, after its cut-out).
+            if lane_changes && f.x_m[i].is_nan() {
+                continue;
+            }
             self.line.clear();
             self.number(f.t_s);
             self.line.push(b',');
@@ -106,6 +134,13 @@ impl<W: Write + Send> Observer for CsvSink<W> {
                 self.line.push(b',');
                 self.number(x);
             }
+            if lane_changes {
+                self.line.push(b',');
+                if let Some(p) = f.predecessor[i] {
+                    self.line
+                        .extend_from_slice(itoa::Buffer::new().format(p).as_bytes());
+                }
+            }
             self.line.push(b'\n');
             self.out.write_all(&self.line)?;
         }
@@ -118,6 +153,9 @@ impl<W: Write + Send> Observer for CsvSink<W> {
     }
 
     fn finish(&mut self, _end: &RunEnd) -> Result<(), ObserverError> {
+        if self.header_pending {
+            self.write_header(false)?;
+        }
         self.out.flush()?;
         Ok(())
     }
