@@ -8,6 +8,7 @@ mod common;
 mod analyze;
 mod conventions;
 mod corpus;
+mod cut_in;
 mod determinism;
 mod doc_commands;
 mod ensemble;

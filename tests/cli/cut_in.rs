@@ -1,0 +1,161 @@
+//! Cut-ins and cut-outs (SPEC §7 `events`, issue 20 item 5): where the entering vehicle lands,
+//! who follows whom afterwards, the follower's reaction, the input refused.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde_json::{json, Value};
+
+use crate::common::{stopgo, write_json};
+
+fn shipped() -> Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/cut-in.json");
+    serde_json::from_str(&std::fs::read_to_string(path).expect("shipped")).expect("JSON")
+}
+
+/// One CSV row: vehicle → (x, v, a, gap, predecessor), per time (to 0.01 s, the grid of
+/// the shipped scenario being 0.05 s).
+type Rows = BTreeMap<String, BTreeMap<u64, (f64, f64, f64, f64, Option<u64>)>>;
+
+fn run_csv(dir: &Path, scenario: &Value) -> (String, Rows) {
+    let path = write_json(dir, "s.json", scenario);
+    let csv = dir.join("t.csv");
+    let out = stopgo(&[
+        "run",
+        path.to_str().unwrap(),
+        "--quiet",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(csv).expect("csv");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,vehicle,kind,x,v,a,spacing,gap,predecessor")
+    );
+    let mut rows = Rows::new();
+    for line in lines {
+        let c: Vec<&str> = line.split(',').collect();
+        let num = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+        rows.entry(format!("{:.2}", num(c[0]))).or_default().insert(
+            c[1].parse().expect("id"),
+            (
+                num(c[3]),
+                num(c[4]),
+                num(c[5]),
+                num(c[7]),
+                c[8].parse().ok(),
+            ),
+        );
+    }
+    (text, rows)
+}
+
+fn at<'a>(rows: &'a Rows, t: &str) -> &'a BTreeMap<u64, (f64, f64, f64, f64, Option<u64>)> {
+    rows.get(t).unwrap_or_else(|| panic!("no rows at t = {t}"))
+}
+
+#[test]
+fn a_cut_in_lands_at_its_gap_and_speed_and_the_follower_brakes() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (_, rows) = run_csv(dir.path(), &shipped());
+    // Eight followers (ids 1..=8) and the leader; the entering vehicle takes id 9.
+    assert!(!at(&rows, "29.95").contains_key(&9));
+    let now = at(&rows, "30.00");
+    let (x9, v9, _, _, p9) = now[&9];
+    let (x5, _, _, gap5, p5) = now[&5];
+    assert_eq!(v9, 18.0);
+    assert_eq!(p9, Some(4));
+    assert_eq!(p5, Some(9));
+    assert!((gap5 - 8.0).abs() < 1e-9, "gap {gap5}");
+    assert!((x9 - 5.0 - x5 - 8.0).abs() < 1e-9);
+    // Before, vehicle 5 cruised (a ≈ 0); right after, at 8 m and closing at 2 m/s, it brakes.
+    let (_, _, a_before, _, p_before) = at(&rows, "29.95")[&5];
+    assert_eq!(p_before, Some(4));
+    assert!(a_before.abs() < 1e-9);
+    let (_, _, a_after, _, _) = at(&rows, "30.05")[&5];
+    assert!(a_after < -2.0, "a = {a_after}");
+}
+
+#[test]
+fn a_cut_out_hands_the_follower_to_the_one_ahead() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (_, rows) = run_csv(dir.path(), &shipped());
+    assert_eq!(at(&rows, "89.95")[&4].4, Some(3));
+    assert_eq!(at(&rows, "90.00")[&4].4, Some(2));
+    for (t, vehicles) in &rows {
+        if t.parse::<f64>().expect("t") >= 90.0 {
+            assert!(!vehicles.contains_key(&3), "vehicle 3 at t = {t}");
+        }
+    }
+    // The gap it leaves: the two spacings ahead of 4 and of 3 (less vehicle 3's length).
+    let gap = at(&rows, "90.00")[&4].3;
+    let (g3, g4) = (at(&rows, "89.95")[&3].3, at(&rows, "89.95")[&4].3);
+    assert!(
+        (gap - (g3 + g4 + 5.0)).abs() < 2.0 * 20.0 * 0.05,
+        "{gap} {g3} {g4}"
+    );
+}
+
+#[test]
+fn without_events_there_is_no_predecessor_column() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut s = shipped();
+    s.as_object_mut().expect("object").remove("events");
+    let path = write_json(dir.path(), "s.json", &s);
+    let csv = dir.path().join("t.csv");
+    let out = stopgo(&[
+        "run",
+        path.to_str().unwrap(),
+        "--quiet",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(csv).expect("csv");
+    assert!(text.starts_with("t,vehicle,kind,x,v,a,spacing,gap\n"));
+}
+
+fn refused(events: Value, field: &str) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut s = shipped();
+    s["events"] = events;
+    let path = write_json(dir.path(), "s.json", &s);
+    let out = stopgo(&["run", path.to_str().unwrap(), "--quiet"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains(field), "{field} not in: {err}");
+}
+
+#[test]
+fn bad_events_are_refused_naming_the_field() {
+    let s = shipped();
+    let cut_in = s["events"][0].clone();
+    let with = |k: &str, v: Value| {
+        let mut e = cut_in.clone();
+        e[k] = v;
+        e
+    };
+    refused(json!([with("ahead_of", json!(42))]), "events[0].ahead_of");
+    refused(json!([with("ahead_of", json!(0))]), "events[0].ahead_of");
+    refused(json!([with("gap_m", json!(0.0))]), "events[0].gap_m");
+    refused(json!([with("gap_m", json!(-3.0))]), "events[0].gap_m");
+    refused(
+        json!([{"type": "cut_out", "t_s": 10.0, "vehicle": 5}, with("t_s", json!(20.0))]),
+        "events[1].ahead_of",
+    );
+    refused(
+        json!([with("t_s", json!(50.0)), {"type": "cut_out", "t_s": 40.0, "vehicle": 2}]),
+        "events[1].t_s",
+    );
+    refused(
+        json!([{"type": "cut_out", "t_s": 10.0, "vehicle": 0}]),
+        "events[0].vehicle",
+    );
+    refused(json!([with("t_s", json!(1000.0))]), "events[0].t_s");
+}
