@@ -237,3 +237,17 @@ fn sweeps_are_byte_identical_across_threads_shards_and_their_merge() {
         );
     }
 }
+
+/// Cut-ins and cut-outs rebuild the system at their step: the same bytes on 1 and 2 threads.
+#[test]
+fn runs_with_cut_ins_are_byte_identical_across_thread_counts() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/cut-in.json");
+    let csv = |threads: &str| {
+        let path = dir.path().join(format!("c{threads}.csv"));
+        ok(&["run", s(&shipped), "--quiet", "--csv", s(&path)], threads);
+        std::fs::read(path).expect("csv")
+    };
+    let one = csv("1");
+    assert!(one == csv("2"), "CSV with 2 threads differs from 1 thread");
+}
