@@ -47,6 +47,7 @@
 
 pub mod background;
 pub mod driver_noise;
+pub mod lane_event;
 pub mod leader;
 pub mod observer;
 pub mod platoon;
@@ -56,6 +57,7 @@ pub mod summary;
 pub mod v2v;
 
 pub use driver_noise::{DriverNoise, OuNoise};
+pub use lane_event::{LaneEvent, LaneEventError};
 pub use leader::{Leader, Perturbation, Trace};
 pub use observer::{Cadence, Observer, ObserverError, VehicleKind};
 pub use platoon::Override;

@@ -415,6 +415,7 @@ mod tests {
             a_mps2: &v,
             spacing_m: &spacing,
             gap_m: &gap,
+            predecessor: &[],
         });
         f
     }
