@@ -8,10 +8,11 @@ use std::time::Duration;
 
 mod common;
 
-use common::{prepared, vehicle_steps};
+use common::{prepared, scenarios_dir, vehicle_steps};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use serde_json::json;
-use stopgo_scenario::prepare::Prepared;
+use stopgo_scenario::format::LoadedScenario;
+use stopgo_scenario::prepare::{Overrides, Prepared};
 use stopgo_sim::observer::Observer;
 
 /// One whole run with its summary, as `stopgo run` makes it.

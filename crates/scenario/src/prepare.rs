@@ -522,7 +522,7 @@ fn lane_events(
                     ahead_of: *ahead_of,
                     gap_m: *gap_m,
                     speed_mps: *speed_mps,
-                    vehicle: Vehicle { group: None, ..v },
+                    vehicle: Box::new(Vehicle { group: None, ..v }),
                 }
             }
             (EventSpec::CutOut { vehicle, .. }, _) => LaneEvent::CutOut {

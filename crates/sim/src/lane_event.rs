@@ -17,7 +17,7 @@ pub enum LaneEvent {
         ahead_of: usize,
         gap_m: f64,
         speed_mps: f64,
-        vehicle: Vehicle,
+        vehicle: Box<Vehicle>,
     },
     /// Vehicle `vehicle` (an id) leaves the lane.
     CutOut { t_s: f64, vehicle: usize },
@@ -142,7 +142,7 @@ pub(crate) fn relane(
             let slot = ids.iter().position(|v| v == ahead_of).filter(|&s| s > 0)?;
             from.insert(slot, None);
             new_ids.insert(slot, next_id);
-            pop.vehicles.insert(slot, *vehicle);
+            pop.vehicles.insert(slot, **vehicle);
             pop.x0_m.insert(slot, x_m[slot] + gap_m + vehicle.length_m);
             pop.spacings_m.insert(slot, f64::NAN);
         }

@@ -211,7 +211,7 @@ impl SummaryObserver {
             .events
             .iter()
             .filter_map(|e| match e {
-                LaneEvent::CutIn { vehicle, .. } => Some(vehicle),
+                LaneEvent::CutIn { vehicle, .. } => Some(&**vehicle),
                 LaneEvent::CutOut { .. } => None,
             })
             .collect();
