@@ -187,3 +187,16 @@ fn an_mcap_log_and_v2v_links_are_refused_with_events() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("events") && err.contains("v2v"), "{err}");
 }
+
+/// `stopgo metrics` follows one fixed set of vehicles: a CSV whose lane changes is refused
+/// with a message that says so, not misread.
+#[test]
+fn metrics_refuses_a_csv_with_a_predecessor_column() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (_, _) = run_csv(dir.path(), &shipped());
+    let csv = dir.path().join("t.csv");
+    let out = stopgo(&["metrics", csv.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("predecessor"), "{err}");
+}

@@ -26,6 +26,13 @@ pub enum TrajectoryError {
     /// A column the reader uses appears twice in the header.
     #[error("line 1: column `{column}` appears twice")]
     DuplicateColumn { column: String },
+    /// A `predecessor` column: the file's lane changes during the run (cut-ins, cut-outs),
+    /// which the reader, following one fixed set of vehicles, does not follow yet.
+    #[error(
+        "line 1: a `predecessor` column (a run with cut-ins or cut-outs, whose vehicles change \
+         during the run) is not read yet; the run's own summary has these metrics"
+    )]
+    PredecessorColumn,
     /// A column map that cannot be read.
     #[error("column map `{text}`: {reason} (write ROLE=COLUMN pairs such as t=time,vehicle=id,x=pos,v=speed)")]
     BadColumnMap { text: String, reason: String },
@@ -142,7 +149,8 @@ impl TrajectoryError {
             Self::Empty
             | Self::MissingColumn { .. }
             | Self::MissingMappedColumn { .. }
-            | Self::DuplicateColumn { .. } => Some(1),
+            | Self::DuplicateColumn { .. }
+            | Self::PredecessorColumn => Some(1),
             Self::NotText { line }
             | Self::MissingField { line, .. }
             | Self::NonNumeric { line, .. }

@@ -146,6 +146,9 @@ impl Columns {
             };
             names.push(clean_cell(text).to_ascii_lowercase());
         }
+        if names.iter().any(|n| n == "predecessor") {
+            return Err(TrajectoryError::PredecessorColumn);
+        }
         let find = |name: &str| -> Result<Option<usize>, usize> {
             let mut hits = names.iter().enumerate().filter(|(_, n)| *n == name);
             match (hits.next(), hits.next()) {
