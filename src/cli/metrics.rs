@@ -28,15 +28,16 @@ pub struct MetricsArgs {
     /// Trajectory file: a CSV (SPEC §5) with columns t,vehicle,x,v (other names with
     /// --columns; SUMO's xml2csv names are found without), `length` optional, `spacing`/`gap`
     /// used when present (rings), else spacing from x of the previous id (numbers ascending,
-    /// names such as veh0 in name order); or SUMO's FCD XML (one lane, each vehicle follows
-    /// the one ahead by `pos`).
+    /// names such as veh0 in name order), or of the id in a `predecessor` column when there
+    /// is one (a run with cut-ins: vehicles may come and go); or SUMO's FCD XML (one lane,
+    /// each vehicle follows the one ahead by `pos`).
     pub trajectory: PathBuf,
     /// The file's format: by default from its extension (.xml, .fcd.xml: fcd; .csv: csv),
     /// else from its first character (`<`: fcd).
     #[arg(long, value_enum)]
     pub format: Option<FormatArg>,
     /// CSV columns with other names than stopgo's, as ROLE=COLUMN pairs: roles t, vehicle,
-    /// x, v, length, spacing, gap; e.g. `t=time,vehicle=id,x=pos,v=speed`.
+    /// x, v, length, spacing, gap, predecessor; e.g. `t=time,vehicle=id,x=pos,v=speed`.
     #[arg(long, value_name = "ROLE=COLUMN,...", value_parser = parse_columns)]
     pub columns: Option<ColumnMap>,
     /// Length in metres of a vehicle without one: a CSV without a `length` cell, an FCD

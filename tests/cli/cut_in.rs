@@ -188,15 +188,86 @@ fn an_mcap_log_and_v2v_links_are_refused_with_events() {
     assert!(err.contains("events") && err.contains("v2v"), "{err}");
 }
 
-/// `stopgo metrics` follows one fixed set of vehicles: a CSV whose lane changes is refused
-/// with a message that says so, not misread.
+/// `stopgo metrics` on the run's own CSV follows its predecessor column: every vehicle's
+/// safety numbers equal the run's summary, which followed the lane as it changed.
 #[test]
-fn metrics_refuses_a_csv_with_a_predecessor_column() {
+fn metrics_on_the_csv_follows_the_predecessor_column_as_the_summary_does() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let (_, _) = run_csv(dir.path(), &shipped());
+    let mut scenario = shipped();
+    // A TTC* the cut-in's closing crosses, so exposure is not zero everywhere.
+    scenario["safety"]["ttc_threshold_s"] = json!(8.0);
+    let path = write_json(dir.path(), "s.json", &scenario);
+    let (csv, summary) = (dir.path().join("t.csv"), dir.path().join("s.out.json"));
+    let out = stopgo(&[
+        "run",
+        path.to_str().unwrap(),
+        "--quiet",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = stopgo(&[
+        "metrics",
+        csv.to_str().unwrap(),
+        "--ttc-threshold",
+        "8",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let metrics: Value = serde_json::from_slice(&out.stdout).expect("metrics JSON");
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(summary).expect("summary")).expect("JSON");
+    assert!(summary["tet_s"].as_f64().expect("tet") > 1.0, "{summary}");
+    let close = |a: &Value, b: &Value, what: &str| match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => assert!(
+            (x - y).abs() <= 1e-9 * x.abs().max(1.0),
+            "{what}: summary {x}, metrics {y}"
+        ),
+        _ => assert_eq!(a, b, "{what}"),
+    };
+    for key in ["tet_s", "tit_s2", "min_ttc_s", "min_gap_m", "collided"] {
+        close(&summary[key], &metrics[key], key);
+    }
+    let rows = metrics["vehicles"].as_array().expect("vehicles");
+    // Eight drivers, the one that cut in (id 9), and the leader.
+    assert_eq!(rows.len(), 10);
+    for s in summary["vehicles"].as_array().expect("vehicles") {
+        let id = &s["vehicle"];
+        let m = rows
+            .iter()
+            .find(|m| &m["vehicle"] == id)
+            .expect("vehicle in metrics");
+        for key in ["tet_s", "tit_s2", "min_ttc_s", "min_gap_m", "drac_max_mps2"] {
+            close(&s[key], &m[key], &format!("vehicle {id} {key}"));
+        }
+    }
+    // The follower of the cut-in (vehicle 5) closes on it: exposure there, none before.
+    let v5 = rows.iter().find(|m| m["vehicle"] == 5).expect("vehicle 5");
+    assert!(v5["tet_s"].as_f64().expect("tet") > 0.0, "{v5}");
+}
+
+/// A predecessor that has no row at that time is named with its line.
+#[test]
+fn metrics_names_a_predecessor_missing_from_its_step() {
+    let dir = tempfile::tempdir().expect("tempdir");
     let csv = dir.path().join("t.csv");
+    std::fs::write(
+        &csv,
+        "t,vehicle,x,v,predecessor\n0,0,100,20,\n0,1,80,20,0\n0.1,0,102,20,\n0.1,1,82,20,7\n",
+    )
+    .expect("write");
     let out = stopgo(&["metrics", csv.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("predecessor"), "{err}");
+    assert!(err.contains("line 5") && err.contains("vehicle 7"), "{err}");
 }

@@ -3,11 +3,20 @@
 use crate::trajectory_error::TrajectoryError;
 
 /// The columns a trajectory CSV reader looks for, in [`ROLE_NAMES`] order.
-pub(crate) const ROLE_COUNT: usize = 7;
+pub(crate) const ROLE_COUNT: usize = 8;
 
-/// stopgo's own column names (SPEC §5), one per role: time, vehicle id, position, speed,
-/// length, spacing, gap.
-pub const ROLE_NAMES: [&str; ROLE_COUNT] = ["t", "vehicle", "x", "v", "length", "spacing", "gap"];
+/// stopgo's own column names (SPEC §5, §7), one per role: time, vehicle id, position, speed,
+/// length, spacing, gap, the id of the vehicle followed.
+pub const ROLE_NAMES: [&str; ROLE_COUNT] = [
+    "t",
+    "vehicle",
+    "x",
+    "v",
+    "length",
+    "spacing",
+    "gap",
+    "predecessor",
+];
 
 /// The names SUMO's `xml2csv.py` gives the FCD attributes, tried for a role whose own name is
 /// not in the header (and that no map names): a SUMO CSV reads without `--columns`.
@@ -16,6 +25,7 @@ pub(crate) const SUMO_NAMES: [Option<&str>; ROLE_COUNT] = [
     Some("vehicle_id"),
     Some("vehicle_pos"),
     Some("vehicle_speed"),
+    None,
     None,
     None,
     None,

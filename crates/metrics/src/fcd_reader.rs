@@ -180,6 +180,7 @@ impl<R: BufRead> FcdReader<R> {
                 gap_m: &self.gap_m,
             },
             sample_interval_s: self.interval_s,
+            predecessor: &[],
         }))
     }
 

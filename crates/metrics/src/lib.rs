@@ -96,8 +96,8 @@ pub use trajectory_metrics::{
     TrajectoryMetricsConfig, VehicleSummary,
 };
 pub use trajectory_reader::{
-    check_delimiter, clean_cell, last_time_s, last_time_s_delimited, CsvOptions, TrajectoryReader,
-    TrajectoryStep, DEFAULT_DELIMITER, DEFAULT_LENGTH_M, SAMPLING_TOLERANCE,
+    check_delimiter, clean_cell, last_time_s, last_time_s_delimited, CsvOptions, LaneVehicles,
+    TrajectoryReader, TrajectoryStep, DEFAULT_DELIMITER, DEFAULT_LENGTH_M, SAMPLING_TOLERANCE,
 };
 pub use ttc::time_to_collision_s;
 pub use vehicle_lengths::{VehicleLengths, SUMO_DEFAULT_LENGTH_M};

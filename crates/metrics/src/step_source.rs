@@ -21,6 +21,10 @@ pub(crate) trait StepSource {
     fn has_spacing_column(&self) -> bool;
     /// Whether spacings come from positions in id order (not from an ordering by position).
     fn ordered_by_id(&self) -> bool;
+    /// Whether each step names the vehicle each one follows (a `predecessor` column).
+    fn has_predecessor_column(&self) -> bool {
+        false
+    }
 }
 
 impl<R: Read> StepSource for TrajectoryReader<R> {
@@ -41,6 +45,9 @@ impl<R: Read> StepSource for TrajectoryReader<R> {
     }
     fn ordered_by_id(&self) -> bool {
         true
+    }
+    fn has_predecessor_column(&self) -> bool {
+        TrajectoryReader::has_predecessor_column(self)
     }
 }
 

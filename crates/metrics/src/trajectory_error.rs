@@ -26,13 +26,6 @@ pub enum TrajectoryError {
     /// A column the reader uses appears twice in the header.
     #[error("line 1: column `{column}` appears twice")]
     DuplicateColumn { column: String },
-    /// A `predecessor` column: the file's lane changes during the run (cut-ins, cut-outs),
-    /// which the reader, following one fixed set of vehicles, does not follow yet.
-    #[error(
-        "line 1: a `predecessor` column (a run with cut-ins or cut-outs, whose vehicles change \
-         during the run) is not read yet; the run's own summary has these metrics"
-    )]
-    PredecessorColumn,
     /// A column map that cannot be read.
     #[error("column map `{text}`: {reason} (write ROLE=COLUMN pairs such as t=time,vehicle=id,x=pos,v=speed)")]
     BadColumnMap { text: String, reason: String },
@@ -73,6 +66,18 @@ pub enum TrajectoryError {
     UnexpectedVehicle {
         line: u64,
         vehicle: String,
+        t_s: f64,
+    },
+    /// A `predecessor` cell naming a vehicle that has no row at that time (or the vehicle
+    /// itself).
+    #[error(
+        "line {line}: vehicle {vehicle} follows vehicle {predecessor} at t = {t_s} s, which has \
+         no row at that time"
+    )]
+    AbsentPredecessor {
+        line: u64,
+        vehicle: String,
+        predecessor: String,
         t_s: f64,
     },
     /// Two rows for one vehicle at one time.
@@ -149,14 +154,14 @@ impl TrajectoryError {
             Self::Empty
             | Self::MissingColumn { .. }
             | Self::MissingMappedColumn { .. }
-            | Self::DuplicateColumn { .. }
-            | Self::PredecessorColumn => Some(1),
+            | Self::DuplicateColumn { .. } => Some(1),
             Self::NotText { line }
             | Self::MissingField { line, .. }
             | Self::NonNumeric { line, .. }
             | Self::BadVehicleId { line, .. }
             | Self::UnsortedTime { line, .. }
             | Self::UnexpectedVehicle { line, .. }
+            | Self::AbsentPredecessor { line, .. }
             | Self::DuplicateVehicle { line, .. }
             | Self::NonUniformSampling { line, .. }
             | Self::Xml { line, .. }

@@ -19,7 +19,7 @@ use crate::safety_report::SafetyReport;
 use crate::step_source::StepSource;
 use crate::trajectory_error::TrajectoryError;
 use crate::trajectory_format::TrajectoryFormat;
-use crate::trajectory_reader::{last_time_s_delimited, CsvOptions, TrajectoryReader};
+use crate::trajectory_reader::{last_time_s_delimited, CsvOptions, LaneVehicles, TrajectoryReader};
 
 /// How to measure the speed amplitudes of a file.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -213,12 +213,22 @@ pub fn trajectory_metrics<R: BufRead + Seek>(
         _ => None,
     };
     input.seek(SeekFrom::Start(0))?;
-    let metrics = one_pass(&mut input, config, format, end_s)?;
+    // A lane that changes (a `predecessor` column): its vehicles are read first, so the
+    // accumulators have a slot for each from the first step on (see `LaneVehicles`).
+    let lane = match format {
+        TrajectoryFormat::Csv => {
+            let lane = TrajectoryReader::with_options(&mut input, &config.csv)?.lane_vehicles()?;
+            input.seek(SeekFrom::Start(0))?;
+            lane
+        }
+        TrajectoryFormat::Fcd => None,
+    };
+    let metrics = one_pass(&mut input, config, format, end_s, lane.clone())?;
     if matches!(config.amplitude, AmplitudeSpec::Sine { .. }) && end_s != Some(metrics.t_end_s) {
         // The tail read and the full read disagree on the end (odd bytes after the last
         // row, or an FCD file): the full read is the truth, so measure again with its end.
         input.seek(SeekFrom::Start(0))?;
-        return one_pass(&mut input, config, format, Some(metrics.t_end_s));
+        return one_pass(&mut input, config, format, Some(metrics.t_end_s), lane);
     }
     Ok(metrics)
 }
@@ -262,14 +272,16 @@ fn one_pass<R: BufRead>(
     config: &TrajectoryMetricsConfig,
     format: TrajectoryFormat,
     end_s: Option<f64>,
+    lane: Option<LaneVehicles>,
 ) -> Result<TrajectoryMetrics, TrajectoryError> {
     match format {
-        TrajectoryFormat::Csv => measure(
-            TrajectoryReader::with_options(input, &config.csv)?,
-            config,
-            format,
-            end_s,
-        ),
+        TrajectoryFormat::Csv => {
+            let mut reader = TrajectoryReader::with_options(input, &config.csv)?;
+            if let Some(lane) = lane {
+                reader.seed_lane(lane);
+            }
+            measure(reader, config, format, end_s)
+        }
         TrajectoryFormat::Fcd => measure(
             FcdReader::new(input, config.fcd.clone()),
             config,
@@ -286,7 +298,9 @@ fn measure<S: StepSource>(
     end_s: Option<f64>,
 ) -> Result<TrajectoryMetrics, TrajectoryError> {
     let spacing_from_file = reader.has_spacing_column();
-    let by_id = reader.ordered_by_id();
+    let lane = reader.has_predecessor_column();
+    // With a predecessor column the order by id says nothing of who follows whom.
+    let by_id = reader.ordered_by_id() && !lane;
     let mut accumulators: Option<(SafetyAccumulator, AmplitudeAccumulator)> = None;
     let (mut t_start_s, mut t_end_s, mut dt) = (0.0, 0.0, 0.0);
     let mut ring = false;
@@ -318,7 +332,11 @@ fn measure<S: StepSource>(
             ));
         }
         if let Some((safety, amplitude)) = accumulators.as_mut() {
-            safety.observe(step.t_s, &step.sample)?;
+            if lane {
+                safety.observe_following(step.t_s, &step.sample, step.predecessor)?;
+            } else {
+                safety.observe(step.t_s, &step.sample)?;
+            }
             amplitude.observe(step.t_s, step.sample.speed_mps)?;
         }
         t_end_s = step.t_s;

@@ -10,6 +10,9 @@ use crate::sample::Sample;
 use crate::trajectory_error::TrajectoryError;
 use stopgo_model::ring_predecessor;
 
+mod lane_order;
+pub use lane_order::LaneVehicles;
+
 /// Length of a vehicle when the file has no `length` column (or an empty cell), m.
 pub const DEFAULT_LENGTH_M: f64 = 5.0;
 
@@ -39,7 +42,10 @@ pub const DEFAULT_DELIMITER: u8 = b',';
 /// within a step, rows may come in any vehicle order. The vehicles of the first step are the
 /// platoon: every later step must hold exactly them, once each. Vehicles are ordered by id
 /// (names by name, digit runs compared as numbers: `veh2` before `veh10`), and vehicle `i`
-/// (in that order) follows vehicle `i − 1`.
+/// (in that order) follows vehicle `i − 1`. With a `predecessor` column (SPEC §7: a run
+/// with cut-ins or cut-outs) the lane may change instead: each row names the vehicle it
+/// follows (empty for the leader), vehicles may come and go, and spacings and gaps are to the
+/// named vehicle (see `lane_order`).
 ///
 /// **Spacing and gap.** A non-empty `spacing` cell (stopgo's own output, rings included) is
 /// used as it is; otherwise the spacing is `x_{i−1} − x_i`, and the first vehicle has none
@@ -74,6 +80,12 @@ pub struct TrajectoryReader<R> {
     // Step number (from 1) at which each vehicle was last seen: duplicate and missing checks
     // without clearing anything between steps.
     seen: Vec<u64>,
+    // With a `predecessor` column: the id each vehicle's row names (and its line), and the
+    // slot it resolves to; empty without the column.
+    predecessor_cell: Vec<Option<(u64, u64)>>,
+    predecessor: Vec<Option<usize>>,
+    // The vehicles a lane file holds, known before the first step (see `LaneVehicles`).
+    seeded: bool,
     pending: Option<Row>,
     steps: u64,
     interval_s: Option<f64>,
@@ -97,6 +109,10 @@ pub struct TrajectoryStep<'a> {
     pub length_m: &'a [f64],
     /// Speeds, spacings and gaps, as the accumulators take them.
     pub sample: Sample<'a>,
+    /// With a `predecessor` column: the index (into these slices) of the vehicle each one
+    /// follows, `None` for the leader and for vehicles not in the file at this step (whose
+    /// values are NaN). Empty without the column: vehicle `i` follows `i − 1`.
+    pub predecessor: &'a [Option<usize>],
     /// Δt, known from the end of the first step on (`None` only for a one-step file).
     pub sample_interval_s: Option<f64>,
 }
@@ -110,6 +126,7 @@ enum Role {
     Length = 4,
     Spacing = 5,
     Gap = 6,
+    Predecessor = 7,
 }
 
 const ROLES: [Role; ROLE_COUNT] = [
@@ -120,6 +137,7 @@ const ROLES: [Role; ROLE_COUNT] = [
     Role::Length,
     Role::Spacing,
     Role::Gap,
+    Role::Predecessor,
 ];
 
 /// Position of each role's field in a row.
@@ -145,9 +163,6 @@ impl Columns {
                 text
             };
             names.push(clean_cell(text).to_ascii_lowercase());
-        }
-        if names.iter().any(|n| n == "predecessor") {
-            return Err(TrajectoryError::PredecessorColumn);
         }
         let find = |name: &str| -> Result<Option<usize>, usize> {
             let mut hits = names.iter().enumerate().filter(|(_, n)| *n == name);
@@ -226,7 +241,7 @@ impl Default for CsvOptions {
 /// Vehicle ids as the file writes them: all numbers, or all names (`veh0`, `car_12`). Names
 /// get numbers by first appearance; a platoon of names is ordered by name, digit runs
 /// compared as numbers (`veh2` before `veh10`).
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 struct IdTable {
     names: Option<bool>,
     number_of: HashMap<Box<[u8]>, u64>,
@@ -313,6 +328,8 @@ struct Row {
     length_m: f64,
     spacing_m: f64,
     gap_m: f64,
+    // The id in the `predecessor` cell (None: empty, the leader, or no such column).
+    predecessor: Option<u64>,
 }
 
 // Every vehicle of a step shares one time cell: parse it once per step, not once per row.
@@ -481,6 +498,13 @@ fn parse_row(
         length_m: optional(Role::Length, default_length_m)?,
         spacing_m: optional(Role::Spacing, f64::NAN)?,
         gap_m: optional(Role::Gap, f64::NAN)?,
+        predecessor: match columns.has(Role::Predecessor) {
+            true => match cell(Role::Predecessor)? {
+                [] => None,
+                id => Some(ids.id(id, line)?),
+            },
+            false => None,
+        },
     })
 }
 
@@ -542,6 +566,9 @@ impl<R: Read> TrajectoryReader<R> {
             spacing_m: Vec::new(),
             gap_m: Vec::new(),
             seen: Vec::new(),
+            predecessor_cell: Vec::new(),
+            predecessor: Vec::new(),
+            seeded: false,
             pending: None,
             steps: 0,
             interval_s: None,
@@ -663,6 +690,9 @@ impl<R: Read> TrajectoryReader<R> {
                 }
             },
         };
+        if self.has_predecessor_column() {
+            return self.next_lane_step(first).map(Some);
+        }
         let t_s = first.t_s;
         let stamp = self.steps + 1;
         let mut last_line = first.line;
@@ -725,6 +755,7 @@ impl<R: Read> TrajectoryReader<R> {
                 gap_m: &self.gap_m,
             },
             sample_interval_s: self.interval_s,
+            predecessor: &[],
         }))
     }
 
