@@ -62,6 +62,42 @@ pub fn omega_rad_s(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--live [ADDR]`: `HOST:PORT` (an IP address or `localhost`; IPv6 in brackets) or `PORT`
+/// alone, on the loopback. Port 0 asks for a free port.
+pub fn live_addr(s: &str) -> Result<std::net::SocketAddr, String> {
+    use std::net::{Ipv4Addr, SocketAddr};
+    let s = s.trim();
+    let bad = || {
+        format!(
+            "must be HOST:PORT or PORT (e.g. 127.0.0.1:8765, 0.0.0.0:9000, [::1]:8765, 8765), \
+             got '{s}'"
+        )
+    };
+    if s.bytes().all(|b| b.is_ascii_digit()) {
+        let port = s.parse::<u16>().map_err(|_| bad())?;
+        return Ok(SocketAddr::from((Ipv4Addr::LOCALHOST, port)));
+    }
+    if let Some(port) = s.strip_prefix("localhost:") {
+        let port = port.parse::<u16>().map_err(|_| bad())?;
+        return Ok(SocketAddr::from((Ipv4Addr::LOCALHOST, port)));
+    }
+    s.parse::<SocketAddr>().map_err(|_| bad())
+}
+
+/// `--speed X|max`: simulated seconds per wall-clock second, finite and > 0; `max` (infinity)
+/// does not pace.
+pub fn speed(s: &str) -> Result<f64, String> {
+    if s.trim().eq_ignore_ascii_case("max") {
+        return Ok(f64::INFINITY);
+    }
+    match number(s) {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!(
+            "must be a multiple of real time > 0 (1 is real time) or 'max', got '{s}'"
+        )),
+    }
+}
+
 /// A whole number ≥ 0 (a seed).
 pub fn whole_u64(s: &str) -> Result<u64, String> {
     s.trim()

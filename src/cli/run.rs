@@ -1,7 +1,9 @@
-//! `stopgo run SCENARIO [--out FILE.mcap|.csv|.json] [--csv FILE.csv] [--summary FILE.json] [--json] ...`
+//! `stopgo run SCENARIO [--out FILE.mcap|.csv|.json] [--csv FILE.csv] [--summary FILE.json] [--json] [--live [ADDR]] ...`
 
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use stopgo_ensemble::{run_ensemble, EnsembleError, EnsembleOptions, SeedRange};
 use stopgo_scenario::format::LoadedScenario;
@@ -12,7 +14,9 @@ use stopgo_sim::observer::{
 };
 use stopgo_sim::summary::SummaryObserver;
 use stopgo_sinks::csv::CsvSink;
+use stopgo_sinks::live::LiveServer;
 use stopgo_sinks::mcap::{ColorBy, McapOptions, McapSink};
+use stopgo_sinks::pace::Pacer;
 
 use super::CliError;
 use crate::output::PendingFile;
@@ -24,6 +28,7 @@ use crate::progress::Progress;
     stopgo run scenarios/paper-het-delay.json --json | jq .tet_s  # the summary JSON\n  \
     stopgo run scenarios/ring-sugiyama.json --csv ring.csv    # trajectory of every vehicle\n  \
     stopgo run scenarios/platoon-brake.json --out brake.mcap  # log for Foxglove\n  \
+    stopgo run scenarios/platoon-brake.json --live            # watch it live in Foxglove\n  \
     stopgo run scenarios/paper-het-delay.json --seeds 1:41    # ensemble of 40 seeds\n\n\
     Ensemble (--seeds A:B, seeds A to B-1): one run per seed, in parallel, then one JSON\n  \
     (stdout, or --summary/--out FILE.json; no --csv): {\"scenario\", \"seeds\": [...], \"dt_s\",\n  \
@@ -38,6 +43,12 @@ use crate::progress::Progress;
     amplification and where, string stable, the worst vehicles and the files written. With\n  \
     --json, or when stdout is not a terminal (a pipe, a file), it prints the summary JSON\n  \
     instead, unless an output file was asked for (--out, --csv, --summary) and --json was not.\n\n\
+    Live view (--live [ADDR], default 127.0.0.1:8765): the log's topics served over Foxglove's\n  \
+    WebSocket protocol while the run simulates, at real time (--speed X: X times real time,\n  \
+    --speed max: unpaced). In Foxglove: Open connection -> Foxglove WebSocket -> ws://HOST:PORT\n  \
+    (printed on stderr, even with --quiet). After the run the last frame stays on screen until\n  \
+    Ctrl-C (--linger S: S more seconds, then exit). Port 0 takes a free port. A port in use\n  \
+    is a failed run (exit 1). Combines with --out, --csv, --summary.\n\n\
     Exit status: 0 done (a collision is a result, not a failure; with --seeds so is a blow-up), \
     1 the run failed (I/O, numerical blow-up, interrupted), 2 bad input.")]
 pub struct RunArgs {
@@ -88,6 +99,19 @@ pub struct RunArgs {
     /// Replace existing output files.
     #[arg(long)]
     pub force: bool,
+    /// Serve the run live to the Foxglove app (its WebSocket protocol) on ADDR: HOST:PORT or
+    /// PORT (default 127.0.0.1:8765; another host only when given).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765",
+          value_parser = super::flags::live_addr, conflicts_with = "seeds")]
+    pub live: Option<SocketAddr>,
+    /// With --live: simulated seconds per wall-clock second (default 1, real time), or `max`
+    /// (as fast as it runs).
+    #[arg(long, value_name = "X|max", requires = "live", value_parser = super::flags::speed, allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+    /// With --live: keep serving the last frame S seconds after the run, then exit (default:
+    /// until Ctrl-C).
+    #[arg(long, value_name = "S", requires = "live", value_parser = super::flags::time_s, allow_negative_numbers = true)]
+    pub linger: Option<f64>,
 }
 
 /// `--color-by`.
@@ -210,12 +234,13 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
     }
 
-    if outputs.mcap.is_some() && !prepared.events.is_empty() {
+    if (outputs.mcap.is_some() || args.live.is_some()) && !prepared.events.is_empty() {
         // The log's scene and state are per vehicle of a fixed lane; a lane that changes is
         // not drawn yet: refuse rather than write a log with holes.
         return Err(CliError::BadInput(format!(
-            "{}: the MCAP log (--out FILE.mcap) of a run with cut-ins or cut-outs (`events`) is \
-             not supported yet; use --csv (it has the predecessor column) or --summary",
+            "{}: the MCAP log (--out FILE.mcap) and the live view (--live) of a run with cut-ins \
+             or cut-outs (`events`) are not supported yet; use --csv (it has the predecessor \
+             column) or --summary",
             args.scenario.display()
         )));
     }
@@ -252,10 +277,24 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         Some(f) => Some(Named::new(f.target(), CsvSink::new(f.writer()?))),
         None => None,
     };
-    let mut mcap = match &mcap_file {
-        Some(f) => Some(Named::new(f.target(), mcap_sink(f, &prepared, &args)?)),
+    let live = match args.live {
+        Some(addr) => Some(start_live(addr)?),
         None => None,
     };
+    let mut mcap = match (&mcap_file, &live) {
+        (Some(f), _) => Some(Named::new(
+            f.target(),
+            mcap_sink(Some(f), live.clone(), &prepared, &args)?,
+        )),
+        (None, Some(l)) => Some(Named::new(
+            Path::new(&l.url()),
+            mcap_sink(None, live.clone(), &prepared, &args)?,
+        )),
+        (None, None) => None,
+    };
+    let mut pacer = live
+        .as_ref()
+        .map(|_| Pacer::new(args.speed.unwrap_or(1.0), &CANCEL));
     let mut progress =
         ProgressObserver(Progress::new(prepared.settings.steps, "steps", args.quiet));
     super::install_interrupt_handler(&CANCEL);
@@ -267,6 +306,10 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         let mut observers: Vec<&mut dyn Observer> = vec![summary.observer(), &mut progress];
         if let Some(c) = csv.as_mut() {
             observers.push(c);
+        }
+        // Before the log: the end of the run is published once its time has come.
+        if let Some(p) = pacer.as_mut() {
+            observers.push(p);
         }
         if let Some(m) = mcap.as_mut() {
             observers.push(m);
@@ -325,7 +368,23 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
         Print::Nothing => {}
     }
-    match end.reason {
+    let result = outcome(&args, &summary, &end);
+    if let Some(live) = live {
+        if result.is_ok() {
+            linger(&live, args.linger, args.quiet);
+        }
+        live.stop();
+    }
+    result
+}
+
+/// The exit of a run that wrote its outputs.
+fn outcome(
+    args: &RunArgs,
+    summary: &stopgo_sim::summary::Summary,
+    end: &RunEnd,
+) -> Result<(), CliError> {
+    match end.reason.clone() {
         EndReason::Completed => Ok(()),
         EndReason::Collision => {
             if !args.quiet {
@@ -505,9 +564,59 @@ fn ensemble(
     Ok(())
 }
 
-/// The MCAP log of SPEC §5, on a pending file.
+/// The live view's server, bound and announced on stderr.
+fn start_live(addr: SocketAddr) -> Result<LiveServer, CliError> {
+    let live = LiveServer::start(addr, "stopgo").map_err(|e| {
+        CliError::Failed(format!(
+            "{e} (another `stopgo run --live` or program on that port? give another: --live \
+             HOST:PORT, or port 0 for a free one)"
+        ))
+    })?;
+    // Printed even with --quiet: it is where the output is.
+    eprintln!(
+        "stopgo: live view on {} (Foxglove: Open connection -> Foxglove WebSocket -> {})",
+        live.url(),
+        live.url()
+    );
+    if !live.local_addr().ip().is_loopback() {
+        eprintln!(
+            "stopgo: note: the live view listens on {}: anyone who can reach it can watch",
+            live.local_addr()
+        );
+    }
+    Ok(live)
+}
+
+/// After the run: the last frame stays on screen for `linger_s`, or until Ctrl-C.
+fn linger(live: &LiveServer, linger_s: Option<f64>, quiet: bool) {
+    let until = linger_s.map(|s| Instant::now() + Duration::from_secs_f64(s));
+    if !quiet {
+        match linger_s {
+            None => eprintln!(
+                "stopgo: run over; the live view keeps its last frame on {} until Ctrl-C",
+                live.url()
+            ),
+            Some(s) if s > 0.0 => {
+                eprintln!("stopgo: run over; the live view stays up {s} s more")
+            }
+            Some(_) => {}
+        }
+    }
+    while !CANCEL.load(Ordering::SeqCst) {
+        let now = Instant::now();
+        let left = match until {
+            Some(until) if now >= until => break,
+            Some(until) => until - now,
+            None => Duration::from_millis(100),
+        };
+        std::thread::sleep(left.min(Duration::from_millis(100)));
+    }
+}
+
+/// The MCAP log of SPEC §5, on a pending file, the live view, or both.
 fn mcap_sink(
-    file: &PendingFile,
+    file: Option<&PendingFile>,
+    live: Option<LiveServer>,
     prepared: &Prepared,
     args: &RunArgs,
 ) -> Result<McapSink<std::io::BufWriter<std::fs::File>>, CliError> {
@@ -525,6 +634,12 @@ fn mcap_sink(
         },
         ..McapOptions::default()
     };
-    McapSink::create(file.writer()?, options)
-        .map_err(|e| CliError::Failed(format!("{}: {e}", file.target().display())))
+    let writer = file.map(|f| f.writer()).transpose()?;
+    let shown = match (file, &live) {
+        (Some(f), _) => f.target().display().to_string(),
+        (None, Some(l)) => l.url(),
+        (None, None) => String::new(),
+    };
+    McapSink::create_with_live(writer, live, options)
+        .map_err(|e| CliError::Failed(format!("{shown}: {e}")))
 }

@@ -1,5 +1,6 @@
 //! stopgo-sinks: observers that write a run somewhere — the trajectory CSV ([`csv`]) and the
-//! MCAP log ([`mcap`], SPEC §5) — and the reader behind `stopgo inspect` ([`inspect`]). They
+//! MCAP log ([`mcap`], SPEC §5), also served live to Foxglove ([`live`], paced by [`pace`]) —
+//! and the reader behind `stopgo inspect` ([`inspect`]). They
 //! sit outside the simulation core and see it only through
 //! [`Observer`](stopgo_sim::observer::Observer).
 //!
@@ -26,4 +27,6 @@
 
 pub mod csv;
 pub mod inspect;
+pub mod live;
 pub mod mcap;
+pub mod pace;

@@ -904,7 +904,7 @@ fn schemas_are_what_foxglove_reads() {
             .map(|v| v.as_str().unwrap())
             .collect()
     }
-    let channels = schema::channels();
+    let channels = json_channels();
     for (topic, name, s) in &channels {
         foxglove_accepts(s, topic);
         assert_eq!(s["title"], *name);
@@ -1034,7 +1034,7 @@ fn messages_match_their_schemas() {
             EndReason::Completed,
         );
         let by_topic = messages(&bytes);
-        for (topic, _, schema) in schema::channels() {
+        for (topic, _, schema) in json_channels() {
             // Foxglove's own schemas: strict. stopgo's: null allowed for undefined numbers.
             let allow_null =
                 topic.starts_with("/platoon") || topic == "/metrics" || topic == "/events";
@@ -1205,7 +1205,7 @@ fn foxglove_layout_matches_the_log() {
         "/../../tools/foxglove-layout.json"
     );
     let layout: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let channels = schema::channels();
+    let channels = json_channels();
     let schema_of = |topic: &str| {
         channels
             .iter()
@@ -1371,4 +1371,19 @@ with open(sys.argv[1], "rb") as f:
         assert!(same(veh["v"].as_f64().unwrap(), syn.frames[0].v[i]));
     }
     let _ = std::fs::remove_file(&path);
+}
+
+/// `(topic, schema name, JSON Schema)` of every channel, the schema parsed from its bytes.
+fn json_channels() -> Vec<(&'static str, &'static str, Value)> {
+    schema::channels()
+        .into_iter()
+        .map(|c| {
+            assert_eq!(
+                (c.schema_encoding, c.message_encoding),
+                ("jsonschema", "json")
+            );
+            let parsed = serde_json::from_slice(&c.schema_data).unwrap();
+            (c.topic, c.schema_name, parsed)
+        })
+        .collect()
 }

@@ -1,12 +1,13 @@
 //! The writing stage of the MCAP log: formatted frames and events into the file.
 //!
-//! It owns the `mcap` writer (zstd chunks, chunk and message indexes, statistics, summary).
-//! The frames, their events and metrics come formatted by [`super::format`].
+//! It opens the `mcap` writer (zstd chunks, chunk and message indexes, statistics, summary)
+//! and sends every message to the [`LogOutput`]: the file, the live view, or both. The frames,
+//! their events and metrics come formatted by [`super::format`].
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
 
-use ::mcap::records::{MessageHeader, Metadata};
+use ::mcap::records::Metadata;
 use ::mcap::{Attachment, Compression, WriteOptions};
 
 use super::error::McapSinkError;
@@ -14,8 +15,10 @@ use super::format::{
     Batch, FormatOptions, Formatted, LogEvent, SafetyOptions, SceneMessages, SceneOptions,
 };
 use super::json_buf::{log_time_ns, JsonBuf};
+use super::log_output::{LogOutput, McapFile};
 use super::schema::{self, level};
 use super::McapOptions;
+use crate::live::LiveServer;
 use stopgo_sim::observer::{EndReason, Frame, RunEnd};
 
 /// What the writer keeps of [`RunInfo`](stopgo_sim::observer::RunInfo).
@@ -60,10 +63,8 @@ const EVENTS: usize = 3;
 const METRICS: usize = 4;
 
 pub(crate) struct LogWriter<W: Write + Seek> {
-    mcap: ::mcap::Writer<BufWriter<W>>,
+    out: LogOutput<W>,
     options: McapOptions,
-    channel_ids: [u16; 5],
-    sequences: [u32; 5],
     buf: JsonBuf,
     /// The run's description, from `start`.
     meta: Option<RunMeta>,
@@ -72,8 +73,28 @@ pub(crate) struct LogWriter<W: Write + Seek> {
 }
 
 impl<W: Write + Seek> LogWriter<W> {
-    /// Opens the log: header, schemas, channels and the scenario attachment.
-    pub(crate) fn create(writer: W, options: McapOptions) -> Result<Self, McapSinkError> {
+    /// Opens the log on `writer` (header, schemas, channels and the scenario attachment)
+    /// and/or on the live view.
+    pub(crate) fn create(
+        writer: Option<W>,
+        live: Option<LiveServer>,
+        options: McapOptions,
+    ) -> Result<Self, McapSinkError> {
+        let file = match writer {
+            Some(w) => Some(Self::open_file(w, &options)?),
+            None => None,
+        };
+        Ok(Self {
+            out: LogOutput::new(file, live),
+            options,
+            buf: JsonBuf::with_capacity(1 << 16),
+            meta: None,
+            frames: 0,
+            last_frame: None,
+        })
+    }
+
+    fn open_file(writer: W, options: &McapOptions) -> Result<McapFile<W>, McapSinkError> {
         let mut mcap = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             .compression_level(options.compression_level)
@@ -95,23 +116,7 @@ impl<W: Write + Seek> LogWriter<W> {
             media_type: "application/json".into(),
             data: options.scenario_text.as_bytes().into(),
         })?;
-        let mut channel_ids = [0; 5];
-        for (slot, (topic, name, schema)) in schema::channels().into_iter().enumerate() {
-            let schema_id =
-                mcap.add_schema(name, schema::SCHEMA_ENCODING, schema.to_string().as_bytes())?;
-            channel_ids[slot] =
-                mcap.add_channel(schema_id, topic, schema::MESSAGE_ENCODING, &BTreeMap::new())?;
-        }
-        Ok(Self {
-            mcap,
-            options,
-            channel_ids,
-            sequences: [0; 5],
-            buf: JsonBuf::with_capacity(1 << 16),
-            meta: None,
-            frames: 0,
-            last_frame: None,
-        })
+        McapFile::new(mcap)
     }
 
     /// What the formatter needs of the options.
@@ -139,15 +144,7 @@ impl<W: Write + Seek> LogWriter<W> {
     }
 
     fn write_bytes(&mut self, slot: usize, ns: u64, bytes: &[u8]) -> Result<(), McapSinkError> {
-        let header = MessageHeader {
-            channel_id: self.channel_ids[slot],
-            sequence: self.sequences[slot],
-            log_time: ns,
-            publish_time: ns,
-        };
-        self.sequences[slot] = self.sequences[slot].wrapping_add(1);
-        self.mcap.write_to_known_channel(&header, bytes)?;
-        Ok(())
+        self.out.message(slot, ns, bytes)
     }
 
     fn write_scenario_metadata(&mut self) -> Result<(), McapSinkError> {
@@ -174,11 +171,10 @@ impl<W: Write + Seek> LogWriter<W> {
                 }
             }
         }
-        self.mcap.write_metadata(&Metadata {
+        self.out.metadata(&Metadata {
             name: schema::SCENARIO_METADATA.into(),
             metadata: m,
-        })?;
-        Ok(())
+        })
     }
 
     pub(crate) fn start(&mut self, meta: RunMeta) -> Result<(), McapSinkError> {
@@ -298,7 +294,8 @@ impl<W: Write + Seek> LogWriter<W> {
 
     /// Closes the log: the end-of-run event, the `run_end` metadata,
     /// then the summary and footer. `end` is `None` when the sink was dropped unfinished.
-    pub(crate) fn finish(mut self, end: Option<&RunEnd>) -> Result<W, McapSinkError> {
+    /// The file's writer comes back (`None` for the live view alone).
+    pub(crate) fn finish(mut self, end: Option<&RunEnd>) -> Result<Option<W>, McapSinkError> {
         let (reason, lvl, text) = match end.map(|e| &e.reason) {
             Some(EndReason::Completed) => ("completed", level::INFO, "run completed".to_string()),
             Some(EndReason::Collision) => (
@@ -351,12 +348,10 @@ impl<W: Write + Seek> LogWriter<W> {
         if let Some(e) = end {
             m.insert("wall_s".into(), e.wall_s.to_string());
         }
-        self.mcap.write_metadata(&Metadata {
+        self.out.metadata(&Metadata {
             name: schema::RUN_END_METADATA.into(),
             metadata: m,
         })?;
-        self.mcap.finish()?;
-        let buffered = self.mcap.into_inner();
-        buffered.into_inner().map_err(|e| e.into_error().into())
+        self.out.finish()
     }
 }

@@ -33,6 +33,7 @@ mod episodes;
 mod error;
 mod format;
 mod json_buf;
+mod log_output;
 mod log_writer;
 mod running_metrics;
 mod scene;
@@ -46,6 +47,7 @@ pub use error::McapSinkError;
 pub use scene::{ColorBy, ROAD_WIDTH_M, VEHICLE_HEIGHT_M, VEHICLE_WIDTH_M};
 
 use format::{collision_event, Batch, FormatOptions, FrameFormatter, LogEvent, SceneMessages};
+use crate::live::LiveServer;
 use log_writer::{LogWriter, RunMeta};
 use stopgo_metrics::{check_spacing_bounds, MetricsError};
 use stopgo_sim::observer::{
@@ -231,10 +233,25 @@ impl<W: Write + Seek + Send + 'static> McapSink<W> {
     /// Opens the log on `writer` (header, schemas, channels, the scenario attachment). Fails
     /// on a bad option or when the first bytes cannot be written.
     pub fn create(writer: W, options: McapOptions) -> Result<Self, McapSinkError> {
+        Self::create_with_live(Some(writer), None, options)
+    }
+
+    /// The log on `writer`, on the `live` view ([`crate::live`]), or on both: every message is
+    /// formatted once and goes to each. The live view alone writes no file (then
+    /// [`into_inner`](Self::into_inner) has no writer to give back). Fails as
+    /// [`create`](Self::create), or when neither output is given.
+    pub fn create_with_live(
+        writer: Option<W>,
+        live: Option<LiveServer>,
+        options: McapOptions,
+    ) -> Result<Self, McapSinkError> {
         options.validate()?;
+        if writer.is_none() && live.is_none() {
+            return Err(McapSinkError::Order("a log with neither a file nor a live view"));
+        }
         let queue_frames = options.queue_frames;
         Ok(Self {
-            state: State::Ready(Box::new(LogWriter::create(writer, options)?)),
+            state: State::Ready(Box::new(LogWriter::create(writer, live, options)?)),
             queue_frames,
         })
     }
@@ -250,7 +267,7 @@ impl<W: Write + Seek + Send + 'static> McapSink<W> {
             other => {
                 self.state = other;
                 Err(McapSinkError::Order(
-                    "into_inner() before a successful finish()",
+                    "into_inner() before a successful finish(), or without a file",
                 ))
             }
         }
@@ -317,13 +334,13 @@ impl<W: Write + Seek + Send + 'static> McapSink<W> {
 /// The formatter and writer threads of a running log.
 struct Threads<W> {
     formatter: JoinHandle<Result<(), McapSinkError>>,
-    writer: JoinHandle<WriterResult<W>>,
+    writer: JoinHandle<WriterResult<Option<W>>>,
 }
 
 impl<W> Threads<W> {
     /// Waits for both (the caller has closed their input). The writer's failure comes first:
     /// the formatter stops when the writer has gone, but the writer's error says why.
-    fn join(self) -> WriterResult<W> {
+    fn join(self) -> WriterResult<Option<W>> {
         let formatted = self.formatter.join();
         let written = self.writer.join();
         match (formatted, written) {
@@ -413,7 +430,7 @@ fn writer_thread<W: Write + Seek>(
     from_formatter: Receiver<ToLog>,
     frames_back: mpsc::Sender<OwnedFrame>,
     batches_back: mpsc::Sender<Batch>,
-) -> WriterResult<W> {
+) -> WriterResult<Option<W>> {
     let mut end = None;
     while let Ok(message) = from_formatter.recv() {
         match message {
@@ -522,7 +539,7 @@ impl<W: Write + Seek + Send + 'static> Observer for McapSink<W> {
         match std::mem::replace(&mut self.state, State::Done(None)) {
             State::Ready(log) => match log.finish(Some(end)) {
                 Ok(w) => {
-                    self.state = State::Done(Some(w));
+                    self.state = State::Done(w);
                     Ok(())
                 }
                 Err(e) => {
@@ -538,7 +555,7 @@ impl<W: Write + Seek + Send + 'static> Observer for McapSink<W> {
                 drop(to_writer);
                 match threads.join() {
                     Ok(w) => {
-                        self.state = State::Done(Some(w));
+                        self.state = State::Done(w);
                         Ok(())
                     }
                     Err(e) => {

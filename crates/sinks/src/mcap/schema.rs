@@ -45,8 +45,19 @@ pub const RUN_END_METADATA: &str = "run_end";
 /// Name of the attachment holding the scenario file.
 pub const SCENARIO_ATTACHMENT: &str = "scenario.json";
 
-/// `(topic, schema name, schema)` for every channel, in channel order.
-pub fn channels() -> [(&'static str, &'static str, Value); 5] {
+/// What a channel is, for any output of the log (the MCAP file, the live view): its topic,
+/// its schema (name, encoding, bytes) and the encoding of its messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelSpec {
+    pub topic: &'static str,
+    pub schema_name: &'static str,
+    pub schema_encoding: &'static str,
+    pub schema_data: Vec<u8>,
+    pub message_encoding: &'static str,
+}
+
+/// Every channel, in channel-slot order (the slot is the index).
+pub fn channels() -> Vec<ChannelSpec> {
     [
         (STATE_TOPIC, STATE_SCHEMA, platoon_state()),
         (SCENE_TOPIC, SCENE_SCHEMA, scene_update()),
@@ -54,6 +65,15 @@ pub fn channels() -> [(&'static str, &'static str, Value); 5] {
         (EVENTS_TOPIC, LOG_SCHEMA, log()),
         (METRICS_TOPIC, METRICS_SCHEMA, metrics()),
     ]
+    .into_iter()
+    .map(|(topic, schema_name, schema)| ChannelSpec {
+        topic,
+        schema_name,
+        schema_encoding: SCHEMA_ENCODING,
+        schema_data: schema.to_string().into_bytes(),
+        message_encoding: MESSAGE_ENCODING,
+    })
+    .collect()
 }
 
 fn number(description: &str) -> Value {
