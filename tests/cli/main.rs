@@ -16,6 +16,7 @@ mod faults;
 mod flags;
 mod imperfections;
 mod k1_zero_drift;
+mod live;
 mod metrics;
 mod plot;
 mod reference_time_domain;

@@ -26,7 +26,10 @@ pub enum LiveError {
     Runtime(#[source] std::io::Error),
     /// A channel was refused by the SDK.
     #[error("live view: channel {topic}: {message}")]
-    Channel { topic: &'static str, message: String },
+    Channel {
+        topic: &'static str,
+        message: String,
+    },
     /// The address could not be bound (in use, not an address of this host, no permission).
     #[error("live view: cannot listen on {addr}: {message}")]
     Bind { addr: SocketAddr, message: String },

@@ -46,8 +46,8 @@ use std::thread::JoinHandle;
 pub use error::McapSinkError;
 pub use scene::{ColorBy, ROAD_WIDTH_M, VEHICLE_HEIGHT_M, VEHICLE_WIDTH_M};
 
-use format::{collision_event, Batch, FormatOptions, FrameFormatter, LogEvent, SceneMessages};
 use crate::live::LiveServer;
+use format::{collision_event, Batch, FormatOptions, FrameFormatter, LogEvent, SceneMessages};
 use log_writer::{LogWriter, RunMeta};
 use stopgo_metrics::{check_spacing_bounds, MetricsError};
 use stopgo_sim::observer::{
@@ -247,7 +247,9 @@ impl<W: Write + Seek + Send + 'static> McapSink<W> {
     ) -> Result<Self, McapSinkError> {
         options.validate()?;
         if writer.is_none() && live.is_none() {
-            return Err(McapSinkError::Order("a log with neither a file nor a live view"));
+            return Err(McapSinkError::Order(
+                "a log with neither a file nor a live view",
+            ));
         }
         let queue_frames = options.queue_frames;
         Ok(Self {
