@@ -4,7 +4,9 @@
 //! the numbers into a recycled buffer and sends them over a bounded channel to two threads in
 //! a row: the formatter ([`format`]: TTC, unsafe episodes, running metrics and the JSON
 //! messages) and the writer ([`log_writer`]: zstd chunks, indexes, statistics, summary). The
-//! loop pays for a copy of five
+//! writer hands each message, `(channel slot, log_time_ns, bytes)`, to its [`log_output`]: the
+//! file, the live view ([`crate::live`], [`McapSink::create_with_live`]) or both, so a message
+//! is formatted once whatever it goes to. The loop pays for a copy of five
 //! slices per frame; when the threads fall behind by more than [`McapOptions::queue_frames`]
 //! frames the loop waits for them.
 //!
