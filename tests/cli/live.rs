@@ -113,7 +113,9 @@ fn next_op(socket: &mut WebSocket<MaybeTlsStream<TcpStream>>, op: &str) -> Value
 fn a_client_receives_the_advertised_topics_and_their_messages() {
     let dir = tempfile::tempdir().unwrap();
     let file = scenario(dir.path(), 4.0);
-    // 2 s of wall clock at twice real time, then 1 s more for the last frame.
+    let log = dir.path().join("live.mcap");
+    let log_text = log.to_str().unwrap();
+    // 2 s of wall clock at twice real time, then 1 s more for the last frame; the log too.
     let (mut child, lines) = spawn(&[
         "run",
         &file,
@@ -124,6 +126,8 @@ fn a_client_receives_the_advertised_topics_and_their_messages() {
         "--linger",
         "1",
         "--quiet",
+        "--out",
+        log_text,
     ]);
     let url = announced_url(&lines);
     assert!(url.starts_with("ws://127.0.0.1:"), "{url}");
@@ -204,6 +208,15 @@ fn a_client_receives_the_advertised_topics_and_their_messages() {
 
     let status = exits_within(&mut child, Duration::from_secs(20));
     assert!(status.success(), "{status:?}");
+    // The log beside the view is whole: every recorded step, 4 s / 0.05 s + 1.
+    let inspect = super::common::json_of(&stopgo(&["inspect", log_text, "--json"]));
+    let state = inspect["topics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["topic"] == "/platoon/state")
+        .unwrap();
+    assert_eq!(state["messages"], 81);
 }
 
 #[test]
