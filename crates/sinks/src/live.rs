@@ -6,14 +6,17 @@
 //! [`schema::channels`](crate::mcap::schema::channels), in the same slot order. The MCAP
 //! sink's writer stage publishes every formatted message to it as it writes it to the file
 //! ([`McapSink::create_with_live`](crate::mcap::McapSink::create_with_live)): the same
-//! schemas and the same bytes, with `log_time` = round(t · 1e9) ns. Messages go only to the
-//! clients subscribed at that moment; a client that connects later sees what follows.
+//! schemas and the same bytes, with `log_time` = round(t · 1e9) ns. Messages go to the
+//! clients subscribed at that moment. A client that subscribes later first gets the latest
+//! message of each channel but `/events` (so the final frame is on its screen even after the
+//! run), then what follows.
 //!
 //! A clone is a handle on the same server; [`stop`](LiveServer::stop) ends it for all.
 
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 
+use foxglove::websocket::{ChannelView, Client, ServerListener};
 use foxglove::{Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
 
 use crate::mcap::schema;
@@ -35,10 +38,57 @@ pub enum LiveError {
     Bind { addr: SocketAddr, message: String },
 }
 
+/// The channels and the latest message of each, for a client that subscribes late.
+struct Channels {
+    raw: Vec<Arc<RawChannel>>,
+    /// Per slot: whether its latest message is kept, and that message. Locked across a
+    /// publish, so a late subscriber never gets an older message after a newer one.
+    latest: Mutex<Vec<(bool, Option<(u64, Vec<u8>)>)>>,
+}
+
+impl Channels {
+    fn publish(&self, slot: usize, log_time_ns: u64, bytes: &[u8]) {
+        let Some(channel) = self.raw.get(slot) else {
+            return;
+        };
+        let Ok(mut latest) = self.latest.lock() else {
+            return;
+        };
+        channel.log_with_meta(bytes, PartialMetadata::with_log_time(log_time_ns));
+        if let Some((true, kept)) = latest.get_mut(slot) {
+            let (ns, buf) = kept.get_or_insert_with(|| (0, Vec::new()));
+            *ns = log_time_ns;
+            buf.clear();
+            buf.extend_from_slice(bytes);
+        }
+    }
+}
+
+impl ServerListener for Channels {
+    fn on_subscribe(&self, client: Client, channel: ChannelView) {
+        let (Some(sink), Some(slot)) = (
+            client.sink_id(),
+            self.raw.iter().position(|c| c.id() == channel.id()),
+        ) else {
+            return;
+        };
+        let Ok(latest) = self.latest.lock() else {
+            return;
+        };
+        if let Some((_, Some((ns, bytes)))) = latest.get(slot) {
+            self.raw[slot].log_with_meta_to_sink(
+                bytes,
+                PartialMetadata::with_log_time(*ns),
+                Some(sink),
+            );
+        }
+    }
+}
+
 struct Inner {
     /// Declared first: dropped before the runtime that runs it.
     handle: Mutex<Option<foxglove::WebSocketServerHandle>>,
-    channels: Vec<Arc<RawChannel>>,
+    channels: Arc<Channels>,
     addr: SocketAddr,
     runtime: tokio::runtime::Runtime,
     /// Keeps the channels' context alive as long as the server.
@@ -72,8 +122,11 @@ impl LiveServer {
             .build()
             .map_err(LiveError::Runtime)?;
         let context = Context::new();
-        let mut channels = Vec::new();
+        let mut raw = Vec::new();
+        let mut latest = Vec::new();
         for spec in schema::channels() {
+            // An event is news once: replaying the last one to a late client would repeat it.
+            latest.push((spec.topic != schema::EVENTS_TOPIC, None));
             let channel = context
                 .channel_builder(spec.topic)
                 .message_encoding(spec.message_encoding)
@@ -87,11 +140,16 @@ impl LiveServer {
                     topic: spec.topic,
                     message: e.to_string(),
                 })?;
-            channels.push(channel);
+            raw.push(channel);
         }
+        let channels = Arc::new(Channels {
+            raw,
+            latest: Mutex::new(latest),
+        });
         let server = WebSocketServer::new()
             .name(name)
             .context(&context)
+            .listener(channels.clone())
             .tokio_runtime(runtime.handle())
             .bind(addr.ip().to_string(), addr.port());
         let handle = runtime
@@ -131,12 +189,11 @@ impl LiveServer {
     }
 
     /// Sends one message of channel `slot` (the order of
-    /// [`schema::channels`](crate::mcap::schema::channels)) to its subscribers. Never waits: a
-    /// client that falls behind loses its oldest messages. A slot out of range is ignored.
+    /// [`schema::channels`](crate::mcap::schema::channels)) to its subscribers, and keeps it
+    /// for later ones (but on `/events`). Never waits on a client: one that falls behind
+    /// loses its oldest messages. A slot out of range is ignored.
     pub fn publish(&self, slot: usize, log_time_ns: u64, bytes: &[u8]) {
-        if let Some(channel) = self.inner.channels.get(slot) {
-            channel.log_with_meta(bytes, PartialMetadata::with_log_time(log_time_ns));
-        }
+        self.inner.channels.publish(slot, log_time_ns, bytes);
     }
 
     /// Stops serving: every client is disconnected. Later calls, and

@@ -162,3 +162,70 @@ fn the_live_view_gets_the_files_messages_byte_for_byte() {
     // Stopped: publishing is a no-op.
     live.publish(0, 0, b"{}");
 }
+
+#[test]
+fn a_late_client_gets_the_latest_message_of_each_channel_but_events() {
+    let live = LiveServer::start(SocketAddr::from(([127, 0, 0, 1], 0)), "stopgo-test").unwrap();
+    let specs = schema::channels();
+    let state = specs
+        .iter()
+        .position(|s| s.topic == "/platoon/state")
+        .unwrap();
+    let events = specs.iter().position(|s| s.topic == "/events").unwrap();
+    // Before anyone connects: two states and an event.
+    live.publish(state, 1_000, br#"{"t":1e-6}"#);
+    live.publish(state, 2_000, br#"{"t":2e-6}"#);
+    live.publish(events, 2_000, br#"{"message":"old news"}"#);
+
+    let mut request = live.url().into_client_request().unwrap();
+    request
+        .headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    let (mut socket, _) = tungstenite::connect(request).unwrap();
+    if let MaybeTlsStream::Plain(s) = socket.get_ref() {
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    }
+    let advertise = next_json(&mut socket, "advertise");
+    let id = |topic: &str| {
+        advertise["channels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["topic"] == topic)
+            .unwrap()["id"]
+            .clone()
+    };
+    socket
+        .send(Message::text(
+            // Events first: by the time the state's replay arrives, both have taken.
+            json!({"op": "subscribe", "subscriptions": [
+                {"id": 2, "channelId": id("/events")},
+                {"id": 1, "channelId": id("/platoon/state")},
+            ]})
+            .to_string(),
+        ))
+        .unwrap();
+    let next = |socket: &mut Socket| loop {
+        if let Message::Binary(data) = socket.read().unwrap() {
+            return message_data(&data);
+        }
+    };
+    // The latest state, not the first one, and no event.
+    assert_eq!(next(&mut socket), (1, 2_000, br#"{"t":2e-6}"#.to_vec()));
+    // Then what is new: the old event was not replayed before it.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let fresh = loop {
+        assert!(Instant::now() < deadline, "no fresh event");
+        live.publish(events, 3_000, br#"{"message":"new"}"#);
+        let got = next(&mut socket);
+        if got.0 == 2 {
+            break got;
+        }
+        assert_eq!(
+            got.1, 2_000,
+            "only the replayed state comes on subscription 1"
+        );
+    };
+    assert_eq!(fresh, (2, 3_000, br#"{"message":"new"}"#.to_vec()));
+    live.stop();
+}
