@@ -220,6 +220,54 @@ fn a_client_receives_the_advertised_topics_and_their_messages() {
 }
 
 #[test]
+fn a_client_that_connects_after_the_run_sees_the_last_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario(dir.path(), 2.0);
+    let (mut child, lines) = spawn(&[
+        "run", &file, "--live", "0", "--speed", "max", "--linger", "3",
+    ]);
+    let url = announced_url(&lines);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let left = deadline
+            .checked_duration_since(Instant::now())
+            .expect("no 'run over' on stderr");
+        if lines
+            .recv_timeout(left)
+            .unwrap()
+            .starts_with("stopgo: run over")
+        {
+            break;
+        }
+    }
+    let mut socket = connect(&url);
+    let advertise = next_op(&mut socket, "advertise");
+    let state = advertise["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["topic"] == "/platoon/state")
+        .unwrap()["id"]
+        .clone();
+    socket
+        .send(Message::text(
+            json!({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": state}]})
+                .to_string(),
+        ))
+        .unwrap();
+    let data = loop {
+        if let Message::Binary(data) = socket.read().expect("the last frame") {
+            break data;
+        }
+    };
+    assert_eq!(u32::from_le_bytes(data[1..5].try_into().unwrap()), 7);
+    let message: Value = serde_json::from_slice(&data[13..]).unwrap();
+    assert_eq!(message["t"].as_f64(), Some(2.0));
+    assert_eq!(message["vehicles"].as_array().unwrap().len(), 3);
+    assert!(exits_within(&mut child, Duration::from_secs(20)).success());
+}
+
+#[test]
 fn pacing_holds_real_time_and_max_does_not_pace() {
     let dir = tempfile::tempdir().unwrap();
     let short = scenario(dir.path(), 2.0);
