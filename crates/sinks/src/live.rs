@@ -38,12 +38,15 @@ pub enum LiveError {
     Bind { addr: SocketAddr, message: String },
 }
 
+/// A channel's latest message, if it keeps one: `(kept, Some((log_time_ns, bytes)))`.
+type Latest = (bool, Option<(u64, Vec<u8>)>);
+
 /// The channels and the latest message of each, for a client that subscribes late.
 struct Channels {
     raw: Vec<Arc<RawChannel>>,
     /// Per slot: whether its latest message is kept, and that message. Locked across a
     /// publish, so a late subscriber never gets an older message after a newer one.
-    latest: Mutex<Vec<(bool, Option<(u64, Vec<u8>)>)>>,
+    latest: Mutex<Vec<Latest>>,
 }
 
 impl Channels {
