@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use ::mcap::records::{self, Record};
 use ::mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use ::mcap::{parse_record, McapError, Summary, MAGIC};
+use prost::Message as _;
 use serde::{Deserialize, Serialize};
 
 use crate::mcap::schema::{EVENTS_TOPIC, RUN_END_METADATA, SCENARIO_METADATA};
@@ -418,32 +419,40 @@ fn add_metadata(m: &records::Metadata, out: &mut LogSummary) {
     }
 }
 
+/// The vehicle an `/events` text is about: the first `vehicle N` in it (stopgo's texts name
+/// their vehicle first: `t = 12.300 s: vehicle 3 (hdv): TTC …`).
+fn vehicle_of(message: &str) -> Option<u64> {
+    let at = message.find("vehicle ")?;
+    let digits: String = message[at + "vehicle ".len()..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    digits.parse().ok()
+}
+
 /// Reads a `foxglove.Log` message, tolerating any that another writer produced.
 fn parse_event(data: &[u8], log_time_ns: u64) -> EventSummary {
-    #[derive(Deserialize)]
-    struct Log {
-        level: Option<u32>,
-        message: Option<String>,
-        name: Option<String>,
-        vehicle: Option<u64>,
-        t: Option<f64>,
-    }
-    let log: Option<Log> = serde_json::from_slice(data).ok();
     let t_from_log_time = log_time_ns as f64 * 1e-9;
-    match log {
-        Some(log) => EventSummary {
-            t_s: log.t.unwrap_or(t_from_log_time),
-            level: log.level.unwrap_or(0),
-            name: log.name.unwrap_or_default(),
-            vehicle: log.vehicle,
-            message: log.message.unwrap_or_default(),
+    match foxglove::messages::Log::decode(data) {
+        Ok(log) => EventSummary {
+            t_s: log
+                .timestamp
+                .map_or(t_from_log_time, |t| t.total_nanos() as f64 * 1e-9),
+            level: u32::try_from(log.level).unwrap_or(0),
+            vehicle: if log.name == "run" {
+                None
+            } else {
+                vehicle_of(&log.message)
+            },
+            name: log.name,
+            message: log.message,
         },
-        None => EventSummary {
+        Err(_) => EventSummary {
             t_s: t_from_log_time,
             level: 0,
             name: String::new(),
             vehicle: None,
-            message: "(not a JSON foxglove.Log message)".into(),
+            message: "(not a protobuf foxglove.Log message)".into(),
         },
     }
 }

@@ -9,6 +9,10 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 
 use mcap::{MessageStream, Summary};
+use prost_reflect::{
+    DescriptorPool, DynamicMessage, Kind, MessageDescriptor, ReflectMessage, SerializeOptions,
+    Value as ReflectValue,
+};
 use serde_json::Value;
 use stopgo_sim::observer::{EndReason, Frame, Observer, RunEnd, RunEvent, RunInfo, VehicleKind};
 use stopgo_sinks::csv::CsvSink;
@@ -196,12 +200,32 @@ struct Read {
     json: Value,
 }
 
-/// Every message by topic, with the `mcap` crate's linear reader.
+/// Every message by topic, with the `mcap` crate's linear reader, each decoded with the
+/// schema its channel has in the file (the `FileDescriptorSet`), into JSON with the proto
+/// field names, defaults included, enums by name, timestamps as RFC 3339 text. Panics on a message the schema does
+/// not accept or on a field it does not know.
 fn messages(bytes: &[u8]) -> BTreeMap<String, Vec<Read>> {
     let mut out: BTreeMap<String, Vec<Read>> = BTreeMap::new();
+    let mut pools: BTreeMap<u16, MessageDescriptor> = BTreeMap::new();
     for m in MessageStream::new(bytes).unwrap() {
         let m = m.unwrap();
-        let json = serde_json::from_slice(&m.data).unwrap();
+        let desc = pools.entry(m.channel.id).or_insert_with(|| {
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .expect("every channel has a schema");
+            assert_eq!(schema.encoding, "protobuf", "{}", m.channel.topic);
+            assert_eq!(
+                m.channel.message_encoding, "protobuf",
+                "{}",
+                m.channel.topic
+            );
+            let pool = DescriptorPool::decode(&schema.data[..]).expect("a FileDescriptorSet");
+            pool.get_message_by_name(&schema.name)
+                .unwrap_or_else(|| panic!("{} is not in its own schema", schema.name))
+        });
+        let json = decode_message(desc, &m.data, &m.channel.topic);
         out.entry(m.channel.topic.clone()).or_default().push(Read {
             log_time: m.log_time,
             publish_time: m.publish_time,
@@ -210,6 +234,70 @@ fn messages(bytes: &[u8]) -> BTreeMap<String, Vec<Read>> {
         });
     }
     out
+}
+
+/// Fails on any field, at any depth, that the schema does not declare.
+fn assert_no_unknown_fields(m: &DynamicMessage, topic: &str) {
+    assert_eq!(
+        m.unknown_fields().count(),
+        0,
+        "{topic}: unknown fields in {}",
+        m.descriptor().full_name()
+    );
+    for (_, value) in m.fields() {
+        let nested: Vec<&DynamicMessage> = match value {
+            ReflectValue::Message(inner) => vec![inner],
+            ReflectValue::List(items) => items.iter().filter_map(|v| v.as_message()).collect(),
+            _ => Vec::new(),
+        };
+        for inner in nested {
+            assert_no_unknown_fields(inner, topic);
+        }
+    }
+}
+
+fn decode_message(desc: &MessageDescriptor, data: &[u8], topic: &str) -> Value {
+    let msg = DynamicMessage::decode(desc.clone(), data)
+        .unwrap_or_else(|e| panic!("{topic}: the schema rejects a message: {e}"));
+    assert_no_unknown_fields(&msg, topic);
+    let options = SerializeOptions::new()
+        .use_proto_field_name(true)
+        .skip_default_fields(false);
+    msg.serialize_with_options(serde_json::value::Serializer, &options)
+        .unwrap()
+}
+
+/// The vehicle an `/events` text is about: the first `vehicle N` in it.
+fn vehicle_in(text: &str) -> u64 {
+    let at = text
+        .find("vehicle ")
+        .unwrap_or_else(|| panic!("no vehicle in {text}"))
+        + 8;
+    let digits: String = text[at..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    digits.parse().unwrap()
+}
+
+/// A `google.protobuf.Timestamp` in its JSON form (`1970-01-01T00:00:10.5Z`), in ns since
+/// 1970 (runs shorter than a month).
+fn timestamp_ns(v: &Value) -> u64 {
+    let text = v.as_str().unwrap_or_else(|| panic!("timestamp {v}"));
+    let rest = text
+        .strip_prefix("1970-01-")
+        .unwrap_or_else(|| panic!("{text}"));
+    let day: u64 = rest[..2].parse().unwrap();
+    let clock = rest[3..].strip_suffix('Z').unwrap();
+    let mut parts = clock.split(':');
+    let h: u64 = parts.next().unwrap().parse().unwrap();
+    let m: u64 = parts.next().unwrap().parse().unwrap();
+    let sec = parts.next().unwrap();
+    let (whole, frac) = sec.split_once('.').unwrap_or((sec, ""));
+    let frac_ns: u64 = format!("{frac:0<9}").parse().unwrap();
+    (((day - 1) * 24 + h) * 60 + m) * 60_000_000_000
+        + whole.parse::<u64>().unwrap() * 1_000_000_000
+        + frac_ns
 }
 
 fn f64_or_nan(v: &Value) -> f64 {
@@ -260,7 +348,7 @@ fn open_road_log_reads_back_exactly() {
     assert_eq!(topics.len(), expected.len());
     for ((topic, name, enc, msg_enc), (want_topic, want_name)) in topics.iter().zip(expected) {
         assert_eq!((topic.as_str(), name.as_str()), (want_topic, want_name));
-        assert_eq!((enc.as_str(), msg_enc.as_str()), ("jsonschema", "json"));
+        assert_eq!((enc.as_str(), msg_enc.as_str()), ("protobuf", "protobuf"));
     }
 
     // Statistics, chunk and message indexes, zstd.
@@ -346,7 +434,7 @@ fn open_road_log_reads_back_exactly() {
         assert_eq!(entities[1]["id"], "platoon");
         for e in entities {
             assert_eq!(e["frame_id"], "world");
-            assert_eq!(e["lifetime"]["sec"], 0);
+            assert_eq!(e["lifetime"], "0s");
             assert_eq!(e["frame_locked"], false);
         }
         let cubes = entities[1]["cubes"].as_array().unwrap();
@@ -517,7 +605,7 @@ fn events_are_episode_onsets() {
         .map(|e| {
             (
                 e.json["name"].as_str().unwrap().to_string(),
-                e.json["vehicle"].as_u64().unwrap(),
+                vehicle_in(e.json["message"].as_str().unwrap()),
                 e.log_time,
             )
         })
@@ -532,20 +620,26 @@ fn events_are_episode_onsets() {
     assert_eq!(sorted_got, sorted_want);
     // Foxglove's fields, with the time in the message and the levels of foxglove.LogLevel.
     for e in events {
-        let ts = &e.json["timestamp"];
-        let t_ns = ts["sec"].as_u64().unwrap() * 1_000_000_000 + ts["nsec"].as_u64().unwrap();
-        assert_eq!(t_ns, e.log_time);
-        let level = e.json["level"].as_u64().unwrap();
+        assert_eq!(timestamp_ns(&e.json["timestamp"]), e.log_time);
+        let level = e.json["level"].as_str().unwrap();
         match e.json["name"].as_str().unwrap() {
-            "collision" => assert_eq!(level, 4),
-            "run" => assert_eq!(level, 2),
-            _ => assert_eq!(level, 3),
+            "collision" => assert_eq!(level, "ERROR"),
+            "run" => assert_eq!(level, "INFO"),
+            _ => assert_eq!(level, "WARNING"),
         }
         assert!(!e.json["message"].as_str().unwrap().is_empty());
         assert_eq!(
             (e.json["file"].as_str(), e.json["line"].as_u64()),
             (Some(""), Some(0))
         );
+        // The vehicle first, with the value: `t = 10.000 s: vehicle 4 (hdv) collided …`.
+        if e.json["name"] != "run" {
+            let text = e.json["message"].as_str().unwrap();
+            assert!(
+                text.starts_with("t = ") && text.contains(": vehicle "),
+                "{text}"
+            );
+        }
     }
     // A start and an end of run.
     assert_eq!(events.iter().filter(|e| e.json["name"] == "run").count(), 2);
@@ -729,7 +823,7 @@ fn inspect_reports_what_was_written() {
     let by_topic = messages(&bytes);
     for t in &s.topics {
         assert_eq!(t.messages, by_topic[&t.topic].len() as u64, "{}", t.topic);
-        assert_eq!(t.message_encoding, "json");
+        assert_eq!(t.message_encoding, "protobuf");
     }
     assert_eq!(s.topics.len(), 5);
     assert_eq!(
@@ -766,9 +860,9 @@ fn inspect_scans_a_log_without_summary() {
             .emit_statistics(false)
             .create(&mut out)
             .unwrap();
-        let schema = w.add_schema("foxglove.Log", "jsonschema", b"{}").unwrap();
+        let schema = w.add_schema("foxglove.Log", "protobuf", b"").unwrap();
         let events = w
-            .add_channel(schema, "/events", "json", &BTreeMap::new())
+            .add_channel(schema, "/events", "protobuf", &BTreeMap::new())
             .unwrap();
         let other = w
             .add_channel(0, "/other", "json", &BTreeMap::new())
@@ -783,8 +877,14 @@ fn inspect_scans_a_log_without_summary() {
                 log_time: 1_000_000_000 * (k as u64 + 1),
                 publish_time: 0,
             };
-            let data = format!(r#"{{"level": 3, "name": "x", "message": "m{k}"}}"#);
-            w.write_to_known_channel(&header, data.as_bytes()).unwrap();
+            // Without a timestamp: its time is the log time.
+            let data = prost::Message::encode_to_vec(&foxglove::messages::Log {
+                level: 3,
+                name: "x".into(),
+                message: format!("m{k}"),
+                ..Default::default()
+            });
+            w.write_to_known_channel(&header, &data).unwrap();
         }
         let mut meta = BTreeMap::new();
         meta.insert("name".to_string(), "foreign".to_string());
@@ -810,7 +910,7 @@ fn inspect_scans_a_log_without_summary() {
         (s.start_ns, s.end_ns),
         (Some(1_000_000_000), Some(5_000_000_000))
     );
-    // Events take their time from log_time when the message has no `t`.
+    // Events take their time from log_time when the message has no timestamp.
     let times: Vec<f64> = s.events.iter().map(|e| e.t_s).collect();
     assert_eq!(times, vec![1.0, 4.0]);
     assert_eq!(s.scenario.unwrap().seed, Some(5));
@@ -859,102 +959,55 @@ fn truncated_foreign_and_damaged_files() {
     assert!(errors > 0);
 }
 
-/// Every schema is one that Foxglove's JSON Schema parser accepts (mcap-support's
-/// `parseJsonSchema`: objects with `properties`, typed fields, arrays of typed items, enums as
-/// `oneOf` numeric consts, no unions and no `$ref`), and holds the fields that Foxglove's
-/// published schemas require.
+/// The message `name` of a channel's schema data.
+fn descriptor_of(spec: &schema::ChannelSpec) -> MessageDescriptor {
+    let pool = DescriptorPool::decode(spec.schema_data.as_slice())
+        .unwrap_or_else(|e| panic!("{}: not a FileDescriptorSet: {e}", spec.topic));
+    pool.get_message_by_name(spec.schema_name)
+        .unwrap_or_else(|| panic!("{}: {} not in its schema", spec.topic, spec.schema_name))
+}
+
+/// Every schema is a `FileDescriptorSet` that holds its message; Foxglove's are Foxglove's
+/// (the fields of its published schemas), stopgo's have presence exactly where a value can be
+/// undefined.
 #[test]
-fn schemas_are_what_foxglove_reads() {
-    fn foxglove_accepts(schema: &Value, path: &str) {
-        assert_eq!(schema["type"], "object", "{path}");
-        let props = schema["properties"]
-            .as_object()
-            .unwrap_or_else(|| panic!("{path}: no properties"));
-        assert!(schema.get("$ref").is_none());
-        for (name, field) in props {
-            let here = format!("{path}.{name}");
-            if let Some(alternatives) = field["oneOf"].as_array() {
-                assert!(alternatives.iter().all(|a| a["const"].is_u64()), "{here}");
-                continue;
-            }
-            match field["type"].as_str() {
-                Some("boolean" | "number" | "integer") => {}
-                Some("string") => {
-                    let enc = field.get("contentEncoding");
-                    assert!(
-                        enc.is_none() || enc == Some(&Value::from("base64")),
-                        "{here}"
-                    );
-                }
-                Some("object") => foxglove_accepts(field, &here),
-                Some("array") => match field["items"]["type"].as_str() {
-                    Some("boolean" | "number" | "integer" | "string") => {}
-                    Some("object") => foxglove_accepts(&field["items"], &here),
-                    other => panic!("{here}: array of {other:?}"),
-                },
-                other => panic!("{here}: type {other:?}"),
-            }
-        }
-    }
-    fn required(schema: &Value) -> Vec<&str> {
-        schema["required"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_str().unwrap())
-            .collect()
-    }
+fn schemas_are_protobuf_descriptor_sets() {
     let channels = schema::channels();
-    for (topic, name, s) in &channels {
-        foxglove_accepts(s, topic);
-        assert_eq!(s["title"], *name);
+    let topics: Vec<&str> = channels.iter().map(|c| c.topic).collect();
+    assert_eq!(
+        topics,
+        ["/platoon/state", "/scene", "/tf", "/events", "/metrics"]
+    );
+    for spec in &channels {
+        assert_eq!(
+            (spec.schema_encoding, spec.message_encoding),
+            ("protobuf", "protobuf")
+        );
+        descriptor_of(spec);
     }
-    let find = |topic: &str| &channels.iter().find(|c| c.0 == topic).unwrap().2;
-    // Required fields as in foxglove-sdk's schemas/jsonschema/*.json.
+    let find = |topic: &str| descriptor_of(channels.iter().find(|c| c.topic == topic).unwrap());
+    let names = |d: &MessageDescriptor| -> Vec<String> {
+        d.fields().map(|f| f.name().to_string()).collect()
+    };
     let scene = find("/scene");
-    assert_eq!(required(scene), ["deletions", "entities"]);
-    let entity = &scene["properties"]["entities"]["items"];
+    assert_eq!(scene.full_name(), "foxglove.SceneUpdate");
+    assert_eq!(names(&scene), ["deletions", "entities"]);
+    let entity = scene.get_field_by_name("entities").unwrap();
+    let Kind::Message(entity) = entity.kind() else {
+        panic!("entities")
+    };
+    for field in ["timestamp", "frame_id", "id", "lifetime", "cubes", "lines"] {
+        assert!(
+            entity.get_field_by_name(field).is_some(),
+            "SceneEntity.{field}"
+        );
+    }
     assert_eq!(
-        required(entity),
-        [
-            "timestamp",
-            "frame_id",
-            "id",
-            "lifetime",
-            "frame_locked",
-            "metadata",
-            "arrows",
-            "cubes",
-            "spheres",
-            "cylinders",
-            "lines",
-            "triangles",
-            "texts",
-            "models"
-        ]
-    );
-    let cube = &entity["properties"]["cubes"]["items"];
-    assert_eq!(required(cube), ["pose", "size", "color"]);
-    let line = &entity["properties"]["lines"]["items"];
-    assert_eq!(
-        required(line),
-        [
-            "type",
-            "pose",
-            "thickness",
-            "scale_invariant",
-            "points",
-            "color",
-            "colors",
-            "indices"
-        ]
-    );
-    assert_eq!(
-        required(find("/events")),
+        names(&find("/events")),
         ["timestamp", "level", "message", "name", "file", "line"]
     );
     assert_eq!(
-        required(find("/tf")),
+        names(&find("/tf")),
         [
             "timestamp",
             "parent_frame_id",
@@ -963,56 +1016,67 @@ fn schemas_are_what_foxglove_reads() {
             "rotation"
         ]
     );
+    let state = find("/platoon/state");
+    assert_eq!(state.full_name(), "stopgo.PlatoonState");
+    assert_eq!(names(&state), ["t", "vehicles"]);
+    let vehicles = state.get_field_by_name("vehicles").unwrap();
+    assert!(vehicles.is_list());
+    let Kind::Message(vehicle) = vehicles.kind() else {
+        panic!("vehicles")
+    };
+    assert_eq!(
+        names(&vehicle),
+        ["id", "kind", "x", "v", "a", "spacing", "gap", "ttc"]
+    );
+    let optional = |d: &MessageDescriptor| -> Vec<String> {
+        d.fields()
+            .filter(|f| f.field_descriptor_proto().proto3_optional())
+            .map(|f| f.name().to_string())
+            .collect()
+    };
+    assert_eq!(optional(&vehicle), ["spacing", "gap", "ttc"]);
+    let Kind::Enum(kind) = vehicle.get_field_by_name("kind").unwrap().kind() else {
+        panic!("kind")
+    };
+    let kinds: Vec<String> = kind.values().map(|v| v.name().to_string()).collect();
+    assert_eq!(kinds, ["leader", "hdv", "cav"]);
+    let metrics = find("/metrics");
+    assert_eq!(metrics.full_name(), "stopgo.Metrics");
+    assert_eq!(
+        optional(&metrics),
+        [
+            "min_ttc_s",
+            "min_gap_m",
+            "max_speed_amplitude_mps",
+            "worst_amplification",
+            "worst_amplification_vehicle"
+        ]
+    );
 }
 
-/// Every message has the fields its schema requires, with the schema's types (`null` only in
-/// stopgo's own number fields, where it means "undefined").
-#[test]
-fn messages_match_their_schemas() {
-    fn check(value: &Value, schema: &Value, allow_null: bool, path: &str) {
-        if schema.get("oneOf").is_some() {
-            let allowed: Vec<u64> = schema["oneOf"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|a| a["const"].as_u64().unwrap())
-                .collect();
-            assert!(allowed.contains(&value.as_u64().unwrap()), "{path}");
-            return;
-        }
-        match schema["type"].as_str().unwrap() {
-            "object" => {
-                let obj = value
-                    .as_object()
-                    .unwrap_or_else(|| panic!("{path}: {value}"));
-                for key in schema["required"].as_array().unwrap() {
-                    let key = key.as_str().unwrap();
-                    assert!(obj.contains_key(key), "{path}: missing {key}");
-                }
-                for (key, v) in obj {
-                    if let Some(sub) = schema["properties"].get(key) {
-                        check(v, sub, allow_null, &format!("{path}.{key}"));
-                    }
-                }
+/// Every value of a decoded message, at any depth, is not NaN (undefined is absent).
+fn assert_no_nan(value: &Value, path: &str) {
+    match value {
+        Value::String(s) => assert!(s != "NaN" && !s.contains("Infinity"), "{path}: {s}"),
+        Value::Array(items) => {
+            for (k, v) in items.iter().enumerate() {
+                assert_no_nan(v, &format!("{path}[{k}]"));
             }
-            "array" => {
-                for (k, v) in value.as_array().unwrap().iter().enumerate() {
-                    check(v, &schema["items"], allow_null, &format!("{path}[{k}]"));
-                }
-            }
-            "number" => assert!(
-                value.is_number() || (allow_null && value.is_null()),
-                "{path}: {value}"
-            ),
-            "integer" => assert!(
-                value.is_u64() || (allow_null && value.is_null()),
-                "{path}: {value}"
-            ),
-            "string" => assert!(value.is_string(), "{path}"),
-            "boolean" => assert!(value.is_boolean(), "{path}"),
-            other => panic!("{path}: {other}"),
         }
+        Value::Object(fields) => {
+            for (k, v) in fields {
+                assert_no_nan(v, &format!("{path}.{k}"));
+            }
+        }
+        _ => {}
     }
+}
+
+/// Every message of every channel, of a ring log and of an open-road log with a collision and
+/// TTC events, decodes with the schema stored in the file, with no field the schema does not
+/// know (see [`messages`]), and no NaN standing for an undefined value.
+#[test]
+fn every_schema_accepts_every_message() {
     for ring in [None, Some(500.0)] {
         let syn = Synthetic::new(5, ring, 40, 1);
         let injected = [(
@@ -1024,24 +1088,35 @@ fn messages_match_their_schemas() {
                 gap_m: 0.0,
             },
         )];
-        let bytes = write_log(
-            &syn,
-            McapOptions {
-                color_by: ColorBy::Speed,
-                ..options()
-            },
-            &injected,
-            EndReason::Completed,
-        );
-        let by_topic = messages(&bytes);
-        for (topic, _, schema) in schema::channels() {
-            // Foxglove's own schemas: strict. stopgo's: null allowed for undefined numbers.
-            let allow_null =
-                topic.starts_with("/platoon") || topic == "/metrics" || topic == "/events";
-            let list = &by_topic[topic];
-            assert!(!list.is_empty(), "{topic}");
-            for read in list {
-                check(&read.json, &schema, allow_null, topic);
+        for color_by in [ColorBy::Kind, ColorBy::Speed] {
+            let bytes = write_log(
+                &syn,
+                McapOptions {
+                    color_by,
+                    ..options()
+                },
+                &injected,
+                EndReason::Completed,
+            );
+            let by_topic = messages(&bytes);
+            for spec in schema::channels() {
+                let list = &by_topic[spec.topic];
+                assert!(!list.is_empty(), "{}", spec.topic);
+                for read in list {
+                    assert_no_nan(&read.json, spec.topic);
+                }
+            }
+            let names: Vec<&str> = by_topic["/events"]
+                .iter()
+                .map(|e| e.json["name"].as_str().unwrap())
+                .collect();
+            assert!(names.contains(&"collision") && names.contains(&"ttc_below_threshold"));
+            let leader = &by_topic["/platoon/state"][0].json["vehicles"][0];
+            let undefined = ["spacing", "gap", "ttc"].map(|k| leader.get(k).is_none());
+            match ring {
+                // The open road's leader follows nobody: no spacing, gap or TTC at all.
+                None => assert_eq!(undefined, [true; 3]),
+                Some(_) => assert!(!undefined[0] && !undefined[1]),
             }
         }
     }
@@ -1209,34 +1284,44 @@ fn foxglove_layout_matches_the_log() {
     let schema_of = |topic: &str| {
         channels
             .iter()
-            .find(|c| c.0 == topic)
-            .map(|c| (c.1, &c.2))
+            .find(|c| c.topic == topic)
+            .map(|c| (c.schema_name, descriptor_of(c)))
             .unwrap_or_else(|| panic!("the layout names {topic}, which the log does not have"))
     };
-    // A message path such as `/platoon/state.vehicles[:]{id==3}.v`, field by field.
+    // A message path such as `/platoon/state.vehicles[:]{id==3}.v`, field by field, in the
+    // schema of the topic.
     let resolve = |path: &str| {
         let (topic, fields) = path.split_at(path.find('.').unwrap());
         let mut node = schema_of(topic).1;
-        for segment in fields[1..].split('.') {
+        let segments: Vec<&str> = fields[1..].split('.').collect();
+        for (k, segment) in segments.iter().enumerate() {
             let name = segment.split(['[', '{']).next().unwrap();
-            node = &node["properties"][name];
-            assert!(!node.is_null(), "{path}: no field {name}");
-            if segment.contains('[') {
-                assert_eq!(node["type"], "array", "{path}");
-                node = &node["items"];
+            let field = node
+                .get_field_by_name(name)
+                .unwrap_or_else(|| panic!("{path}: no field {name} in {}", node.full_name()));
+            assert_eq!(segment.contains('['), field.is_list(), "{path}: {name}");
+            if k + 1 == segments.len() {
+                assert!(
+                    matches!(field.kind(), Kind::Double | Kind::Uint32) && !field.is_list(),
+                    "{path}: {name} is not a number"
+                );
+                break;
             }
+            let Kind::Message(inner) = field.kind() else {
+                panic!("{path}: {name} is not a message")
+            };
+            node = inner;
             if let Some(filter) = segment.split('{').nth(1) {
                 let key = filter.split("==").next().unwrap();
+                let key_field = node
+                    .get_field_by_name(key)
+                    .unwrap_or_else(|| panic!("{path}: filter on {key}"));
                 assert!(
-                    node["properties"][key]["type"].is_string(),
+                    matches!(key_field.kind(), Kind::Uint32),
                     "{path}: filter on {key}"
                 );
             }
         }
-        assert!(
-            matches!(node["type"].as_str(), Some("number" | "integer")),
-            "{path}"
-        );
     };
     let mut kinds = Vec::new();
     for (id, config) in layout["configById"].as_object().unwrap() {
@@ -1294,81 +1379,124 @@ fn foxglove_layout_matches_the_log() {
         .contains("/platoon/state.vehicles[:]{id==3}.v"));
 }
 
-/// The official Python reader (`pip install mcap`) reads the log: summary, counts, metadata,
-/// attachment and the values. Skipped, with a note, where Python or the package is missing.
+/// The official Python reader (`pip install mcap mcap-protobuf-support`) decodes every
+/// message of a ring log and of an open-road log with a collision: summary, counts per topic,
+/// metadata, attachment and the values. Skipped, with a note, where Python or the packages
+/// are missing.
 #[test]
-fn python_mcap_reader_reads_the_log() {
+fn python_mcap_reader_decodes_every_message() {
     let probe = std::process::Command::new("python3")
-        .args(["-c", "import mcap.reader"])
+        .args(["-c", "import mcap.reader, mcap_protobuf.decoder"])
         .output();
     if !matches!(&probe, Ok(o) if o.status.success()) {
-        eprintln!("note: python3 with the `mcap` package is not available; skipping the Python reader check");
+        eprintln!(
+            "note: python3 with the `mcap` and `mcap-protobuf-support` packages is not \
+             available; skipping the Python reader check"
+        );
         return;
     }
-    let syn = Synthetic::new(4, Some(300.0), 50, 1);
-    let bytes = write_log(&syn, options(), &[], EndReason::Interrupted);
-    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("mcap_sink_python.mcap");
-    std::fs::write(&path, &bytes).unwrap();
     let script = r#"
 import json, sys
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 with open(sys.argv[1], "rb") as f:
-    reader = make_reader(f)
+    reader = make_reader(f, decoder_factories=[DecoderFactory()])
     summary = reader.get_summary()
     counts = {}
-    for schema, channel, message in reader.iter_messages():
+    first = None
+    names = []
+    for schema, channel, message, decoded in reader.iter_decoded_messages():
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
-        assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
-        if channel.topic == "/platoon/state" and message.log_time == 0:
-            first = json.loads(message.data)
+        assert schema.encoding == "protobuf" and channel.message_encoding == "protobuf"
+        assert decoded.DESCRIPTOR.full_name == schema.name
+        if channel.topic == "/platoon/state" and first is None:
+            first = [
+                {"x": v.x, "v": v.v, "kind": v.kind,
+                 "has_spacing": v.HasField("spacing"), "has_ttc": v.HasField("ttc")}
+                for v in decoded.vehicles
+            ]
+        if channel.topic == "/events":
+            names.append(decoded.name)
+        if channel.topic == "/scene":
+            assert len(decoded.entities) == 2
     meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
     att = [(a.name, a.media_type, a.data.decode()) for a in reader.iter_attachments()]
-    stats = summary.statistics
     print(json.dumps({
         "counts": counts,
-        "stats_total": stats.message_count,
+        "stats_total": summary.statistics.message_count,
         "chunks": len(summary.chunk_indexes),
         "compression": sorted({c.compression for c in summary.chunk_indexes}),
         "meta": meta,
         "attachments": att,
         "first": first,
+        "names": names,
     }))
 "#;
-    let out = std::process::Command::new("python3")
-        .args(["-c", script, path.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let got: Value = serde_json::from_slice(&out.stdout).unwrap();
-    let mine = messages(&bytes);
-    for (topic, list) in &mine {
-        assert_eq!(got["counts"][topic], list.len(), "{topic}");
+    let collision = [(
+        20,
+        RunEvent::Collision {
+            t_s: 2.0,
+            follower: 2,
+            leader: 1,
+            gap_m: 0.0,
+        },
+    )];
+    for (label, ring, events) in [
+        ("open", None, &collision[..]),
+        ("ring", Some(120.0), &[][..]),
+    ] {
+        let syn = Synthetic::new(4, ring, 50, 1);
+        let bytes = write_log(&syn, options(), events, EndReason::Interrupted);
+        let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("mcap_sink_python_{label}.mcap"));
+        std::fs::write(&path, &bytes).unwrap();
+        let out = std::process::Command::new("python3")
+            .args(["-c", script, path.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{label}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let got: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let mine = messages(&bytes);
+        assert_eq!(got["counts"].as_object().unwrap().len(), 5, "{label}");
+        for (topic, list) in &mine {
+            assert_eq!(got["counts"][topic], list.len(), "{label} {topic}");
+        }
+        assert_eq!(
+            got["stats_total"],
+            mine.values().map(|v| v.len()).sum::<usize>()
+        );
+        assert_eq!(got["compression"], serde_json::json!(["zstd"]));
+        assert!(got["chunks"].as_u64().unwrap() >= 1);
+        assert_eq!(got["meta"]["scenario"]["seed"], "42");
+        assert_eq!(got["meta"]["run_end"]["interrupted"], "true");
+        assert_eq!(
+            got["attachments"][0],
+            serde_json::json!(["scenario.json", "application/json", SCENARIO_TEXT])
+        );
+        // Python reads the same doubles (its json writes the shortest text that round-trips).
+        let first = got["first"].as_array().unwrap();
+        assert_eq!(first.len(), 4);
+        for (i, veh) in first.iter().enumerate() {
+            assert!(
+                same(veh["x"].as_f64().unwrap(), syn.frames[0].x[i]),
+                "{label} x {i}"
+            );
+            assert!(
+                same(veh["v"].as_f64().unwrap(), syn.frames[0].v[i]),
+                "{label} v {i}"
+            );
+            assert_eq!(veh["has_spacing"], !syn.frames[0].spacing[i].is_nan());
+            assert_eq!(veh["has_ttc"], !syn.ttc(&syn.frames[0], i).is_nan());
+        }
+        let names = got["names"].as_array().unwrap();
+        assert_eq!(names.first(), Some(&Value::from("run")));
+        if ring.is_none() {
+            assert!(names.contains(&Value::from("collision")), "{label}");
+        }
+        let _ = std::fs::remove_file(&path);
     }
-    assert_eq!(
-        got["stats_total"],
-        mine.values().map(|v| v.len()).sum::<usize>()
-    );
-    assert_eq!(got["compression"], serde_json::json!(["zstd"]));
-    assert!(got["chunks"].as_u64().unwrap() >= 1);
-    assert_eq!(got["meta"]["scenario"]["seed"], "42");
-    assert_eq!(got["meta"]["run_end"]["interrupted"], "true");
-    assert_eq!(
-        got["attachments"][0],
-        serde_json::json!(["scenario.json", "application/json", SCENARIO_TEXT])
-    );
-    // Python's json reads the same doubles.
-    for (i, veh) in got["first"]["vehicles"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .enumerate()
-    {
-        assert!(same(veh["x"].as_f64().unwrap(), syn.frames[0].x[i]));
-        assert!(same(veh["v"].as_f64().unwrap(), syn.frames[0].v[i]));
-    }
-    let _ = std::fs::remove_file(&path);
 }

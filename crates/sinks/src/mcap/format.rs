@@ -1,7 +1,7 @@
-//! The formatting stage of the MCAP log: frames in, JSON messages out.
+//! The formatting stage of the MCAP log: frames in, protobuf messages out.
 //!
-//! Formatting and zstd share most of a log's cost (a 1000-vehicle frame is ~160 kB of state
-//! and ~175 kB of scene JSON), so formatting runs on its own thread, ahead of the
+//! Formatting and compression share most of a log's cost (a 1000-vehicle frame is ~60 kB of
+//! state and ~100 kB of scene protobuf), so formatting runs on its own thread, ahead of the
 //! thread that compresses and writes: on two cores each has one. (Formatting the frames of a
 //! batch in parallel as well gains nothing: the writer is the slower stage, and
 //! rayon's idle workers spin on the core it needs.) Frames travel in batches, so the threads
@@ -17,22 +17,22 @@ use stopgo_metrics::{time_to_collision_s, SafetyConfig, Sample};
 
 use super::episodes::{Episodes, EventKind, Onset};
 use super::error::McapSinkError;
-use super::json_buf::{log_time_ns, JsonBuf};
 use super::log_writer::RunMeta;
+use super::proto_buf::{log_time_ns, ProtoBuf, DOUBLE_FIELD_LEN};
 use super::running_metrics::RunningMetrics;
 use super::scene::{ColorBy, SceneWriter};
-use super::schema::level;
+use super::schema::{kind_value, level, state_field, vehicle_field};
 use stopgo_sim::observer::{OwnedFrame, RunEvent, VehicleKind};
 
 /// The `/scene` and `/tf` messages of one frame.
 #[derive(Default)]
 pub(crate) struct SceneMessages {
     pub(crate) ns: u64,
-    pub(crate) scene: JsonBuf,
-    pub(crate) tf: JsonBuf,
+    pub(crate) scene: ProtoBuf,
+    pub(crate) tf: ProtoBuf,
 }
 
-/// An `/events` message (`foxglove.Log` plus stopgo's fields), before its JSON.
+/// An `/events` message (`foxglove.Log`), before its encoding.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct LogEvent {
     pub(crate) t_s: f64,
@@ -49,14 +49,14 @@ pub(crate) struct LogEvent {
 pub(crate) struct Formatted {
     /// Per vehicle, NaN when not closing in.
     pub(crate) ttc_s: Vec<f64>,
-    pub(crate) state: JsonBuf,
+    pub(crate) state: ProtoBuf,
     /// Whether this frame draws the scene (then `scene` holds it).
     pub(crate) scene_due: bool,
     pub(crate) scene: SceneMessages,
     /// The onsets of unsafe episodes at this frame, in vehicle order.
     pub(crate) events: Vec<LogEvent>,
     /// The `/metrics` message.
-    pub(crate) metrics: JsonBuf,
+    pub(crate) metrics: ProtoBuf,
 }
 
 /// Consecutive frames and their messages; the buffers go back and forth between the threads.
@@ -147,14 +147,23 @@ pub(crate) fn collision_event(kinds: &[VehicleKind], event: &RunEvent) -> LogEve
     }
 }
 
+/// `stopgo.VehicleKind` of a vehicle.
+fn kind_number(kind: VehicleKind) -> u64 {
+    match kind {
+        VehicleKind::Leader => kind_value::LEADER,
+        VehicleKind::Hdv => kind_value::HDV,
+        VehicleKind::Cav => kind_value::CAV,
+    }
+}
+
 /// Turns the frames of one run into messages.
 pub(crate) struct FrameFormatter {
     ring: bool,
     scene: SceneWriter,
     scene_interval_ns: u64,
     last_scene_ns: Option<u64>,
-    /// Per vehicle: `{"id":i,"kind":"…","x":`.
-    state_heads: Vec<String>,
+    /// Per vehicle: its `id` and `kind` fields, and their length.
+    state_heads: Vec<(ProtoBuf, usize)>,
     /// The last frame's time, positions and speeds when its scene was skipped: drawn at the
     /// end, so that the replay ends where the run did.
     skipped: Option<(u64, Vec<f64>, Vec<f64>)>,
@@ -189,7 +198,13 @@ impl FrameFormatter {
                 .kinds
                 .iter()
                 .enumerate()
-                .map(|(i, kind)| format!("{{\"id\":{i},\"kind\":\"{kind}\",\"x\":"))
+                .map(|(i, kind)| {
+                    let mut head = ProtoBuf::default();
+                    head.varint(vehicle_field::ID, i as u64);
+                    head.varint(vehicle_field::KIND, kind_number(*kind));
+                    let len = head.bytes.len();
+                    (head, len)
+                })
                 .collect(),
             skipped: None,
             kinds: meta.kinds.clone(),
@@ -343,28 +358,24 @@ impl FrameFormatter {
 
         let b = &mut out.state;
         b.clear();
-        b.raw("{\"t\":");
-        b.f64(f.t_s);
-        b.raw(",\"vehicles\":[");
+        b.double(state_field::T, f.t_s);
+        let present = |x: f64| if x.is_nan() { 0 } else { DOUBLE_FIELD_LEN };
         for i in 0..n {
-            if i > 0 {
-                b.raw(",");
-            }
-            b.raw(&self.state_heads[i]);
-            b.f64(x[i]);
-            b.raw(",\"v\":");
-            b.f64(v[i]);
-            b.raw(",\"a\":");
-            b.f64(a[i]);
-            b.raw(",\"spacing\":");
-            b.f64(spacing[i]);
-            b.raw(",\"gap\":");
-            b.f64(gap[i]);
-            b.raw(",\"ttc\":");
-            b.f64(out.ttc_s[i]);
-            b.raw("}");
+            let (head, head_len) = &self.state_heads[i];
+            let len = head_len
+                + 3 * DOUBLE_FIELD_LEN
+                + present(spacing[i])
+                + present(gap[i])
+                + present(out.ttc_s[i]);
+            b.len_prefix(state_field::VEHICLES, len);
+            b.raw(&head.bytes);
+            b.double(vehicle_field::X, x[i]);
+            b.double(vehicle_field::V, v[i]);
+            b.double(vehicle_field::A, a[i]);
+            b.opt_double(vehicle_field::SPACING, spacing[i]);
+            b.opt_double(vehicle_field::GAP, gap[i]);
+            b.opt_double(vehicle_field::TTC, out.ttc_s[i]);
         }
-        b.raw("]}");
 
         if out.scene_due {
             let s = &mut out.scene;

@@ -13,9 +13,11 @@ use super::error::McapSinkError;
 use super::format::{
     Batch, FormatOptions, Formatted, LogEvent, SafetyOptions, SceneMessages, SceneOptions,
 };
-use super::json_buf::{log_time_ns, JsonBuf};
+use super::proto_buf::{log_time_ns, timestamp, ProtoBuf};
 use super::schema::{self, level};
 use super::McapOptions;
+use foxglove::messages::Log;
+use prost::Message as _;
 use stopgo_sim::observer::{EndReason, Frame, RunEnd};
 
 /// What the writer keeps of [`RunInfo`](stopgo_sim::observer::RunInfo).
@@ -64,7 +66,7 @@ pub(crate) struct LogWriter<W: Write + Seek> {
     options: McapOptions,
     channel_ids: [u16; 5],
     sequences: [u32; 5],
-    buf: JsonBuf,
+    buf: ProtoBuf,
     /// The run's description, from `start`.
     meta: Option<RunMeta>,
     frames: u64,
@@ -96,18 +98,22 @@ impl<W: Write + Seek> LogWriter<W> {
             data: options.scenario_text.as_bytes().into(),
         })?;
         let mut channel_ids = [0; 5];
-        for (slot, (topic, name, schema)) in schema::channels().into_iter().enumerate() {
+        for (slot, spec) in schema::channels().into_iter().enumerate() {
             let schema_id =
-                mcap.add_schema(name, schema::SCHEMA_ENCODING, schema.to_string().as_bytes())?;
-            channel_ids[slot] =
-                mcap.add_channel(schema_id, topic, schema::MESSAGE_ENCODING, &BTreeMap::new())?;
+                mcap.add_schema(spec.schema_name, spec.schema_encoding, &spec.schema_data)?;
+            channel_ids[slot] = mcap.add_channel(
+                schema_id,
+                spec.topic,
+                spec.message_encoding,
+                &BTreeMap::new(),
+            )?;
         }
         Ok(Self {
             mcap,
             options,
             channel_ids,
             sequences: [0; 5],
-            buf: JsonBuf::with_capacity(1 << 16),
+            buf: ProtoBuf::with_capacity(1 << 12),
             meta: None,
             frames: 0,
             last_frame: None,
@@ -206,47 +212,34 @@ impl<W: Write + Seek> LogWriter<W> {
             }
             None => String::new(),
         };
-        self.write_event(0.0, level::INFO, "run", None, f64::NAN, &text)
+        self.write_event(0.0, level::INFO, "run", &text)
     }
 
     /// An `/events` message made by the formatter.
     pub(crate) fn write_log_event(&mut self, e: &LogEvent) -> Result<(), McapSinkError> {
-        self.write_event(e.t_s, e.level, e.name, e.vehicle, e.value, &e.message)
+        self.write_event(e.t_s, e.level, e.name, &e.message)
     }
 
-    /// One `/events` message (`foxglove.Log` plus stopgo's fields).
+    /// One `/events` message (`foxglove.Log`): `name` is the kind of event (`run`,
+    /// `collision`, `ttc_below_threshold`, …), the text names the vehicle and the value.
     fn write_event(
         &mut self,
         t_s: f64,
         level: u32,
         name: &str,
-        vehicle: Option<usize>,
-        value: f64,
         message: &str,
     ) -> Result<(), McapSinkError> {
         let ns = log_time_ns(t_s);
-        let b = &mut self.buf;
-        b.clear();
-        b.raw("{\"timestamp\":");
-        b.time(ns);
-        b.raw(",\"level\":");
-        b.u64(level.into());
-        b.raw(",\"message\":");
-        b.string(message);
-        b.raw(",\"name\":");
-        b.string(name);
-        b.raw(",\"file\":\"\",\"line\":0,\"event\":");
-        b.string(name);
-        b.raw(",\"vehicle\":");
-        match vehicle {
-            Some(i) => b.u64(i as u64),
-            None => b.raw("null"),
-        }
-        b.raw(",\"t\":");
-        b.f64(t_s);
-        b.raw(",\"value\":");
-        b.f64(value);
-        b.raw("}");
+        let log = Log {
+            timestamp: Some(timestamp(ns)),
+            level: level as i32,
+            message: message.into(),
+            name: name.into(),
+            file: String::new(),
+            line: 0,
+        };
+        self.buf.clear();
+        log.encode_raw(&mut self.buf.bytes);
         self.write_buf(EVENTS, ns)
     }
 
@@ -338,7 +331,7 @@ impl<W: Write + Seek> LogWriter<W> {
             steps.map_or("?".to_string(), |s| s.to_string()),
             self.frames
         );
-        self.write_event(t_end_s, lvl, "run", None, f64::NAN, &message)?;
+        self.write_event(t_end_s, lvl, "run", &message)?;
         self.write_scenario_metadata()?;
         let mut m = BTreeMap::new();
         m.insert("reason".to_string(), reason.to_string());

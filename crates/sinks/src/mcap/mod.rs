@@ -32,8 +32,8 @@
 mod episodes;
 mod error;
 mod format;
-mod json_buf;
 mod log_writer;
+mod proto_buf;
 mod running_metrics;
 mod scene;
 pub mod schema;

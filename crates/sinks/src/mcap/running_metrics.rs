@@ -10,7 +10,8 @@
 
 use stopgo_metrics::{MetricsError, SafetyAccumulator, SafetyConfig, Sample};
 
-use super::json_buf::JsonBuf;
+use super::proto_buf::ProtoBuf;
+use super::schema::metrics_field as field;
 
 pub(crate) struct RunningMetrics {
     safety: SafetyAccumulator,
@@ -75,40 +76,30 @@ impl RunningMetrics {
         (largest, worst)
     }
 
-    /// The `/metrics` message at `t_s`.
-    pub(crate) fn write(&self, buf: &mut JsonBuf, t_s: f64) {
+    /// The `/metrics` message (`stopgo.Metrics`) at `t_s`.
+    pub(crate) fn write(&self, buf: &mut ProtoBuf, t_s: f64) {
         let totals = self.safety.totals();
         let (largest, worst) = self.waves();
-        buf.raw("{\"t\":");
-        buf.f64(t_s);
-        buf.raw(",\"ttc_threshold_s\":");
-        buf.f64(self.ttc_threshold_s);
-        buf.raw(",\"tet_s\":");
-        buf.f64(totals.tet_s);
-        buf.raw(",\"tit_s2\":");
-        buf.f64(totals.tit_s2);
-        buf.raw(",\"min_ttc_s\":");
-        buf.opt_f64(totals.min_ttc_s);
-        buf.raw(",\"min_gap_m\":");
-        buf.opt_f64(totals.min_gap_m);
-        buf.raw(",\"collided\":");
-        buf.bool(totals.collided);
-        buf.raw(",\"max_speed_amplitude_mps\":");
-        buf.opt_f64(largest);
-        buf.raw(",\"worst_amplification\":");
-        buf.opt_f64(worst.map(|w| w.0));
-        buf.raw(",\"worst_amplification_vehicle\":");
-        match worst {
-            Some((_, vehicle)) => buf.u64(vehicle as u64),
-            None => buf.raw("null"),
+        let nan = f64::NAN;
+        buf.double(field::T, t_s);
+        buf.double(field::TTC_THRESHOLD_S, self.ttc_threshold_s);
+        buf.double(field::TET_S, totals.tet_s);
+        buf.double(field::TIT_S2, totals.tit_s2);
+        buf.opt_double(field::MIN_TTC_S, totals.min_ttc_s.unwrap_or(nan));
+        buf.opt_double(field::MIN_GAP_M, totals.min_gap_m.unwrap_or(nan));
+        buf.varint(field::COLLIDED, u64::from(totals.collided));
+        buf.opt_double(field::MAX_SPEED_AMPLITUDE_MPS, largest.unwrap_or(nan));
+        if let Some((amplification, vehicle)) = worst {
+            buf.opt_double(field::WORST_AMPLIFICATION, amplification);
+            buf.varint(field::WORST_AMPLIFICATION_VEHICLE, vehicle as u64);
         }
-        buf.raw("}");
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mcap::schema::METRICS_SCHEMA;
 
     const NAN: f64 = f64::NAN;
 
@@ -136,9 +127,9 @@ mod tests {
         let (largest, worst) = m.waves();
         assert_eq!(largest, Some(2.0));
         assert_eq!(worst, Some((2.0, 1)));
-        let mut buf = JsonBuf::default();
+        let mut buf = ProtoBuf::default();
         m.write(&mut buf, 0.3);
-        let j: serde_json::Value = serde_json::from_slice(&buf.bytes).unwrap();
+        let j = crate::mcap::schema::test_decode(METRICS_SCHEMA, &buf.bytes);
         assert_eq!(j["tet_s"], 0.1);
         assert_eq!(j["tit_s2"], 0.1);
         assert_eq!(j["min_ttc_s"], 5.0);
@@ -160,9 +151,9 @@ mod tests {
             m.observe(0.0, &s).unwrap();
         }
         assert_eq!(m.waves(), (Some(0.5), None));
-        let mut buf = JsonBuf::default();
+        let mut buf = ProtoBuf::default();
         m.write(&mut buf, 1.0);
-        let j: serde_json::Value = serde_json::from_slice(&buf.bytes).unwrap();
+        let j = crate::mcap::schema::test_decode(METRICS_SCHEMA, &buf.bytes);
         assert!(j["worst_amplification"].is_null());
         assert!(j["min_ttc_s"].is_null());
     }

@@ -6,13 +6,20 @@
 //! `/tf` places a frame `platoon` at the middle of the platoon (open road) or at the centre of
 //! the ring, so the panel can follow the platoon as it drives off.
 //!
-//! Everything that does not change from frame to frame (ids, sizes, colours by kind, the ring
-//! road) is formatted once; a frame formats only the positions.
+//! The messages are Foxglove's (`foxglove::messages`). Everything that does not change from
+//! frame to frame is encoded once: the ring road, and each vehicle's cube with placeholders
+//! where its position, orientation and colour go; a frame copies the cubes and writes the
+//! doubles into their places, which keeps a 1000-vehicle scene as cheap as a memcpy.
 
 use std::f64::consts::TAU;
-use std::fmt::Write as _;
 
-use super::json_buf::JsonBuf;
+use foxglove::messages::{
+    Color, CubePrimitive, Duration, FrameTransform, LinePrimitive, Point3, Pose, Quaternion,
+    SceneEntity, Vector3,
+};
+use prost::Message as _;
+
+use super::proto_buf::{len_field_len, timestamp, ProtoBuf};
 use super::schema::{PLATOON_FRAME, WORLD_FRAME};
 use stopgo_sim::observer::VehicleKind;
 
@@ -31,6 +38,10 @@ const DASH_LENGTH_M: f64 = 3.0;
 const RING_SEGMENTS: usize = 256;
 /// Colour bins of the speed colour map.
 const SPEED_BINS: usize = 64;
+/// `SceneUpdate.entities`, `SceneEntity.timestamp`, `SceneEntity.cubes`.
+const ENTITIES_FIELD: u32 = 2;
+const TIMESTAMP_FIELD: u32 = 1;
+const CUBES_FIELD: u32 = 8;
 
 /// What the cubes' colour shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -42,11 +53,11 @@ pub enum ColorBy {
     Speed,
 }
 
-fn rgba(r: f64, g: f64, b: f64, a: f64) -> String {
-    format!("{{\"r\":{r},\"g\":{g},\"b\":{b},\"a\":{a}}}")
+fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
+    Color { r, g, b, a }
 }
 
-fn kind_color(kind: VehicleKind) -> String {
+fn kind_color(kind: VehicleKind) -> Color {
     match kind {
         VehicleKind::Leader => rgba(0.85, 0.85, 0.85, 1.0),
         VehicleKind::Hdv => rgba(0.2, 0.45, 0.95, 1.0),
@@ -55,20 +66,70 @@ fn kind_color(kind: VehicleKind) -> String {
 }
 
 /// Colour of bin `k` of `SPEED_BINS`: red → yellow → green.
-fn speed_color(k: usize) -> String {
+fn speed_color(k: usize) -> [f64; 4] {
     let f = k as f64 / (SPEED_BINS - 1) as f64;
-    let r = (2.0 * (1.0 - f)).min(1.0);
-    let g = (2.0 * f).min(1.0);
-    // Rounded so the JSON stays short; the exact shade does not matter.
-    let round = |c: f64| (c * 1000.0).round() / 1000.0;
-    rgba(round(r), round(g), 0.1, 1.0)
+    [(2.0 * (1.0 - f)).min(1.0), (2.0 * f).min(1.0), 0.1, 1.0]
 }
 
-/// Scene positions are written to the millimetre and orientations to 1e-6: the exact values
-/// are in `/platoon/state`, and short fixed-point numbers keep the scene cheap to write and
-/// to compress.
-const POSITION_DECIMALS: u32 = 3;
-const ORIENTATION_DECIMALS: u32 = 6;
+fn point(x: f64, y: f64, z: f64) -> Point3 {
+    Point3 { x, y, z }
+}
+
+/// The doubles of a cube that change from frame to frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Slot {
+    X,
+    Y,
+    Qz,
+    Qw,
+    R,
+    G,
+    B,
+    A,
+}
+const SLOTS: [Slot; 8] = [
+    Slot::X,
+    Slot::Y,
+    Slot::Qz,
+    Slot::Qw,
+    Slot::R,
+    Slot::G,
+    Slot::B,
+    Slot::A,
+];
+
+/// A placeholder no real value has: a NaN with a payload that names the slot.
+fn placeholder(slot: usize) -> f64 {
+    f64::from_bits(0x7ff8_5700_90c0_0000 | slot as u64)
+}
+
+/// One vehicle's cube, encoded, with where each changing double is.
+struct CubeTemplate {
+    bytes: Vec<u8>,
+    /// Offsets in `bytes` of the slots' little-endian doubles, in the order of `SLOTS` that
+    /// this road and colouring change.
+    offsets: Vec<usize>,
+}
+
+impl CubeTemplate {
+    /// `cube` with the placeholder of every slot in `slots` already in place.
+    fn new(cube: &CubePrimitive, slots: &[Slot]) -> Self {
+        let bytes = cube.encode_to_vec();
+        let offsets = slots
+            .iter()
+            .map(|&slot| {
+                let k = SLOTS.iter().position(|&s| s == slot).unwrap_or(0);
+                let needle = placeholder(k).to_le_bytes();
+                // Built here from distinct placeholders: each occurs exactly once.
+                bytes
+                    .windows(8)
+                    .position(|w| w == needle)
+                    .unwrap_or_else(|| unreachable!("placeholder {slot:?} in its cube"))
+            })
+            .collect();
+        Self { bytes, offsets }
+    }
+}
 
 /// Builds the scene messages of one run.
 ///
@@ -80,12 +141,27 @@ pub(crate) struct SceneWriter {
     color_by: ColorBy,
     /// Speed range of the colour map; fixed at the first frame when not given.
     speed_range_mps: Option<(f64, f64)>,
-    /// Per vehicle: from the cube's orientation (open road) or size (ring) to its colour.
-    tails: Vec<String>,
-    kind_colors: Vec<String>,
-    palette: Vec<String>,
-    /// Ring only: the road entity after its timestamp (constant).
-    ring_road: String,
+    /// Which doubles of a cube change: the position (and orientation on a ring), the colour
+    /// when it shows the speed.
+    slots: Vec<Slot>,
+    cubes: Vec<CubeTemplate>,
+    /// The cubes' bytes in the entity: keys, lengths and cubes.
+    cubes_len: usize,
+    /// The entity `platoon` without its timestamp and cubes.
+    platoon_head: Vec<u8>,
+    /// Ring only: the road entity without its timestamp (constant).
+    ring_road: Vec<u8>,
+}
+
+/// An entity of the scene with no timestamp and no primitives.
+fn entity(id: &str) -> SceneEntity {
+    SceneEntity {
+        frame_id: WORLD_FRAME.into(),
+        id: id.into(),
+        // Zero: until replaced by the next frame's.
+        lifetime: Some(Duration::default()),
+        ..SceneEntity::default()
+    }
 }
 
 impl SceneWriter {
@@ -97,49 +173,70 @@ impl SceneWriter {
         color_by: ColorBy,
         speed_range_mps: Option<(f64, f64)>,
     ) -> Self {
-        let tails = lengths_m
+        let mut slots = vec![Slot::X];
+        if ring_length_m.is_some() {
+            slots.extend([Slot::Y, Slot::Qz, Slot::Qw]);
+        }
+        if color_by == ColorBy::Speed {
+            slots.extend([Slot::R, Slot::G, Slot::B, Slot::A]);
+        }
+        let p = |slot: Slot| placeholder(SLOTS.iter().position(|&s| s == slot).unwrap_or(0));
+        let ring = ring_length_m.is_some();
+        let cubes: Vec<CubeTemplate> = kinds
             .iter()
-            .map(|&length_m| {
-                let mut tail = String::new();
-                if ring_length_m.is_none() {
-                    // Open road: y, z and the orientation never change.
-                    let _ = write!(
-                        tail,
-                        ",\"y\":0,\"z\":{}}},\"orientation\":{{\"x\":0,\"y\":0,\"z\":0,\"w\":1}}",
-                        0.5 * VEHICLE_HEIGHT_M
-                    );
-                }
-                let _ = write!(
-                    tail,
-                    "}},\"size\":{{\"x\":{},\"y\":{VEHICLE_WIDTH_M},\"z\":{VEHICLE_HEIGHT_M}}},\"color\":",
-                    zmij::Buffer::new().format(length_m)
-                );
-                tail
+            .zip(lengths_m)
+            .map(|(&kind, &length_m)| {
+                let color = match color_by {
+                    ColorBy::Kind => kind_color(kind),
+                    ColorBy::Speed => rgba(p(Slot::R), p(Slot::G), p(Slot::B), p(Slot::A)),
+                };
+                let cube = CubePrimitive {
+                    pose: Some(Pose {
+                        position: Some(Vector3 {
+                            x: p(Slot::X),
+                            y: if ring { p(Slot::Y) } else { 0.0 },
+                            z: 0.5 * VEHICLE_HEIGHT_M,
+                        }),
+                        orientation: Some(Quaternion {
+                            x: 0.0,
+                            y: 0.0,
+                            z: if ring { p(Slot::Qz) } else { 0.0 },
+                            w: if ring { p(Slot::Qw) } else { 1.0 },
+                        }),
+                    }),
+                    size: Some(Vector3 {
+                        x: length_m,
+                        y: VEHICLE_WIDTH_M,
+                        z: VEHICLE_HEIGHT_M,
+                    }),
+                    color: Some(color),
+                };
+                CubeTemplate::new(&cube, &slots)
             })
             .collect();
-        let ring_road = ring_length_m.map(ring_road_json).unwrap_or_default();
+        let cubes_len = cubes.iter().map(|c| len_field_len(c.bytes.len())).sum();
+        let ring_road = ring_length_m
+            .map(|l| ring_road(l).encode_to_vec())
+            .unwrap_or_default();
         Self {
             ring_length_m,
             half_lengths_m: lengths_m.iter().map(|l| 0.5 * l).collect(),
             color_by,
             speed_range_mps,
-            tails,
-            kind_colors: kinds.iter().map(|&k| kind_color(k)).collect(),
-            palette: (0..SPEED_BINS).map(speed_color).collect(),
+            slots,
+            cubes,
+            cubes_len,
+            platoon_head: entity("platoon").encode_to_vec(),
             ring_road,
         }
     }
 
-    fn color(&self, i: usize, v_mps: f64) -> &str {
-        match (self.color_by, self.speed_range_mps) {
-            (ColorBy::Speed, Some((lo, hi))) => {
-                let f = ((v_mps - lo) / (hi - lo)).clamp(0.0, 1.0);
-                // NaN speed: clamp passes NaN through and `as` gives bin 0 (slow, red).
-                let k = (f * (SPEED_BINS - 1) as f64).round() as usize;
-                &self.palette[k.min(SPEED_BINS - 1)]
-            }
-            _ => &self.kind_colors[i],
-        }
+    fn color(&self, v_mps: f64) -> [f64; 4] {
+        let (lo, hi) = self.speed_range_mps.unwrap_or((0.0, 30.0));
+        let f = ((v_mps - lo) / (hi - lo)).clamp(0.0, 1.0);
+        // NaN speed: clamp passes NaN through and `as` gives bin 0 (slow, red).
+        let k = (f * (SPEED_BINS - 1) as f64).round() as usize;
+        speed_color(k.min(SPEED_BINS - 1))
     }
 
     /// Fixes the speed range of the colour map from the first drawn frame, when none was
@@ -156,195 +253,186 @@ impl SceneWriter {
         }
     }
 
-    /// The `/scene` message of one frame: the road entity and the platoon entity.
-    pub(crate) fn write_scene(&self, buf: &mut JsonBuf, ns: u64, x_m: &[f64], v_mps: &[f64]) {
-        buf.raw("{\"deletions\":[],\"entities\":[{\"timestamp\":");
-        buf.time(ns);
-        match self.ring_length_m {
-            Some(_) => buf.raw(&self.ring_road),
-            None => self.write_open_road(buf, x_m),
-        }
-        buf.raw(",{\"timestamp\":");
-        buf.time(ns);
-        buf.raw(
-            ",\"frame_id\":\"world\",\"id\":\"platoon\",\"lifetime\":{\"sec\":0,\"nsec\":0},\
-             \"frame_locked\":false,\"metadata\":[],\"arrows\":[],\"cubes\":[",
-        );
-        for (i, (&x, &v)) in x_m.iter().zip(v_mps).enumerate() {
-            if i > 0 {
-                buf.raw(",");
+    /// The `/scene` message of one frame (`foxglove.SceneUpdate`): the road entity and the
+    /// platoon entity.
+    pub(crate) fn write_scene(&self, buf: &mut ProtoBuf, ns: u64, x_m: &[f64], v_mps: &[f64]) {
+        let stamp = timestamp(ns).encode_to_vec();
+        let stamp_len = len_field_len(stamp.len());
+        // The road.
+        let open;
+        let road = match self.ring_length_m {
+            Some(_) => &self.ring_road,
+            None => {
+                open = open_road(&self.half_lengths_m, x_m).encode_to_vec();
+                &open
             }
-            buf.raw("{\"pose\":{\"position\":{\"x\":");
+        };
+        buf.len_prefix(ENTITIES_FIELD, stamp_len + road.len());
+        buf.len_field(TIMESTAMP_FIELD, &stamp);
+        buf.raw(road);
+        // The platoon: its head, then one cube per vehicle.
+        buf.len_prefix(
+            ENTITIES_FIELD,
+            stamp_len + self.platoon_head.len() + self.cubes_len,
+        );
+        buf.len_field(TIMESTAMP_FIELD, &stamp);
+        buf.raw(&self.platoon_head);
+        let mut values = [0.0; 8];
+        for (i, (&x, &v)) in x_m.iter().zip(v_mps).enumerate() {
+            let cube = &self.cubes[i];
             let centre_m = x - self.half_lengths_m[i];
             match self.ring_length_m {
-                None => buf.fixed(centre_m, POSITION_DECIMALS),
+                None => values[0] = centre_m,
                 Some(length_m) => {
                     let radius_m = length_m / TAU;
                     let theta = TAU * centre_m.rem_euclid(length_m) / length_m;
                     let (sin, cos) = theta.sin_cos();
                     // Heading along the tangent of counter-clockwise travel: yaw θ + π/2.
                     let (qz, qw) = (0.5 * theta + std::f64::consts::FRAC_PI_4).sin_cos();
-                    buf.fixed(radius_m * cos, POSITION_DECIMALS);
-                    buf.raw(",\"y\":");
-                    buf.fixed(radius_m * sin, POSITION_DECIMALS);
-                    buf.raw(",\"z\":");
-                    buf.f64(0.5 * VEHICLE_HEIGHT_M);
-                    buf.raw("},\"orientation\":{\"x\":0,\"y\":0,\"z\":");
-                    buf.fixed(qz, ORIENTATION_DECIMALS);
-                    buf.raw(",\"w\":");
-                    buf.fixed(qw, ORIENTATION_DECIMALS);
-                    buf.raw("}");
+                    values[..4].copy_from_slice(&[radius_m * cos, radius_m * sin, qz, qw]);
                 }
             }
-            buf.raw(&self.tails[i]);
-            buf.raw(self.color(i, v));
-            buf.raw("}");
-        }
-        buf.raw(
-            "],\"spheres\":[],\"cylinders\":[],\"lines\":[],\"triangles\":[],\"texts\":[],\"models\":[]}]}",
-        );
-    }
-
-    /// The road entity after its timestamp: a grey band from behind the last vehicle to ahead
-    /// of the first, and white dashes fixed on the ground so the motion shows when the camera
-    /// follows the platoon.
-    fn write_open_road(&self, buf: &mut JsonBuf, x_m: &[f64]) {
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (&x, &half) in x_m.iter().zip(&self.half_lengths_m) {
-            lo = lo.min(x - 2.0 * half);
-            hi = hi.max(x);
-        }
-        if !(lo.is_finite() && hi.is_finite()) {
-            (lo, hi) = (0.0, 0.0);
-        }
-        let (lo, hi) = (lo - ROAD_MARGIN_M, hi + ROAD_MARGIN_M);
-        buf.raw(
-            ",\"frame_id\":\"world\",\"id\":\"road\",\"lifetime\":{\"sec\":0,\"nsec\":0},\
-             \"frame_locked\":false,\"metadata\":[],\"arrows\":[],\"cubes\":[],\"spheres\":[],\
-             \"cylinders\":[],\"lines\":[",
-        );
-        line_head(buf, 0, ROAD_WIDTH_M, &rgba(0.3, 0.3, 0.3, 1.0));
-        buf.raw("{\"x\":");
-        buf.f64(lo);
-        buf.raw(",\"y\":0,\"z\":0},{\"x\":");
-        buf.f64(hi);
-        buf.raw(",\"y\":0,\"z\":0}");
-        buf.raw(LINE_TAIL);
-        let mut spacing_m = DASH_SPACING_M;
-        while (hi - lo) / spacing_m > MAX_DASHES {
-            spacing_m *= 10.0;
-        }
-        buf.raw(",");
-        line_head(buf, 2, 0.15, &rgba(1.0, 1.0, 1.0, 1.0));
-        let mut first = true;
-        let mut k = (lo / spacing_m).ceil();
-        while k * spacing_m + DASH_LENGTH_M <= hi {
-            let start_m = k * spacing_m;
-            if !first {
-                buf.raw(",");
+            if self.color_by == ColorBy::Speed {
+                values[4..].copy_from_slice(&self.color(v));
             }
-            first = false;
-            buf.raw("{\"x\":");
-            buf.f64(start_m);
-            buf.raw(",\"y\":0,\"z\":0.01},{\"x\":");
-            buf.f64(start_m + DASH_LENGTH_M);
-            buf.raw(",\"y\":0,\"z\":0.01}");
-            k += 1.0;
+            buf.len_prefix(CUBES_FIELD, cube.bytes.len());
+            let start = buf.bytes.len();
+            buf.raw(&cube.bytes);
+            let placed = &mut buf.bytes[start..];
+            for (slot, &offset) in self.slots.iter().zip(&cube.offsets) {
+                let k = SLOTS.iter().position(|s| s == slot).unwrap_or(0);
+                placed[offset..offset + 8].copy_from_slice(&values[k].to_le_bytes());
+            }
         }
-        buf.raw(LINE_TAIL);
-        buf.raw("],\"triangles\":[],\"texts\":[],\"models\":[]}");
     }
 
-    /// The `/tf` message: `platoon` in `world`, at the middle between the first and the last
-    /// vehicle on an open road, at the origin on a ring.
-    pub(crate) fn write_transform(&self, buf: &mut JsonBuf, ns: u64, x_m: &[f64]) {
+    /// The `/tf` message (`foxglove.FrameTransform`): `platoon` in `world`, at the middle
+    /// between the first and the last vehicle on an open road, at the origin on a ring.
+    pub(crate) fn write_transform(&self, buf: &mut ProtoBuf, ns: u64, x_m: &[f64]) {
         let middle_m = match (self.ring_length_m, x_m.first(), x_m.last()) {
             (None, Some(first), Some(last)) => 0.5 * (first + last),
             _ => 0.0,
         };
-        buf.raw("{\"timestamp\":");
-        buf.time(ns);
-        buf.raw(",\"parent_frame_id\":\"");
-        buf.raw(WORLD_FRAME);
-        buf.raw("\",\"child_frame_id\":\"");
-        buf.raw(PLATOON_FRAME);
-        buf.raw("\",\"translation\":{\"x\":");
-        buf.f64(if middle_m.is_finite() { middle_m } else { 0.0 });
-        buf.raw(",\"y\":0,\"z\":0},\"rotation\":{\"x\":0,\"y\":0,\"z\":0,\"w\":1}}");
+        let tf = FrameTransform {
+            timestamp: Some(timestamp(ns)),
+            parent_frame_id: WORLD_FRAME.into(),
+            child_frame_id: PLATOON_FRAME.into(),
+            translation: Some(Vector3 {
+                x: if middle_m.is_finite() { middle_m } else { 0.0 },
+                y: 0.0,
+                z: 0.0,
+            }),
+            rotation: Some(Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 1.0,
+            }),
+        };
+        tf.encode_raw(&mut buf.bytes);
     }
 }
 
-const LINE_TAIL: &str = "],\"colors\":[],\"indices\":[]}";
-
-/// A line primitive up to the opening of its `points` array.
-fn line_head(buf: &mut JsonBuf, line_type: u64, thickness_m: f64, color: &str) {
-    buf.raw("{\"type\":");
-    buf.u64(line_type);
-    buf.raw(
-        ",\"pose\":{\"position\":{\"x\":0,\"y\":0,\"z\":0},\"orientation\":{\"x\":0,\"y\":0,\"z\":0,\"w\":1}},\
-         \"thickness\":",
-    );
-    buf.f64(thickness_m);
-    buf.raw(",\"scale_invariant\":false,\"color\":");
-    buf.raw(color);
-    buf.raw(",\"points\":[");
+/// A line on the ground of the scene.
+fn line(kind: i32, thickness_m: f64, color: Color, points: Vec<Point3>) -> LinePrimitive {
+    LinePrimitive {
+        r#type: kind,
+        pose: Some(Pose {
+            position: Some(Vector3::default()),
+            orientation: Some(Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 1.0,
+            }),
+        }),
+        thickness: thickness_m,
+        scale_invariant: false,
+        points,
+        color: Some(color),
+        ..LinePrimitive::default()
+    }
 }
 
-/// The ring's road entity after its timestamp: a closed grey band of circumference
+/// `LinePrimitive` types: line strip, line loop, line list.
+const LINE_STRIP: i32 = 0;
+const LINE_LOOP: i32 = 1;
+const LINE_LIST: i32 = 2;
+
+/// The open road's entity without its timestamp: a grey band from behind the last vehicle to
+/// ahead of the first, and white dashes fixed on the ground so the motion shows when the
+/// camera follows the platoon.
+fn open_road(half_lengths_m: &[f64], x_m: &[f64]) -> SceneEntity {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (&x, &half) in x_m.iter().zip(half_lengths_m) {
+        lo = lo.min(x - 2.0 * half);
+        hi = hi.max(x);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        (lo, hi) = (0.0, 0.0);
+    }
+    let (lo, hi) = (lo - ROAD_MARGIN_M, hi + ROAD_MARGIN_M);
+    let band = line(
+        LINE_STRIP,
+        ROAD_WIDTH_M,
+        rgba(0.3, 0.3, 0.3, 1.0),
+        vec![point(lo, 0.0, 0.0), point(hi, 0.0, 0.0)],
+    );
+    let mut spacing_m = DASH_SPACING_M;
+    while (hi - lo) / spacing_m > MAX_DASHES {
+        spacing_m *= 10.0;
+    }
+    let mut dashes = Vec::new();
+    let mut k = (lo / spacing_m).ceil();
+    while k * spacing_m + DASH_LENGTH_M <= hi {
+        let start_m = k * spacing_m;
+        dashes.push(point(start_m, 0.0, 0.01));
+        dashes.push(point(start_m + DASH_LENGTH_M, 0.0, 0.01));
+        k += 1.0;
+    }
+    let mut road = entity("road");
+    road.lines = vec![
+        band,
+        line(LINE_LIST, 0.15, rgba(1.0, 1.0, 1.0, 1.0), dashes),
+    ];
+    road
+}
+
+/// The ring's road entity without its timestamp: a closed grey band of circumference
 /// `length_m`, and a white tick across it every 25 m.
-fn ring_road_json(length_m: f64) -> String {
+fn ring_road(length_m: f64) -> SceneEntity {
     let radius_m = length_m / TAU;
-    let mut buf = JsonBuf::default();
-    buf.raw(
-        ",\"frame_id\":\"world\",\"id\":\"road\",\"lifetime\":{\"sec\":0,\"nsec\":0},\
-         \"frame_locked\":false,\"metadata\":[],\"arrows\":[],\"cubes\":[],\"spheres\":[],\
-         \"cylinders\":[],\"lines\":[",
-    );
-    line_head(&mut buf, 1, ROAD_WIDTH_M, &rgba(0.3, 0.3, 0.3, 1.0));
-    for k in 0..RING_SEGMENTS {
-        let (sin, cos) = (TAU * k as f64 / RING_SEGMENTS as f64).sin_cos();
-        if k > 0 {
-            buf.raw(",");
-        }
-        point(&mut buf, radius_m * cos, radius_m * sin, 0.0);
-    }
-    buf.raw(LINE_TAIL);
-    buf.raw(",");
-    line_head(&mut buf, 2, 0.15, &rgba(1.0, 1.0, 1.0, 1.0));
+    let circle = (0..RING_SEGMENTS)
+        .map(|k| {
+            let (sin, cos) = (TAU * k as f64 / RING_SEGMENTS as f64).sin_cos();
+            point(radius_m * cos, radius_m * sin, 0.0)
+        })
+        .collect();
     let ticks = (length_m / DASH_SPACING_M).floor().max(1.0) as usize;
     let half_width_m = 0.4 * ROAD_WIDTH_M;
-    for k in 0..ticks {
-        let (sin, cos) = (TAU * k as f64 / ticks as f64).sin_cos();
-        if k > 0 {
-            buf.raw(",");
-        }
-        point(
-            &mut buf,
-            (radius_m - half_width_m) * cos,
-            (radius_m - half_width_m) * sin,
-            0.01,
-        );
-        buf.raw(",");
-        point(
-            &mut buf,
-            (radius_m + half_width_m) * cos,
-            (radius_m + half_width_m) * sin,
-            0.01,
-        );
-    }
-    buf.raw(LINE_TAIL);
-    buf.raw("],\"triangles\":[],\"texts\":[],\"models\":[]}");
-    String::from_utf8(buf.bytes).unwrap_or_default()
-}
-
-fn point(buf: &mut JsonBuf, x: f64, y: f64, z: f64) {
-    buf.raw("{\"x\":");
-    buf.f64(x);
-    buf.raw(",\"y\":");
-    buf.f64(y);
-    buf.raw(",\"z\":");
-    buf.f64(z);
-    buf.raw("}");
+    let tick_points = (0..ticks)
+        .flat_map(|k| {
+            let (sin, cos) = (TAU * k as f64 / ticks as f64).sin_cos();
+            [
+                point(
+                    (radius_m - half_width_m) * cos,
+                    (radius_m - half_width_m) * sin,
+                    0.01,
+                ),
+                point(
+                    (radius_m + half_width_m) * cos,
+                    (radius_m + half_width_m) * sin,
+                    0.01,
+                ),
+            ]
+        })
+        .collect();
+    let mut road = entity("road");
+    road.lines = vec![
+        line(LINE_LOOP, ROAD_WIDTH_M, rgba(0.3, 0.3, 0.3, 1.0), circle),
+        line(LINE_LIST, 0.15, rgba(1.0, 1.0, 1.0, 1.0), tick_points),
+    ];
+    road
 }
 
 #[cfg(test)]
@@ -353,10 +441,13 @@ mod tests {
     use serde_json::Value;
 
     fn scene(writer: &mut SceneWriter, x: &[f64], v: &[f64]) -> Value {
-        let mut buf = JsonBuf::default();
+        let mut buf = ProtoBuf::default();
         writer.fix_speed_range(v);
         writer.write_scene(&mut buf, 1_500_000_000, x, v);
-        serde_json::from_slice(&buf.bytes).unwrap()
+        // Decoded by Foxglove's own type and by the schema in the file.
+        let typed = foxglove::messages::SceneUpdate::decode(buf.bytes.as_slice()).unwrap();
+        assert_eq!(typed.entities.len(), 2);
+        crate::mcap::schema::test_decode(super::super::schema::SCENE_SCHEMA, &buf.bytes)
     }
 
     /// On a ring of 100 m (radius 100/2π), a 4 m car whose front is at x = 127 m has its centre
@@ -369,18 +460,19 @@ mod tests {
         let cube = &s["entities"][1]["cubes"][0];
         let r = 100.0 / TAU;
         let p = &cube["pose"]["position"];
-        // To the millimetre.
-        assert_eq!(p["x"].as_f64().unwrap(), 0.0);
-        assert!((p["y"].as_f64().unwrap() - r).abs() <= 5e-4);
+        assert!(p["x"].as_f64().unwrap().abs() < 1e-12);
+        assert!((p["y"].as_f64().unwrap() - r).abs() < 1e-12);
         // Yaw π: q = (0, 0, sin π/2, cos π/2) = (0, 0, 1, 0).
         let q = &cube["pose"]["orientation"];
         assert!((q["z"].as_f64().unwrap() - 1.0).abs() < 1e-12);
         assert!(q["w"].as_f64().unwrap().abs() < 1e-12);
         assert_eq!(cube["size"]["x"], 4.0);
+        assert_eq!(cube["color"]["b"], 0.95);
         assert_eq!(s["entities"][1]["id"], "platoon");
+        assert_eq!(s["entities"][1]["timestamp"], "1970-01-01T00:00:01.500Z");
         // The road: a loop of RING_SEGMENTS points, all at radius R.
         let road = &s["entities"][0]["lines"][0];
-        assert_eq!(road["type"], 1);
+        assert_eq!(road["type"], LINE_LOOP);
         let points = road["points"].as_array().unwrap();
         assert_eq!(points.len(), RING_SEGMENTS);
         for p in points {
@@ -400,6 +492,7 @@ mod tests {
         assert_eq!(cubes.len(), 2);
         assert_eq!(cubes[0]["pose"]["position"]["x"], 97.5);
         assert_eq!(cubes[1]["pose"]["position"]["x"], 68.0);
+        assert_eq!(cubes[0]["pose"]["orientation"]["w"], 1.0);
         assert_eq!(cubes[1]["size"]["x"], 4.0);
         // Fast is green, stopped is red.
         assert_eq!(cubes[0]["color"]["g"], 1.0);
