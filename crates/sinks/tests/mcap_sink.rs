@@ -482,10 +482,17 @@ fn open_road_log_reads_back_exactly() {
     assert_eq!(&attachment.data[..], SCENARIO_TEXT.as_bytes());
 }
 
-/// The same frames through the CSV sink and the MCAP sink give the same numbers.
+/// The same frames through the CSV sink and the MCAP sink give the same numbers, to the bit,
+/// on an open road and on a ring.
 #[test]
 fn state_equals_the_csv_of_the_same_run() {
-    let syn = Synthetic::new(5, None, 120, 3);
+    for ring in [None, Some(150.0)] {
+        state_equals_the_csv(ring);
+    }
+}
+
+fn state_equals_the_csv(ring: Option<f64>) {
+    let syn = Synthetic::new(5, ring, 120, 3);
     let bytes = write_log(&syn, options(), &[], EndReason::Completed);
     let mut csv = CsvSink::new(Vec::new());
     syn.drive(&mut csv, &[], EndReason::Completed);

@@ -15,7 +15,7 @@ use super::format::{
 };
 use super::proto_buf::{log_time_ns, timestamp, ProtoBuf};
 use super::schema::{self, level};
-use super::McapOptions;
+use super::{LogCompression, McapOptions};
 use foxglove::messages::Log;
 use prost::Message as _;
 use stopgo_sim::observer::{EndReason, Frame, RunEnd};
@@ -77,7 +77,11 @@ impl<W: Write + Seek> LogWriter<W> {
     /// Opens the log: header, schemas, channels and the scenario attachment.
     pub(crate) fn create(writer: W, options: McapOptions) -> Result<Self, McapSinkError> {
         let mut mcap = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
+            .compression(match options.compression {
+                LogCompression::Zstd => Some(Compression::Zstd),
+                LogCompression::Lz4 => Some(Compression::Lz4),
+                LogCompression::None => None,
+            })
             .compression_level(options.compression_level)
             .compression_threads(options.compression_threads)
             .chunk_size(Some(options.chunk_size_bytes))

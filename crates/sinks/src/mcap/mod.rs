@@ -52,6 +52,18 @@ use stopgo_sim::observer::{
     batch_frames, Frame, Observer, ObserverError, OwnedFrame, RunEnd, RunEvent, RunInfo,
 };
 
+/// The compression of the log's chunks (both read by Foxglove and the official readers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LogCompression {
+    /// zstd at [`McapOptions::compression_level`]: the smaller file.
+    #[default]
+    Zstd,
+    /// lz4: the faster to write, a larger file.
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
+
 /// What the log holds besides the frames, and how it is written.
 #[derive(Debug, Clone, PartialEq)]
 pub struct McapOptions {
@@ -76,7 +88,9 @@ pub struct McapOptions {
     /// `/scene` and `/tf` are written at most once per this much simulated time (the state
     /// is written at every recorded step), s. 0: every recorded step.
     pub scene_min_interval_s: f64,
-    /// zstd level (1 is the fastest; 0 means zstd's default, 3).
+    /// How chunks are compressed.
+    pub compression: LogCompression,
+    /// zstd level (1 is the fastest; 0 means zstd's default, 3); unused by lz4.
     pub compression_level: u32,
     /// zstd worker threads (0: compress on the writer thread itself).
     pub compression_threads: u32,
@@ -98,6 +112,7 @@ impl Default for McapOptions {
             color_by: ColorBy::Kind,
             speed_range_mps: None,
             scene_min_interval_s: 0.1,
+            compression: LogCompression::Zstd,
             compression_level: 1,
             compression_threads: 0,
             chunk_size_bytes: 4 << 20,
