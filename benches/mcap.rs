@@ -1,6 +1,6 @@
 //! The MCAP log's cost (`stopgo run --out`): the 1000-vehicle IDM platoon of
 //! `benches/scenarios/idm-platoon-1000.json` (300 s at dt 0.1 s, 3001 recorded frames), run
-//! bare and with the log written to a file beside it. Throughput is in vehicle-steps
+//! bare and with the log written to a file beside it (zstd chunks, the default, and lz4). Throughput is in vehicle-steps
 //! (followers × steps), as in `benches/run.rs`; the log's budget is set against the bare run.
 //!
 //! `cargo bench --bench mcap`, or e.g. `cargo bench --bench mcap -- mcap/every_step`.
@@ -13,7 +13,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use stopgo_scenario::format::LoadedScenario;
 use stopgo_scenario::prepare::{Overrides, Prepared};
 use stopgo_sim::observer::Observer;
-use stopgo_sinks::mcap::{McapOptions, McapSink};
+use stopgo_sinks::mcap::{LogCompression, McapOptions, McapSink};
 
 fn scenario_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scenarios/idm-platoon-1000.json")
@@ -60,6 +60,10 @@ fn bench_log(c: &mut Criterion) {
         scene_min_interval_s: 1e9,
         ..options.clone()
     };
+    let lz4 = McapOptions {
+        compression: LogCompression::Lz4,
+        ..options.clone()
+    };
     let every_tenth = prepared(10);
 
     let mut g = c.benchmark_group("mcap");
@@ -70,6 +74,9 @@ fn bench_log(c: &mut Criterion) {
     g.bench_function("bare", |b| b.iter(|| run(&every_step, None)));
     g.bench_function("every_step", |b| {
         b.iter(|| run(&every_step, Some((&out, &options))))
+    });
+    g.bench_function("every_step_lz4", |b| {
+        b.iter(|| run(&every_step, Some((&out, &lz4))))
     });
     g.bench_function("every_step_no_scene", |b| {
         b.iter(|| run(&every_step, Some((&out, &no_scene))))
