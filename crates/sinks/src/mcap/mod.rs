@@ -2,7 +2,7 @@
 //!
 //! [`McapSink`] is an [`Observer`]: the simulation loop hands it each recorded frame, it copies
 //! the numbers into a recycled buffer and sends them over a bounded channel to two threads in
-//! a row: the formatter ([`format`]: TTC, unsafe episodes, running metrics and the JSON
+//! a row: the formatter ([`format`]: TTC, unsafe episodes, running metrics and the protobuf
 //! messages) and the writer ([`log_writer`]: zstd chunks, indexes, statistics, summary). The
 //! loop pays for a copy of five
 //! slices per frame; when the threads fall behind by more than [`McapOptions::queue_frames`]

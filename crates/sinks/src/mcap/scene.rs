@@ -141,9 +141,9 @@ pub(crate) struct SceneWriter {
     color_by: ColorBy,
     /// Speed range of the colour map; fixed at the first frame when not given.
     speed_range_mps: Option<(f64, f64)>,
-    /// Which doubles of a cube change: the position (and orientation on a ring), the colour
-    /// when it shows the speed.
-    slots: Vec<Slot>,
+    /// Which doubles of a cube change, as indices into `SLOTS`: the position (and orientation
+    /// on a ring), the colour when it shows the speed.
+    slots: Vec<usize>,
     cubes: Vec<CubeTemplate>,
     /// The cubes' bytes in the entity: keys, lengths and cubes.
     cubes_len: usize,
@@ -223,7 +223,10 @@ impl SceneWriter {
             half_lengths_m: lengths_m.iter().map(|l| 0.5 * l).collect(),
             color_by,
             speed_range_mps,
-            slots,
+            slots: slots
+                .iter()
+                .map(|slot| SLOTS.iter().position(|s| s == slot).unwrap_or(0))
+                .collect(),
             cubes,
             cubes_len,
             platoon_head: entity("platoon").encode_to_vec(),
@@ -299,8 +302,7 @@ impl SceneWriter {
             let start = buf.bytes.len();
             buf.raw(&cube.bytes);
             let placed = &mut buf.bytes[start..];
-            for (slot, &offset) in self.slots.iter().zip(&cube.offsets) {
-                let k = SLOTS.iter().position(|s| s == slot).unwrap_or(0);
+            for (&k, &offset) in self.slots.iter().zip(&cube.offsets) {
                 placed[offset..offset + 8].copy_from_slice(&values[k].to_le_bytes());
             }
         }
