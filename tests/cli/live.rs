@@ -9,7 +9,10 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+use base64::prelude::{Engine as _, BASE64_STANDARD};
+use prost_reflect::{DescriptorPool, DynamicMessage};
 use serde_json::{json, Value};
+use stopgo_sinks::mcap::schema::ChannelSpec;
 use tungstenite::client::IntoClientRequest;
 use tungstenite::stream::MaybeTlsStream;
 use tungstenite::{Message, WebSocket};
@@ -75,6 +78,16 @@ fn exits_within(child: &mut Child, limit: Duration) -> ExitStatus {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
+}
+
+/// A message of channel `spec`, decoded with the channel's own schema, as JSON.
+fn decode(spec: &ChannelSpec, bytes: &[u8]) -> Value {
+    let pool = DescriptorPool::decode(&spec.schema_data[..]).expect("a FileDescriptorSet");
+    let descriptor = pool
+        .get_message_by_name(spec.schema_name)
+        .expect("the schema's message");
+    let message = DynamicMessage::decode(descriptor, bytes).expect("a message of the schema");
+    serde_json::to_value(&message).expect("JSON")
 }
 
 fn connect(url: &str) -> WebSocket<MaybeTlsStream<TcpStream>> {
@@ -151,9 +164,11 @@ fn a_client_receives_the_advertised_topics_and_their_messages() {
         assert_eq!(c["schemaName"], spec.schema_name, "{}", spec.topic);
         assert_eq!(c["schemaEncoding"], spec.schema_encoding, "{}", spec.topic);
         assert_eq!(c["encoding"], spec.message_encoding, "{}", spec.topic);
-        let advertised: Value = serde_json::from_str(c["schema"].as_str().unwrap()).unwrap();
-        let logged: Value = serde_json::from_slice(&spec.schema_data).unwrap();
-        assert_eq!(advertised, logged, "{}", spec.topic);
+        // A protobuf schema (a FileDescriptorSet) travels base64-encoded in the JSON advert.
+        let advertised = BASE64_STANDARD
+            .decode(c["schema"].as_str().unwrap())
+            .expect("base64");
+        assert_eq!(advertised, spec.schema_data, "{}", spec.topic);
     }
     for topic in ["/platoon/state", "/scene", "/tf", "/events", "/metrics"] {
         assert!(by_topic.contains_key(topic), "{topic}");
@@ -183,10 +198,10 @@ fn a_client_receives_the_advertised_topics_and_their_messages() {
         assert_eq!(data[0], 1, "MessageData opcode");
         let sub = u32::from_le_bytes(data[1..5].try_into().unwrap());
         let log_time = u64::from_le_bytes(data[5..13].try_into().unwrap());
-        let message: Value = serde_json::from_slice(&data[13..]).expect("a JSON message");
         match sub {
-            1 => states.push((log_time, message)),
+            1 => states.push((log_time, decode(&specs[0], &data[13..]))),
             2 => {
+                let message = decode(&specs[3], &data[13..]);
                 run_over = message["message"]
                     .as_str()
                     .is_some_and(|m| m.starts_with("run completed"));
@@ -261,7 +276,7 @@ fn a_client_that_connects_after_the_run_sees_the_last_frame() {
         }
     };
     assert_eq!(u32::from_le_bytes(data[1..5].try_into().unwrap()), 7);
-    let message: Value = serde_json::from_slice(&data[13..]).unwrap();
+    let message = decode(&stopgo_sinks::mcap::schema::channels()[0], &data[13..]);
     assert_eq!(message["t"].as_f64(), Some(2.0));
     assert_eq!(message["vehicles"].as_array().unwrap().len(), 3);
     assert!(exits_within(&mut child, Duration::from_secs(20)).success());

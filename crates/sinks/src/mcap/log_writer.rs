@@ -14,11 +14,13 @@ use super::error::McapSinkError;
 use super::format::{
     Batch, FormatOptions, Formatted, LogEvent, SafetyOptions, SceneMessages, SceneOptions,
 };
-use super::json_buf::{log_time_ns, JsonBuf};
 use super::log_output::{LogOutput, McapFile};
+use super::proto_buf::{log_time_ns, timestamp, ProtoBuf};
 use super::schema::{self, level};
-use super::McapOptions;
+use super::{LogCompression, McapOptions};
 use crate::live::LiveServer;
+use foxglove::messages::Log;
+use prost::Message as _;
 use stopgo_sim::observer::{EndReason, Frame, RunEnd};
 
 /// What the writer keeps of [`RunInfo`](stopgo_sim::observer::RunInfo).
@@ -65,7 +67,7 @@ const METRICS: usize = 4;
 pub(crate) struct LogWriter<W: Write + Seek> {
     out: LogOutput<W>,
     options: McapOptions,
-    buf: JsonBuf,
+    buf: ProtoBuf,
     /// The run's description, from `start`.
     meta: Option<RunMeta>,
     frames: u64,
@@ -87,7 +89,7 @@ impl<W: Write + Seek> LogWriter<W> {
         Ok(Self {
             out: LogOutput::new(file, live),
             options,
-            buf: JsonBuf::with_capacity(1 << 16),
+            buf: ProtoBuf::with_capacity(1 << 12),
             meta: None,
             frames: 0,
             last_frame: None,
@@ -96,7 +98,11 @@ impl<W: Write + Seek> LogWriter<W> {
 
     fn open_file(writer: W, options: &McapOptions) -> Result<McapFile<W>, McapSinkError> {
         let mut mcap = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
+            .compression(match options.compression {
+                LogCompression::Zstd => Some(Compression::Zstd),
+                LogCompression::Lz4 => Some(Compression::Lz4),
+                LogCompression::None => None,
+            })
             .compression_level(options.compression_level)
             .compression_threads(options.compression_threads)
             .chunk_size(Some(options.chunk_size_bytes))
@@ -202,47 +208,34 @@ impl<W: Write + Seek> LogWriter<W> {
             }
             None => String::new(),
         };
-        self.write_event(0.0, level::INFO, "run", None, f64::NAN, &text)
+        self.write_event(0.0, level::INFO, "run", &text)
     }
 
     /// An `/events` message made by the formatter.
     pub(crate) fn write_log_event(&mut self, e: &LogEvent) -> Result<(), McapSinkError> {
-        self.write_event(e.t_s, e.level, e.name, e.vehicle, e.value, &e.message)
+        self.write_event(e.t_s, e.level, e.name, &e.message)
     }
 
-    /// One `/events` message (`foxglove.Log` plus stopgo's fields).
+    /// One `/events` message (`foxglove.Log`): `name` is the kind of event (`run`,
+    /// `collision`, `ttc_below_threshold`, …), the text names the vehicle and the value.
     fn write_event(
         &mut self,
         t_s: f64,
         level: u32,
         name: &str,
-        vehicle: Option<usize>,
-        value: f64,
         message: &str,
     ) -> Result<(), McapSinkError> {
         let ns = log_time_ns(t_s);
-        let b = &mut self.buf;
-        b.clear();
-        b.raw("{\"timestamp\":");
-        b.time(ns);
-        b.raw(",\"level\":");
-        b.u64(level.into());
-        b.raw(",\"message\":");
-        b.string(message);
-        b.raw(",\"name\":");
-        b.string(name);
-        b.raw(",\"file\":\"\",\"line\":0,\"event\":");
-        b.string(name);
-        b.raw(",\"vehicle\":");
-        match vehicle {
-            Some(i) => b.u64(i as u64),
-            None => b.raw("null"),
-        }
-        b.raw(",\"t\":");
-        b.f64(t_s);
-        b.raw(",\"value\":");
-        b.f64(value);
-        b.raw("}");
+        let log = Log {
+            timestamp: Some(timestamp(ns)),
+            level: level as i32,
+            message: message.into(),
+            name: name.into(),
+            file: String::new(),
+            line: 0,
+        };
+        self.buf.clear();
+        log.encode_raw(&mut self.buf.bytes);
         self.write_buf(EVENTS, ns)
     }
 
@@ -335,7 +328,7 @@ impl<W: Write + Seek> LogWriter<W> {
             steps.map_or("?".to_string(), |s| s.to_string()),
             self.frames
         );
-        self.write_event(t_end_s, lvl, "run", None, f64::NAN, &message)?;
+        self.write_event(t_end_s, lvl, "run", &message)?;
         self.write_scenario_metadata()?;
         let mut m = BTreeMap::new();
         m.insert("reason".to_string(), reason.to_string());

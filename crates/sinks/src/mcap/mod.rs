@@ -2,7 +2,7 @@
 //!
 //! [`McapSink`] is an [`Observer`]: the simulation loop hands it each recorded frame, it copies
 //! the numbers into a recycled buffer and sends them over a bounded channel to two threads in
-//! a row: the formatter ([`format`]: TTC, unsafe episodes, running metrics and the JSON
+//! a row: the formatter ([`format`]: TTC, unsafe episodes, running metrics and the protobuf
 //! messages) and the writer ([`log_writer`]: zstd chunks, indexes, statistics, summary). The
 //! writer hands each message, `(channel slot, log_time_ns, bytes)`, to its [`log_output`]: the
 //! file, the live view ([`crate::live`], [`McapSink::create_with_live`]) or both, so a message
@@ -34,9 +34,9 @@
 mod episodes;
 mod error;
 mod format;
-mod json_buf;
 mod log_output;
 mod log_writer;
+mod proto_buf;
 mod running_metrics;
 mod scene;
 pub mod schema;
@@ -55,6 +55,18 @@ use stopgo_metrics::{check_spacing_bounds, MetricsError};
 use stopgo_sim::observer::{
     batch_frames, Frame, Observer, ObserverError, OwnedFrame, RunEnd, RunEvent, RunInfo,
 };
+
+/// The compression of the log's chunks (both read by Foxglove and the official readers).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LogCompression {
+    /// zstd at [`McapOptions::compression_level`]: the smaller file.
+    #[default]
+    Zstd,
+    /// lz4: the faster to write, a larger file.
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
 
 /// What the log holds besides the frames, and how it is written.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,7 +92,9 @@ pub struct McapOptions {
     /// `/scene` and `/tf` are written at most once per this much simulated time (the state
     /// is written at every recorded step), s. 0: every recorded step.
     pub scene_min_interval_s: f64,
-    /// zstd level (1 is the fastest; 0 means zstd's default, 3).
+    /// How chunks are compressed.
+    pub compression: LogCompression,
+    /// zstd level (1 is the fastest; 0 means zstd's default, 3); unused by lz4.
     pub compression_level: u32,
     /// zstd worker threads (0: compress on the writer thread itself).
     pub compression_threads: u32,
@@ -102,6 +116,7 @@ impl Default for McapOptions {
             color_by: ColorBy::Kind,
             speed_range_mps: None,
             scene_min_interval_s: 0.1,
+            compression: LogCompression::Zstd,
             compression_level: 1,
             compression_threads: 0,
             chunk_size_bytes: 4 << 20,
