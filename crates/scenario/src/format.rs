@@ -202,6 +202,11 @@ pub struct VehicleGroup {
     /// `comm_delay_s`. docs/imperfections.md has the models.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v2v: Option<stopgo_sim::V2vLink>,
+    /// CAV groups: what the CAV measures (gap, relative speed, own speed): an update rate,
+    /// white Gaussian noise per measurement and an optional constant-velocity Kalman filter
+    /// (default: exact, continuous). docs/imperfections.md has the models.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<stopgo_sim::Perception>,
 }
 
 /// A human driver's acceleration noise (SPEC §7), added to the model's acceleration.
@@ -436,6 +441,7 @@ impl EventVehicle {
             comm_delay_s: self.comm_delay_s,
             actuator_lag_s: self.actuator_lag_s,
             v2v: None,
+            perception: None,
         }
     }
 }

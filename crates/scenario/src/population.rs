@@ -98,6 +98,7 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
             actuator_lag_s: 0.0,
             noise: None,
             v2v: None,
+            perception: None,
         });
     }
     let last_len = s.vehicles.last().map_or(5.0, |g| g.length_m);
@@ -126,6 +127,7 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
                 actuator_lag_s: g.actuator_lag_s.unwrap_or(0.0),
                 noise: loaded.noise.get(gi).copied().flatten(),
                 v2v: g.v2v,
+                perception: g.perception,
             })
         };
         match model {

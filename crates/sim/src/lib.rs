@@ -1,8 +1,7 @@
 //! stopgo-sim: the simulation core — the vehicles of a run ([`population`]), the leader's
 //! prescribed motion ([`leader`]), the platoon as a delay-differential system ([`platoon`]),
 //! the drivers' acceleration noise ([`driver_noise`]), the CACCs' V2V links ([`v2v`]), the
-//! loop that integrates it
-//! ([`simulation`]), and the [`observer::Observer`] trait through
+//! CAVs' sensors ([`perception`]), the loop that integrates it ([`simulation`]), and the [`observer::Observer`] trait through
 //! which the loop tells the world what happens. The run's [`summary`] is one such observer;
 //! [`background::Background`] runs any observer on a thread of its own.
 //!
@@ -25,7 +24,7 @@
 //! let vehicle = Vehicle {
 //!     kind: VehicleKind::Hdv, length_m: 5.0, driver,
 //!     accel_min_mps2: f64::NEG_INFINITY, accel_max_mps2: f64::INFINITY, group: Some(0),
-//!     actuator_lag_s: 0.0, noise: None, v2v: None,
+//!     actuator_lag_s: 0.0, noise: None, v2v: None, perception: None,
 //! };
 //! let population = Population {
 //!     vehicles: vec![vehicle; 2],
@@ -50,6 +49,7 @@ pub mod driver_noise;
 pub mod lane_event;
 pub mod leader;
 pub mod observer;
+pub mod perception;
 pub mod platoon;
 pub mod population;
 pub mod simulation;
@@ -60,6 +60,7 @@ pub use driver_noise::{DriverNoise, OuNoise};
 pub use lane_event::{LaneEvent, LaneEventError};
 pub use leader::{Leader, Perturbation, Trace};
 pub use observer::{Cadence, Observer, ObserverError, VehicleKind};
+pub use perception::{Perception, PerceptionFilter};
 pub use platoon::Override;
 pub use population::{Driver, Population, Vehicle};
 pub use simulation::{OnCollision, RunError, RunSettings, Simulation};

@@ -34,6 +34,8 @@ pub struct Vehicle {
     pub noise: Option<OuNoise>,
     /// A CACC's V2V link (rate, loss, timeout), if its messages are not ideal.
     pub v2v: Option<crate::v2v::V2vLink>,
+    /// A CAV's sensors (noise, update rate, filter), if its measurements are not ideal.
+    pub perception: Option<crate::perception::Perception>,
 }
 
 /// The scenario's vehicles in their initial equilibrium.

@@ -15,6 +15,7 @@ use crate::leader::Leader;
 use crate::observer::{
     Cadence, EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
 };
+use crate::perception::Sensors;
 use crate::platoon::{Override, Platoon};
 use crate::population::{Driver, Population};
 use crate::v2v::{FallbackChange, LinkedVehicle, V2v};
@@ -201,6 +202,25 @@ impl Simulation {
                 pop.len() - offset,
                 offset,
                 &linked,
+                settings.seed,
+                settings.dt_s,
+            ));
+        }
+        let perceiving: Vec<_> = pop
+            .vehicles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, v)| match (v.driver, v.perception) {
+                (Driver::Cav(_), Some(p)) => Some((i, p)),
+                _ => None,
+            })
+            .collect();
+        if !perceiving.is_empty() {
+            let offset = usize::from(pop.is_open_road());
+            platoon.set_perception(Sensors::new(
+                pop.len() - offset,
+                offset,
+                &perceiving,
                 settings.seed,
                 settings.dt_s,
             ));

@@ -5,10 +5,11 @@
 
 use std::ops::Range;
 
-use stopgo_dde::{GatherOptions, LagView};
+use stopgo_dde::{GatherOptions, LagView, Past};
 use stopgo_model::{ring_predecessor, CarFollowing, Observation};
 
 use super::layout::{Layout, Piece, Stage, UnitOut};
+use crate::perception::Seen;
 
 /// Per-unit work space for the gathered delayed states (one slot per vehicle of the longest
 /// piece: its predecessor's position and speed and its own, as it sees them), allocated once.
@@ -84,6 +85,20 @@ impl Layout {
             self.leader_seen(t - self.delays_s[pl]).1
         } else {
             pred.value(2 * (k - self.offset) + 1)
+        }
+    }
+
+    /// What vehicle i's law reads at t without sensors (its gap, relative speed and speed at
+    /// its input delays), computed as [`Layout::eval_piece_in_order`] computes it.
+    pub(super) fn true_seen(&self, i: usize, t: f64, past: &Past<'_>) -> Seen {
+        let (ol, pl) = (self.own_lag[i], self.pred_lag[i]);
+        let own = past.lag(ol);
+        let pred = if pl == ol { own } else { past.lag(pl) };
+        let [xj, vj, xi, vi] = self.delayed_states(i, t, &own, &pred, pl == ol, pl);
+        Seen {
+            gap_m: xj - xi - self.pred_length_m[i],
+            dv_mps: vj - vi,
+            speed_mps: vi,
         }
     }
 
@@ -291,6 +306,24 @@ impl Layout {
                 } else {
                     vj
                 },
+            };
+            let obs = match s.perceiving.get(i - self.offset) {
+                Some(true) => {
+                    let seen = s.seen[i - self.offset];
+                    Observation {
+                        spacing_m: seen.gap_m + self.pred_length_m[i],
+                        gap_m: seen.gap_m,
+                        speed_mps: seen.speed_mps,
+                        dv_mps: seen.dv_mps,
+                        speed_n_ahead_mps: if n > 1 {
+                            obs.speed_n_ahead_mps
+                        } else {
+                            seen.speed_mps + seen.dv_mps
+                        },
+                        ..obs
+                    }
+                }
+                _ => obs,
             };
             let mut a = accel(p, obs);
             if bounded {

@@ -120,6 +120,9 @@ pub(super) struct Stage<'a> {
     /// it reads in this step (both empty: no links).
     pub(super) v2v_linked: &'a [bool],
     pub(super) v2v_held: &'a [crate::v2v::Held],
+    /// Per follower, whether its law reads its sensors ([`crate::perception`]), and what.
+    pub(super) perceiving: &'a [bool],
+    pub(super) seen: &'a [crate::perception::Seen],
 }
 
 impl Layout {

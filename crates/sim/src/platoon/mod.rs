@@ -47,6 +47,7 @@ use stopgo_model::{ring_predecessor, CavRun, HdvRun};
 
 use crate::driver_noise::DriverNoise;
 use crate::leader::Leader;
+use crate::perception::Sensors;
 use crate::population::{Driver, Population};
 use crate::v2v::{FallbackChange, V2v};
 use actuation::Actuation;
@@ -84,6 +85,8 @@ pub struct Platoon {
     noise: Option<DriverNoise>,
     /// The CACCs' V2V links, if any vehicle has one.
     v2v: Option<V2v>,
+    /// The CAVs' sensors, if any vehicle's are not ideal.
+    perception: Option<Sensors>,
 }
 
 /// The platoon's fast paths, each of which must give the plain evaluation's bits (tests turn
@@ -204,6 +207,7 @@ impl Platoon {
             actuation: Actuation::new(&lags_s, 2 * (n - offset)),
             noise: None,
             v2v: None,
+            perception: None,
             layout,
             segments,
             units,
@@ -222,7 +226,30 @@ impl Platoon {
         self.v2v = (!v2v.is_empty()).then_some(v2v);
     }
 
-    /// Moves the time-stepped parts (the drivers' noise, the V2V messages) to the next step:
+    /// Adds the CAVs' sensors ([`Sensors`]). Their vehicles' laws read the held values, so
+    /// they are evaluated vehicle by vehicle.
+    pub fn set_perception(&mut self, sensors: Sensors) {
+        if sensors.is_empty() {
+            self.perception = None;
+            return;
+        }
+        let offset = self.layout.offset;
+        for unit in &mut self.units {
+            for piece in &mut unit.pieces {
+                if piece
+                    .vehicles
+                    .clone()
+                    .any(|i| sensors.perceiving()[i - offset])
+                {
+                    piece.vectorised = false;
+                }
+            }
+        }
+        self.perception = Some(sensors);
+    }
+
+    /// Moves the time-stepped parts (the drivers' noise, the V2V messages, the sensors) to
+    /// the next step:
     /// called by the loop after each step, before the new point's derivative is asked for.
     /// Fallbacks that start or end at the new point are pushed to `changes`.
     pub fn end_step(&mut self, changes: &mut Vec<FallbackChange>) {
@@ -231,6 +258,11 @@ impl Platoon {
         }
         if let Some(v2v) = &mut self.v2v {
             v2v.advance(changes);
+        }
+        if self.perception.as_mut().is_some_and(Sensors::advance) {
+            // The new point's first evaluation sees new measurements: the previous
+            // evaluation at this time (the step's last stage) must not be reused.
+            self.accel_key = None;
         }
     }
 
@@ -312,6 +344,11 @@ impl DelaySystem for Platoon {
 
     fn rhs(&mut self, t: f64, y: &[f64], past: &Past<'_>, dy: &mut [f64]) {
         let key = past.stage_key();
+        if let Some(p) = self.perception.as_mut().filter(|p| p.sample_due()) {
+            // The first evaluation at an update: what the sensors read, before any law.
+            let layout = &self.layout;
+            p.record(|i| layout.true_seen(i, t, past));
+        }
         let noise_mps2 = self.noise.as_ref().map_or(&[][..], |n| n.values_mps2());
         let (v2v_linked, v2v_held) = self
             .v2v
@@ -328,6 +365,8 @@ impl DelaySystem for Platoon {
             noise_mps2,
             v2v_linked,
             v2v_held,
+            perceiving: self.perception.as_ref().map_or(&[][..], |p| p.perceiving()),
+            seen: self.perception.as_ref().map_or(&[][..], |p| p.seen()),
         };
         self.accel_key = Some(key);
         eval_units(
