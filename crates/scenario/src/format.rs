@@ -647,6 +647,14 @@ impl LoadedScenario {
                 "driver noise (model.noise) and events do not mix (yet)".into(),
             ));
         }
+        if !scenario.events.is_empty() && scenario.vehicles.iter().any(|g| g.perception.is_some()) {
+            // A lane event rebuilds the platoon: the sensors' held values and filters would
+            // not survive it.
+            return Err(err(
+                "events".into(),
+                "CAV sensors (perception) and events do not mix (yet)".into(),
+            ));
+        }
         if !scenario.events.is_empty() && scenario.vehicles.iter().any(|g| g.v2v.is_some()) {
             // A lane event rebuilds the platoon: the links' held messages would not survive.
             return Err(err(
@@ -757,7 +765,70 @@ fn group_model(
     if let Some(link) = &g.v2v {
         check_v2v(link, &model, &format!("{here}.v2v"), file)?;
     }
+    if let Some(p) = &g.perception {
+        check_perception(p, g.kind, &format!("{here}.perception"), file)?;
+    }
     Ok((model, group_noise))
+}
+
+/// A group's `perception`, checked: on a CAV only, rate > 0, sds ≥ 0, a Kalman filter's
+/// acceleration sd > 0 with both measured sds > 0 (it weighs one against the other).
+fn check_perception(
+    p: &stopgo_sim::Perception,
+    kind: GroupKind,
+    here: &str,
+    file: &str,
+) -> Result<(), ScenarioError> {
+    let fail = |path: String, message: String| ScenarioError {
+        file: file.to_string(),
+        path,
+        line_col: None,
+        message,
+    };
+    if kind != GroupKind::Cav {
+        return Err(fail(
+            here.to_string(),
+            "only a cav group has sensors; a human's perception is its model's delay".into(),
+        ));
+    }
+    if !(p.rate_hz.is_finite() && p.rate_hz > 0.0) {
+        return Err(fail(
+            format!("{here}.rate_hz"),
+            format!("must be a rate > 0 Hz, got {}", p.rate_hz),
+        ));
+    }
+    for (field, sd, unit) in [
+        ("gap_sd_m", p.gap_sd_m, "m"),
+        ("relative_speed_sd_mps", p.relative_speed_sd_mps, "m/s"),
+        ("speed_sd_mps", p.speed_sd_mps, "m/s"),
+    ] {
+        if !(sd.is_finite() && sd >= 0.0) {
+            return Err(fail(
+                format!("{here}.{field}"),
+                format!("must be a standard deviation ≥ 0 {unit}, got {sd}"),
+            ));
+        }
+    }
+    if let stopgo_sim::PerceptionFilter::Kalman { accel_sd_mps2 } = p.filter {
+        if !(accel_sd_mps2.is_finite() && accel_sd_mps2 > 0.0) {
+            return Err(fail(
+                format!("{here}.filter.kalman.accel_sd_mps2"),
+                format!("must be a standard deviation > 0 m/s², got {accel_sd_mps2}"),
+            ));
+        }
+        for (field, sd) in [
+            ("gap_sd_m", p.gap_sd_m),
+            ("relative_speed_sd_mps", p.relative_speed_sd_mps),
+        ] {
+            if sd == 0.0 {
+                return Err(fail(
+                    format!("{here}.{field}"),
+                    "must be > 0 with a Kalman filter (an exact measurement needs none)".into(),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A group's `v2v`, checked: on a CACC only, rate > 0, timeout ≥ 0, probabilities in [0, 1].

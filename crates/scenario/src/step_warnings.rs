@@ -160,6 +160,15 @@ pub fn step_warnings(prepared: &Prepared) -> Vec<StepWarning> {
                               the link runs at 1/dt",
             });
         }
+        if let Some(p) = group.perception.filter(|p| dt_s > 1.0 / p.rate_hz) {
+            warnings.push(StepWarning::LongerThanTimeScale {
+                what: format!("the sensors' update period vehicles[{g}].perception.rate_hz"),
+                dt_s,
+                scale_s: 1.0 / p.rate_hz,
+                consequence: "measurements are taken at step boundaries, one per step at \
+                              most: the sensors run at 1/dt",
+            });
+        }
         if let Some(noise) = prepared.loaded.noise.get(g).copied().flatten() {
             if dt_s > noise.correlation_s {
                 warnings.push(StepWarning::LongerThanTimeScale {
@@ -255,6 +264,31 @@ mod tests {
             "{coarse:?}"
         );
         assert_eq!(warnings(0.1), vec![]);
+    }
+
+    #[test]
+    fn a_sensor_rate_above_the_step_rate_is_named() {
+        let text = |dt: f64| {
+            format!(
+                r#"{{"format": 1, "name": "radar", "equilibrium_speed_mps": 20,
+                  "leader": {{"perturbation": []}},
+                  "vehicles": [{{"type": "cav", "count": 3, "perception": {{"rate_hz": 20}},
+                    "controller": {{"type": "acc", "kv": 0.6, "kp": 0.2}}}}],
+                  "time": {{"dt_s": {dt}, "duration_s": 100}}}}"#
+            )
+        };
+        let warnings = |dt: f64| {
+            let loaded = LoadedScenario::from_text(&text(dt), "r.json", Path::new(".")).unwrap();
+            step_warnings(&Prepared::new(loaded, &Overrides::default()).unwrap())
+        };
+        let coarse: Vec<String> = warnings(0.1).iter().map(ToString::to_string).collect();
+        assert!(
+            coarse
+                .iter()
+                .any(|t| t.contains("vehicles[0].perception.rate_hz")),
+            "{coarse:?}"
+        );
+        assert_eq!(warnings(0.05), vec![]);
     }
 
     #[test]
