@@ -1,7 +1,8 @@
 //! What the imperfections of SPEC §7 cost (issue 20's budget: within 1.3× the ideal run):
 //! each case beside the same run without it. Throughput in vehicle-steps (followers × steps).
 //!
-//! `cargo bench --bench imperfections` (`-- cacc_100` for the V2V pair alone).
+//! `cargo bench --bench imperfections` (`-- cacc_100` for the V2V pair alone, `-- acc_100` for
+//! the sensors').
 
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -66,12 +67,33 @@ fn bench_imperfections(c: &mut Criterion) {
             LoadedScenario::from_value(v, text, "cacc-100", &scenarios_dir()).expect("valid");
         Prepared::new(loaded, &Overrides::default()).expect("prepared")
     };
+    // 100 ACCs behind a sine leader; with a noisy 10 Hz radar through the Kalman filter
+    // beside exact continuous sensing.
+    let acc = |radar: bool| {
+        let mut v = json!({"format": 1, "name": "acc-100", "equilibrium_speed_mps": 25.0,
+            "leader": {"perturbation": [{"type": "sine", "amplitude_mps": 1.0,
+                                         "omega_rad_s": 0.5}]},
+            "vehicles": [{"type": "cav", "count": 100, "controller": {"type": "acc",
+                "kv": 0.6, "kp": 0.2, "lambda2_s": 1.0}}],
+            "time": {"dt_s": 0.05, "duration_s": 300.0, "method": "rk4"}});
+        if radar {
+            v["vehicles"][0]["perception"] = json!({"rate_hz": 10, "gap_sd_m": 0.5,
+                "relative_speed_sd_mps": 0.25, "speed_sd_mps": 0.05,
+                "filter": {"kalman": {"accel_sd_mps2": 2.0}}});
+        }
+        let text = v.to_string();
+        let loaded =
+            LoadedScenario::from_value(v, text, "acc-100", &scenarios_dir()).expect("valid");
+        Prepared::new(loaded, &Overrides::default()).expect("prepared")
+    };
     let cases = [
         ("ring_fvdm_1000", "ideal", ring(false)),
         ("ring_fvdm_1000", "ou_noise", ring(true)),
         ("ring_fvdm_1000", "actuator_lag_every_driver", lagged(true)),
         ("cacc_100", "ideal", cacc(false)),
         ("cacc_100", "v2v_bursty_loss", cacc(true)),
+        ("acc_100", "ideal", acc(false)),
+        ("acc_100", "radar_kalman", acc(true)),
     ];
     for (name, label, p) in &cases {
         g.throughput(Throughput::Elements(vehicle_steps(p)));

@@ -144,6 +144,35 @@ fn v2v_runs_are_byte_identical_across_thread_counts() {
     assert!(one == csv("2"), "CSV with 2 threads differs from 1 thread");
 }
 
+/// Noisy, filtered sensors on CAVs at both ends of a platoon wider than one parallel unit:
+/// each sensor has its own seeded stream and measures at step boundaries only.
+#[test]
+fn perception_runs_are_byte_identical_across_thread_counts() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut scenario = wide_platoon(20_000, 0.5);
+    let radar = json!({"rate_hz": 10, "gap_sd_m": 0.3, "relative_speed_sd_mps": 0.1,
+        "speed_sd_mps": 0.05, "filter": {"kalman": {"accel_sd_mps2": 1.0}}});
+    scenario["vehicles"][0]["count"] = json!(3);
+    scenario["vehicles"][0]["perception"] = radar.clone();
+    let mut tail = scenario["vehicles"][0].clone();
+    tail["perception"]["filter"] = json!("none");
+    scenario["vehicles"]
+        .as_array_mut()
+        .expect("groups")
+        .push(tail);
+    let scenario = write(dir.path(), "perception.json", &scenario);
+    let csv = |threads: &str| {
+        let path = dir.path().join(format!("t{threads}.csv"));
+        ok(
+            &["run", s(&scenario), "--quiet", "--csv", s(&path)],
+            threads,
+        );
+        std::fs::read(path).expect("csv")
+    };
+    let one = csv("1");
+    assert!(one == csv("2"), "CSV with 2 threads differs from 1 thread");
+}
+
 #[test]
 fn runs_are_byte_identical_across_thread_counts_and_record_every_only_thins() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -250,3 +250,177 @@ fn the_schema_documents_the_v2v_link() {
         assert!(text.contains(field), "{field} missing from the schema");
     }
 }
+
+fn radar(filter: Value) -> Value {
+    json!({"rate_hz": 10.0, "gap_sd_m": 0.5, "relative_speed_sd_mps": 0.25,
+           "speed_sd_mps": 0.05, "filter": filter})
+}
+
+fn acc_with(perception: Value) -> Value {
+    json!({"type": "cav", "count": 3, "perception": perception,
+           "controller": {"type": "acc", "kv": 0.6, "kp": 0.2}})
+}
+
+#[test]
+fn bad_perception_is_refused_naming_the_field() {
+    let mut negative = radar(json!("none"));
+    negative["gap_sd_m"] = json!(-0.1);
+    refused(
+        &open_road_with(acc_with(negative)),
+        "vehicles[0].perception.gap_sd_m",
+    );
+    let mut negative = radar(json!("none"));
+    negative["speed_sd_mps"] = json!(-1.0);
+    refused(
+        &open_road_with(acc_with(negative)),
+        "vehicles[0].perception.speed_sd_mps",
+    );
+    for rate in [0.0, -10.0] {
+        let mut r = radar(json!("none"));
+        r["rate_hz"] = json!(rate);
+        refused(
+            &open_road_with(acc_with(r)),
+            "vehicles[0].perception.rate_hz",
+        );
+    }
+    for sd in [0.0, -1.0] {
+        refused(
+            &open_road_with(acc_with(radar(json!({"kalman": {"accel_sd_mps2": sd}})))),
+            "vehicles[0].perception.filter.kalman.accel_sd_mps2",
+        );
+    }
+    let mut exact = radar(json!({"kalman": {"accel_sd_mps2": 1.0}}));
+    exact["relative_speed_sd_mps"] = json!(0.0);
+    refused(
+        &open_road_with(acc_with(exact)),
+        "vehicles[0].perception.relative_speed_sd_mps",
+    );
+    refused(
+        &open_road_with(acc_with(radar(json!("median")))),
+        "vehicles[0].perception.filter",
+    );
+    refused(
+        &open_road_with(
+            json!({"type": "hdv", "count": 3, "perception": radar(json!("none")),
+                               "model": {"type": "idm"}}),
+        ),
+        "vehicles[0].perception",
+    );
+    let mut with_events = open_road_with(acc_with(radar(json!("none"))));
+    with_events["events"] = json!([{"type": "cut_out", "t_s": 0.5, "vehicle": 2}]);
+    refused(&with_events, "events");
+}
+
+#[test]
+fn the_schema_documents_the_sensors() {
+    let out = stopgo(&["schema"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for field in [
+        "perception",
+        "gap_sd_m",
+        "relative_speed_sd_mps",
+        "speed_sd_mps",
+        "kalman",
+        "accel_sd_mps2",
+    ] {
+        assert!(text.contains(field), "{field} missing from the schema");
+    }
+}
+
+fn csv_of(scenario: &Value, dir: &Path, name: &str) -> Vec<u8> {
+    let path = write_json(dir, &format!("{name}.json"), scenario);
+    let out_path = dir.join(format!("{name}.csv"));
+    let out = stopgo(&[
+        "run",
+        path.to_str().expect("path"),
+        "--quiet",
+        "--csv",
+        out_path.to_str().expect("path"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::read(out_path).expect("csv")
+}
+
+/// An exact sensor updated at every step boundary is what Euler's one evaluation per step
+/// reads anyway: the same bytes as no sensor. RK4's inner stages read the value held from the
+/// boundary instead of the current one, so there it differs (the hold is real).
+#[test]
+fn an_exact_sensor_at_the_step_rate_is_the_ideal_run_under_euler() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut scenario = shipped("cav-perception.json");
+    scenario["time"]["duration_s"] = json!(40.0);
+    let dt = scenario["time"]["dt_s"].as_f64().expect("dt");
+    let mut ideal = scenario.clone();
+    ideal["vehicles"][0]
+        .as_object_mut()
+        .expect("group")
+        .remove("perception");
+    scenario["vehicles"][0]["perception"] = json!({"rate_hz": 1.0 / dt});
+    for (method, same) in [("euler", true), ("rk4", false)] {
+        let (mut a, mut b) = (scenario.clone(), ideal.clone());
+        a["time"]["method"] = json!(method);
+        b["time"]["method"] = json!(method);
+        let (a, b) = (
+            csv_of(&a, dir.path(), &format!("exact-{method}")),
+            csv_of(&b, dir.path(), &format!("ideal-{method}")),
+        );
+        assert_eq!(a == b, same, "{method}");
+    }
+}
+
+/// Root mean square of vehicle `id`'s acceleration over t < `until_s`, from the CSV.
+fn rms_accel(csv: &[u8], id: &str, until_s: f64) -> f64 {
+    let text = String::from_utf8_lossy(csv);
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect("column");
+    let (t, vehicle, a) = (col("t"), col("vehicle"), col("a"));
+    let (mut sum, mut n) = (0.0, 0usize);
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let time: f64 = f[t].parse().expect("t");
+        if f[vehicle] == id && time < until_s {
+            let x: f64 = f[a].parse().expect("a");
+            sum += x * x;
+            n += 1;
+        }
+    }
+    (sum / n as f64).sqrt()
+}
+
+/// The shipped radar scenario with a leader at constant speed: every acceleration of the
+/// first CAV is the sensors' noise fed through its ACC law a = kv·dv + kp·(h − λ2·v − λ3).
+/// Unfiltered, an update's noise alone moves the command by a normal of sd
+/// √((kv·σ_r)² + (kp·σ_g)² + (kp·λ2·σ_v)²) = √(0.15² + 0.1² + 0.01²) = 0.1806 m/s², and the
+/// vehicle's response to earlier noise only adds to it (independent of the new noise). Over
+/// 3000 updates the rms's relative sd is about 1.3 %: the lower bound is four of those. The
+/// Kalman filter cuts it; the exact sensor leaves the equilibrium exact.
+#[test]
+fn the_kalman_filter_cuts_the_noise_the_radar_feeds_into_the_law() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut filtered = shipped("cav-perception.json");
+    filtered["leader"]["perturbation"] = json!([]);
+    filtered["time"]["duration_s"] = json!(300.0);
+    let mut raw = filtered.clone();
+    raw["vehicles"][0]["perception"]["filter"] = json!("none");
+    let mut exact = filtered.clone();
+    exact["vehicles"][0]["perception"] = json!({"rate_hz": 10.0});
+    let rms = |s: &Value, name: &str| rms_accel(&csv_of(s, dir.path(), name), "1", 300.0);
+    let (f, r, e) = (
+        rms(&filtered, "filtered"),
+        rms(&raw, "raw"),
+        rms(&exact, "exact"),
+    );
+    let command_sd = (0.15f64.powi(2) + 0.1f64.powi(2) + 0.01f64.powi(2)).sqrt();
+    assert_eq!(e, 0.0);
+    assert!(
+        (0.95 * command_sd..2.0 * command_sd).contains(&r),
+        "unfiltered {r} vs {command_sd}"
+    );
+    assert!(f < 0.7 * r, "filtered {f} vs unfiltered {r}");
+}
