@@ -399,7 +399,8 @@ fn rms_accel(csv: &[u8], id: &str, until_s: f64) -> f64 {
 /// √((kv·σ_r)² + (kp·σ_g)² + (kp·λ2·σ_v)²) = √(0.15² + 0.1² + 0.01²) = 0.1806 m/s², and the
 /// vehicle's response to earlier noise only adds to it (independent of the new noise). Over
 /// 3000 updates the rms's relative sd is about 1.3 %: the lower bound is four of those. The
-/// Kalman filter cuts it; the exact sensor leaves the equilibrium exact.
+/// Kalman filter cuts it; the exact sensor leaves the equilibrium as it is without sensors
+/// (its rounding residue, about 10⁻¹⁴ m/s², is in the ideal run too).
 #[test]
 fn the_kalman_filter_cuts_the_noise_the_radar_feeds_into_the_law() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -417,7 +418,7 @@ fn the_kalman_filter_cuts_the_noise_the_radar_feeds_into_the_law() {
         rms(&exact, "exact"),
     );
     let command_sd = (0.15f64.powi(2) + 0.1f64.powi(2) + 0.01f64.powi(2)).sqrt();
-    assert_eq!(e, 0.0);
+    assert!(e < 1e-12, "exact sensor {e}");
     assert!(
         (0.95 * command_sd..2.0 * command_sd).contains(&r),
         "unfiltered {r} vs {command_sd}"

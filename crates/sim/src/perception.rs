@@ -70,6 +70,8 @@ pub struct Perception {
 /// What a perceiving CAV's law reads in this step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Seen {
+    /// Front to front: the gap plus the predecessor's length, with the gap's noise.
+    pub spacing_m: f64,
     pub gap_m: f64,
     pub dv_mps: f64,
     pub speed_mps: f64,
@@ -277,12 +279,17 @@ impl Sensors {
                 true_seen.dv_mps + z[1],
                 true_seen.speed_mps + z[2],
             ];
-            let [gap_m, dv_mps] = match &mut s.kalman {
-                Some(k) => k.update(t - s.last_update_s, [measured[0], measured[1]]),
-                None => [measured[0], measured[1]],
+            let (spacing_m, [gap_m, dv_mps]) = match &mut s.kalman {
+                Some(k) => {
+                    let [g, dv] = k.update(t - s.last_update_s, [measured[0], measured[1]]);
+                    (g + (true_seen.spacing_m - true_seen.gap_m), [g, dv])
+                }
+                // The spacing from its own sum, so that an exact sensor reads its bits.
+                None => (true_seen.spacing_m + z[0], [measured[0], measured[1]]),
             };
             s.last_update_s = t;
             self.seen[s.follower] = Seen {
+                spacing_m,
                 gap_m,
                 dv_mps,
                 speed_mps: measured[2],
@@ -321,6 +328,7 @@ mod tests {
         };
         let mut s = one(p, 0.1);
         let truth = Seen {
+            spacing_m: 17.0,
             gap_m: 12.0,
             dv_mps: -1.0,
             speed_mps: 20.0,
@@ -375,6 +383,7 @@ mod tests {
             // The truth moves every step; several evaluations per step see one value.
             for _stage in 0..4 {
                 s.record(|_| Seen {
+                    spacing_m: t,
                     gap_m: t,
                     dv_mps: 0.0,
                     speed_mps: 0.0,

@@ -96,6 +96,7 @@ impl Layout {
         let pred = if pl == ol { own } else { past.lag(pl) };
         let [xj, vj, xi, vi] = self.delayed_states(i, t, &own, &pred, pl == ol, pl);
         Seen {
+            spacing_m: xj - xi,
             gap_m: xj - xi - self.pred_length_m[i],
             dv_mps: vj - vi,
             speed_mps: vi,
@@ -311,7 +312,7 @@ impl Layout {
                 Some(true) => {
                     let seen = s.seen[i - self.offset];
                     Observation {
-                        spacing_m: seen.gap_m + self.pred_length_m[i],
+                        spacing_m: seen.spacing_m,
                         gap_m: seen.gap_m,
                         speed_mps: seen.speed_mps,
                         dv_mps: seen.dv_mps,
