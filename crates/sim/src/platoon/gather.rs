@@ -221,7 +221,25 @@ impl Layout {
                 speed_n_ahead_mps: pred_v_mps[k],
             }
         };
-        if bounded {
+        if piece.perceives {
+            // Perceiving vehicles read their sensors' held values instead (a loop of its own:
+            // the test would slow the others').
+            let f = first - self.offset;
+            let (perceiving, held) = (&s.perceiving[f..f + m], &s.seen[f..f + m]);
+            let (lo, hi) = (
+                &self.accel_min[vehicles.clone()],
+                &self.accel_max[vehicles.clone()],
+            );
+            for k in 0..m {
+                let obs = if perceiving[k] {
+                    perceived(held[k])
+                } else {
+                    seen(k)
+                };
+                let a = accel(&params[k], obs);
+                accel_out[k] = if bounded { a.max(lo[k]).min(hi[k]) } else { a };
+            }
+        } else if bounded {
             let (lo, hi) = (
                 &self.accel_min[vehicles.clone()],
                 &self.accel_max[vehicles.clone()],
@@ -309,21 +327,15 @@ impl Layout {
                 },
             };
             let obs = match s.perceiving.get(i - self.offset) {
-                Some(true) => {
-                    let seen = s.seen[i - self.offset];
-                    Observation {
-                        spacing_m: seen.spacing_m,
-                        gap_m: seen.gap_m,
-                        speed_mps: seen.speed_mps,
-                        dv_mps: seen.dv_mps,
-                        speed_n_ahead_mps: if n > 1 {
-                            obs.speed_n_ahead_mps
-                        } else {
-                            seen.speed_mps + seen.dv_mps
-                        },
-                        ..obs
-                    }
-                }
+                Some(true) => Observation {
+                    leader_accel_mps2: obs.leader_accel_mps2,
+                    speed_n_ahead_mps: if n > 1 {
+                        obs.speed_n_ahead_mps
+                    } else {
+                        perceived(s.seen[i - self.offset]).speed_n_ahead_mps
+                    },
+                    ..perceived(s.seen[i - self.offset])
+                },
                 _ => obs,
             };
             let mut a = accel(p, obs);
@@ -339,5 +351,19 @@ impl Layout {
         if !M::READS_LEADER_ACCEL {
             self.reuse_piece(vehicles, &s, out);
         }
+    }
+}
+
+/// What a perceiving vehicle's law reads: its sensors' held values (the speed ahead of a
+/// one-predecessor law is the predecessor's, own speed plus relative speed).
+#[inline(always)]
+fn perceived(seen: Seen) -> Observation {
+    Observation {
+        spacing_m: seen.spacing_m,
+        gap_m: seen.gap_m,
+        speed_mps: seen.speed_mps,
+        dv_mps: seen.dv_mps,
+        leader_accel_mps2: 0.0,
+        speed_n_ahead_mps: seen.speed_mps + seen.dv_mps,
     }
 }

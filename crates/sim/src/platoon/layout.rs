@@ -87,6 +87,8 @@ pub(super) struct Piece {
     /// Its drivers' model evaluates them all in the vectorised loop
     /// ([`CarFollowing::vectorises`]).
     pub(super) vectorised: bool,
+    /// Some vehicle of it reads its sensors' held values ([`crate::perception`]).
+    pub(super) perceives: bool,
 }
 
 /// What one evaluation of a unit writes: its followers' derivatives and accelerations.

@@ -226,8 +226,8 @@ impl Platoon {
         self.v2v = (!v2v.is_empty()).then_some(v2v);
     }
 
-    /// Adds the CAVs' sensors ([`Sensors`]). Their vehicles' laws read the held values, so
-    /// they are evaluated vehicle by vehicle.
+    /// Adds the CAVs' sensors ([`Sensors`]). Their vehicles' laws read the held values
+    /// instead of the gathered ones.
     pub fn set_perception(&mut self, sensors: Sensors) {
         if sensors.is_empty() {
             self.perception = None;
@@ -241,7 +241,7 @@ impl Platoon {
                     .clone()
                     .any(|i| sensors.perceiving()[i - offset])
                 {
-                    piece.vectorised = false;
+                    piece.perceives = true;
                 }
             }
         }

@@ -70,6 +70,7 @@ impl Platoon {
                             vectorised: seg
                                 .models
                                 .visit(lo - seg.start..hi - seg.start, Vectorises),
+                            perceives: false,
                         })
                     })
                     .collect();
