@@ -7,7 +7,8 @@
 //! reads the true values the law would have read there (at the CAV's input delays), adds
 //! `N(0, sd²)` to each, and the law reads the result (or the filter's estimate) at every
 //! evaluation until the next update: every stage of a step sees the same values, and the
-//! kernels are untouched (a perceiving CAV is evaluated on the vehicle-by-vehicle path).
+//! models are untouched (the platoon's loops hand a perceiving CAV's law the held values in
+//! place of the gathered ones).
 //!
 //! The Kalman filter tracks `[gap, relative speed]` with the constant-velocity model over the
 //! time `h` since its last update, `F = [[1, h], [0, 1]]`, process noise a white acceleration
