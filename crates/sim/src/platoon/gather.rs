@@ -5,10 +5,11 @@
 
 use std::ops::Range;
 
-use stopgo_dde::{GatherOptions, LagView};
+use stopgo_dde::{GatherOptions, LagView, Past};
 use stopgo_model::{ring_predecessor, CarFollowing, Observation};
 
 use super::layout::{Layout, Piece, Stage, UnitOut};
+use crate::perception::Seen;
 
 /// Per-unit work space for the gathered delayed states (one slot per vehicle of the longest
 /// piece: its predecessor's position and speed and its own, as it sees them), allocated once.
@@ -84,6 +85,21 @@ impl Layout {
             self.leader_seen(t - self.delays_s[pl]).1
         } else {
             pred.value(2 * (k - self.offset) + 1)
+        }
+    }
+
+    /// What vehicle i's law reads at t without sensors (its gap, relative speed and speed at
+    /// its input delays), computed as [`Layout::eval_piece_in_order`] computes it.
+    pub(super) fn true_seen(&self, i: usize, t: f64, past: &Past<'_>) -> Seen {
+        let (ol, pl) = (self.own_lag[i], self.pred_lag[i]);
+        let own = past.lag(ol);
+        let pred = if pl == ol { own } else { past.lag(pl) };
+        let [xj, vj, xi, vi] = self.delayed_states(i, t, &own, &pred, pl == ol, pl);
+        Seen {
+            spacing_m: xj - xi,
+            gap_m: xj - xi - self.pred_length_m[i],
+            dv_mps: vj - vi,
+            speed_mps: vi,
         }
     }
 
@@ -205,7 +221,25 @@ impl Layout {
                 speed_n_ahead_mps: pred_v_mps[k],
             }
         };
-        if bounded {
+        if piece.perceives {
+            // Perceiving vehicles read their sensors' held values instead (a loop of its own:
+            // the test would slow the others').
+            let f = first - self.offset;
+            let (perceiving, held) = (&s.perceiving[f..f + m], &s.seen[f..f + m]);
+            let (lo, hi) = (
+                &self.accel_min[vehicles.clone()],
+                &self.accel_max[vehicles.clone()],
+            );
+            for k in 0..m {
+                let obs = if perceiving[k] {
+                    perceived(held[k])
+                } else {
+                    seen(k)
+                };
+                let a = accel(&params[k], obs);
+                accel_out[k] = if bounded { a.max(lo[k]).min(hi[k]) } else { a };
+            }
+        } else if bounded {
             let (lo, hi) = (
                 &self.accel_min[vehicles.clone()],
                 &self.accel_max[vehicles.clone()],
@@ -292,6 +326,18 @@ impl Layout {
                     vj
                 },
             };
+            let obs = match s.perceiving.get(i - self.offset) {
+                Some(true) => Observation {
+                    leader_accel_mps2: obs.leader_accel_mps2,
+                    speed_n_ahead_mps: if n > 1 {
+                        obs.speed_n_ahead_mps
+                    } else {
+                        perceived(s.seen[i - self.offset]).speed_n_ahead_mps
+                    },
+                    ..perceived(s.seen[i - self.offset])
+                },
+                _ => obs,
+            };
             let mut a = accel(p, obs);
             if bounded {
                 a = a.max(lo[k]).min(hi[k]);
@@ -305,5 +351,19 @@ impl Layout {
         if !M::READS_LEADER_ACCEL {
             self.reuse_piece(vehicles, &s, out);
         }
+    }
+}
+
+/// What a perceiving vehicle's law reads: its sensors' held values (the speed ahead of a
+/// one-predecessor law is the predecessor's, own speed plus relative speed).
+#[inline(always)]
+fn perceived(seen: Seen) -> Observation {
+    Observation {
+        spacing_m: seen.spacing_m,
+        gap_m: seen.gap_m,
+        speed_mps: seen.speed_mps,
+        dv_mps: seen.dv_mps,
+        leader_accel_mps2: 0.0,
+        speed_n_ahead_mps: seen.speed_mps + seen.dv_mps,
     }
 }

@@ -87,6 +87,8 @@ pub(super) struct Piece {
     /// Its drivers' model evaluates them all in the vectorised loop
     /// ([`CarFollowing::vectorises`]).
     pub(super) vectorised: bool,
+    /// Some vehicle of it reads its sensors' held values ([`crate::perception`]).
+    pub(super) perceives: bool,
 }
 
 /// What one evaluation of a unit writes: its followers' derivatives and accelerations.
@@ -120,6 +122,9 @@ pub(super) struct Stage<'a> {
     /// it reads in this step (both empty: no links).
     pub(super) v2v_linked: &'a [bool],
     pub(super) v2v_held: &'a [crate::v2v::Held],
+    /// Per follower, whether its law reads its sensors ([`crate::perception`]), and what.
+    pub(super) perceiving: &'a [bool],
+    pub(super) seen: &'a [crate::perception::Seen],
 }
 
 impl Layout {
