@@ -10,7 +10,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use base64::prelude::{Engine as _, BASE64_STANDARD};
-use prost_reflect::{DescriptorPool, DynamicMessage};
+use prost_reflect::{DescriptorPool, DynamicMessage, SerializeOptions};
 use serde_json::{json, Value};
 use stopgo_sinks::mcap::schema::ChannelSpec;
 use tungstenite::client::IntoClientRequest;
@@ -87,7 +87,11 @@ fn decode(spec: &ChannelSpec, bytes: &[u8]) -> Value {
         .get_message_by_name(spec.schema_name)
         .expect("the schema's message");
     let message = DynamicMessage::decode(descriptor, bytes).expect("a message of the schema");
-    serde_json::to_value(&message).expect("JSON")
+    // Zeros too (t = 0 is a default value, which proto3's JSON would leave out).
+    let options = SerializeOptions::new().skip_default_fields(false);
+    message
+        .serialize_with_options(serde_json::value::Serializer, &options)
+        .expect("JSON")
 }
 
 fn connect(url: &str) -> WebSocket<MaybeTlsStream<TcpStream>> {
