@@ -234,16 +234,6 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
     }
 
-    if (outputs.mcap.is_some() || args.live.is_some()) && !prepared.events.is_empty() {
-        // The log's scene and state are per vehicle of a fixed lane; a lane that changes is
-        // not drawn yet: refuse rather than write a log with holes.
-        return Err(CliError::BadInput(format!(
-            "{}: the MCAP log (--out FILE.mcap) and the live view (--live) of a run with cut-ins \
-             or cut-outs (`events`) are not supported yet; use --csv (it has the predecessor \
-             column) or --summary",
-            args.scenario.display()
-        )));
-    }
     // Check every output before simulating anything.
     let pending = |p: &Option<PathBuf>| {
         p.as_deref()

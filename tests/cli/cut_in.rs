@@ -160,10 +160,29 @@ fn bad_events_are_refused_naming_the_field() {
     refused(json!([with("t_s", json!(1000.0))]), "events[0].t_s");
 }
 
-/// What the log cannot draw yet is refused before anything runs, and so are the
-/// imperfections a lane rebuild would not carry over.
+/// Every message of a log, decoded with its channel's schema, as JSON (zeros kept).
+fn decoded_log(bytes: &[u8]) -> Vec<(String, f64, Value)> {
+    use prost_reflect::{DescriptorPool, DynamicMessage, SerializeOptions};
+    let options = SerializeOptions::new().skip_default_fields(false);
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(bytes).expect("an MCAP file") {
+        let m = m.expect("a message");
+        let schema = m.channel.schema.as_ref().expect("a schema");
+        let pool = DescriptorPool::decode(&schema.data[..]).expect("a FileDescriptorSet");
+        let descriptor = pool.get_message_by_name(&schema.name).expect("its message");
+        let message = DynamicMessage::decode(descriptor, &m.data[..]).expect("decodes");
+        let value = message
+            .serialize_with_options(serde_json::value::Serializer, &options)
+            .expect("JSON");
+        out.push((m.channel.topic.clone(), m.log_time as f64 * 1e-9, value));
+    }
+    out
+}
+
+/// The log of a run with a cut-in and a cut-out follows the lane: `/platoon/state` lists the
+/// vehicles in it with the id each follows, and `/scene` draws a cube for each of them.
 #[test]
-fn an_mcap_log_and_v2v_links_are_refused_with_events() {
+fn the_mcap_log_follows_the_lane_through_a_cut_in_and_a_cut_out() {
     let dir = tempfile::tempdir().expect("tempdir");
     let path = write_json(dir.path(), "s.json", &shipped());
     let log = dir.path().join("run.mcap");
@@ -174,10 +193,80 @@ fn an_mcap_log_and_v2v_links_are_refused_with_events() {
         "--out",
         log.to_str().unwrap(),
     ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("MCAP") && err.contains("events"), "{err}");
-    assert!(!log.exists());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let messages = decoded_log(&std::fs::read(&log).expect("log"));
+    // Who follows whom, and the cubes, at a time before, between and after the events
+    // (the cut-in at 30 s, the cut-out of vehicle 3 at 90 s).
+    let lane_at = |t: f64| -> BTreeMap<u64, Option<u64>> {
+        let (_, _, state) = messages
+            .iter()
+            .find(|(topic, time, _)| topic == "/platoon/state" && (time - t).abs() < 1e-6)
+            .unwrap_or_else(|| panic!("no state at {t}"));
+        state["vehicles"]
+            .as_array()
+            .expect("vehicles")
+            .iter()
+            .map(|v| {
+                (
+                    v["id"].as_u64().expect("id"),
+                    v.get("predecessor").and_then(Value::as_u64),
+                )
+            })
+            .collect()
+    };
+    let cubes_at = |t: f64| -> usize {
+        let (_, _, scene) = messages
+            .iter()
+            .find(|(topic, time, _)| topic == "/scene" && (time - t).abs() < 1e-6)
+            .unwrap_or_else(|| panic!("no scene at {t}"));
+        scene["entities"]
+            .as_array()
+            .expect("entities")
+            .iter()
+            .map(|e| e["cubes"].as_array().map_or(0, Vec::len))
+            .sum()
+    };
+    let chain = |pairs: &[(u64, Option<u64>)]| pairs.iter().copied().collect::<BTreeMap<_, _>>();
+    let before: Vec<(u64, Option<u64>)> = (0..9u64).map(|i| (i, i.checked_sub(1))).collect();
+    assert_eq!(lane_at(20.0), chain(&before));
+    assert_eq!(cubes_at(20.0), 9);
+    let mut between = before.clone();
+    between[5].1 = Some(9);
+    between.push((9, Some(4)));
+    assert_eq!(lane_at(60.0), chain(&between));
+    assert_eq!(cubes_at(60.0), 10);
+    let after: Vec<(u64, Option<u64>)> = between
+        .iter()
+        .filter(|(id, _)| *id != 3)
+        .map(|&(id, p)| (id, if id == 4 { Some(2) } else { p }))
+        .collect();
+    assert_eq!(lane_at(120.0), chain(&after));
+    assert_eq!(cubes_at(120.0), 9);
+    // The state's numbers are the CSV's: vehicle 5 closes on the vehicle that cut in.
+    let (_, rows) = run_csv(dir.path(), &shipped());
+    let (_, _, state) = messages
+        .iter()
+        .find(|(topic, time, _)| topic == "/platoon/state" && (time - 31.0).abs() < 1e-6)
+        .expect("state at 31 s");
+    let v5 = state["vehicles"]
+        .as_array()
+        .expect("vehicles")
+        .iter()
+        .find(|v| v["id"] == 5)
+        .expect("vehicle 5");
+    let csv = at(&rows, "31.00")[&5];
+    assert_eq!(v5["x"].as_f64(), Some(csv.0));
+    assert_eq!(v5["gap"].as_f64(), Some(csv.3));
+}
+
+/// The imperfections a lane rebuild would not carry over are refused before anything runs.
+#[test]
+fn v2v_links_are_refused_with_events() {
+    let dir = tempfile::tempdir().expect("tempdir");
     let mut s = shipped();
     s["vehicles"] = json!([{"type": "cav", "count": 3, "controller": {"type": "cacc",
         "kv": 0.5, "kp": 0.2, "ka": 0.5}, "v2v": {"rate_hz": 10}}]);

@@ -1033,7 +1033,17 @@ fn schemas_are_protobuf_descriptor_sets() {
     };
     assert_eq!(
         names(&vehicle),
-        ["id", "kind", "x", "v", "a", "spacing", "gap", "ttc"]
+        [
+            "id",
+            "kind",
+            "x",
+            "v",
+            "a",
+            "spacing",
+            "gap",
+            "ttc",
+            "predecessor"
+        ]
     );
     let optional = |d: &MessageDescriptor| -> Vec<String> {
         d.fields()
@@ -1041,7 +1051,7 @@ fn schemas_are_protobuf_descriptor_sets() {
             .map(|f| f.name().to_string())
             .collect()
     };
-    assert_eq!(optional(&vehicle), ["spacing", "gap", "ttc"]);
+    assert_eq!(optional(&vehicle), ["spacing", "gap", "ttc", "predecessor"]);
     let Kind::Enum(kind) = vehicle.get_field_by_name("kind").unwrap().kind() else {
         panic!("kind")
     };

@@ -18,7 +18,7 @@ use stopgo_metrics::{time_to_collision_s, SafetyConfig, Sample};
 use super::episodes::{Episodes, EventKind, Onset};
 use super::error::McapSinkError;
 use super::log_writer::RunMeta;
-use super::proto_buf::{log_time_ns, ProtoBuf, DOUBLE_FIELD_LEN};
+use super::proto_buf::{log_time_ns, varint_field_len, ProtoBuf, DOUBLE_FIELD_LEN};
 use super::running_metrics::RunningMetrics;
 use super::scene::{ColorBy, SceneWriter};
 use super::schema::{kind_value, level, state_field, vehicle_field};
@@ -284,6 +284,7 @@ impl FrameFormatter {
                 spacing_m: f.spacing_m,
                 gap_m: f.gap_m,
             },
+            f.predecessor,
         )?;
         out.events.clear();
         for onset in &self.onsets {
@@ -344,9 +345,13 @@ impl FrameFormatter {
         let (x, v, a, spacing, gap) = (f.x_m, f.v_mps, f.a_mps2, f.spacing_m, f.gap_m);
         let n = x.len();
         out.ttc_s.clear();
+        // With cut-ins or cut-outs the frame names each vehicle's predecessor (and a vehicle
+        // not in the lane has NaN values and no message).
+        let lane = f.predecessor;
         out.ttc_s.extend((0..n).map(|i| {
             // Vehicle i follows i − 1; on a ring vehicle 0 follows the last one.
             let predecessor = match i {
+                _ if !lane.is_empty() => lane[i],
                 0 if self.ring => Some(n - 1),
                 0 => None,
                 _ => Some(i - 1),
@@ -361,12 +366,17 @@ impl FrameFormatter {
         b.double(state_field::T, f.t_s);
         let present = |x: f64| if x.is_nan() { 0 } else { DOUBLE_FIELD_LEN };
         for i in 0..n {
+            if !lane.is_empty() && x[i].is_nan() {
+                continue;
+            }
             let (head, head_len) = &self.state_heads[i];
+            let predecessor = lane.get(i).copied().flatten().map(|p| p as u64);
             let len = head_len
                 + 3 * DOUBLE_FIELD_LEN
                 + present(spacing[i])
                 + present(gap[i])
-                + present(out.ttc_s[i]);
+                + present(out.ttc_s[i])
+                + predecessor.map_or(0, varint_field_len);
             b.len_prefix(state_field::VEHICLES, len);
             b.raw(&head.bytes);
             b.double(vehicle_field::X, x[i]);
@@ -375,6 +385,9 @@ impl FrameFormatter {
             b.opt_double(vehicle_field::SPACING, spacing[i]);
             b.opt_double(vehicle_field::GAP, gap[i]);
             b.opt_double(vehicle_field::TTC, out.ttc_s[i]);
+            if let Some(p) = predecessor {
+                b.varint(vehicle_field::PREDECESSOR, p);
+            }
         }
 
         if out.scene_due {

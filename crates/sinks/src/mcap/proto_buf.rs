@@ -27,7 +27,6 @@ pub(crate) fn varint_len(mut n: u64) -> usize {
 pub(crate) const DOUBLE_FIELD_LEN: usize = 9;
 
 /// Bytes of a varint field of value `n` (tag below 16).
-#[cfg(test)]
 pub(crate) fn varint_field_len(n: u64) -> usize {
     1 + varint_len(n)
 }

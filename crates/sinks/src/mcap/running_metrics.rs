@@ -30,8 +30,19 @@ impl RunningMetrics {
         })
     }
 
-    pub(crate) fn observe(&mut self, t_s: f64, sample: &Sample<'_>) -> Result<(), MetricsError> {
-        self.safety.observe(t_s, sample)?;
+    /// One frame; `predecessor` as in [`Frame`](stopgo_sim::observer::Frame) (empty: vehicle
+    /// `i` follows `i − 1`).
+    pub(crate) fn observe(
+        &mut self,
+        t_s: f64,
+        sample: &Sample<'_>,
+        predecessor: &[Option<usize>],
+    ) -> Result<(), MetricsError> {
+        if predecessor.is_empty() {
+            self.safety.observe(t_s, sample)?;
+        } else {
+            self.safety.observe_following(t_s, sample, predecessor)?;
+        }
         for ((lo, hi), &v) in self
             .min_speed_mps
             .iter_mut()
@@ -122,7 +133,7 @@ mod tests {
                 spacing_m: &[NAN, gap + 5.0],
                 gap_m: &[NAN, *gap],
             };
-            m.observe(0.1 * k as f64, &s).unwrap();
+            m.observe(0.1 * k as f64, &s, &[]).unwrap();
         }
         let (largest, worst) = m.waves();
         assert_eq!(largest, Some(2.0));
@@ -148,7 +159,7 @@ mod tests {
                 spacing_m: &[NAN, 30.0],
                 gap_m: &[NAN, 25.0],
             };
-            m.observe(0.0, &s).unwrap();
+            m.observe(0.0, &s, &[]).unwrap();
         }
         assert_eq!(m.waves(), (Some(0.5), None));
         let mut buf = ProtoBuf::default();

@@ -273,15 +273,29 @@ impl SceneWriter {
         buf.len_prefix(ENTITIES_FIELD, stamp_len + road.len());
         buf.len_field(TIMESTAMP_FIELD, &stamp);
         buf.raw(road);
-        // The platoon: its head, then one cube per vehicle.
+        // The platoon: its head, then one cube per vehicle in the lane (a vehicle that has cut
+        // out, or not yet cut in, has NaN values: no cube; the entity replaces the last one).
+        let cubes_len = if x_m.iter().any(|x| x.is_nan()) {
+            self.cubes
+                .iter()
+                .zip(x_m)
+                .filter(|(_, x)| !x.is_nan())
+                .map(|(c, _)| len_field_len(c.bytes.len()))
+                .sum()
+        } else {
+            self.cubes_len
+        };
         buf.len_prefix(
             ENTITIES_FIELD,
-            stamp_len + self.platoon_head.len() + self.cubes_len,
+            stamp_len + self.platoon_head.len() + cubes_len,
         );
         buf.len_field(TIMESTAMP_FIELD, &stamp);
         buf.raw(&self.platoon_head);
         let mut values = [0.0; 8];
         for (i, (&x, &v)) in x_m.iter().zip(v_mps).enumerate() {
+            if x.is_nan() {
+                continue;
+            }
             let cube = &self.cubes[i];
             let centre_m = x - self.half_lengths_m[i];
             match self.ring_length_m {
@@ -311,7 +325,9 @@ impl SceneWriter {
     /// The `/tf` message (`foxglove.FrameTransform`): `platoon` in `world`, at the middle
     /// between the first and the last vehicle on an open road, at the origin on a ring.
     pub(crate) fn write_transform(&self, buf: &mut ProtoBuf, ns: u64, x_m: &[f64]) {
-        let middle_m = match (self.ring_length_m, x_m.first(), x_m.last()) {
+        // The last vehicle in the lane (ids that have cut out or not yet in are NaN).
+        let last = x_m.iter().rev().find(|x| !x.is_nan());
+        let middle_m = match (self.ring_length_m, x_m.first(), last) {
             (None, Some(first), Some(last)) => 0.5 * (first + last),
             _ => 0.0,
         };

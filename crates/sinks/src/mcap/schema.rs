@@ -112,6 +112,7 @@ pub(crate) mod vehicle_field {
     pub(crate) const SPACING: u32 = 6;
     pub(crate) const GAP: u32 = 7;
     pub(crate) const TTC: u32 = 8;
+    pub(crate) const PREDECESSOR: u32 = 9;
 }
 
 /// Field numbers of `stopgo.Metrics`.
@@ -198,6 +199,7 @@ fn message(
 ///   double x = 3; double v = 4; double a = 5;            // m, m/s, m/s²
 ///   optional double spacing = 6; optional double gap = 7; // m; absent for an open road's leader
 ///   optional double ttc = 8;                              // s; absent when not closing
+///   optional uint32 predecessor = 9;  // the id followed, in runs with cut-ins or cut-outs
 /// }
 /// message PlatoonState { double t = 1; repeated VehicleState vehicles = 2; }
 /// message Metrics {
@@ -233,6 +235,7 @@ pub fn stopgo_descriptors() -> (Vec<u8>, Vec<u8>) {
             ("spacing", v::SPACING, Type::Double, true),
             ("gap", v::GAP, Type::Double, true),
             ("ttc", v::TTC, Type::Double, true),
+            ("predecessor", v::PREDECESSOR, Type::Uint32, true),
         ],
         Vec::new(),
     );
