@@ -827,6 +827,13 @@ impl<R: Read> TrajectoryReader<R> {
                 .binary_search(&row.vehicle)
                 .map_err(|_| unexpected())?
         };
+        self.fill_slot(i, row, stamp)?;
+        *cursor = i + 1;
+        Ok(())
+    }
+
+    /// Puts `row` into slot `i` at step `stamp`; a second row for the slot is a duplicate.
+    fn fill_slot(&mut self, i: usize, row: &Row, stamp: u64) -> Result<(), TrajectoryError> {
         if self.seen[i] == stamp {
             return Err(TrajectoryError::DuplicateVehicle {
                 line: row.line,
@@ -835,7 +842,6 @@ impl<R: Read> TrajectoryReader<R> {
             });
         }
         self.seen[i] = stamp;
-        *cursor = i + 1;
         self.x_m[i] = row.x_m;
         self.speed_mps[i] = row.v_mps;
         self.length_m[i] = row.length_m;

@@ -177,19 +177,7 @@ impl<R: Read> TrajectoryReader<R> {
                 })
             }
         };
-        if self.seen[i] == stamp {
-            return Err(TrajectoryError::DuplicateVehicle {
-                line: row.line,
-                vehicle: self.shown(row.vehicle),
-                t_s: row.t_s,
-            });
-        }
-        self.seen[i] = stamp;
-        self.x_m[i] = row.x_m;
-        self.speed_mps[i] = row.v_mps;
-        self.length_m[i] = row.length_m;
-        self.spacing_cell_m[i] = row.spacing_m;
-        self.gap_cell_m[i] = row.gap_m;
+        self.fill_slot(i, row, stamp)?;
         self.predecessor_cell[i] = row.predecessor.map(|p| (p, row.line));
         Ok(())
     }
