@@ -227,3 +227,44 @@ fn a_collision_is_a_result_not_a_failure() {
         c["follower"].as_u64().unwrap()
     );
 }
+
+/// `--log-compression` chooses the chunks' compression, which the reader reports back; the
+/// messages are the same whichever it is.
+#[test]
+fn log_compression_sets_the_chunks_compression() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/platoon-brake.json");
+    let mut counts = Vec::new();
+    for (flag, expected) in [
+        ("zstd", json!(["zstd"])),
+        ("lz4", json!(["lz4"])),
+        ("none", json!([""])),
+    ] {
+        let log = dir.path().join(format!("{flag}.mcap"));
+        let out = stopgo(&[
+            "run",
+            scenario.to_str().expect("path"),
+            "--quiet",
+            "--out",
+            log.to_str().expect("path"),
+            "--log-compression",
+            flag,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let inspected = json_of(&stopgo(&["inspect", log.to_str().expect("path"), "--json"]));
+        assert_eq!(inspected["compression"], expected, "{flag}: {inspected}");
+        counts.push(inspected["messages"].clone());
+    }
+    assert!(counts.windows(2).all(|w| w[0] == w[1]), "{counts:?}");
+    let out = stopgo(&[
+        "run",
+        scenario.to_str().expect("path"),
+        "--log-compression",
+        "gzip",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+}
