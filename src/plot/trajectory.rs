@@ -128,7 +128,7 @@ impl TrajectoryDiagram {
                 .iter()
                 .map(|&i| (step.position_m[i], step.sample.speed_mps[i]))
                 .collect();
-            if offered % stride == 0 {
+            if offered.is_multiple_of(stride) {
                 t_s.push(step.t_s);
                 for (line, &(x, v)) in lines.iter_mut().zip(&sample) {
                     line.x_m.push(x);
