@@ -742,9 +742,14 @@ impl<R: Read> TrajectoryReader<R> {
         }
         self.derive_spacing_and_gap();
         self.steps += 1;
-        Ok(Some(TrajectoryStep {
+        Ok(Some(self.step(t_s, first.line, last_line)))
+    }
+
+    /// The step just read, borrowed from the reader's slots.
+    fn step(&self, t_s: f64, first_line: u64, last_line: u64) -> TrajectoryStep<'_> {
+        TrajectoryStep {
             t_s,
-            first_line: first.line,
+            first_line,
             last_line,
             vehicle_ids: &self.ids,
             position_m: &self.x_m,
@@ -755,8 +760,9 @@ impl<R: Read> TrajectoryReader<R> {
                 gap_m: &self.gap_m,
             },
             sample_interval_s: self.interval_s,
-            predecessor: &[],
-        }))
+            // Empty without the column (vehicle i follows i − 1).
+            predecessor: &self.predecessor,
+        }
     }
 
     fn check_next_time(&mut self, row: &Row, t_s: f64) -> Result<(), TrajectoryError> {

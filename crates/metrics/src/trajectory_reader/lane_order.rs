@@ -16,7 +16,6 @@
 use std::io::Read;
 
 use super::{natural_cmp, IdTable, Row, TrajectoryReader, TrajectoryStep};
-use crate::sample::Sample;
 use crate::trajectory_error::TrajectoryError;
 
 /// Every vehicle of a file with a `predecessor` column, in platoon order, with the numbers
@@ -97,21 +96,7 @@ impl<R: Read> TrajectoryReader<R> {
         }
         self.link_lane(t_s)?;
         self.steps += 1;
-        Ok(TrajectoryStep {
-            t_s,
-            first_line: first.line,
-            last_line,
-            vehicle_ids: &self.ids,
-            position_m: &self.x_m,
-            length_m: &self.length_m,
-            sample: Sample {
-                speed_mps: &self.speed_mps,
-                spacing_m: &self.spacing_m,
-                gap_m: &self.gap_m,
-            },
-            sample_interval_s: self.interval_s,
-            predecessor: &self.predecessor,
-        })
+        Ok(self.step(t_s, first.line, last_line))
     }
 
     /// The slot of vehicle `id`, if it has one.
