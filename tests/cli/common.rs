@@ -75,3 +75,19 @@ pub fn floats(v: &Value) -> Vec<f64> {
         .map(|x| x.as_f64().unwrap())
         .collect()
 }
+
+/// A protobuf message decoded with its schema (a serialized FileDescriptorSet and the
+/// message's full name, as a log channel carries them), as JSON with zeros kept (t = 0 is a
+/// default value, which proto3's JSON would leave out).
+pub fn decode_protobuf(schema_data: &[u8], schema_name: &str, bytes: &[u8]) -> Value {
+    use prost_reflect::{DescriptorPool, DynamicMessage, SerializeOptions};
+    let pool = DescriptorPool::decode(schema_data).expect("a FileDescriptorSet");
+    let descriptor = pool
+        .get_message_by_name(schema_name)
+        .expect("the schema's message");
+    let message = DynamicMessage::decode(descriptor, bytes).expect("a message of the schema");
+    let options = SerializeOptions::new().skip_default_fields(false);
+    message
+        .serialize_with_options(serde_json::value::Serializer, &options)
+        .expect("JSON")
+}

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde_json::{json, Value};
 
-use crate::common::{stopgo, write_json};
+use crate::common::{decode_protobuf, stopgo, write_json};
 
 fn shipped() -> Value {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/cut-in.json");
@@ -17,22 +17,34 @@ fn shipped() -> Value {
 /// the shipped scenario being 0.05 s).
 type Rows = BTreeMap<String, BTreeMap<u64, (f64, f64, f64, f64, Option<u64>)>>;
 
-fn run_csv(dir: &Path, scenario: &Value) -> (String, Rows) {
+/// Runs `scenario` (written to `dir/s.json`) quietly with `outputs` (flags and file names in
+/// `dir`), which must succeed.
+fn run_ok(dir: &Path, scenario: &Value, outputs: &[&str]) {
     let path = write_json(dir, "s.json", scenario);
-    let csv = dir.join("t.csv");
-    let out = stopgo(&[
-        "run",
-        path.to_str().unwrap(),
-        "--quiet",
-        "--csv",
-        csv.to_str().unwrap(),
-    ]);
+    let files: Vec<String> = outputs
+        .iter()
+        .map(|o| match o.starts_with("--") {
+            true => o.to_string(),
+            false => dir.join(o).to_str().expect("path").to_owned(),
+        })
+        .collect();
+    let mut args = vec!["run", path.to_str().expect("path"), "--quiet"];
+    args.extend(files.iter().map(String::as_str));
+    let out = stopgo(&args);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = std::fs::read_to_string(csv).expect("csv");
+}
+
+fn run_csv(dir: &Path, scenario: &Value) -> Rows {
+    run_ok(dir, scenario, &["--csv", "t.csv"]);
+    rows_of(&std::fs::read_to_string(dir.join("t.csv")).expect("csv"))
+}
+
+/// The rows of a run's CSV with the predecessor column.
+fn rows_of(text: &str) -> Rows {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
@@ -53,7 +65,7 @@ fn run_csv(dir: &Path, scenario: &Value) -> (String, Rows) {
             ),
         );
     }
-    (text, rows)
+    rows
 }
 
 fn at<'a>(rows: &'a Rows, t: &str) -> &'a BTreeMap<u64, (f64, f64, f64, f64, Option<u64>)> {
@@ -63,7 +75,7 @@ fn at<'a>(rows: &'a Rows, t: &str) -> &'a BTreeMap<u64, (f64, f64, f64, f64, Opt
 #[test]
 fn a_cut_in_lands_at_its_gap_and_speed_and_the_follower_brakes() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let (_, rows) = run_csv(dir.path(), &shipped());
+    let rows = run_csv(dir.path(), &shipped());
     // Eight followers (ids 1..=8) and the leader; the entering vehicle takes id 9.
     assert!(!at(&rows, "29.95").contains_key(&9));
     let now = at(&rows, "30.00");
@@ -85,7 +97,7 @@ fn a_cut_in_lands_at_its_gap_and_speed_and_the_follower_brakes() {
 #[test]
 fn a_cut_out_hands_the_follower_to_the_one_ahead() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let (_, rows) = run_csv(dir.path(), &shipped());
+    let rows = run_csv(dir.path(), &shipped());
     assert_eq!(at(&rows, "89.95")[&4].4, Some(3));
     assert_eq!(at(&rows, "90.00")[&4].4, Some(2));
     for (t, vehicles) in &rows {
@@ -107,17 +119,8 @@ fn without_events_there_is_no_predecessor_column() {
     let dir = tempfile::tempdir().expect("tempdir");
     let mut s = shipped();
     s.as_object_mut().expect("object").remove("events");
-    let path = write_json(dir.path(), "s.json", &s);
-    let csv = dir.path().join("t.csv");
-    let out = stopgo(&[
-        "run",
-        path.to_str().unwrap(),
-        "--quiet",
-        "--csv",
-        csv.to_str().unwrap(),
-    ]);
-    assert!(out.status.success());
-    let text = std::fs::read_to_string(csv).expect("csv");
+    run_ok(dir.path(), &s, &["--csv", "t.csv"]);
+    let text = std::fs::read_to_string(dir.path().join("t.csv")).expect("csv");
     assert!(text.starts_with("t,vehicle,kind,x,v,a,spacing,gap\n"));
 }
 
@@ -162,18 +165,11 @@ fn bad_events_are_refused_naming_the_field() {
 
 /// Every message of a log, decoded with its channel's schema, as JSON (zeros kept).
 fn decoded_log(bytes: &[u8]) -> Vec<(String, f64, Value)> {
-    use prost_reflect::{DescriptorPool, DynamicMessage, SerializeOptions};
-    let options = SerializeOptions::new().skip_default_fields(false);
     let mut out = Vec::new();
     for m in mcap::MessageStream::new(bytes).expect("an MCAP file") {
         let m = m.expect("a message");
         let schema = m.channel.schema.as_ref().expect("a schema");
-        let pool = DescriptorPool::decode(&schema.data[..]).expect("a FileDescriptorSet");
-        let descriptor = pool.get_message_by_name(&schema.name).expect("its message");
-        let message = DynamicMessage::decode(descriptor, &m.data[..]).expect("decodes");
-        let value = message
-            .serialize_with_options(serde_json::value::Serializer, &options)
-            .expect("JSON");
+        let value = decode_protobuf(&schema.data, &schema.name, &m.data);
         out.push((m.channel.topic.clone(), m.log_time as f64 * 1e-9, value));
     }
     out
@@ -184,21 +180,12 @@ fn decoded_log(bytes: &[u8]) -> Vec<(String, f64, Value)> {
 #[test]
 fn the_mcap_log_follows_the_lane_through_a_cut_in_and_a_cut_out() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let path = write_json(dir.path(), "s.json", &shipped());
-    let log = dir.path().join("run.mcap");
-    let out = stopgo(&[
-        "run",
-        path.to_str().unwrap(),
-        "--quiet",
-        "--out",
-        log.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        dir.path(),
+        &shipped(),
+        &["--out", "run.mcap", "--csv", "t.csv"],
     );
-    let messages = decoded_log(&std::fs::read(&log).expect("log"));
+    let messages = decoded_log(&std::fs::read(dir.path().join("run.mcap")).expect("log"));
     // Who follows whom, and the cubes, at a time before, between and after the events
     // (the cut-in at 30 s, the cut-out of vehicle 3 at 90 s).
     let lane_at = |t: f64| -> BTreeMap<u64, Option<u64>> {
@@ -247,7 +234,7 @@ fn the_mcap_log_follows_the_lane_through_a_cut_in_and_a_cut_out() {
     assert_eq!(lane_at(120.0), chain(&after));
     assert_eq!(cubes_at(120.0), 9);
     // The state's numbers are the CSV's: vehicle 5 closes on the vehicle that cut in.
-    let (_, rows) = run_csv(dir.path(), &shipped());
+    let rows = rows_of(&std::fs::read_to_string(dir.path().join("t.csv")).expect("csv"));
     let (_, _, state) = messages
         .iter()
         .find(|(topic, time, _)| topic == "/platoon/state" && (time - 31.0).abs() < 1e-6)
@@ -285,22 +272,12 @@ fn metrics_on_the_csv_follows_the_predecessor_column_as_the_summary_does() {
     let mut scenario = shipped();
     // A TTC* the cut-in's closing crosses, so exposure is not zero everywhere.
     scenario["safety"]["ttc_threshold_s"] = json!(8.0);
-    let path = write_json(dir.path(), "s.json", &scenario);
-    let (csv, summary) = (dir.path().join("t.csv"), dir.path().join("s.out.json"));
-    let out = stopgo(&[
-        "run",
-        path.to_str().unwrap(),
-        "--quiet",
-        "--csv",
-        csv.to_str().unwrap(),
-        "--summary",
-        summary.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        dir.path(),
+        &scenario,
+        &["--csv", "t.csv", "--summary", "s.out.json"],
     );
+    let (csv, summary) = (dir.path().join("t.csv"), dir.path().join("s.out.json"));
     let out = stopgo(&[
         "metrics",
         csv.to_str().unwrap(),

@@ -10,14 +10,13 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use base64::prelude::{Engine as _, BASE64_STANDARD};
-use prost_reflect::{DescriptorPool, DynamicMessage, SerializeOptions};
 use serde_json::{json, Value};
 use stopgo_sinks::mcap::schema::ChannelSpec;
 use tungstenite::client::IntoClientRequest;
 use tungstenite::stream::MaybeTlsStream;
 use tungstenite::{Message, WebSocket};
 
-use super::common::{stopgo, write_json_str};
+use super::common::{decode_protobuf, stopgo, write_json_str};
 
 /// Three vehicles behind a sine leader, `duration_s` long.
 fn scenario(dir: &Path, duration_s: f64) -> String {
@@ -82,16 +81,7 @@ fn exits_within(child: &mut Child, limit: Duration) -> ExitStatus {
 
 /// A message of channel `spec`, decoded with the channel's own schema, as JSON.
 fn decode(spec: &ChannelSpec, bytes: &[u8]) -> Value {
-    let pool = DescriptorPool::decode(&spec.schema_data[..]).expect("a FileDescriptorSet");
-    let descriptor = pool
-        .get_message_by_name(spec.schema_name)
-        .expect("the schema's message");
-    let message = DynamicMessage::decode(descriptor, bytes).expect("a message of the schema");
-    // Zeros too (t = 0 is a default value, which proto3's JSON would leave out).
-    let options = SerializeOptions::new().skip_default_fields(false);
-    message
-        .serialize_with_options(serde_json::value::Serializer, &options)
-        .expect("JSON")
+    decode_protobuf(&spec.schema_data, spec.schema_name, bytes)
 }
 
 fn connect(url: &str) -> WebSocket<MaybeTlsStream<TcpStream>> {
