@@ -21,8 +21,9 @@
 #   Slurm holds a requeued task back before starting it again (two minutes by default);
 #   `scontrol update JobId=<job>_<K> StartTime=now` lets it go at once.
 # - Tasks are not bound to CPUs: stopgo is told its share, --threads $SLURM_CPUS_PER_TASK
-#   (default --cpus-per-task=1; ask for more with the sbatch option, no more than a node has,
-#   or the array waits forever).
+#   (default --cpus-per-task=1; ask for more with the sbatch option). A task that asks for
+#   more than any node has is accepted by sbatch and pends forever: the wait stops at once on
+#   such a reason (PartitionConfig and the like), cancels both jobs and says why.
 # - The job scripts are bash files, not `--wrap` (that runs /bin/sh).
 # - No accounting is assumed (no sacct): the wait polls squeue and reads the final states
 #   from `scontrol show job`, which keeps finished jobs for MinJobAge (five minutes by
@@ -137,10 +138,19 @@ start=$(date +%s)
 poll_s=${STOPGO_SLURM_POLL_S:-2}
 last=""
 while :; do
-  if lines=$(squeue -h -r -t all -j "$array,$merge" -o '%i %T' 2>/dev/null); then
+  if lines=$(squeue -h -r -t all -j "$array,$merge" -o '%i %T %r' 2>/dev/null); then
     pending=0 running=0 done=0 open=0
-    while read -r id state; do
+    while read -r id state reason; do
       [ -n "$id" ] || continue
+      case "$reason" in
+        PartitionConfig | PartitionNodeLimit | PartitionTimeLimit | BadConstraints)
+          say "job $id can never start here ($reason): it asks for more than any node or the partition gives" \
+            "(the largest node has $(sinfo -h -o %c 2>/dev/null | sort -n | tail -n 1) CPUs; see --cpus-per-task)"
+          scancel "$array" "$merge" || true
+          say "jobs $array and $merge cancelled"
+          exit 1
+          ;;
+      esac
       case "$state" in
         PENDING | REQUEUED | REQUEUE_HOLD | REQUEUE_FED) pending=$((pending + 1)); open=1 ;;
         RUNNING | COMPLETING | CONFIGURING) running=$((running + 1)); open=1 ;;
