@@ -83,6 +83,7 @@ if [ "$cmd" = sweep ]; then
   # nothing but this message.
   stopgo sweep "$input" --check "${cmd_opts[@]}" >"$work/check.txt" \
     || die "stopgo sweep $input --check failed: nothing submitted"
+  say "$(head -n 1 "$work/check.txt")"
 fi
 
 cat >"$work/task.sh" <<'EOF'
