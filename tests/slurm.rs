@@ -10,9 +10,9 @@
 //! Its own test binary: it only runs `stopgo` and the scripts, and keeps the CLI suite's
 //! binary free of a test that waits on a scheduler.
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::sync::mpsc;
 use std::thread;
 use std::time::{Duration, Instant};
@@ -24,6 +24,27 @@ const TASKS: usize = 4;
 const REQUEUED: usize = 1;
 /// Generous: the whole array takes seconds; a stuck scheduler must fail, not hang.
 const TIMEOUT: Duration = Duration::from_secs(300);
+
+/// The running `sweep.sh` and its jobs: on a failed assertion the script is stopped and the
+/// jobs are cancelled, so nothing of the test outlives it.
+struct Submission {
+    child: Child,
+    conf: PathBuf,
+    jobs: Vec<String>,
+}
+
+impl Drop for Submission {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        if !self.jobs.is_empty() {
+            let _ = Command::new("scancel")
+                .args(&self.jobs)
+                .env("SLURM_CONF", &self.conf)
+                .output();
+        }
+    }
+}
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -153,7 +174,7 @@ fn a_job_array_with_a_requeued_shard_merges_to_the_single_process_sweep() {
 
     let merged = dir.path().join("merged.csv");
     let work = dir.path().join("work");
-    let mut child = Command::new("bash")
+    let child = Command::new("bash")
         .arg(repo().join("tools/slurm/sweep.sh"))
         .arg(&sweep)
         .arg(&merged)
@@ -167,9 +188,14 @@ fn a_job_array_with_a_requeued_shard_merges_to_the_single_process_sweep() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("run tools/slurm/sweep.sh");
+    let mut run = Submission {
+        child,
+        conf: conf.clone(),
+        jobs: Vec::new(),
+    };
     // The script's lines, as they come: the first names the array job.
     let (tx, rx) = mpsc::channel();
-    let stdout = child.stdout.take().expect("piped stdout");
+    let stdout = run.child.stdout.take().expect("piped stdout");
     let reader = thread::spawn(move || {
         let mut all = Vec::new();
         for line in BufReader::new(stdout).lines().map_while(Result::ok) {
@@ -181,12 +207,22 @@ fn a_job_array_with_a_requeued_shard_merges_to_the_single_process_sweep() {
     let started = Instant::now();
     let array = loop {
         let Ok(line) = rx.recv_timeout(TIMEOUT) else {
-            let _ = child.kill();
-            let out = child.wait_with_output().expect("sweep.sh output");
-            panic!("sweep.sh named no array job: {}", text(&out));
+            let _ = run.child.kill();
+            let mut stderr = String::new();
+            if let Some(mut e) = run.child.stderr.take() {
+                let _ = e.read_to_string(&mut stderr);
+            }
+            panic!("sweep.sh named no array job: {stderr}");
         };
+        // `stopgo-slurm: array job 12 (4 tasks), merge job 13; logs in …`
         if let Some(rest) = line.strip_prefix("stopgo-slurm: array job ") {
-            break rest.split_whitespace().next().expect("job id").to_string();
+            let mut words = rest.split_whitespace();
+            let array = words.next().expect("job id").to_string();
+            if let Some(merge) = words.nth(4) {
+                run.jobs.push(merge.trim_end_matches(';').to_string());
+            }
+            run.jobs.push(array.clone());
+            break array;
         }
     };
 
@@ -236,11 +272,10 @@ fn a_job_array_with_a_requeued_shard_merges_to_the_single_process_sweep() {
         text(&go)
     );
 
-    let status = child.wait().expect("wait for sweep.sh");
+    let status = run.child.wait().expect("wait for sweep.sh");
     let lines = reader.join().expect("stdout reader");
     let mut stderr = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        use std::io::Read;
+    if let Some(mut e) = run.child.stderr.take() {
         let _ = e.read_to_string(&mut stderr);
     }
     assert!(

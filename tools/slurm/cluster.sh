@@ -170,8 +170,7 @@ start() {
   export_env
   slurmctld -f "$SLURM_CONF" || fail "slurmctld did not start"
   slurmd -f "$SLURM_CONF" || fail "slurmd did not start"
-  local i
-  for i in $(seq 1 100); do
+  for _ in $(seq 1 100); do
     if answers; then
       say "running ($STATE): $(sinfo -h -N -o '%N %c CPUs %t')"
       return 0
@@ -182,15 +181,15 @@ start() {
 }
 
 stop() {
-  local name file pid i jobs
+  local name file pid jobs
   # Jobs first, so that no job step outlives its daemons.
   if answers; then
-    jobs=$(timeout 10 squeue -h -o '%A' 2>/dev/null || true)
-    if [ -n "$jobs" ]; then
-      say "cancelling the jobs still queued: $(echo $jobs)"
-      # shellcheck disable=SC2086
+    jobs=$(timeout 10 squeue -h -o '%A' 2>/dev/null | tr '\n' ' ' || true)
+    if [ -n "${jobs// /}" ]; then
+      say "cancelling the jobs still queued: $jobs"
+      # shellcheck disable=SC2086 # one word per job id
       timeout 10 scancel $jobs || true
-      for i in $(seq 1 100); do
+      for _ in $(seq 1 100); do
         [ -z "$(timeout 10 squeue -h -o '%A' 2>/dev/null)" ] && break
         sleep 0.1
       done
@@ -200,7 +199,7 @@ stop() {
     file="$STATE/$name.pid"
     pid=$(alive_pid "$file") || { rm -f "$file"; continue; }
     kill "$pid" 2>/dev/null || true
-    for i in $(seq 1 100); do
+    for _ in $(seq 1 100); do
       kill -0 "$pid" 2>/dev/null || break
       sleep 0.1
     done
