@@ -92,7 +92,7 @@ def read_fcd(path, case):
 
 
 def read_stopgo_csv(path, case):
-    """stopgo trajectory CSV (SPEC section 5): positions relative to its leader's start."""
+    """stopgo trajectory CSV (docs/format.md §5): positions relative to its leader's start."""
     count = case["vehicles"] + 1
     xs, vs = empty_grid(case), empty_grid(case)
     with open(path, newline="", encoding="UTF-8") as f:

@@ -6,7 +6,7 @@ starting at their equilibrium spacing at v*. Everything SUMO needs is written he
 scratch (no SUMO file is copied from anywhere): the plain network (.nod.xml/.edg.xml, turned
 into .net.xml by SUMO's own netconvert), the vehicle types and followers (.rou.xml), the
 leader's prescribed trajectory (an FCD file replayed natively by SUMO's fcd-replay device),
-a .sumocfg, and the matching stopgo scenario (SPEC section 3). `case.json` records every
+a .sumocfg, and the matching stopgo scenario (docs/format.md §3). `case.json` records every
 number so that compare.py and bench.py need nothing else.
 
     python3 scenario.py --out DIR [--vehicles 1000] [--duration-s 300] [--netconvert PATH]
@@ -68,7 +68,7 @@ def write_xml(path, root):
 
 
 def stopgo_scenario(vehicles, duration_s):
-    """The same case in stopgo's scenario format (SPEC section 3)."""
+    """The same case in stopgo's scenario format (docs/format.md §3)."""
     return {
         "format": 1,
         "name": "idm-platoon-%d" % vehicles,
