@@ -4,7 +4,6 @@
 
 mod cli;
 mod output;
-mod plot;
 mod progress;
 
 use clap::Parser;

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use tempfile::NamedTempFile;
 
-use crate::cli::CliError;
+use crate::cli::error::{CliError, Context};
 
 /// A file being written; [`PendingFile::commit`] puts it in place, dropping it removes it.
 pub struct PendingFile {
@@ -46,7 +46,7 @@ fn open_special(target: &Path) -> Result<Option<File>, CliError> {
         let file = std::fs::OpenOptions::new()
             .write(true)
             .open(target)
-            .map_err(|e| CliError::Failed(format!("{shown}: cannot open for writing: {e}")))?;
+            .failed_in(format_args!("{shown}: cannot open for writing"))?;
         return Ok(Some(file));
     }
     Ok(None)
@@ -98,12 +98,10 @@ impl PendingFile {
             .prefix(&format!(".{name}."))
             .suffix(".part")
             .tempfile_in(&dir)
-            .map_err(|e| {
-                CliError::Failed(format!(
-                    "{shown}: cannot create a file in {}: {e}",
-                    dir.display()
-                ))
-            })?;
+            .failed_in(format_args!(
+                "{shown}: cannot create a file in {}",
+                dir.display()
+            ))?;
         Ok(PendingFile {
             target: target.to_path_buf(),
             sink: Sink::Temp(temp),
@@ -117,9 +115,7 @@ impl PendingFile {
             Sink::Temp(temp) => temp.as_file(),
             Sink::Direct(file) => file,
         };
-        let f = file
-            .try_clone()
-            .map_err(|e| CliError::Failed(format!("{}: {e}", self.target.display())))?;
+        let f = file.try_clone().failed_in(self.target.display())?;
         Ok(BufWriter::with_capacity(1 << 20, f))
     }
 
@@ -133,7 +129,7 @@ impl PendingFile {
         let mut w = self.writer()?;
         w.write_all(bytes)
             .and_then(|_| w.flush())
-            .map_err(|e| CliError::Failed(format!("{}: {e}", self.target.display())))?;
+            .failed_in(self.target.display())?;
         drop(w);
         self.commit()
     }
@@ -154,14 +150,12 @@ impl PendingFile {
                 .as_file()
                 .set_permissions(std::fs::Permissions::from_mode(0o644));
         }
-        temp.as_file()
-            .sync_all()
-            .map_err(|e| CliError::Failed(format!("{shown}: {e}")))?;
+        temp.as_file().sync_all().failed_in(&shown)?;
         let result = if self.force {
             temp.persist(&self.target).map(|_| ())
         } else {
             temp.persist_noclobber(&self.target).map(|_| ())
         };
-        result.map_err(|e| CliError::Failed(format!("{shown}: {}", e.error)))
+        result.map_err(|e| e.error).failed_in(&shown)
     }
 }

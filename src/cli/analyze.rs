@@ -9,16 +9,13 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use serde_json::Value;
-use stopgo_analysis::{
-    analyze_vehicles, linearise_population, scenario_omegas, AnalysisError, LinearisedVehicle,
-};
+use stopgo_analysis::{analyze_vehicles, linearise_population, LinearisedVehicle};
 use stopgo_ensemble::{analyze_seeds, SeedAnalysis, SeedRange, Spread};
-use stopgo_freq::{check_omegas, PlatoonAnalysis};
+use stopgo_freq::PlatoonAnalysis;
 use stopgo_scenario::format::LoadedScenario;
-use stopgo_scenario::prepare::{Overrides, Prepared};
 use stopgo_sim::population::Population;
 
-use super::run::{ensemble_error, threads};
+use super::shared::{self, grid, load, threads, CANCEL};
 use super::CliError;
 use crate::progress::Progress;
 
@@ -59,33 +56,6 @@ pub struct AnalyzeArgs {
     pub threads: Option<usize>,
 }
 
-/// The scenario loaded, checked and sampled, as every frequency-domain command needs it.
-pub(crate) fn load(path: &std::path::Path, seed: Option<u64>) -> Result<Prepared, CliError> {
-    let loaded = LoadedScenario::from_file(path).map_err(|e| CliError::BadInput(e.to_string()))?;
-    let overrides = Overrides {
-        seed,
-        ..Overrides::default()
-    };
-    Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))
-}
-
-pub(crate) fn analysis_error(e: AnalysisError) -> CliError {
-    if e.is_bad_input() {
-        CliError::BadInput(e.to_string())
-    } else {
-        CliError::Failed(e.to_string())
-    }
-}
-
-/// The grid: `--omega` values when given, else the scenario's.
-pub(crate) fn grid(loaded: &LoadedScenario, omega: &[f64]) -> Result<Vec<f64>, CliError> {
-    if omega.is_empty() {
-        return scenario_omegas(loaded).map_err(analysis_error);
-    }
-    check_omegas(omega).map_err(|e| CliError::BadInput(format!("--omega: {e}")))?;
-    Ok(omega.to_vec())
-}
-
 pub fn run(args: AnalyzeArgs) -> Result<(), CliError> {
     if let Some(seeds) = args.seeds {
         return over_seeds(&args, seeds);
@@ -94,48 +64,39 @@ pub fn run(args: AnalyzeArgs) -> Result<(), CliError> {
     let loaded = &prepared.loaded;
     let pop = &prepared.population;
     let omegas = grid(loaded, &args.omega)?;
-    let vehicles = linearise_population(loaded, pop).map_err(analysis_error)?;
-    let analysis = analyze_vehicles(loaded, &vehicles, &omegas).map_err(analysis_error)?;
+    let vehicles = linearise_population(loaded, pop)?;
+    let analysis = analyze_vehicles(loaded, &vehicles, &omegas)?;
     let text = if args.json {
         json(loaded, pop, &analysis)?
     } else {
         table(loaded, pop, &vehicles, &analysis)
     };
-    super::write_stdout(&text)
+    shared::write_stdout(&text)
 }
 
 /// `analyze --seeds A:B`.
 fn over_seeds(args: &AnalyzeArgs, seeds: SeedRange) -> Result<(), CliError> {
-    let loaded =
-        LoadedScenario::from_file(&args.scenario).map_err(|e| CliError::BadInput(e.to_string()))?;
+    let loaded = LoadedScenario::from_file(&args.scenario)?;
     let omegas = grid(&loaded, &args.omega)?;
     let threads = threads(args.threads)?;
-    super::install_interrupt_handler(&super::run::CANCEL);
+    shared::install_interrupt_handler();
     let mut bar: Option<Progress> = None;
     let mut progress = |done: usize, total: usize| {
         // Quiet with --json, like the rest of analyze; a bar only shows after a second.
         bar.get_or_insert_with(|| Progress::new(total as u64, "seeds", false))
             .set(done as u64);
     };
-    let result = analyze_seeds(
-        &loaded,
-        seeds,
-        &omegas,
-        threads,
-        &super::run::CANCEL,
-        &mut progress,
-    );
+    let result = analyze_seeds(&loaded, seeds, &omegas, threads, &CANCEL, &mut progress);
     if let Some(mut b) = bar {
         b.finish();
     }
-    let a = result.map_err(ensemble_error)?;
+    let a = result?;
     let text = if args.json {
-        a.to_json_pretty()
-            .map_err(|e| CliError::Failed(format!("cannot write JSON: {e}")))?
+        a.to_json_pretty()?
     } else {
         seeds_table(&a)
     };
-    super::write_stdout(&text)
+    shared::write_stdout(&text)
 }
 
 /// The readable form of `analyze --seeds`.
@@ -198,13 +159,12 @@ fn json(
     pop: &Population,
     a: &PlatoonAnalysis,
 ) -> Result<String, CliError> {
-    let fail = |e: serde_json::Error| CliError::Failed(format!("cannot write JSON: {e}"));
-    let mut doc = serde_json::to_value(a).map_err(fail)?;
+    let mut doc = serde_json::to_value(a)?;
     if let Value::Object(map) = &mut doc {
         map.insert("scenario".into(), Value::from(loaded.scenario.name.clone()));
         map.insert("v_star_mps".into(), Value::from(pop.v_star_mps));
     }
-    let mut text = serde_json::to_string_pretty(&doc).map_err(fail)?;
+    let mut text = serde_json::to_string_pretty(&doc)?;
     text.push('\n');
     Ok(text)
 }

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use stopgo_sinks::inspect::{inspect_path, InspectError, LogSummary};
+use stopgo_sinks::inspect::{inspect_path, LogSummary};
 
 use super::CliError;
 
@@ -21,18 +21,16 @@ pub struct InspectArgs {
 }
 
 pub fn run(args: InspectArgs) -> Result<(), CliError> {
-    let summary = inspect_path(&args.file).map_err(|e| match e {
-        // The path is in the message already.
-        e @ InspectError::Read { .. } => CliError::BadInput(e.to_string()),
-        e => CliError::BadInput(format!("{}: {e}", args.file.display())),
+    let summary = inspect_path(&args.file).map_err(|source| CliError::Inspect {
+        file: args.file.display().to_string(),
+        source,
     })?;
     let text = if args.json {
-        serde_json::to_string_pretty(&summary)
-            .map_err(|e| CliError::Failed(format!("cannot write JSON: {e}")))?
+        serde_json::to_string_pretty(&summary)?
     } else {
         render(&args.file, &summary)
     };
-    super::write_stdout(&(text + "\n"))
+    super::shared::write_stdout(&(text + "\n"))
 }
 
 fn level_name(level: u32) -> &'static str {

@@ -13,7 +13,7 @@ use stopgo_metrics::{
     SUMO_DEFAULT_LENGTH_M,
 };
 
-use super::CliError;
+use super::error::{CliError, Context};
 
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
@@ -102,17 +102,14 @@ fn parse_columns(text: &str) -> Result<ColumnMap, String> {
 /// The lengths file of `--vtypes`.
 fn read_vtypes(path: &std::path::Path) -> Result<VehicleLengths, CliError> {
     let file = path.display().to_string();
-    let input =
-        File::open(path).map_err(|e| CliError::BadInput(format!("{file}: cannot open: {e}")))?;
+    let input = File::open(path).bad_input_in(format!("{file}: cannot open"))?;
     if input.metadata().is_ok_and(|m| !m.is_file()) {
         return Err(CliError::BadInput(format!(
             "{file}: is not a regular file (--vtypes needs a SUMO route or additional file)"
         )));
     }
-    VehicleLengths::from_sumo_xml(BufReader::new(input)).map_err(|e| match e {
-        TrajectoryError::Io(io) => CliError::Failed(format!("{file}: cannot read: {io}")),
-        other => CliError::BadInput(format!("{file}: {other}")),
-    })
+    VehicleLengths::from_sumo_xml(BufReader::new(input))
+        .map_err(|e: TrajectoryError| CliError::trajectory(&file, e))
 }
 
 /// `--ring-reference`'s value: a positive finite speed.
@@ -198,8 +195,7 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
         ring_reference_mps: args.ring_reference,
     };
     // A file that cannot be opened is bad input (exit 2); failing to read an open one is not.
-    let input = File::open(&args.trajectory)
-        .map_err(|e| CliError::BadInput(format!("{file}: cannot open: {e}")))?;
+    let input = File::open(&args.trajectory).bad_input_in(format!("{file}: cannot open"))?;
     if input.metadata().is_ok_and(|m| m.is_dir()) {
         return Err(CliError::BadInput(format!(
             "{file}: is a directory, not a trajectory file"
@@ -211,22 +207,17 @@ pub fn run(args: MetricsArgs) -> Result<(), CliError> {
             "{file}: is not a regular file (a trajectory file may be read twice: to find its end, then streamed)"
         )));
     }
-    let metrics = trajectory_metrics(BufReader::with_capacity(1 << 16, input), &config).map_err(
-        |e| match e {
-            TrajectoryError::Io(io) => CliError::Failed(format!("{file}: cannot read: {io}")),
-            other => CliError::BadInput(format!("{file}: {other}")),
-        },
-    )?;
+    let metrics = trajectory_metrics(BufReader::with_capacity(1 << 16, input), &config)
+        .map_err(|e: TrajectoryError| CliError::trajectory(&file, e))?;
     for warning in &metrics.warnings {
         eprintln!("warning: {file}: {warning}");
     }
     let text = if args.json {
-        let mut json = serde_json::to_string_pretty(&metrics.summary())
-            .map_err(|e| CliError::Failed(format!("cannot write JSON: {e}")))?;
+        let mut json = serde_json::to_string_pretty(&metrics.summary())?;
         json.push('\n');
         json
     } else {
         metrics.table()
     };
-    super::write_stdout(&text)
+    super::shared::write_stdout(&text)
 }

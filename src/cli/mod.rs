@@ -1,8 +1,12 @@
-//! Argument definitions and dispatch: one module per subcommand.
+//! Argument definitions and dispatch: one module per subcommand, each with its arguments
+//! and its `run`. A new command is its file here, one variant in [`Command`] and one arm in
+//! [`dispatch`]; what it shares with the others it takes from [`shared`], never from another
+//! command.
 
 use clap::{Parser, Subcommand};
 
 pub mod analyze;
+pub mod error;
 pub mod flags;
 pub mod inspect;
 pub mod metrics;
@@ -11,28 +15,11 @@ pub mod plot;
 pub mod run;
 pub mod run_table;
 pub mod schema;
+pub mod shared;
 pub mod sweep;
 pub mod validate;
 
-/// Why a command failed, and so which exit status it gets.
-#[derive(Debug, thiserror::Error)]
-pub enum CliError {
-    /// Bad input or usage: exit status 2.
-    #[error("{0}")]
-    BadInput(String),
-    /// The run itself failed (I/O, numerical blow-up): exit status 1.
-    #[error("{0}")]
-    Failed(String),
-}
-
-impl CliError {
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            CliError::BadInput(_) => 2,
-            CliError::Failed(_) => 1,
-        }
-    }
-}
+pub use error::CliError;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -69,28 +56,6 @@ pub enum Command {
     /// Safety metrics (TTC, TET, TIT, DRAC, spacing bounds, amplification) of any trajectory
     /// file: CSV or SUMO FCD XML.
     Metrics(metrics::MetricsArgs),
-}
-
-/// Writes `text` to stdout. A reader that leaves early (`stopgo run x.json | head`) is no
-/// failure: the rest is dropped quietly; any other write error is a failed run.
-pub fn write_stdout(text: &str) -> Result<(), CliError> {
-    use std::io::Write;
-    let mut stdout = std::io::stdout().lock();
-    match stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-    {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(CliError::Failed(format!("cannot write to stdout: {e}")))
-        }
-        _ => Ok(()),
-    }
-}
-
-/// Ctrl-C and SIGTERM set `flag`; long work checks it and finishes its outputs.
-pub fn install_interrupt_handler(flag: &'static std::sync::atomic::AtomicBool) {
-    // A second handler cannot be installed in the same process: ignoring that is right.
-    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
 }
 
 pub fn dispatch(cli: Cli) -> Result<(), CliError> {

@@ -3,7 +3,7 @@
 //! the scenario) and the HDVs behind it. The HDVs' log-magnitudes are computed once; the
 //! triples are scored in parallel (rayon) by `stopgo_freq::gain_search`; infeasible triples
 //! (eq. 39) score −2. `--plot` draws the three Fig. 2 heatmaps through the best point with the
-//! picture of `stopgo plot optimize` (`crate::plot::optimize`), so both draw the same figure.
+//! picture of `stopgo plot optimize` (`stopgo_plot::optimize`), so both draw the same figure.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -16,10 +16,10 @@ use stopgo_freq::{
     check_gain_grid, gain_search, parse_gain_range, GainSearchInput, GainSearchResult, LinearGains,
 };
 
-use super::analyze::{analysis_error, grid, load};
-use super::CliError;
-use crate::plot::common::{save, OutputSpec};
-use crate::plot::optimize::{BestPoint, GainHeatmaps, OptimizeDoc};
+use stopgo_plot::optimize::{BestPoint, GainHeatmaps, OptimizeDoc};
+
+use super::error::{CliError, Context};
+use super::shared::{self, grid, load, PictureFile};
 use crate::progress::Progress;
 
 #[derive(Debug, clap::Args)]
@@ -80,27 +80,24 @@ const PLOT_WIDTH_PX: u32 = 1560;
 const PLOT_HEIGHT_PX: u32 = 540;
 
 pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
-    let axis = |flag: &str, text: &str| {
-        parse_gain_range(text).map_err(|e| CliError::BadInput(format!("--{flag}: {e}")))
-    };
+    let axis = |flag: &str, text: &str| parse_gain_range(text).bad_input_in(format!("--{flag}"));
     let (k1, k2, k3) = (
         axis("k1", &args.k1)?,
         axis("k2", &args.k2)?,
         axis("k3", &args.k3)?,
     );
     // The grid's size is usage, refused before the scenario is read.
-    check_gain_grid([k1.len(), k2.len(), k3.len()])
-        .map_err(|e| CliError::BadInput(format!("--k1 × --k2 × --k3: {e}")))?;
+    check_gain_grid([k1.len(), k2.len(), k3.len()]).bad_input_in("--k1 × --k2 × --k3")?;
     let prepared = load(&args.scenario, args.seed)?;
     let loaded = &prepared.loaded;
     let omegas = grid(loaded, &args.omega)?;
-    let vehicles = linearise_population(loaded, &prepared.population).map_err(analysis_error)?;
-    let chain = gain_search_chain(loaded, &vehicles).map_err(analysis_error)?;
+    let vehicles = linearise_population(loaded, &prepared.population)?;
+    let chain = gain_search_chain(loaded, &vehicles)?;
     // Check the picture's target before any work.
     let plot_out = args
         .plot
         .clone()
-        .map(|p| OutputSpec::new("--plot", p, args.force, PLOT_WIDTH_PX, PLOT_HEIGHT_PX))
+        .map(|p| PictureFile::new("--plot", p, args.force, PLOT_WIDTH_PX, PLOT_HEIGHT_PX))
         .transpose()?;
 
     let hdvs: Vec<LinearGains> = chain.hdvs.iter().map(|v| v.gains).collect();
@@ -121,8 +118,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
         }
     };
     let start = Instant::now();
-    let result = gain_search(&input, Some(&report))
-        .map_err(|e| CliError::BadInput(format!("{}: {e}", loaded.file)))?;
+    let result = gain_search(&input, Some(&report)).bad_input_in(&loaded.file)?;
     let wall_s = start.elapsed().as_secs_f64();
     if let Ok(mut p) = progress.lock() {
         p.finish();
@@ -156,11 +152,10 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
             scenario: Some(loaded.scenario.name.clone()),
         };
         let picture = GainHeatmaps::from_doc(&doc, &loaded.file, Some(title))?;
-        save(&picture, out)?;
+        out.save(&picture)?;
     }
     let text = if args.json {
-        let fail = |e: serde_json::Error| CliError::Failed(format!("cannot write JSON: {e}"));
-        let mut doc = serde_json::to_value(&result).map_err(fail)?;
+        let mut doc = serde_json::to_value(&result)?;
         if let Value::Object(map) = &mut doc {
             map.insert("scenario".into(), Value::from(loaded.scenario.name.clone()));
             map.insert("cav_vehicle".into(), Value::from(chain.cav.vehicle));
@@ -171,7 +166,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
             map.insert("frequencies".into(), Value::from(omegas.len()));
             map.insert("wall_s".into(), Value::from(wall_s));
         }
-        serde_json::to_string_pretty(&doc).map_err(fail)? + "\n"
+        serde_json::to_string_pretty(&doc)? + "\n"
     } else {
         summary(
             &loaded.scenario.name,
@@ -182,7 +177,7 @@ pub fn run(args: OptimizeArgs) -> Result<(), CliError> {
             wall_s,
         )
     };
-    super::write_stdout(&text)
+    shared::write_stdout(&text)
 }
 
 fn summary(

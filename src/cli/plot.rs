@@ -1,20 +1,23 @@
 //! `stopgo plot KIND INPUT --out FILE.svg|FILE.png` (SPEC §4): one sub-command per kind of
-//! picture. SVG or PNG by the name's extension (any other is refused). The work is in `crate::plot`; this
-//! module maps arguments and errors.
+//! picture. SVG or PNG by the name's extension (any other is refused). The pictures are in
+//! `stopgo_plot`; this module maps arguments to their options and writes the file. A new
+//! picture is a variant of [`PlotKind`], its arguments and one arm in [`draw`].
 
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
+use stopgo_plot::gain::{GainPlot, Labels};
+use stopgo_plot::heatmap::{HeatmapOptions, SpeedHeatmap};
+use stopgo_plot::nstar::NstarFigure;
+use stopgo_plot::optimize::GainHeatmaps;
+use stopgo_plot::run_csv::TimeWindow;
+use stopgo_plot::sweep::{SweepChart, SweepOptions};
+use stopgo_plot::trajectory::{TrajectoryDiagram, TrajectoryOptions};
+use stopgo_plot::{Format, DEFAULT_DPI};
+
+use super::shared::PictureFile;
 use super::CliError;
-use crate::plot::common::{save, Format, OutputSpec, DEFAULT_DPI};
-use crate::plot::gain::{GainPlot, Labels};
-use crate::plot::heatmap::{HeatmapOptions, SpeedHeatmap};
-use crate::plot::nstar::NstarFigure;
-use crate::plot::optimize::GainHeatmaps;
-use crate::plot::run_csv::TimeWindow;
-use crate::plot::sweep::{SweepChart, SweepOptions};
-use crate::plot::trajectory::{TrajectoryDiagram, TrajectoryOptions};
 
 #[derive(Debug, Args)]
 #[command(arg_required_else_help = true)]
@@ -68,8 +71,8 @@ pub struct OutputArgs {
 }
 
 impl OutputArgs {
-    fn spec(&self, default: (u32, u32)) -> Result<OutputSpec, CliError> {
-        OutputSpec::scaled(
+    fn spec(&self, default: (u32, u32)) -> Result<PictureFile, CliError> {
+        PictureFile::scaled(
             "--out",
             self.out.clone(),
             self.force,
@@ -214,23 +217,31 @@ pub struct SweepArgs {
 }
 
 /// Plot width left of the colour bar and margins, px of the drawing.
-fn plot_width_px(spec: &OutputSpec) -> usize {
-    let s = spec.scale;
-    spec.canvas_px().0.saturating_sub(s.px(230.0)).max(50) as usize
+fn plot_width_px(spec: &PictureFile) -> usize {
+    let s = spec.canvas.scale;
+    spec.canvas
+        .canvas_px()
+        .0
+        .saturating_sub(s.px(230.0))
+        .max(50) as usize
 }
 
 /// Pixels per time sample: two in a PNG; three in an SVG, where every sample is text in the
 /// file and a line that changes colour is a new element.
-fn px_per_sample(spec: &OutputSpec) -> usize {
-    match spec.format() {
+fn px_per_sample(spec: &PictureFile) -> usize {
+    match spec.canvas.format {
         Format::Png => 2,
         Format::Svg => 3,
     }
 }
 
-fn plot_height_px(spec: &OutputSpec) -> usize {
-    let s = spec.scale;
-    spec.canvas_px().1.saturating_sub(s.px(120.0)).max(50) as usize
+fn plot_height_px(spec: &PictureFile) -> usize {
+    let s = spec.canvas.scale;
+    spec.canvas
+        .canvas_px()
+        .1
+        .saturating_sub(s.px(120.0))
+        .max(50) as usize
 }
 
 pub fn run(args: PlotArgs) -> Result<(), CliError> {
@@ -255,7 +266,7 @@ fn draw(kind: PlotKind) -> Result<(), CliError> {
                 y_label: a.labels.ylabel.clone(),
             };
             let picture = TrajectoryDiagram::from_file(&a.input, &options)?;
-            save(&picture, spec)
+            spec.save(&picture)
         }
         PlotKind::Heatmap(a) => {
             let spec = a.output.spec((1100, 650))?;
@@ -271,23 +282,23 @@ fn draw(kind: PlotKind) -> Result<(), CliError> {
                 y_label: a.labels.ylabel.clone(),
             };
             let picture = SpeedHeatmap::from_file(&a.input, &options)?;
-            save(&picture, spec)
+            spec.save(&picture)
         }
         PlotKind::Gain(a) => {
             let spec = a.output.spec((1000, 650))?;
             let picture = GainPlot::from_file(&a.scenario, &a.labels.with_title(&a.output.title))?;
-            save(&picture, spec)
+            spec.save(&picture)
         }
         PlotKind::Nstar(a) => {
             let spec = a.output.spec((1000, 650))?;
             let picture =
                 NstarFigure::from_files(&a.scenarios, &a.labels.with_title(&a.output.title))?;
-            save(&picture, spec)
+            spec.save(&picture)
         }
         PlotKind::Optimize(a) => {
             let spec = a.output.spec((1500, 540))?;
             let picture = GainHeatmaps::from_file(&a.input, a.output.title.clone())?;
-            save(&picture, spec)
+            spec.save(&picture)
         }
         PlotKind::Sweep(a) => {
             let spec = a.output.spec((1000, 650))?;
@@ -308,7 +319,7 @@ fn draw(kind: PlotKind) -> Result<(), CliError> {
                     picture.skipped_rows
                 );
             }
-            save(&picture, spec)
+            spec.save(&picture)
         }
     }
 }

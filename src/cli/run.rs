@@ -2,7 +2,7 @@
 
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use stopgo_ensemble::{run_ensemble, EnsembleError, EnsembleOptions, SeedRange};
@@ -18,7 +18,8 @@ use stopgo_sinks::live::LiveServer;
 use stopgo_sinks::mcap::{ColorBy, LogCompression, McapOptions, McapSink};
 use stopgo_sinks::pace::Pacer;
 
-use super::CliError;
+use super::error::{CliError, Context};
+use super::shared::{self, threads, CANCEL};
 use crate::output::PendingFile;
 use crate::progress::Progress;
 
@@ -133,9 +134,6 @@ pub enum Compression {
     None,
 }
 
-/// Set by Ctrl-C / SIGTERM: the loop stops at the next step and the outputs are finished.
-pub static CANCEL: AtomicBool = AtomicBool::new(false);
-
 /// An output sink whose failures name its file: with several outputs, "No space left on
 /// device" alone does not say which one filled the disk.
 struct Named<O> {
@@ -205,7 +203,7 @@ impl SummaryRun {
     fn into_inner(self) -> Result<SummaryObserver, CliError> {
         match self {
             SummaryRun::Inline(s) => Ok(s),
-            SummaryRun::Thread(s) => s.into_inner().map_err(|e| CliError::Failed(e.to_string())),
+            SummaryRun::Thread(s) => Ok(s.into_inner()?),
         }
     }
 }
@@ -219,8 +217,7 @@ impl Observer for ProgressObserver {
 }
 
 pub fn run(args: RunArgs) -> Result<(), CliError> {
-    let loaded =
-        LoadedScenario::from_file(&args.scenario).map_err(|e| CliError::BadInput(e.to_string()))?;
+    let loaded = LoadedScenario::from_file(&args.scenario)?;
     let overrides = Overrides {
         seed: args.seed,
         dt_s: args.dt,
@@ -231,8 +228,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     if let Some(seeds) = args.seeds {
         return ensemble(&args, &outputs, &loaded, overrides, seeds);
     }
-    let prepared =
-        Prepared::new(loaded, &overrides).map_err(|e| CliError::BadInput(e.to_string()))?;
+    let prepared = Prepared::new(loaded, &overrides)?;
     if !args.quiet {
         for w in stopgo_scenario::step_warnings(&prepared) {
             eprintln!("stopgo: warning: {w}");
@@ -267,11 +263,11 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
 
     let summary = prepared
         .summary_observer()
-        .map_err(|e| CliError::BadInput(format!("{}: {e}", args.scenario.display())))?;
+        .bad_input_in(args.scenario.display())?;
     // A small platoon's metrics on a thread of their own: on two cores they overlap the run.
     // A large one's are split between the pool's threads inline (`wants_thread`).
     let mut summary = if summary.wants_thread() {
-        SummaryRun::Thread(Background::spawn(summary).map_err(|e| CliError::Failed(e.to_string()))?)
+        SummaryRun::Thread(Background::spawn(summary)?)
     } else {
         SummaryRun::Inline(summary)
     };
@@ -299,11 +295,9 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         .map(|_| Pacer::new(args.speed.unwrap_or(1.0), &CANCEL));
     let mut progress =
         ProgressObserver(Progress::new(prepared.settings.steps, "steps", args.quiet));
-    super::install_interrupt_handler(&CANCEL);
+    shared::install_interrupt_handler();
 
-    let mut sim = prepared
-        .simulation()
-        .map_err(|e| CliError::BadInput(e.to_string()))?;
+    let mut sim = prepared.simulation()?;
     let end = {
         let mut observers: Vec<&mut dyn Observer> = vec![summary.observer(), &mut progress];
         if let Some(c) = csv.as_mut() {
@@ -325,12 +319,11 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         let shown = file.target().display().to_string();
         match sink.inner.into_inner() {
             Ok(mut w) => {
-                std::io::Write::flush(&mut w)
-                    .map_err(|e| CliError::Failed(format!("{shown}: {e}")))?;
+                std::io::Write::flush(&mut w).failed_in(&shown)?;
                 drop(w);
                 file.commit()?;
             }
-            Err(e) if end.is_ok() => return Err(CliError::Failed(format!("{shown}: {e}"))),
+            Err(e) if end.is_ok() => return Err(e).failed_in(&shown),
             Err(_) => {}
         }
     }
@@ -339,24 +332,19 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
 
     // Outputs are whole: the sinks have flushed; now put them in place.
     if let (Some(sink), Some(file)) = (csv, csv_file) {
-        sink.inner
-            .into_inner()
-            .map_err(|e| CliError::Failed(format!("{}: {e}", file.target().display())))?;
+        sink.inner.into_inner().failed_in(file.target().display())?;
         file.commit()?;
     }
     let mut summary = summary
         .into_inner()?
         .into_summary()
         .ok_or_else(|| CliError::Failed("the run produced no summary".into()))?;
-    let text = summary
-        .to_json_pretty()
-        .map_err(|e| CliError::Failed(e.to_string()))?
-        + "\n";
+    let text = summary.to_json_pretty()? + "\n";
     if let Some(file) = summary_file {
         file.write_and_commit(text.as_bytes())?;
     }
     match print {
-        Print::Json => super::write_stdout(&text)?,
+        Print::Json => shared::write_stdout(&text)?,
         Print::Table => {
             let files: Vec<(&str, &Path)> = [
                 ("trajectory CSV", &outputs.csv),
@@ -366,7 +354,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             .into_iter()
             .filter_map(|(what, p)| p.as_deref().map(|p| (what, p)))
             .collect();
-            super::write_stdout(&super::run_table::format_table(&summary, &files))?;
+            shared::write_stdout(&super::run_table::format_table(&summary, &files))?;
         }
         Print::Nothing => {}
     }
@@ -482,22 +470,6 @@ impl Outputs {
     }
 }
 
-pub(crate) fn ensemble_error(e: EnsembleError) -> CliError {
-    if e.is_bad_input() {
-        CliError::BadInput(e.to_string())
-    } else {
-        CliError::Failed(e.to_string())
-    }
-}
-
-/// `--threads`, checked.
-pub(crate) fn threads(threads: Option<usize>) -> Result<Option<usize>, CliError> {
-    match threads {
-        Some(0) => Err(CliError::BadInput("--threads must be at least 1".into())),
-        t => Ok(t),
-    }
-}
-
 /// `run --seeds A:B`: the ensemble summary (SPEC §7) to `--summary` or stdout.
 fn ensemble(
     args: &RunArgs,
@@ -515,7 +487,7 @@ fn ensemble(
         .as_deref()
         .map(|p| PendingFile::create(p, args.force))
         .transpose()?;
-    super::install_interrupt_handler(&CANCEL);
+    shared::install_interrupt_handler();
     let mut bar: Option<Progress> = None;
     let mut progress = |done: usize, total: usize| {
         bar.get_or_insert_with(|| Progress::new(total as u64, "runs", args.quiet))
@@ -527,15 +499,12 @@ fn ensemble(
     }
     let run = result.map_err(|e| match e {
         EnsembleError::Interrupted { .. } => CliError::Failed(format!("{e}: nothing written")),
-        e => ensemble_error(e),
+        e => CliError::from(e),
     })?;
-    let text = run
-        .summary
-        .to_json_pretty()
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+    let text = run.summary.to_json_pretty()?;
     match file {
         Some(f) => f.write_and_commit(text.as_bytes())?,
-        None => super::write_stdout(&text)?,
+        None => shared::write_stdout(&text)?,
     }
     if !args.quiet {
         let s = &run.summary;
@@ -647,6 +616,5 @@ fn mcap_sink(
         (None, Some(l)) => l.url(),
         (None, None) => String::new(),
     };
-    McapSink::create_with_live(writer, live, options)
-        .map_err(|e| CliError::Failed(format!("{shown}: {e}")))
+    McapSink::create_with_live(writer, live, options).failed_in(&shown)
 }

@@ -8,7 +8,6 @@ pub struct SchemaArgs {}
 
 pub fn run(_args: SchemaArgs) -> Result<(), CliError> {
     let schema = stopgo_scenario::format::json_schema();
-    let text =
-        serde_json::to_string_pretty(&schema).map_err(|e| CliError::Failed(e.to_string()))?;
-    super::write_stdout(&(text + "\n"))
+    let text = serde_json::to_string_pretty(&schema)?;
+    super::shared::write_stdout(&(text + "\n"))
 }

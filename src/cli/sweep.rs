@@ -3,13 +3,13 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
 
 use stopgo_sweep::csv_row::header;
 use stopgo_sweep::{
-    check_sweep, merge_files, run_sweep, Destination, Shard, SweepError, SweepFile, SweepOptions,
+    check_sweep, merge_files, run_sweep, Destination, Shard, SweepFile, SweepOptions,
 };
 
+use super::shared::{self, CANCEL};
 use super::CliError;
 use crate::output::PendingFile;
 use crate::progress::Progress;
@@ -81,17 +81,6 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
     s.parse()
 }
 
-/// Set by Ctrl-C / SIGTERM: no new run starts, the rows done are kept.
-pub static CANCEL: AtomicBool = AtomicBool::new(false);
-
-fn cli_error(e: SweepError) -> CliError {
-    if e.is_bad_input() {
-        CliError::BadInput(e.to_string())
-    } else {
-        CliError::Failed(e.to_string())
-    }
-}
-
 pub fn run(args: SweepArgs) -> Result<(), CliError> {
     if let Some(inputs) = &args.merge {
         return merge(&args, inputs);
@@ -101,11 +90,9 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
             "stopgo sweep needs a sweep file (or --merge and the shard files)".into(),
         ));
     };
-    if args.threads == Some(0) {
-        return Err(CliError::BadInput("--threads must be at least 1".into()));
-    }
+    shared::threads(args.threads)?;
     check_out(&args)?;
-    let sweep = SweepFile::from_file(path).map_err(cli_error)?;
+    let sweep = SweepFile::from_file(path)?;
     let options = SweepOptions {
         threads: args.threads,
         shard: args.shard.unwrap_or(Shard::ALL),
@@ -113,8 +100,8 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
         force: args.force,
     };
     if args.check {
-        super::install_interrupt_handler(&CANCEL);
-        let checks = check_sweep(&sweep, &options, &CANCEL).map_err(cli_error)?;
+        shared::install_interrupt_handler();
+        let checks = check_sweep(&sweep, &options, &CANCEL)?;
         let shard = match args.shard {
             Some(s) => format!(", {} in shard {s}", checks.len()),
             None => String::new(),
@@ -125,9 +112,9 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
             sweep.run_count(),
             header(&sweep)
         );
-        return super::write_stdout(&text);
+        return shared::write_stdout(&text);
     }
-    super::install_interrupt_handler(&CANCEL);
+    shared::install_interrupt_handler();
     let mut bar: Option<Progress> = None;
     let quiet = args.quiet;
     let mut progress = |done: usize, total: usize| {
@@ -160,7 +147,7 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
     if let Some(mut b) = bar {
         b.finish();
     }
-    let report = result.map_err(cli_error)?;
+    let report = result?;
     if report.locally_unstable > 0 {
         eprintln!(
             "stopgo: warning: {} run(s) have a locally unstable vehicle (MODEL.md §5b): no steady state, n_star left empty; \
@@ -209,8 +196,7 @@ fn merge(args: &SweepArgs, inputs: &[PathBuf]) -> Result<(), CliError> {
         .sweep
         .as_deref()
         .map(SweepFile::from_file)
-        .transpose()
-        .map_err(cli_error)?;
+        .transpose()?;
     check_out(args)?;
     // Check the output before reading the shards: a refused --out costs nothing.
     let pending = args
@@ -218,11 +204,11 @@ fn merge(args: &SweepArgs, inputs: &[PathBuf]) -> Result<(), CliError> {
         .as_deref()
         .map(|p| PendingFile::create(p, args.force))
         .transpose()?;
-    let text = merge_files(inputs, sweep.as_ref()).map_err(cli_error)?;
+    let text = merge_files(inputs, sweep.as_ref())?;
     match pending {
         Some(file) => file.write_and_commit(text.as_bytes())?,
         None => {
-            super::write_stdout(&text)?;
+            shared::write_stdout(&text)?;
         }
     }
     if !args.quiet {

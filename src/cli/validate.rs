@@ -6,7 +6,7 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 use serde_json::Value;
 use stopgo_analysis::{
@@ -14,7 +14,7 @@ use stopgo_analysis::{
     Validation, ValidationEnd, ValidationSettings,
 };
 
-use super::analyze::{analysis_error, load};
+use super::shared::{self, load, CANCEL};
 use super::CliError;
 
 #[derive(Debug, clap::Args)]
@@ -57,9 +57,6 @@ pub struct ValidateArgs {
     pub seed: Option<u64>,
 }
 
-/// Set by Ctrl-C: the run stops at the next step.
-static CANCEL: AtomicBool = AtomicBool::new(false);
-
 pub fn run(args: ValidateArgs) -> Result<(), CliError> {
     if let Some(e) = args.max_error {
         if !(e.is_finite() && e >= 0.0) {
@@ -74,9 +71,9 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
     let (omega, why) = match args.omega {
         Some(w) => (w, "given"),
         None => {
-            let vehicles = linearise_population(loaded, pop).map_err(analysis_error)?;
-            let omegas = scenario_omegas(loaded).map_err(analysis_error)?;
-            let a = analyze_vehicles(loaded, &vehicles, &omegas).map_err(analysis_error)?;
+            let vehicles = linearise_population(loaded, pop)?;
+            let omegas = scenario_omegas(loaded)?;
+            let a = analyze_vehicles(loaded, &vehicles, &omegas)?;
             let why = if a.omega_limit_rad_s.is_some() {
                 "the frequency limiting n*"
             } else {
@@ -98,8 +95,8 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
             args.periods, loaded.scenario.time.dt_s
         );
     }
-    super::install_interrupt_handler(&CANCEL);
-    let v = validate(loaded, pop, &settings, &CANCEL).map_err(analysis_error)?;
+    shared::install_interrupt_handler();
+    let v = validate(loaded, pop, &settings, &CANCEL)?;
     if CANCEL.load(Ordering::Relaxed) {
         return Err(CliError::Failed("interrupted: no validation".into()));
     }
@@ -112,24 +109,23 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
         )
     });
     let text = if args.json {
-        let fail = |e: serde_json::Error| CliError::Failed(format!("cannot write JSON: {e}"));
-        let mut doc = serde_json::to_value(&v).map_err(fail)?;
+        let mut doc = serde_json::to_value(&v)?;
         if let Value::Object(map) = &mut doc {
             map.insert("omega_choice".into(), Value::from(why));
             map.insert(
                 "max_amplitude_rel_error".into(),
-                serde_json::to_value(worst).map_err(fail)?,
+                serde_json::to_value(worst)?,
             );
             if let Some((e, passed)) = verdict {
                 map.insert("max_error".into(), Value::from(e));
                 map.insert("passed".into(), Value::from(passed));
             }
         }
-        serde_json::to_string_pretty(&doc).map_err(fail)? + "\n"
+        serde_json::to_string_pretty(&doc)? + "\n"
     } else {
         table(&v, why, verdict)
     };
-    super::write_stdout(&text)?;
+    shared::write_stdout(&text)?;
     match verdict {
         Some((e, false)) => Err(CliError::Failed(match worst {
             _ if !v.locally_unstable.is_empty() => format!(

@@ -1,19 +1,21 @@
 //! The paper's Fig. 3: how many HDVs behind one CAV stay string stable, `n_stable(ω)`, and
 //! within the spacing budget η, `n_safe(ω)`, frequency by frequency — one colour per scenario,
 //! `n_stable` solid, `n_safe` dashed, each scenario's ω̄ dotted. The scenario's n* is the
-//! smallest of both below its ω̄ (MODEL.md §5).
+//! smallest of both below its ω̄.
 
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{
-    finite_range, series_colour, series_dash, y_label_area_px, CliError, Picture, Scale,
-    CAPTION_FONT, DESC_FONT, TICK_FONT,
-};
-use super::gain::Labels;
-use super::scenario_analysis::ScenarioAnalysis;
+use crate::axes::y_label_area_px;
+use crate::colour::{series_colour, series_dash};
+use crate::font::{CAPTION_FONT, DESC_FONT, TICK_FONT};
+use crate::gain::Labels;
+use crate::output::{Picture, Scale};
+use crate::ranges::finite_range;
+use crate::scenario_analysis::ScenarioAnalysis;
+use crate::PlotError;
 
 /// One scenario's curves.
 #[derive(Debug, Clone)]
@@ -40,14 +42,17 @@ pub struct NstarFigure {
 }
 
 impl NstarCurves {
-    pub fn from_analysis(s: &ScenarioAnalysis) -> Result<Self, CliError> {
+    pub fn from_analysis(s: &ScenarioAnalysis) -> Result<Self, PlotError> {
         let a = &s.analysis;
         let (Some(n_stable), Some(n_safe), Some(n_star)) = (&a.n_stable, &a.n_safe, a.n_star)
         else {
-            return Err(CliError::BadInput(format!(
-                "{}: scenario `{}` has no CAV: n_stable and n_safe count the HDVs behind the first CAV",
-                s.file, s.name
-            )));
+            return Err(PlotError::Input {
+                file: s.file.clone(),
+                message: format!(
+                    "scenario `{}` has no CAV: n_stable and n_safe count the HDVs behind the first CAV",
+                    s.name
+                ),
+            });
         };
         Ok(NstarCurves {
             name: s.name.clone(),
@@ -63,11 +68,9 @@ impl NstarCurves {
 }
 
 impl NstarFigure {
-    pub fn from_files(paths: &[PathBuf], labels: &Labels) -> Result<Self, CliError> {
+    pub fn from_files(paths: &[PathBuf], labels: &Labels) -> Result<Self, PlotError> {
         if paths.is_empty() {
-            return Err(CliError::BadInput(
-                "nstar needs at least one scenario file".into(),
-            ));
+            return Err(PlotError::NoScenario);
         }
         let mut scenarios = Vec::with_capacity(paths.len());
         let mut files = Vec::with_capacity(paths.len());
@@ -109,7 +112,7 @@ impl Picture for NstarFigure {
         &self,
         root: &DrawingArea<DB, Shift>,
         s: Scale,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), PlotError> {
         let omegas = || {
             self.scenarios
                 .iter()
@@ -140,7 +143,7 @@ impl Picture for NstarFigure {
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(215, 215, 215).stroke_width(s.px(1.0)))
             .axis_style(BLACK.stroke_width(s.px(1.0)))
-            .x_label_formatter(&|v: &f64| super::common::tick_label(*v))
+            .x_label_formatter(&|v: &f64| crate::axes::tick_label(*v))
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
             .y_label_formatter(&|y: &f64| {
@@ -221,7 +224,7 @@ impl Picture for NstarFigure {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::*;
 
     /// The reference's homogeneous population with delay (fig3_recommended.json,
     /// `homo_delay`): 60 mean FVDM drivers behind the CAV (0, 1, 0.5). The curves the figure

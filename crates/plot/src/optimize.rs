@@ -9,9 +9,13 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Deserialize;
 
-use super::common::{tick_label, CliError, ColorMap, Picture, Scale, CAPTION_FONT};
+use crate::axes::tick_label;
+use crate::colour::ColorMap;
+use crate::font::CAPTION_FONT;
+use crate::output::{Picture, Scale};
+use crate::PlotError;
 
-/// The fields of the `optimize --json` document (SPEC §5) the picture needs.
+/// The fields of the `optimize --json` document the picture needs.
 #[derive(Debug, Clone, Deserialize)]
 pub struct OptimizeDoc {
     pub k1: Vec<f64>,
@@ -69,17 +73,18 @@ pub struct GainHeatmaps {
 }
 
 impl GainHeatmaps {
-    pub fn from_file(path: &Path, title: Option<String>) -> Result<Self, CliError> {
+    pub fn from_file(path: &Path, title: Option<String>) -> Result<Self, PlotError> {
         let file = path.display().to_string();
         if !path.is_file() {
-            return Err(CliError::BadInput(format!("{file}: no such file")));
+            return Err(PlotError::NoSuchFile { file });
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| CliError::Failed(format!("{file}: cannot read: {e}")))?;
-        let doc: OptimizeDoc = serde_json::from_str(&text).map_err(|e| {
-            CliError::BadInput(format!(
-                "{file}: not an `stopgo optimize --json` document: {e}"
-            ))
+        let text = std::fs::read_to_string(path).map_err(|source| PlotError::Read {
+            file: file.clone(),
+            source,
+        })?;
+        let doc: OptimizeDoc = serde_json::from_str(&text).map_err(|e| PlotError::Input {
+            file: file.clone(),
+            message: format!("not an `stopgo optimize --json` document: {e}"),
         })?;
         Self::from_doc(&doc, &file, title)
     }
@@ -88,8 +93,11 @@ impl GainHeatmaps {
         doc: &OptimizeDoc,
         file: &str,
         title: Option<String>,
-    ) -> Result<Self, CliError> {
-        let bad = |m: String| CliError::BadInput(format!("{file}: {m}"));
+    ) -> Result<Self, PlotError> {
+        let bad = |message: String| PlotError::Input {
+            file: file.to_string(),
+            message,
+        };
         let (n1, n2, n3) = (doc.k1.len(), doc.k2.len(), doc.k3.len());
         for (name, axis) in [("k1", &doc.k1), ("k2", &doc.k2), ("k3", &doc.k3)] {
             if axis.is_empty() {
@@ -260,7 +268,7 @@ fn short(x: f64) -> String {
 }
 
 fn unit(gain: &str) -> &'static str {
-    // MODEL.md §4: the spacing gain multiplies metres, the others m/s.
+    // The spacing gain multiplies metres, the others m/s.
     if gain == "k1" {
         "1/s²"
     } else {
@@ -276,7 +284,7 @@ impl Picture for GainHeatmaps {
         &self,
         root: &DrawingArea<DB, Shift>,
         s: Scale,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), PlotError> {
         let body = root.titled(&self.title, s.font(CAPTION_FONT))?;
         let (w, _) = body.dim_in_pixel();
         let (panels_area, legend_area) =
@@ -295,7 +303,7 @@ impl GainHeatmaps {
         p: &Panel,
         area: &DrawingArea<DB, Shift>,
         s: Scale,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), PlotError> {
         let xe = cell_edges(&p.x);
         let ye = cell_edges(&p.y);
         let (Some(&x0), Some(&x1), Some(&y0), Some(&y1)) =
@@ -361,7 +369,7 @@ impl GainHeatmaps {
         &self,
         area: &DrawingArea<DB, Shift>,
         s: Scale,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), PlotError> {
         let lo = f64::from(INFEASIBLE) - 0.5;
         let hi = f64::from(self.n_max) + 0.5;
         let n_max = self.n_max;
@@ -407,7 +415,7 @@ impl GainHeatmaps {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::*;
 
     fn doc() -> OptimizeDoc {
         // n* = i1 + 2 i2 + 3 i3 except one infeasible corner.
@@ -457,13 +465,13 @@ mod tests {
         d.n_star[1].pop();
         assert!(matches!(
             GainHeatmaps::from_doc(&d, "x", None),
-            Err(CliError::BadInput(_))
+            Err(PlotError::Input { .. })
         ));
         let mut d = doc();
         d.k2 = vec![1.0, 0.5, 2.0];
         assert!(matches!(
             GainHeatmaps::from_doc(&d, "x", None),
-            Err(CliError::BadInput(_))
+            Err(PlotError::Input { .. })
         ));
     }
 

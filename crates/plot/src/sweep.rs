@@ -1,4 +1,4 @@
-//! Line charts of a sweep CSV (SPEC §4): one column against another, one line per value of a
+//! Line charts of a sweep CSV (one row a run): one column against another, one line per value of a
 //! grouping column. Every row is a marker; the line joins the mean at each x, so repeated
 //! runs (seeds) show their spread around it. `true`/`false` cells count as 1/0, empty cells
 //! are missing: a row without x is left out; a row with x but without y (a run that collided
@@ -11,11 +11,13 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{
-    axis_label, finite_range, padded_range, quietest_corner, series_colour, series_dash,
-    split_at_gaps, tick_label, tick_labels, value_label, y_label_area_px, CliError, Picture, Scale,
-    CAPTION_FONT, DESC_FONT, TICK_FONT,
-};
+use crate::axes::{axis_label, tick_label, tick_labels, value_label, y_label_area_px};
+use crate::colour::{series_colour, series_dash};
+use crate::error::{PlotError, SweepColumn};
+use crate::font::{CAPTION_FONT, DESC_FONT, TICK_FONT};
+use crate::legend::quietest_corner;
+use crate::output::{Picture, Scale};
+use crate::ranges::{finite_range, padded_range, split_at_gaps};
 
 /// What to draw.
 #[derive(Debug, Clone)]
@@ -166,27 +168,42 @@ pub fn cell_value(cell: &str) -> Result<Option<f64>, ()> {
 }
 
 impl SweepChart {
-    pub fn from_file(path: &Path, options: &SweepOptions) -> Result<Self, CliError> {
+    pub fn from_file(path: &Path, options: &SweepOptions) -> Result<Self, PlotError> {
         let file = path.display().to_string();
         if !path.is_file() {
-            return Err(CliError::BadInput(format!("{file}: no such file")));
+            return Err(PlotError::NoSuchFile { file });
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| CliError::Failed(format!("{file}: cannot read: {e}")))?;
-        let table = Table::parse(&text).map_err(|e| CliError::BadInput(format!("{file}: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|source| PlotError::Read {
+            file: file.clone(),
+            source,
+        })?;
+        let table = Table::parse(&text).map_err(|message| PlotError::Input {
+            file: file.clone(),
+            message,
+        })?;
         Self::from_table(&table, &file, options)
     }
 
-    pub fn from_table(table: &Table, file: &str, options: &SweepOptions) -> Result<Self, CliError> {
-        let bad = |m: String| CliError::BadInput(format!("{file}: {m}"));
-        let xi = table
-            .column(&options.x)
-            .map_err(|e| bad(format!("--x: {e}")))?;
-        let yi = table
-            .column(&options.y)
-            .map_err(|e| bad(format!("--y: {e}")))?;
+    pub fn from_table(
+        table: &Table,
+        file: &str,
+        options: &SweepOptions,
+    ) -> Result<Self, PlotError> {
+        let bad = |message: String| PlotError::Input {
+            file: file.to_string(),
+            message,
+        };
+        let column = |name: &str, which: SweepColumn| {
+            table.column(name).map_err(|message| PlotError::Column {
+                file: file.to_string(),
+                which,
+                message,
+            })
+        };
+        let xi = column(&options.x, SweepColumn::X)?;
+        let yi = column(&options.y, SweepColumn::Y)?;
         let gi = match &options.group {
-            Some(g) => Some(table.column(g).map_err(|e| bad(format!("--group: {e}")))?),
+            Some(g) => Some(column(g, SweepColumn::Group)?),
             None => None,
         };
         // Group key: numeric groups sort by value, others by text.
@@ -345,7 +362,7 @@ impl Picture for SweepChart {
         &self,
         root: &DrawingArea<DB, Shift>,
         s: Scale,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), PlotError> {
         let all = || self.series.iter().flat_map(|s| s.points.iter());
         // The crosses of missing values are on the x axis too.
         let missing = self.series.iter().flat_map(|s| s.missing.iter().copied());
@@ -409,7 +426,7 @@ impl SweepChart {
         (y_bottom, y_top): (f64, f64),
         y: Y,
         corner: SeriesLabelPosition,
-    ) -> Result<(), CliError>
+    ) -> Result<(), PlotError>
     where
         DB: DrawingBackend,
         X: plotters::coord::ranged1d::AsRangedCoord<Value = f64>,
@@ -504,7 +521,7 @@ impl SweepChart {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::*;
 
     #[test]
     fn csv_fields_with_quotes() {
@@ -567,7 +584,7 @@ mod tests {
         };
         assert!(matches!(
             SweepChart::from_table(&t, "s.csv", &o),
-            Err(CliError::BadInput(_))
+            Err(PlotError::Column { .. })
         ));
     }
 }

@@ -11,13 +11,15 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{
-    colour_bar_width_px, colour_range, draw_colour_bar, robust_range, tick_label, y_label_area_px,
-    CliError, ColorMap, Levels, Picture, Scale, CAPTION_FONT, DESC_FONT, SPEED_PERCENTILE,
-    TICK_FONT,
-};
-use super::run_csv::{RunCsv, TimeWindow};
-use super::trajectory::speed_scale_label;
+use crate::axes::{tick_label, y_label_area_px};
+use crate::colour::{ColorMap, Levels};
+use crate::font::{CAPTION_FONT, DESC_FONT, TICK_FONT};
+use crate::legend::{colour_bar_width_px, draw_colour_bar};
+use crate::output::{Picture, Scale};
+use crate::ranges::{colour_range, robust_range, SPEED_PERCENTILE};
+use crate::run_csv::{RunCsv, TimeWindow};
+use crate::trajectory::speed_scale_label;
+use crate::PlotError;
 
 /// How the heatmap is made.
 #[derive(Debug, Clone)]
@@ -69,7 +71,7 @@ pub struct SpeedHeatmap {
 }
 
 impl SpeedHeatmap {
-    pub fn from_file(path: &Path, options: &HeatmapOptions) -> Result<Self, CliError> {
+    pub fn from_file(path: &Path, options: &HeatmapOptions) -> Result<Self, PlotError> {
         let mut run = RunCsv::open(path)?;
         let target = options.time_bins.max(2);
         let mut stride = 1usize;
@@ -212,7 +214,7 @@ impl Picture for SpeedHeatmap {
         &self,
         root: &DrawingArea<DB, Shift>,
         s: Scale,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), PlotError> {
         let (w, _) = root.dim_in_pixel();
         let (main, bar) =
             root.split_horizontally(w.saturating_sub(colour_bar_width_px(root, &self.levels, s)));
@@ -285,7 +287,7 @@ impl Picture for SpeedHeatmap {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::*;
 
     #[test]
     fn rows_cover_every_vehicle_once() {

@@ -9,11 +9,13 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{
-    finite_range, series_colour, tick_label, tick_labels, y_label_area_px, CliError, ColorMap,
-    Picture, Scale, CAPTION_FONT, DESC_FONT, TICK_FONT,
-};
-use super::scenario_analysis::ScenarioAnalysis;
+use crate::axes::{tick_label, tick_labels, y_label_area_px};
+use crate::colour::{series_colour, ColorMap};
+use crate::font::{CAPTION_FONT, DESC_FONT, TICK_FONT};
+use crate::output::{Picture, Scale};
+use crate::ranges::finite_range;
+use crate::scenario_analysis::ScenarioAnalysis;
+use crate::PlotError;
 
 /// One vehicle's `|T(jω)|`.
 #[derive(Debug, Clone)]
@@ -42,7 +44,7 @@ pub struct GainPlot {
 }
 
 impl GainPlot {
-    pub fn from_file(path: &Path, labels: &Labels) -> Result<Self, CliError> {
+    pub fn from_file(path: &Path, labels: &Labels) -> Result<Self, PlotError> {
         let s = ScenarioAnalysis::from_file(path)?;
         Ok(Self::from_analysis(&s, labels))
     }
@@ -169,7 +171,7 @@ impl Picture for GainPlot {
         &self,
         root: &DrawingArea<DB, Shift>,
         s: Scale,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), PlotError> {
         let w = &self.omega_rad_s;
         let (w_lo, w_hi) =
             finite_range(w.iter().copied().filter(|&x| x > 0.0)).unwrap_or((1e-3, 2.0));
@@ -328,7 +330,7 @@ impl Picture for GainPlot {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::*;
 
     #[test]
     fn curves_stop_at_the_floor_instead_of_running_along_it() {

@@ -1,15 +1,16 @@
-//! A trajectory CSV (SPEC §5) as the time–space diagram and the heatmap read it: the metrics
-//! crate's streaming reader for the numbers, plus the two things it does not give — each
-//! vehicle's `kind` (CAVs are drawn apart) and the ring length (positions wrap on a ring).
+//! A trajectory CSV (as `stopgo run --csv` writes it) as the time–space diagram and the
+//! heatmap read it: the metrics crate's streaming reader for the numbers, plus the two things
+//! it does not give — each vehicle's `kind` (CAVs are drawn apart) and the ring length
+//! (positions wrap on a ring).
 
 use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-use stopgo_metrics::{clean_cell, last_time_s, TrajectoryError, TrajectoryReader, TrajectoryStep};
+use stopgo_metrics::{clean_cell, last_time_s, TrajectoryReader, TrajectoryStep};
 
-use super::common::CliError;
+use crate::PlotError;
 
 /// An open trajectory file.
 pub struct RunCsv {
@@ -30,13 +31,11 @@ pub struct TimeWindow {
 }
 
 impl TimeWindow {
-    pub fn new(from_s: Option<f64>, to_s: Option<f64>) -> Result<Self, CliError> {
+    pub fn new(from_s: Option<f64>, to_s: Option<f64>) -> Result<Self, PlotError> {
         let from_s = from_s.unwrap_or(f64::NEG_INFINITY);
         let to_s = to_s.unwrap_or(f64::INFINITY);
         if from_s.is_nan() || to_s.is_nan() || from_s >= to_s {
-            return Err(CliError::BadInput(format!(
-                "--from {from_s} s and --to {to_s} s: the window must have --from < --to"
-            )));
+            return Err(PlotError::Window { from_s, to_s });
         }
         Ok(TimeWindow { from_s, to_s })
     }
@@ -47,19 +46,18 @@ impl TimeWindow {
 }
 
 impl RunCsv {
-    pub fn open(path: &Path) -> Result<Self, CliError> {
+    pub fn open(path: &Path) -> Result<Self, PlotError> {
         let file = path.display().to_string();
         if !path.is_file() {
-            return Err(CliError::BadInput(format!("{file}: no such file")));
+            return Err(PlotError::NoSuchFile { file });
         }
-        let open = || {
-            File::open(path)
-                .map(BufReader::new)
-                .map_err(|e| CliError::Failed(format!("{file}: cannot read: {e}")))
+        let read_error = |source| PlotError::Read {
+            file: file.clone(),
+            source,
         };
-        let kinds = read_kinds(open()?)
-            .map_err(|e| CliError::Failed(format!("{file}: cannot read: {e}")))?;
-        let reader = TrajectoryReader::new(open()?).map_err(|e| map_error(&file, e))?;
+        let open = || File::open(path).map(BufReader::new).map_err(read_error);
+        let kinds = read_kinds(open()?).map_err(read_error)?;
+        let reader = TrajectoryReader::new(open()?).map_err(|e| PlotError::trajectory(&file, e))?;
         let last_t_s = File::open(path)
             .ok()
             .and_then(|mut f| last_time_s(&mut f, reader.time_column()).ok().flatten());
@@ -90,15 +88,15 @@ impl RunCsv {
     pub fn for_each_step(
         &mut self,
         window: TimeWindow,
-        mut each: impl FnMut(&TrajectoryStep<'_>, Option<usize>) -> Result<(), CliError>,
-    ) -> Result<(), CliError> {
+        mut each: impl FnMut(&TrajectoryStep<'_>, Option<usize>) -> Result<(), PlotError>,
+    ) -> Result<(), PlotError> {
         let mut any = false;
         let mut last_t_s = f64::NAN;
         loop {
             let step = match self.reader.next_step() {
                 Ok(Some(step)) => step,
                 Ok(None) => break,
-                Err(e) => return Err(map_error(&self.file, e)),
+                Err(e) => return Err(PlotError::trajectory(&self.file, e)),
             };
             last_t_s = step.t_s;
             if step.t_s > window.to_s {
@@ -111,14 +109,19 @@ impl RunCsv {
             }
         }
         if !any {
-            return Err(CliError::BadInput(if last_t_s.is_nan() {
-                format!("{}: no data rows after the header", self.file)
+            let file = self.file.clone();
+            return Err(if last_t_s.is_nan() {
+                PlotError::Input {
+                    file,
+                    message: "no data rows after the header".into(),
+                }
             } else {
-                format!(
-                    "{}: no time step between --from {} s and --to {} s",
-                    self.file, window.from_s, window.to_s
-                )
-            }));
+                PlotError::EmptyWindow {
+                    file,
+                    from_s: window.from_s,
+                    to_s: window.to_s,
+                }
+            });
         }
         Ok(())
     }
@@ -131,18 +134,11 @@ pub fn is_cav(kinds: &HashMap<u64, String>, id: u64) -> bool {
         .is_some_and(|k| k.eq_ignore_ascii_case("cav"))
 }
 
-fn map_error(file: &str, e: TrajectoryError) -> CliError {
-    match e {
-        TrajectoryError::Io(io) => CliError::Failed(format!("{file}: cannot read: {io}")),
-        other => CliError::BadInput(format!("{file}: {other}")),
-    }
-}
-
 /// The ring length from one step of a ring file, or `None` on an open road.
 ///
 /// On a ring vehicle 0 follows the last one, N − 1, across the seam: with positions that keep
 /// counting (stopgo writes them so), `spacing_0 = x_{N−1} + L − x_0`, so
-/// `L = spacing_0 − x_{N−1} + x_0`. Vehicle 0 has a spacing exactly on a ring (SPEC §5 leaves
+/// `L = spacing_0 − x_{N−1} + x_0`. Vehicle 0 has a spacing exactly on a ring (the file leaves
 /// it empty on an open road).
 pub fn ring_length_from(step: &TrajectoryStep<'_>) -> Option<f64> {
     let spacing0 = *step.sample.spacing_m.first()?;
@@ -205,7 +201,7 @@ fn read_kinds(mut input: impl BufRead) -> std::io::Result<HashMap<u64, String>> 
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::*;
     use std::io::Cursor;
 
     #[test]

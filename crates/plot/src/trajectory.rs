@@ -16,12 +16,14 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::common::{
-    colour_bar_width_px, colour_range, draw_colour_bar, finite_range, padded_range, robust_range,
-    tick_label, tick_labels, y_label_area_px, CliError, ColorMap, Levels, Picture, Scale,
-    CAPTION_FONT, DESC_FONT, SPEED_PERCENTILE, TICK_FONT,
-};
-use super::run_csv::{is_cav, ring_length_from, RunCsv, TimeWindow};
+use crate::axes::{tick_label, tick_labels, y_label_area_px};
+use crate::colour::{ColorMap, Levels};
+use crate::font::{CAPTION_FONT, DESC_FONT, TICK_FONT};
+use crate::legend::{colour_bar_width_px, draw_colour_bar};
+use crate::output::{Picture, Scale};
+use crate::ranges::{colour_range, finite_range, padded_range, robust_range, SPEED_PERCENTILE};
+use crate::run_csv::{is_cav, ring_length_from, RunCsv, TimeWindow};
+use crate::PlotError;
 
 /// How the diagram is made.
 #[derive(Debug, Clone)]
@@ -79,15 +81,13 @@ pub struct Piece {
 
 impl TrajectoryDiagram {
     /// Reads and thins a trajectory CSV.
-    pub fn from_file(path: &Path, options: &TrajectoryOptions) -> Result<Self, CliError> {
+    pub fn from_file(path: &Path, options: &TrajectoryOptions) -> Result<Self, PlotError> {
         let mut run = RunCsv::open(path)?;
         // Taken out: the step callback cannot borrow `run` while it streams.
         let kinds = std::mem::take(&mut run.kinds);
         if let Some(l) = options.ring_length_m {
             if !(l.is_finite() && l > 0.0) {
-                return Err(CliError::BadInput(format!(
-                    "--ring-length {l}: must be a positive length in metres"
-                )));
+                return Err(PlotError::RingLength { length_m: l });
             }
         }
         let target = options.time_samples.max(2);
@@ -284,7 +284,7 @@ impl Picture for TrajectoryDiagram {
         &self,
         root: &DrawingArea<DB, Shift>,
         s: Scale,
-    ) -> Result<(), CliError> {
+    ) -> Result<(), PlotError> {
         let (w, _) = root.dim_in_pixel();
         let (main, bar) =
             root.split_horizontally(w.saturating_sub(colour_bar_width_px(root, &self.levels, s)));
