@@ -14,6 +14,7 @@ use stopgo_scenario::ScenarioError;
 use stopgo_sim::observer::ObserverError;
 use stopgo_sim::RunError;
 use stopgo_sinks::inspect::InspectError;
+use stopgo_sinks::live::LiveError;
 use stopgo_sweep::SweepError;
 
 type Source = Box<dyn std::error::Error + Send + Sync>;
@@ -45,6 +46,18 @@ pub enum CliError {
     Sweep(#[from] SweepError),
     #[error(transparent)]
     Observer(#[from] ObserverError),
+    /// An output that failed while the run wrote it (the error names the file).
+    #[error("run failed writing {0}")]
+    Output(RunError),
+    /// A batch of runs interrupted before any of it was written.
+    #[error("{0}: nothing written")]
+    NothingWritten(EnsembleError),
+    /// The live view's server did not start.
+    #[error(
+        "{0} (another `stopgo run --live` or program on that port? give another: --live \
+         HOST:PORT, or port 0 for a free one)"
+    )]
+    Live(#[from] LiveError),
     /// A trajectory file the reader refuses, or cannot read.
     #[error("{file}: {}", trajectory_message(.source))]
     Trajectory {
@@ -71,6 +84,9 @@ impl CliError {
             CliError::Failed(_)
             | CliError::FailedIn { .. }
             | CliError::Observer(_)
+            | CliError::Output(_)
+            | CliError::NothingWritten(_)
+            | CliError::Live(_)
             | CliError::Json(_) => false,
             CliError::Analysis(e) => e.is_bad_input(),
             CliError::Ensemble(e) => e.is_bad_input(),

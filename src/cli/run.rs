@@ -328,7 +328,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
     }
     // The error names the output that failed (see `Named`).
-    let end = end.map_err(|e| CliError::Failed(format!("run failed writing {e}")))?;
+    let end = end.map_err(CliError::Output)?;
 
     // Outputs are whole: the sinks have flushed; now put them in place.
     if let (Some(sink), Some(file)) = (csv, csv_file) {
@@ -498,7 +498,7 @@ fn ensemble(
         b.finish();
     }
     let run = result.map_err(|e| match e {
-        EnsembleError::Interrupted { .. } => CliError::Failed(format!("{e}: nothing written")),
+        e @ EnsembleError::Interrupted { .. } => CliError::NothingWritten(e),
         e => CliError::from(e),
     })?;
     let text = run.summary.to_json_pretty()?;
@@ -537,12 +537,7 @@ fn ensemble(
 
 /// The live view's server, bound and announced on stderr.
 fn start_live(addr: SocketAddr) -> Result<LiveServer, CliError> {
-    let live = LiveServer::start(addr, "stopgo").map_err(|e| {
-        CliError::Failed(format!(
-            "{e} (another `stopgo run --live` or program on that port? give another: --live \
-             HOST:PORT, or port 0 for a free one)"
-        ))
-    })?;
+    let live = LiveServer::start(addr, "stopgo")?;
     // Printed even with --quiet: it is where the output is.
     eprintln!(
         "stopgo: live view on {} (Foxglove: Open connection -> Foxglove WebSocket -> {})",
