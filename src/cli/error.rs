@@ -35,29 +35,29 @@ pub enum CliError {
     #[error("{what}: {source}")]
     FailedIn { what: String, source: Source },
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    Scenario(Box<ScenarioError>),
     #[error(transparent)]
-    Run(#[from] RunError),
+    Run(Box<RunError>),
     #[error(transparent)]
-    Analysis(#[from] AnalysisError),
+    Analysis(Box<AnalysisError>),
     #[error(transparent)]
-    Ensemble(#[from] EnsembleError),
+    Ensemble(Box<EnsembleError>),
     #[error(transparent)]
-    Sweep(#[from] SweepError),
+    Sweep(Box<SweepError>),
     #[error(transparent)]
-    Observer(#[from] ObserverError),
+    Observer(Box<ObserverError>),
     /// An output that failed while the run wrote it (the error names the file).
     #[error("run failed writing {0}")]
-    Output(RunError),
+    Output(Box<RunError>),
     /// A batch of runs interrupted before any of it was written.
     #[error("{0}: nothing written")]
-    NothingWritten(EnsembleError),
+    NothingWritten(Box<EnsembleError>),
     /// The live view's server did not start.
     #[error(
         "{0} (another `stopgo run --live` or program on that port? give another: --live \
          HOST:PORT, or port 0 for a free one)"
     )]
-    Live(#[from] LiveError),
+    Live(Box<LiveError>),
     /// A trajectory file the reader refuses, or cannot read.
     #[error("{file}: {}", trajectory_message(.source))]
     Trajectory {
@@ -69,10 +69,32 @@ pub enum CliError {
     Inspect { file: String, source: InspectError },
     /// A picture that could not be made; its settings named as the user gave them.
     #[error("{}", plot_message(.0))]
-    Plot(#[from] PlotError),
+    Plot(Box<PlotError>),
     #[error("cannot write JSON: {0}")]
     Json(#[from] serde_json::Error),
 }
+
+/// The libraries' errors, boxed: a command's `Result` stays small.
+macro_rules! from_boxed {
+    ($($variant:ident($error:ty)),* $(,)?) => {
+        $(impl From<$error> for CliError {
+            fn from(e: $error) -> Self {
+                CliError::$variant(Box::new(e))
+            }
+        })*
+    };
+}
+
+from_boxed!(
+    Scenario(ScenarioError),
+    Run(RunError),
+    Analysis(AnalysisError),
+    Ensemble(EnsembleError),
+    Sweep(SweepError),
+    Observer(ObserverError),
+    Plot(PlotError),
+    Live(LiveError),
+);
 
 impl CliError {
     pub fn exit_code(&self) -> i32 {

@@ -328,7 +328,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
     }
     // The error names the output that failed (see `Named`).
-    let end = end.map_err(CliError::Output)?;
+    let end = end.map_err(|e| CliError::Output(Box::new(e)))?;
 
     // Outputs are whole: the sinks have flushed; now put them in place.
     if let (Some(sink), Some(file)) = (csv, csv_file) {
@@ -498,7 +498,7 @@ fn ensemble(
         b.finish();
     }
     let run = result.map_err(|e| match e {
-        e @ EnsembleError::Interrupted { .. } => CliError::NothingWritten(e),
+        e @ EnsembleError::Interrupted { .. } => CliError::NothingWritten(Box::new(e)),
         e => CliError::from(e),
     })?;
     let text = run.summary.to_json_pretty()?;

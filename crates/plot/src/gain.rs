@@ -330,7 +330,7 @@ impl Picture for GainPlot {
 
 #[cfg(test)]
 mod tests {
-    use crate::*;
+    use super::*;
 
     #[test]
     fn curves_stop_at_the_floor_instead_of_running_along_it() {

@@ -287,7 +287,7 @@ impl Picture for SpeedHeatmap {
 
 #[cfg(test)]
 mod tests {
-    use crate::*;
+    use super::*;
 
     #[test]
     fn rows_cover_every_vehicle_once() {

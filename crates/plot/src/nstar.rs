@@ -224,7 +224,7 @@ impl Picture for NstarFigure {
 
 #[cfg(test)]
 mod tests {
-    use crate::*;
+    use super::*;
 
     /// The reference's homogeneous population with delay (fig3_recommended.json,
     /// `homo_delay`): 60 mean FVDM drivers behind the CAV (0, 1, 0.5). The curves the figure

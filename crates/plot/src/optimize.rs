@@ -415,7 +415,7 @@ impl GainHeatmaps {
 
 #[cfg(test)]
 mod tests {
-    use crate::*;
+    use super::*;
 
     fn doc() -> OptimizeDoc {
         // n* = i1 + 2 i2 + 3 i3 except one infeasible corner.

@@ -201,7 +201,7 @@ fn read_kinds(mut input: impl BufRead) -> std::io::Result<HashMap<u64, String>> 
 
 #[cfg(test)]
 mod tests {
-    use crate::*;
+    use super::*;
     use std::io::Cursor;
 
     #[test]

@@ -148,7 +148,7 @@ pub fn split_csv_line(line: &str) -> Vec<String> {
 }
 
 /// A cell as a number: `true`/`false` are 1/0, empty is missing.
-pub fn cell_value(cell: &str) -> Result<Option<f64>, ()> {
+fn cell_value(cell: &str) -> Result<Option<f64>, ()> {
     let cell = cell.trim();
     if cell.is_empty() || cell.eq_ignore_ascii_case("null") {
         return Ok(None);
@@ -521,7 +521,7 @@ impl SweepChart {
 
 #[cfg(test)]
 mod tests {
-    use crate::*;
+    use super::*;
 
     #[test]
     fn csv_fields_with_quotes() {
