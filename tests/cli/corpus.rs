@@ -1,7 +1,11 @@
-//! The bad-input corpus (`tests/bad-input/`, issue 10): every case found by hand or by the
-//! fuzzers, run through the binary, with the exit status and the message SPEC §3–4 ask for.
+//! The bad-input corpus (`tests/bad-input/`): every case found by hand or by the fuzzers, with
+//! the exit status and the message the contract asks for.
 //!
-//! For each case of `tests/bad-input/cases.json`: the exit status is the expected one (never
+//! The scenario files of it (a run with nothing but outputs asked for) are the scenario crate's
+//! to refuse: `crates/scenario/tests/corpus.rs` checks their messages, and one test here that
+//! a refused scenario exits with status 2 and an accepted one with 0. Every other case
+//! (trajectories, sweeps, command-line flags, output paths) runs through the binary here: the
+//! exit status is the expected one (never
 //! 101, a panic, nor 134, an abort); stderr holds exactly one line, starting `stopgo: `, naming
 //! the file (unless the case says otherwise) and holding every fragment listed; no output file
 //! appears when the input is refused (nor any temporary `.part`); and the case ends within
@@ -158,6 +162,30 @@ fn run_case(case: &Value, dir: &Path) -> Result<(), String> {
     }
 }
 
+/// The command lines of a scenario case (the scenario crate's tests run those).
+const SCENARIO_ARGS: [&[&str]; 2] = [
+    &["run", "{file}", "--quiet"],
+    &[
+        "run",
+        "{file}",
+        "--quiet",
+        "--csv",
+        "{out}/run.csv",
+        "--summary",
+        "{out}/summary.json",
+        "--out",
+        "{out}/run.mcap",
+    ],
+];
+
+/// Whether the case is a scenario file's, checked by the scenario crate.
+fn is_scenario_case(case: &Value) -> bool {
+    let args = strings(&case["args"]);
+    SCENARIO_ARGS
+        .iter()
+        .any(|s| s.iter().copied().eq(args.iter().map(String::as_str)))
+}
+
 fn manifest() -> Value {
     let path = corpus_dir().join("cases.json");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -165,14 +193,14 @@ fn manifest() -> Value {
 }
 
 #[test]
-fn every_bad_input_of_the_corpus_is_refused_as_the_contract_says() {
+fn every_bad_input_but_the_scenario_files_is_refused_as_the_contract_says() {
     let dir = corpus_dir();
     let doc = manifest();
     let cases = doc["cases"].as_array().expect("a list of cases");
     let mut failures = Vec::new();
     let mut pending = Vec::new();
     let mut ran = 0;
-    for case in cases {
+    for case in cases.iter().filter(|c| !is_scenario_case(c)) {
         if let Some(why) = case["pending"].as_str() {
             pending.push(format!("{}: {why}", case["file"]));
             continue;
@@ -186,13 +214,33 @@ fn every_bad_input_of_the_corpus_is_refused_as_the_contract_says() {
         eprintln!("pending  {p}");
     }
     eprintln!("{ran} cases run, {} pending", pending.len());
-    assert!(ran >= 90, "only {ran} cases ran");
+    assert!(ran >= 30, "only {ran} cases ran");
     assert!(
         failures.is_empty(),
         "{} of {ran} cases failed:\n{}",
         failures.len(),
         failures.join("\n")
     );
+}
+
+#[test]
+fn a_refused_scenario_exits_with_status_2_and_an_accepted_one_with_0() {
+    // One case each way from the corpus: the messages are the scenario crate's to test, the
+    // exit status and the one line on stderr the binary's.
+    let dir = corpus_dir();
+    let doc = manifest();
+    let cases = doc["cases"].as_array().expect("a list of cases");
+    let first = |status: i64| {
+        cases
+            .iter()
+            .find(|c| is_scenario_case(c) && c["status"] == status && c["pending"].is_null())
+            .unwrap_or_else(|| panic!("no scenario case with status {status}"))
+    };
+    for case in [first(2), first(0)] {
+        if let Err(e) = run_case(case, &dir) {
+            panic!("{e}");
+        }
+    }
 }
 
 #[test]

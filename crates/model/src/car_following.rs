@@ -38,6 +38,11 @@ pub trait CarFollowing: Copy + Send + Sync + 'static {
     /// same evaluation, so such vehicles are evaluated one after the other.
     const READS_LEADER_ACCEL: bool = false;
 
+    /// Whether the law reads what only a V2V link delivers (the predecessor's acceleration,
+    /// speeds beyond the predecessor): the vehicles a scenario may give a `v2v` link. Default:
+    /// those that read the predecessor's acceleration.
+    const RECEIVES_V2V: bool = Self::READS_LEADER_ACCEL;
+
     /// Acceleration, m/s², from what the vehicle sees: `obs` is already as old as
     /// [`CarFollowing::input_delays`] says.
     fn accel_mps2(&self, ov: &OptimalVelocity, obs: Observation) -> f64;
@@ -107,6 +112,10 @@ pub trait CarFollowing: Copy + Send + Sync + 'static {
 
 /// The scenario form of a model (SPEC §3): its fields as a scenario writes them, and how each
 /// vehicle's parameters are drawn from them ([`crate::sampling`]).
+///
+/// A form says what it checks before anything is drawn ([`ModelSpec::check`]) and how one
+/// vehicle is drawn ([`ModelSpec::draw`]); [`ModelSpec::sample`], the same for every model,
+/// does the rest.
 pub trait ModelSpec {
     /// One vehicle's parameters.
     type Params: CarFollowing;
@@ -114,14 +123,31 @@ pub trait ModelSpec {
     /// The order in which each vehicle's parameters are drawn.
     const SAMPLING_ORDER: &'static [&'static str];
 
-    /// `count` vehicles, vehicle by vehicle, each one's parameters in
-    /// [`ModelSpec::SAMPLING_ORDER`].
+    /// What can be checked before anything is drawn (each field's shape against the group's
+    /// `count`: a list's length, a distribution's settings), in the order errors are reported.
+    fn check(&self, count: usize) -> Result<(), ParamError>;
+
+    /// Vehicle `vehicle` of the group (0-based): its parameters drawn in
+    /// [`ModelSpec::SAMPLING_ORDER`] and checked against the context.
+    fn draw(
+        &self,
+        vehicle: usize,
+        rng: &mut ChaCha8Rng,
+        ctx: &SampleContext,
+    ) -> Result<Self::Params, ParamError>;
+
+    /// `count` vehicles: the context and the fields checked, then vehicle by vehicle, each
+    /// one's parameters in [`ModelSpec::SAMPLING_ORDER`].
     fn sample(
         &self,
         count: usize,
         rng: &mut ChaCha8Rng,
         ctx: &SampleContext,
-    ) -> Result<Vec<Self::Params>, ParamError>;
+    ) -> Result<Vec<Self::Params>, ParamError> {
+        ctx.validate()?;
+        self.check(count)?;
+        (0..count).map(|j| self.draw(j, rng, ctx)).collect()
+    }
 }
 
 /// Code generic over the model type, run on consecutive drivers of one model (see
@@ -245,6 +271,14 @@ macro_rules! models {
                 }
             }
 
+            /// Whether it reads what only a V2V link delivers
+            /// ([`CarFollowing::RECEIVES_V2V`]).
+            pub fn receives_v2v(&self) -> bool {
+                match self {
+                    $( Self::$variant(_) => <$params as CarFollowing>::RECEIVES_V2V, )+
+                }
+            }
+
             /// The sensitivity α, 1/s, where the model has one
             /// ([`CarFollowing::alpha_per_s`]).
             pub fn alpha_per_s(&self) -> Option<f64> {
@@ -272,6 +306,34 @@ macro_rules! models {
                 match self {
                     $( Self::$variant(_) => <$spec_ty as ModelSpec>::SAMPLING_ORDER, )+
                 }
+            }
+
+            /// Whether its vehicles read the predecessor's acceleration
+            /// ([`CarFollowing::READS_LEADER_ACCEL`]), asked before any is drawn.
+            pub fn reads_leader_accel(&self) -> bool {
+                match self {
+                    $( Self::$variant(_) => <$params as CarFollowing>::READS_LEADER_ACCEL, )+
+                }
+            }
+
+            /// Whether its vehicles read what only a V2V link delivers
+            /// ([`CarFollowing::RECEIVES_V2V`]): whether a group of them may have a link.
+            pub fn receives_v2v(&self) -> bool {
+                match self {
+                    $( Self::$variant(_) => <$params as CarFollowing>::RECEIVES_V2V, )+
+                }
+            }
+
+            /// The scenario names of the models whose vehicles read what only a V2V link
+            /// delivers ([`CarFollowing::RECEIVES_V2V`]), in the list's order.
+            pub fn names_receiving_v2v() -> Vec<&'static str> {
+                let mut names = Vec::new();
+                $(
+                    if <$params as CarFollowing>::RECEIVES_V2V {
+                        names.push($name);
+                    }
+                )+
+                names
             }
 
             /// `count` vehicles of the group (see [`crate::sampling`] for the order and the

@@ -78,12 +78,15 @@ pub enum Location {
     /// The value of vehicle `i` of the group (0-based): drawn from a distribution, or checked
     /// against something that differs per vehicle (the predecessor's length).
     Draw(usize),
+    /// The field's default: the file does not give it (an equilibrium spacing that follows
+    /// from v*, say), so the problem lies with what the default follows from.
+    Default,
 }
 
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Location::Whole => Ok(()),
+            Location::Whole | Location::Default => Ok(()),
             Location::ListItem(i) => write!(f, "[{i}]"),
             Location::Draw(i) => write!(f, " (vehicle {i} of the group)"),
         }

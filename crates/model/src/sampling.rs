@@ -25,6 +25,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Location, ParamError, ParamProblem};
 use crate::ov::OptimalVelocity;
+use crate::param_spec::{ParamSpec, Rule, TauSpec};
 
 /// Draws a bounded normal may spend before its bounds are declared hopeless.
 pub const MAX_NORMAL_TRIES: u32 = 1000;
@@ -131,6 +132,84 @@ impl SampleContext {
     }
 }
 
+/// A field's value whose shape is checked before anything is drawn ([`ParamSpec::check`],
+/// [`TauSpec::check`]; an absent optional field has nothing to check).
+pub(crate) trait Shape {
+    fn check_shape(&self, field: &'static str, count: usize) -> Result<(), ParamError>;
+}
+
+impl Shape for ParamSpec {
+    fn check_shape(&self, field: &'static str, count: usize) -> Result<(), ParamError> {
+        self.check(field, count)
+    }
+}
+
+impl Shape for TauSpec {
+    fn check_shape(&self, field: &'static str, count: usize) -> Result<(), ParamError> {
+        self.check(field, count)
+    }
+}
+
+impl<T: Shape> Shape for &T {
+    fn check_shape(&self, field: &'static str, count: usize) -> Result<(), ParamError> {
+        (**self).check_shape(field, count)
+    }
+}
+
+impl<T: Shape> Shape for Option<T> {
+    fn check_shape(&self, field: &'static str, count: usize) -> Result<(), ParamError> {
+        self.as_ref()
+            .map_or(Ok(()), |s| s.check_shape(field, count))
+    }
+}
+
+/// Checks the shape of each field against the group's `count`, in order: the first error is
+/// the one reported.
+pub(crate) fn check_shapes(
+    count: usize,
+    fields: &[(&'static str, &dyn Shape)],
+) -> Result<(), ParamError> {
+    fields
+        .iter()
+        .try_for_each(|(name, spec)| spec.check_shape(name, count))
+}
+
+/// A number of a scenario form as one vehicle's value is drawn from it: the field's name, its
+/// value and the rule the value obeys.
+pub(crate) type Field<'a> = (&'static str, &'a ParamSpec, Rule);
+
+/// The gains `k1`, `k2`, `k3`, `lambda2_s` of the linear forms (human and CAV), each ≥ 0, in
+/// the order they are drawn.
+pub(crate) fn linear_gain_fields(gains: [&ParamSpec; 4]) -> [Field<'_>; 4] {
+    let [k1, k2, k3, lambda2_s] = gains;
+    [
+        ("k1", k1, Rule::NonNegative),
+        ("k2", k2, Rule::NonNegative),
+        ("k3", k3, Rule::NonNegative),
+        ("lambda2_s", lambda2_s, Rule::NonNegative),
+    ]
+}
+
+/// The shapes of `fields` checked against the group's `count`, in order.
+pub(crate) fn check_fields(count: usize, fields: &[Field<'_>]) -> Result<(), ParamError> {
+    fields
+        .iter()
+        .try_for_each(|(name, spec, _)| spec.check(name, count))
+}
+
+/// Vehicle `vehicle`'s values of `fields`, drawn in order.
+pub(crate) fn draw_fields<const N: usize>(
+    fields: &[Field<'_>; N],
+    vehicle: usize,
+    rng: &mut ChaCha8Rng,
+) -> Result<[f64; N], ParamError> {
+    let mut x = [0.0; N];
+    for (slot, (name, spec, rule)) in x.iter_mut().zip(fields) {
+        *slot = spec.value(name, vehicle, *rule, rng)?;
+    }
+    Ok(x)
+}
+
 /// `Ok` when the equilibrium spacing exceeds the predecessor's length.
 pub(crate) fn check_no_overlap(
     field: &'static str,
@@ -153,8 +232,7 @@ pub(crate) fn check_no_overlap(
 }
 
 /// The location a per-vehicle value came from: its list item, its draw, or the whole value.
-pub(crate) fn location_of(spec: &crate::param_spec::ParamSpec, vehicle: usize) -> Location {
-    use crate::param_spec::ParamSpec;
+pub(crate) fn location_of(spec: &ParamSpec, vehicle: usize) -> Location {
     match spec {
         ParamSpec::Number(_) => Location::Whole,
         ParamSpec::List(_) => Location::ListItem(vehicle),

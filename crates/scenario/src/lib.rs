@@ -1,5 +1,8 @@
-//! stopgo-scenario: the scenario file (SPEC §3) — its serde types and strict JSON reading with
-//! the path of every error ([`format`]), the population it describes, sampled and placed
+//! stopgo-scenario: the scenario file — its types, one file per part (`format/`: vehicles,
+//! leader, events, road, run settings), how a file is loaded (strict JSON, serde with the path
+//! of every error, each vehicle group's model or controller read once into its typed form:
+//! [`format::load`], [`format::law`]), the checks serde cannot make ([`format::checks`]) and
+//! what a refusal says ([`format::messages`]); the population it describes, sampled and placed
 //! ([`population`]), and every check of what a user can get wrong, done before anything runs
 //! ([`prepare`], [`memory`]). A [`Prepared`] scenario hands the simulation core
 //! (`stopgo-sim`) a ready [`stopgo_sim::Simulation`]; [`Prepared::run_summary`]

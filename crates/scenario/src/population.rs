@@ -3,9 +3,9 @@
 //! same vehicles everywhere).
 
 use rand_distr::{Distribution, Normal};
-use stopgo_model::{population_rng, ring_equilibrium, ChaCha8Rng, SampleContext, SteadyStates};
-
-use serde_json::Value;
+use stopgo_model::{
+    population_rng, ring_equilibrium, ChaCha8Rng, Location, SampleContext, SteadyStates,
+};
 
 use stopgo_sim::{Driver, Population, Vehicle, VehicleKind};
 
@@ -102,7 +102,13 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
         });
     }
     let last_len = s.vehicles.last().map_or(5.0, |g| g.length_m);
-    for (gi, (g, model)) in s.vehicles.iter().zip(&loaded.groups).enumerate() {
+    for (gi, g) in s.vehicles.iter().enumerate() {
+        let Some(model) = &g.law else {
+            return Err(loaded.error(
+                format!("vehicles[{gi}]"),
+                "the group's model was never read (a scenario is loaded before it is built)",
+            ));
+        };
         let first_leader_length_m = match vehicles.last() {
             Some(v) => v.length_m,
             None => last_len, // ring: vehicle 0 follows the last
@@ -125,7 +131,7 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
                 accel_max_mps2: hi,
                 group: Some(gi),
                 actuator_lag_s: g.actuator_lag_s.unwrap_or(0.0),
-                noise: loaded.noise.get(gi).copied().flatten(),
+                noise: g.noise,
                 v2v: g.v2v,
                 perception: g.perception,
             })
@@ -135,12 +141,7 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
                 let drawn = spec.sample(g.count, &mut rng, &ctx).map_err(|e| {
                     // Without a `spacing_m` in the file, h* = V⁻¹(v*): what is out of range
                     // is then the speed, and the path must name a field the file has.
-                    let given = g
-                        .model
-                        .as_ref()
-                        .and_then(Value::as_object)
-                        .is_some_and(|m| m.contains_key(e.field));
-                    if e.field == "spacing_m" && !given {
+                    if e.field == "spacing_m" && e.location == Location::Default {
                         let why = e.to_string();
                         let why = why.strip_prefix("spacing_m: ").unwrap_or(&why);
                         loaded.error(

@@ -470,7 +470,7 @@ fn lane_events(
 ) -> Result<Vec<LaneEvent>, ScenarioError> {
     let s = &loaded.scenario;
     let mut events = Vec::with_capacity(s.events.len());
-    for (k, (e, model)) in s.events.iter().zip(&loaded.event_models).enumerate() {
+    for (k, e) in s.events.iter().enumerate() {
         let here = |f: &str| format!("events[{k}].{f}");
         let t_s = e.t_s();
         if !(t_s.is_finite() && t_s > 0.0 && t_s <= t_end_s) {
@@ -479,17 +479,14 @@ fn lane_events(
                 format!("must be a time in (0, {t_end_s}] s (the run), got {t_s}"),
             ));
         }
-        events.push(match (e, model) {
-            (
-                EventSpec::CutIn {
-                    ahead_of,
-                    gap_m,
-                    speed_mps,
-                    vehicle,
-                    ..
-                },
-                Some(model),
-            ) => {
+        events.push(match e {
+            EventSpec::CutIn {
+                ahead_of,
+                gap_m,
+                speed_mps,
+                vehicle,
+                ..
+            } => {
                 if !(gap_m.is_finite() && *gap_m > 0.0) {
                     return Err(loaded.error(
                         here("gap_m"),
@@ -505,9 +502,6 @@ fn lane_events(
                 let mut one = loaded.clone();
                 one.scenario.vehicles = vec![vehicle.group()];
                 one.scenario.events.clear();
-                one.groups = vec![model.clone()];
-                one.noise = vec![None];
-                one.event_models.clear();
                 let built = build_population(&one).map_err(|mut e| {
                     e.path = e
                         .path
@@ -525,13 +519,10 @@ fn lane_events(
                     vehicle: Box::new(Vehicle { group: None, ..v }),
                 }
             }
-            (EventSpec::CutOut { vehicle, .. }, _) => LaneEvent::CutOut {
+            EventSpec::CutOut { vehicle, .. } => LaneEvent::CutOut {
                 t_s,
                 vehicle: *vehicle,
             },
-            (EventSpec::CutIn { .. }, None) => {
-                return Err(loaded.error(here("vehicle"), "a cut-in needs a vehicle"));
-            }
         });
     }
     check_events(&events, population.len(), population.is_open_road()).map_err(|e| {

@@ -169,7 +169,7 @@ pub fn step_warnings(prepared: &Prepared) -> Vec<StepWarning> {
                               most: the sensors run at 1/dt",
             });
         }
-        if let Some(noise) = prepared.loaded.noise.get(g).copied().flatten() {
+        if let Some(noise) = group.noise {
             if dt_s > noise.correlation_s {
                 warnings.push(StepWarning::LongerThanTimeScale {
                     what: format!("the noise's correlation time vehicles[{g}].model.noise"),

@@ -48,7 +48,7 @@ use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
 use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule};
-use crate::sampling::SampleContext;
+use crate::sampling::{check_fields, check_shapes, draw_fields, Field, SampleContext};
 use crate::split_delay_gains::SplitDelayGains;
 
 /// One ACC vehicle.
@@ -142,9 +142,10 @@ impl CarFollowing for AccParams {
     }
 }
 
-/// The ACC fields shared by `acc`, `cacc` and `cacc_multi`; [`AccFields::sample`] draws them in
-/// the order `kv, kp, lambda1, lambda2_s, lambda3_m`, then `ka` when given, then `comm_delay_s`,
-/// and returns each ACC with its ka (0 when absent).
+/// The ACC fields shared by `acc`, `cacc` and `cacc_multi` (built from a form by
+/// [`acc_fields!`]); [`AccFields::draw`] draws them in the order `kv, kp, lambda1, lambda2_s,
+/// lambda3_m`, then `ka` when given, then `comm_delay_s`, and returns the ACC with its ka (0
+/// when absent).
 pub(crate) struct AccFields<'a> {
     pub kv: &'a ParamSpec,
     pub kp: &'a ParamSpec,
@@ -156,60 +157,93 @@ pub(crate) struct AccFields<'a> {
     pub comm_delay_s: &'a ParamSpec,
 }
 
+/// The [`AccFields`] of a scenario form of the ACC family, whose fields have the ACC's names;
+/// `ka` is its feed-forward gain's field, if it has one.
+macro_rules! acc_fields {
+    ($spec:expr, ka: $ka:expr) => {
+        $crate::cav::acc::AccFields {
+            kv: &$spec.kv,
+            kp: &$spec.kp,
+            lambda1: &$spec.lambda1,
+            lambda2_s: &$spec.lambda2_s,
+            lambda3_m: $spec.lambda3_m.as_ref(),
+            ka: $ka,
+            comm_delay_s: &$spec.comm_delay_s,
+        }
+    };
+}
+pub(crate) use acc_fields;
+
 impl AccFields<'_> {
-    pub(crate) fn sample(
-        &self,
-        count: usize,
-        rng: &mut ChaCha8Rng,
-        ctx: &SampleContext,
-    ) -> Result<Vec<(AccParams, f64)>, ParamError> {
-        ctx.validate()?;
+    /// The order [`AccFields::draw`] draws them in, without `ka`.
+    pub(crate) const ORDER: &'static [&'static str] =
+        &["kv", "kp", "lambda1", "lambda2_s", "lambda3_m", "comm_delay_s"];
+
+    /// The order [`AccFields::draw`] draws them in, with `ka`.
+    pub(crate) const ORDER_WITH_KA: &'static [&'static str] = &[
+        "kv",
+        "kp",
+        "lambda1",
+        "lambda2_s",
+        "lambda3_m",
+        "ka",
+        "comm_delay_s",
+    ];
+
+    /// The gains before λ3 and the fields after it, in the order they are drawn.
+    fn head_and_tail(&self) -> ([Field<'_>; 4], Vec<Field<'_>>) {
         let head = [
-            ("kv", self.kv),
-            ("kp", self.kp),
-            ("lambda1", self.lambda1),
-            ("lambda2_s", self.lambda2_s),
+            ("kv", self.kv, Rule::NonNegative),
+            ("kp", self.kp, Rule::NonNegative),
+            ("lambda1", self.lambda1, Rule::NonNegative),
+            ("lambda2_s", self.lambda2_s, Rule::NonNegative),
         ];
         let mut tail = Vec::with_capacity(2);
         if let Some(ka) = self.ka {
-            tail.push(("ka", ka));
+            tail.push(("ka", ka, Rule::NonNegative));
         }
-        tail.push(("comm_delay_s", self.comm_delay_s));
-        for (name, spec) in head.iter().chain(&tail) {
-            spec.check(name, count)?;
+        tail.push(("comm_delay_s", self.comm_delay_s, Rule::NonNegative));
+        (head, tail)
+    }
+
+    /// The shapes: the gains, `ka`, `comm_delay_s`, then λ3.
+    pub(crate) fn check(&self, count: usize) -> Result<(), ParamError> {
+        let (head, tail) = self.head_and_tail();
+        check_fields(count, &head)?;
+        check_fields(count, &tail)?;
+        check_shapes(count, &[("lambda3_m", &self.lambda3_m)])
+    }
+
+    /// Vehicle `j`'s ACC and ka, with its standstill and policy spacings checked.
+    pub(crate) fn draw(
+        &self,
+        j: usize,
+        rng: &mut ChaCha8Rng,
+        ctx: &SampleContext,
+    ) -> Result<(AccParams, f64), ParamError> {
+        let (head, tail) = self.head_and_tail();
+        let [kv, kp, lambda1, lambda2_s] = draw_fields(&head, j, rng)?;
+        let lambda3_m = lambda3_value(self.lambda3_m, j, rng, ctx)?;
+        let mut y = [0.0; 2];
+        for (slot, (name, spec, rule)) in y.iter_mut().zip(&tail) {
+            *slot = spec.value(name, j, *rule, rng)?;
         }
-        if let Some(spec) = self.lambda3_m {
-            spec.check("lambda3_m", count)?;
-        }
-        (0..count)
-            .map(|j| {
-                let mut x = [0.0; 4];
-                for (slot, (name, spec)) in x.iter_mut().zip(&head) {
-                    *slot = spec.value(name, j, Rule::NonNegative, rng)?;
-                }
-                let lambda3_m = lambda3_value(self.lambda3_m, j, rng, ctx)?;
-                let mut y = [0.0; 2];
-                for (slot, (name, spec)) in y.iter_mut().zip(&tail) {
-                    *slot = spec.value(name, j, Rule::NonNegative, rng)?;
-                }
-                let (ka, comm_delay_s) = if self.ka.is_some() {
-                    (y[0], y[1])
-                } else {
-                    (0.0, y[0])
-                };
-                let p = AccParams {
-                    kv: x[0],
-                    kp: x[1],
-                    lambda1: x[2],
-                    lambda2_s: x[3],
-                    lambda3_m,
-                    comm_delay_s,
-                };
-                check_standstill_spacing(self.lambda3_m, j, lambda3_m, ("kp", p.kp), ctx)?;
-                check_policy_spacing(self.lambda3_m, j, p.policy_spacing_m(ctx.v_star_mps), ctx)?;
-                Ok((p, ka))
-            })
-            .collect()
+        let (ka, comm_delay_s) = if self.ka.is_some() {
+            (y[0], y[1])
+        } else {
+            (0.0, y[0])
+        };
+        let p = AccParams {
+            kv,
+            kp,
+            lambda1,
+            lambda2_s,
+            lambda3_m,
+            comm_delay_s,
+        };
+        check_standstill_spacing(self.lambda3_m, j, lambda3_m, ("kp", p.kp), ctx)?;
+        check_policy_spacing(self.lambda3_m, j, p.policy_spacing_m(ctx.v_star_mps), ctx)?;
+        Ok((p, ka))
     }
 }
 
@@ -238,35 +272,19 @@ pub struct AccSpec {
 impl ModelSpec for AccSpec {
     type Params = AccParams;
 
-    const SAMPLING_ORDER: &'static [&'static str] = &[
-        "kv",
-        "kp",
-        "lambda1",
-        "lambda2_s",
-        "lambda3_m",
-        "comm_delay_s",
-    ];
+    const SAMPLING_ORDER: &'static [&'static str] = AccFields::ORDER;
 
-    fn sample(
+    fn check(&self, count: usize) -> Result<(), ParamError> {
+        acc_fields!(self, ka: None).check(count)
+    }
+
+    fn draw(
         &self,
-        count: usize,
+        j: usize,
         rng: &mut ChaCha8Rng,
         ctx: &SampleContext,
-    ) -> Result<Vec<AccParams>, ParamError> {
-        let fields = AccFields {
-            kv: &self.kv,
-            kp: &self.kp,
-            lambda1: &self.lambda1,
-            lambda2_s: &self.lambda2_s,
-            lambda3_m: self.lambda3_m.as_ref(),
-            ka: None,
-            comm_delay_s: &self.comm_delay_s,
-        };
-        Ok(fields
-            .sample(count, rng, ctx)?
-            .into_iter()
-            .map(|(p, _)| p)
-            .collect())
+    ) -> Result<AccParams, ParamError> {
+        Ok(acc_fields!(self, ka: None).draw(j, rng, ctx)?.0)
     }
 }
 

@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::acc::{AccFields, AccParams};
+use super::acc::{acc_fields, AccFields, AccParams};
 use super::{default_lambda2, default_zero};
 use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::SteadyStates;
@@ -108,36 +108,20 @@ pub struct CaccSpec {
 impl ModelSpec for CaccSpec {
     type Params = CaccParams;
 
-    const SAMPLING_ORDER: &'static [&'static str] = &[
-        "kv",
-        "kp",
-        "lambda1",
-        "lambda2_s",
-        "lambda3_m",
-        "ka",
-        "comm_delay_s",
-    ];
+    const SAMPLING_ORDER: &'static [&'static str] = AccFields::ORDER_WITH_KA;
 
-    fn sample(
+    fn check(&self, count: usize) -> Result<(), ParamError> {
+        acc_fields!(self, ka: Some(&self.ka)).check(count)
+    }
+
+    fn draw(
         &self,
-        count: usize,
+        j: usize,
         rng: &mut ChaCha8Rng,
         ctx: &SampleContext,
-    ) -> Result<Vec<CaccParams>, ParamError> {
-        let fields = AccFields {
-            kv: &self.kv,
-            kp: &self.kp,
-            lambda1: &self.lambda1,
-            lambda2_s: &self.lambda2_s,
-            lambda3_m: self.lambda3_m.as_ref(),
-            ka: Some(&self.ka),
-            comm_delay_s: &self.comm_delay_s,
-        };
-        Ok(fields
-            .sample(count, rng, ctx)?
-            .into_iter()
-            .map(|(acc, ka)| CaccParams { acc, ka })
-            .collect())
+    ) -> Result<CaccParams, ParamError> {
+        let (acc, ka) = acc_fields!(self, ka: Some(&self.ka)).draw(j, rng, ctx)?;
+        Ok(CaccParams { acc, ka })
     }
 }
 

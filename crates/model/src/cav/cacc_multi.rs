@@ -31,7 +31,7 @@ use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::acc::AccFields;
+use super::acc::{acc_fields, AccFields};
 use super::cacc::CaccParams;
 use super::{default_lambda2, default_zero};
 use crate::car_following::{CarFollowing, ModelSpec};
@@ -137,22 +137,9 @@ pub struct CaccMultiSpec {
 impl ModelSpec for CaccMultiSpec {
     type Params = CaccMultiParams;
 
-    const SAMPLING_ORDER: &'static [&'static str] = &[
-        "kv",
-        "kp",
-        "lambda1",
-        "lambda2_s",
-        "lambda3_m",
-        "ka",
-        "comm_delay_s",
-    ];
+    const SAMPLING_ORDER: &'static [&'static str] = AccFields::ORDER_WITH_KA;
 
-    fn sample(
-        &self,
-        count: usize,
-        rng: &mut ChaCha8Rng,
-        ctx: &SampleContext,
-    ) -> Result<Vec<CaccMultiParams>, ParamError> {
+    fn check(&self, count: usize) -> Result<(), ParamError> {
         if self.predecessors == 0 {
             return Err(ParamError {
                 field: "predecessors",
@@ -163,23 +150,20 @@ impl ModelSpec for CaccMultiSpec {
                 },
             });
         }
-        let fields = AccFields {
-            kv: &self.kv,
-            kp: &self.kp,
-            lambda1: &self.lambda1,
-            lambda2_s: &self.lambda2_s,
-            lambda3_m: self.lambda3_m.as_ref(),
-            ka: Some(&self.ka),
-            comm_delay_s: &self.comm_delay_s,
-        };
-        Ok(fields
-            .sample(count, rng, ctx)?
-            .into_iter()
-            .map(|(acc, ka)| CaccMultiParams {
-                cacc: CaccParams { acc, ka },
-                predecessors: self.predecessors,
-            })
-            .collect())
+        acc_fields!(self, ka: Some(&self.ka)).check(count)
+    }
+
+    fn draw(
+        &self,
+        j: usize,
+        rng: &mut ChaCha8Rng,
+        ctx: &SampleContext,
+    ) -> Result<CaccMultiParams, ParamError> {
+        let (acc, ka) = acc_fields!(self, ka: Some(&self.ka)).draw(j, rng, ctx)?;
+        Ok(CaccMultiParams {
+            cacc: CaccParams { acc, ka },
+            predecessors: self.predecessors,
+        })
     }
 }
 

@@ -42,7 +42,9 @@ use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
 use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule};
-use crate::sampling::SampleContext;
+use crate::sampling::{
+    check_fields, check_shapes, draw_fields, linear_gain_fields, Field, SampleContext,
+};
 use crate::split_delay_gains::SplitDelayGains;
 
 /// One CAV with the paper's linear controller.
@@ -174,52 +176,48 @@ impl ModelSpec for LinearCavSpec {
     const SAMPLING_ORDER: &'static [&'static str] =
         &["k1", "k2", "k3", "lambda2_s", "lambda3_m", "comm_delay_s"];
 
-    fn sample(
+    fn check(&self, count: usize) -> Result<(), ParamError> {
+        check_fields(count, &self.gains())?;
+        check_shapes(
+            count,
+            &[
+                ("lambda3_m", &self.lambda3_m),
+                ("comm_delay_s", &self.comm_delay_s),
+            ],
+        )
+    }
+
+    fn draw(
         &self,
-        count: usize,
+        j: usize,
         rng: &mut ChaCha8Rng,
         ctx: &SampleContext,
-    ) -> Result<Vec<LinearCavParams>, ParamError> {
-        ctx.validate()?;
+    ) -> Result<LinearCavParams, ParamError> {
         let lambda3 = self.lambda3_m.as_ref();
-        let fields = [
-            ("k1", &self.k1),
-            ("k2", &self.k2),
-            ("k3", &self.k3),
-            ("lambda2_s", &self.lambda2_s),
-        ];
-        for (name, spec) in fields {
-            spec.check(name, count)?;
-        }
-        if let Some(spec) = lambda3 {
-            spec.check("lambda3_m", count)?;
-        }
-        self.comm_delay_s.check("comm_delay_s", count)?;
-        (0..count)
-            .map(|j| {
-                let mut x = [0.0; 4];
-                for (slot, (name, spec)) in x.iter_mut().zip(fields) {
-                    *slot = spec.value(name, j, Rule::NonNegative, rng)?;
-                }
-                let [k1, k2, k3, lambda2_s] = x;
-                let lambda3_m = lambda3_value(lambda3, j, rng, ctx)?;
-                let comm_delay_s =
-                    self.comm_delay_s
-                        .value("comm_delay_s", j, Rule::NonNegative, rng)?;
-                let p = LinearCavParams {
-                    k1,
-                    k2,
-                    k3,
-                    lambda2_s,
-                    lambda3_m,
-                    v_star_mps: ctx.v_star_mps,
-                    comm_delay_s,
-                };
-                check_standstill_spacing(lambda3, j, lambda3_m, ("k1", k1), ctx)?;
-                check_policy_spacing(lambda3, j, p.policy_spacing_m(ctx.v_star_mps), ctx)?;
-                Ok(p)
-            })
-            .collect()
+        let [k1, k2, k3, lambda2_s] = draw_fields(&self.gains(), j, rng)?;
+        let lambda3_m = lambda3_value(lambda3, j, rng, ctx)?;
+        let comm_delay_s = self
+            .comm_delay_s
+            .value("comm_delay_s", j, Rule::NonNegative, rng)?;
+        let p = LinearCavParams {
+            k1,
+            k2,
+            k3,
+            lambda2_s,
+            lambda3_m,
+            v_star_mps: ctx.v_star_mps,
+            comm_delay_s,
+        };
+        check_standstill_spacing(lambda3, j, lambda3_m, ("k1", k1), ctx)?;
+        check_policy_spacing(lambda3, j, p.policy_spacing_m(ctx.v_star_mps), ctx)?;
+        Ok(p)
+    }
+}
+
+impl LinearCavSpec {
+    /// The gains, in the order they are drawn.
+    fn gains(&self) -> [Field<'_>; 4] {
+        linear_gain_fields([&self.k1, &self.k2, &self.k3, &self.lambda2_s])
     }
 }
 

@@ -23,7 +23,7 @@ use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::{default_tau, ov_spacing_and_shift};
+use super::{default_tau, OvFields};
 use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::{SpacingCurve, SteadyStates};
 use crate::error::{ModelError, ParamError};
@@ -132,37 +132,37 @@ impl ModelSpec for FvdmSpec {
     const SAMPLING_ORDER: &'static [&'static str] =
         &["alpha_per_s", "beta_per_s", "tau_s", "spacing_m"];
 
-    fn sample(
+    fn check(&self, count: usize) -> Result<(), ParamError> {
+        self.fields().check(count)
+    }
+
+    fn draw(
         &self,
-        count: usize,
+        j: usize,
         rng: &mut ChaCha8Rng,
         ctx: &SampleContext,
-    ) -> Result<Vec<FvdmParams>, ParamError> {
-        ctx.validate()?;
-        self.alpha_per_s.check("alpha_per_s", count)?;
-        self.beta_per_s.check("beta_per_s", count)?;
-        self.tau_s.check("tau_s", count)?;
-        if let Some(s) = &self.spacing_m {
-            s.check("spacing_m", count)?;
+    ) -> Result<FvdmParams, ParamError> {
+        let d = self.fields().draw(j, rng, ctx)?;
+        let [beta_per_s] = d.between;
+        Ok(FvdmParams {
+            alpha_per_s: d.alpha_per_s,
+            beta_per_s,
+            tau_s: d.tau_s,
+            shift_mps: d.shift_mps,
+        })
+    }
+}
+
+impl FvdmSpec {
+    /// The fields, β (≥ 0) drawn between α and τ.
+    fn fields(&self) -> OvFields<'_, 1> {
+        let beta = ("beta_per_s", &self.beta_per_s, Rule::NonNegative);
+        OvFields {
+            alpha_per_s: &self.alpha_per_s,
+            between: [beta],
+            tau_s: &self.tau_s,
+            spacing_m: self.spacing_m.as_ref(),
         }
-        (0..count)
-            .map(|j| {
-                let alpha_per_s = self
-                    .alpha_per_s
-                    .value("alpha_per_s", j, Rule::Positive, rng)?;
-                let beta_per_s = self
-                    .beta_per_s
-                    .value("beta_per_s", j, Rule::NonNegative, rng)?;
-                let tau_s = self.tau_s.value("tau_s", j, Some(alpha_per_s), rng)?;
-                let (_, shift_mps) = ov_spacing_and_shift(self.spacing_m.as_ref(), j, ctx, rng)?;
-                Ok(FvdmParams {
-                    alpha_per_s,
-                    beta_per_s,
-                    tau_s,
-                    shift_mps,
-                })
-            })
-            .collect()
     }
 }
 

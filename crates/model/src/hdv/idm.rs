@@ -42,7 +42,7 @@ use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
 use crate::ov::OptimalVelocity;
 use crate::param_spec::{ParamSpec, Rule};
-use crate::sampling::{check_no_overlap, SampleContext};
+use crate::sampling::{check_fields, check_no_overlap, draw_fields, Field, SampleContext};
 use crate::split_delay_gains::SplitDelayGains;
 
 /// One IDM driver.
@@ -248,15 +248,49 @@ impl ModelSpec for IdmSpec {
         "tau_s",
     ];
 
+    fn check(&self, count: usize) -> Result<(), ParamError> {
+        check_fields(count, &self.fields())
+    }
+
     /// Each driver must have an equilibrium at the reference v* (v* < v0) with a gap > 0.
-    fn sample(
+    fn draw(
         &self,
-        count: usize,
+        j: usize,
         rng: &mut ChaCha8Rng,
         ctx: &SampleContext,
-    ) -> Result<Vec<IdmParams>, ParamError> {
-        ctx.validate()?;
-        let fields = [
+    ) -> Result<IdmParams, ParamError> {
+        let [v0_mps, time_headway_s, a_mps2, b_mps2, s0_m, delta, tau_s] =
+            draw_fields(&self.fields(), j, rng)?;
+        let p = IdmParams {
+            v0_mps,
+            time_headway_s,
+            a_mps2,
+            b_mps2,
+            s0_m,
+            delta,
+            tau_s,
+            leader_length_m: ctx.leader_length_m(j),
+        };
+        let spacing = p
+            .equilibrium_spacing_m(&ctx.ov, ctx.v_star_mps)
+            .map_err(|e| ParamError {
+                field: "v0_mps",
+                location: crate::sampling::location_of(&self.v0_mps, j),
+                problem: ParamProblem::NoEquilibrium(e),
+            })?;
+        let location = match crate::sampling::location_of(&self.s0_m, j) {
+            Location::Whole => Location::Draw(j),
+            l => l,
+        };
+        check_no_overlap("s0_m", location, spacing, p.leader_length_m)?;
+        Ok(p)
+    }
+}
+
+impl IdmSpec {
+    /// The fields, in the order they are drawn.
+    fn fields(&self) -> [Field<'_>; 7] {
+        [
             ("v0_mps", &self.v0_mps, Rule::Positive),
             ("time_headway_s", &self.time_headway_s, Rule::NonNegative),
             ("a_mps2", &self.a_mps2, Rule::Positive),
@@ -264,42 +298,7 @@ impl ModelSpec for IdmSpec {
             ("s0_m", &self.s0_m, Rule::NonNegative),
             ("delta", &self.delta, Rule::Positive),
             ("tau_s", &self.tau_s, Rule::NonNegative),
-        ];
-        for (name, spec, _) in fields {
-            spec.check(name, count)?;
-        }
-        (0..count)
-            .map(|j| {
-                let mut x = [0.0; 7];
-                for (slot, (name, spec, rule)) in x.iter_mut().zip(fields) {
-                    *slot = spec.value(name, j, rule, rng)?;
-                }
-                let [v0_mps, time_headway_s, a_mps2, b_mps2, s0_m, delta, tau_s] = x;
-                let p = IdmParams {
-                    v0_mps,
-                    time_headway_s,
-                    a_mps2,
-                    b_mps2,
-                    s0_m,
-                    delta,
-                    tau_s,
-                    leader_length_m: ctx.leader_length_m(j),
-                };
-                let spacing = p
-                    .equilibrium_spacing_m(&ctx.ov, ctx.v_star_mps)
-                    .map_err(|e| ParamError {
-                        field: "v0_mps",
-                        location: crate::sampling::location_of(&self.v0_mps, j),
-                        problem: ParamProblem::NoEquilibrium(e),
-                    })?;
-                let location = match crate::sampling::location_of(&self.s0_m, j) {
-                    Location::Whole => Location::Draw(j),
-                    l => l,
-                };
-                check_no_overlap("s0_m", location, spacing, p.leader_length_m)?;
-                Ok(p)
-            })
-            .collect()
+        ]
     }
 }
 

@@ -28,8 +28,10 @@ use crate::error::{ModelError, ParamError};
 use crate::linear_gains::LinearGains;
 use crate::observation::{InputDelays, Observation};
 use crate::ov::OptimalVelocity;
-use crate::param_spec::{ParamSpec, Rule, TauSpec};
-use crate::sampling::SampleContext;
+use crate::param_spec::{ParamSpec, TauSpec};
+use crate::sampling::{
+    check_fields, check_shapes, draw_fields, linear_gain_fields, Field, SampleContext,
+};
 use crate::split_delay_gains::SplitDelayGains;
 
 /// One linear human driver.
@@ -150,42 +152,39 @@ impl ModelSpec for LinearHdvSpec {
     const SAMPLING_ORDER: &'static [&'static str] =
         &["k1", "k2", "k3", "lambda2_s", "tau_s", "spacing_m"];
 
-    fn sample(
+    fn check(&self, count: usize) -> Result<(), ParamError> {
+        check_fields(count, &self.gains())?;
+        check_shapes(
+            count,
+            &[("tau_s", &self.tau_s), ("spacing_m", &self.spacing_m)],
+        )
+    }
+
+    fn draw(
         &self,
-        count: usize,
+        j: usize,
         rng: &mut ChaCha8Rng,
         ctx: &SampleContext,
-    ) -> Result<Vec<LinearHdvParams>, ParamError> {
-        ctx.validate()?;
-        self.k1.check("k1", count)?;
-        self.k2.check("k2", count)?;
-        self.k3.check("k3", count)?;
-        self.lambda2_s.check("lambda2_s", count)?;
-        self.tau_s.check("tau_s", count)?;
-        if let Some(s) = &self.spacing_m {
-            s.check("spacing_m", count)?;
-        }
-        (0..count)
-            .map(|j| {
-                let k1 = self.k1.value("k1", j, Rule::NonNegative, rng)?;
-                let k2 = self.k2.value("k2", j, Rule::NonNegative, rng)?;
-                let k3 = self.k3.value("k3", j, Rule::NonNegative, rng)?;
-                let lambda2_s = self
-                    .lambda2_s
-                    .value("lambda2_s", j, Rule::NonNegative, rng)?;
-                let tau_s = self.tau_s.value("tau_s", j, Some(k2), rng)?;
-                let (spacing_m, _) = ov_spacing_and_shift(self.spacing_m.as_ref(), j, ctx, rng)?;
-                Ok(LinearHdvParams {
-                    k1,
-                    k2,
-                    k3,
-                    lambda2_s,
-                    tau_s,
-                    spacing_m,
-                    v_star_mps: ctx.v_star_mps,
-                })
-            })
-            .collect()
+    ) -> Result<LinearHdvParams, ParamError> {
+        let [k1, k2, k3, lambda2_s] = draw_fields(&self.gains(), j, rng)?;
+        let tau_s = self.tau_s.value("tau_s", j, Some(k2), rng)?;
+        let (spacing_m, _) = ov_spacing_and_shift(self.spacing_m.as_ref(), j, ctx, rng)?;
+        Ok(LinearHdvParams {
+            k1,
+            k2,
+            k3,
+            lambda2_s,
+            tau_s,
+            spacing_m,
+            v_star_mps: ctx.v_star_mps,
+        })
+    }
+}
+
+impl LinearHdvSpec {
+    /// The gains, in the order they are drawn.
+    fn gains(&self) -> [Field<'_>; 4] {
+        linear_gain_fields([&self.k1, &self.k2, &self.k3, &self.lambda2_s])
     }
 }
 

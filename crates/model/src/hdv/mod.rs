@@ -19,7 +19,9 @@ use serde::{Deserialize, Serialize};
 use crate::car_following::{models, CarFollowing, ModelSpec, RunVisitor};
 use crate::error::{Location, ParamError, ParamProblem};
 use crate::param_spec::{ParamSpec, Rule, TauSpec};
-use crate::sampling::{check_no_overlap, location_of, SampleContext};
+use crate::sampling::{
+    check_fields, check_no_overlap, check_shapes, draw_fields, location_of, Field, SampleContext,
+};
 
 /// `tau_s` default: no delay.
 pub(crate) fn default_tau() -> TauSpec {
@@ -44,12 +46,61 @@ pub(crate) fn ov_spacing_and_shift(
         None => {
             let h = ctx.ov.inverse(ctx.v_star_mps).map_err(|e| ParamError {
                 field: "spacing_m",
-                location: Location::Whole,
+                location: Location::Default,
                 problem: ParamProblem::NoEquilibrium(e),
             })?;
-            check_no_overlap("spacing_m", Location::Whole, h, leader_length_m)?;
+            check_no_overlap("spacing_m", Location::Default, h, leader_length_m)?;
             Ok((h, 0.0))
         }
+    }
+}
+
+/// The fields of a driver of the optimal-velocity family (`ovm`, `fvdm`) as its form gives
+/// them: α, the fields drawn between α and τ (the FVDM's β), τ and h_i*.
+pub(crate) struct OvFields<'a, const N: usize> {
+    pub alpha_per_s: &'a ParamSpec,
+    pub between: [Field<'a>; N],
+    pub tau_s: &'a TauSpec,
+    pub spacing_m: Option<&'a ParamSpec>,
+}
+
+/// One driver of the optimal-velocity family as drawn: α, the values between, τ, the shift.
+pub(crate) struct OvDriver<const N: usize> {
+    pub alpha_per_s: f64,
+    pub between: [f64; N],
+    pub tau_s: f64,
+    pub shift_mps: f64,
+}
+
+impl<const N: usize> OvFields<'_, N> {
+    /// The shapes, in the order they are drawn.
+    pub(crate) fn check(&self, count: usize) -> Result<(), ParamError> {
+        self.alpha_per_s.check("alpha_per_s", count)?;
+        check_fields(count, &self.between)?;
+        self.tau_s.check("tau_s", count)?;
+        check_shapes(count, &[("spacing_m", &self.spacing_m)])
+    }
+
+    /// Driver `j`: α (> 0), the fields between, τ (`c_over_alpha` with this α), h_i* and the
+    /// shift.
+    pub(crate) fn draw(
+        &self,
+        j: usize,
+        rng: &mut ChaCha8Rng,
+        ctx: &SampleContext,
+    ) -> Result<OvDriver<N>, ParamError> {
+        let alpha_per_s = self
+            .alpha_per_s
+            .value("alpha_per_s", j, Rule::Positive, rng)?;
+        let between = draw_fields(&self.between, j, rng)?;
+        let tau_s = self.tau_s.value("tau_s", j, Some(alpha_per_s), rng)?;
+        let (_, shift_mps) = ov_spacing_and_shift(self.spacing_m, j, ctx, rng)?;
+        Ok(OvDriver {
+            alpha_per_s,
+            between,
+            tau_s,
+            shift_mps,
+        })
     }
 }
 

@@ -19,13 +19,13 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::fvdm::FvdmParams;
-use super::{default_tau, ov_spacing_and_shift};
+use super::{default_tau, OvDriver, OvFields};
 use crate::car_following::{CarFollowing, ModelSpec};
 use crate::equilibrium::SteadyStates;
 use crate::error::{ModelError, ParamError};
 use crate::observation::{InputDelays, Observation};
 use crate::ov::OptimalVelocity;
-use crate::param_spec::{ParamSpec, Rule, TauSpec};
+use crate::param_spec::{ParamSpec, TauSpec};
 use crate::sampling::SampleContext;
 use crate::split_delay_gains::SplitDelayGains;
 
@@ -111,32 +111,39 @@ impl ModelSpec for OvmSpec {
 
     const SAMPLING_ORDER: &'static [&'static str] = &["alpha_per_s", "tau_s", "spacing_m"];
 
-    fn sample(
+    fn check(&self, count: usize) -> Result<(), ParamError> {
+        self.fields().check(count)
+    }
+
+    fn draw(
         &self,
-        count: usize,
+        j: usize,
         rng: &mut ChaCha8Rng,
         ctx: &SampleContext,
-    ) -> Result<Vec<OvmParams>, ParamError> {
-        ctx.validate()?;
-        self.alpha_per_s.check("alpha_per_s", count)?;
-        self.tau_s.check("tau_s", count)?;
-        if let Some(s) = &self.spacing_m {
-            s.check("spacing_m", count)?;
+    ) -> Result<OvmParams, ParamError> {
+        let OvDriver {
+            alpha_per_s,
+            tau_s,
+            shift_mps,
+            ..
+        } = self.fields().draw(j, rng, ctx)?;
+        Ok(OvmParams {
+            alpha_per_s,
+            tau_s,
+            shift_mps,
+        })
+    }
+}
+
+impl OvmSpec {
+    /// The fields, none drawn between α and τ.
+    fn fields(&self) -> OvFields<'_, 0> {
+        OvFields {
+            alpha_per_s: &self.alpha_per_s,
+            between: [],
+            tau_s: &self.tau_s,
+            spacing_m: self.spacing_m.as_ref(),
         }
-        (0..count)
-            .map(|j| {
-                let alpha_per_s = self
-                    .alpha_per_s
-                    .value("alpha_per_s", j, Rule::Positive, rng)?;
-                let tau_s = self.tau_s.value("tau_s", j, Some(alpha_per_s), rng)?;
-                let (_, shift_mps) = ov_spacing_and_shift(self.spacing_m.as_ref(), j, ctx, rng)?;
-                Ok(OvmParams {
-                    alpha_per_s,
-                    tau_s,
-                    shift_mps,
-                })
-            })
-            .collect()
     }
 }
 
