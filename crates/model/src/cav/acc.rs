@@ -176,8 +176,14 @@ pub(crate) use acc_fields;
 
 impl AccFields<'_> {
     /// The order [`AccFields::draw`] draws them in, without `ka`.
-    pub(crate) const ORDER: &'static [&'static str] =
-        &["kv", "kp", "lambda1", "lambda2_s", "lambda3_m", "comm_delay_s"];
+    pub(crate) const ORDER: &'static [&'static str] = &[
+        "kv",
+        "kp",
+        "lambda1",
+        "lambda2_s",
+        "lambda3_m",
+        "comm_delay_s",
+    ];
 
     /// The order [`AccFields::draw`] draws them in, with `ka`.
     pub(crate) const ORDER_WITH_KA: &'static [&'static str] = &[

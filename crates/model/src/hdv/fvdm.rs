@@ -157,12 +157,12 @@ impl FvdmSpec {
     /// The fields, β (≥ 0) drawn between α and τ.
     fn fields(&self) -> OvFields<'_, 1> {
         let beta = ("beta_per_s", &self.beta_per_s, Rule::NonNegative);
-        OvFields {
-            alpha_per_s: &self.alpha_per_s,
-            between: [beta],
-            tau_s: &self.tau_s,
-            spacing_m: self.spacing_m.as_ref(),
-        }
+        OvFields::new(
+            &self.alpha_per_s,
+            [beta],
+            &self.tau_s,
+            self.spacing_m.as_ref(),
+        )
     }
 }
 

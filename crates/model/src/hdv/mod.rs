@@ -72,7 +72,21 @@ pub(crate) struct OvDriver<const N: usize> {
     pub shift_mps: f64,
 }
 
-impl<const N: usize> OvFields<'_, N> {
+impl<'a, const N: usize> OvFields<'a, N> {
+    pub(crate) fn new(
+        alpha_per_s: &'a ParamSpec,
+        between: [Field<'a>; N],
+        tau_s: &'a TauSpec,
+        spacing_m: Option<&'a ParamSpec>,
+    ) -> Self {
+        OvFields {
+            alpha_per_s,
+            between,
+            tau_s,
+            spacing_m,
+        }
+    }
+
     /// The shapes, in the order they are drawn.
     pub(crate) fn check(&self, count: usize) -> Result<(), ParamError> {
         self.alpha_per_s.check("alpha_per_s", count)?;

@@ -138,12 +138,7 @@ impl ModelSpec for OvmSpec {
 impl OvmSpec {
     /// The fields, none drawn between α and τ.
     fn fields(&self) -> OvFields<'_, 0> {
-        OvFields {
-            alpha_per_s: &self.alpha_per_s,
-            between: [],
-            tau_s: &self.tau_s,
-            spacing_m: self.spacing_m.as_ref(),
-        }
+        OvFields::new(&self.alpha_per_s, [], &self.tau_s, self.spacing_m.as_ref())
     }
 }
 
