@@ -9,6 +9,7 @@ mod analyze;
 mod conventions;
 mod corpus;
 mod cut_in;
+mod design;
 mod determinism;
 mod doc_commands;
 mod ensemble;

@@ -11,6 +11,8 @@
 //!   [`wilson95`] interval (`wilson.rs`) and the [`Spread`] (`spread.rs`) of each metric;
 //! - [`analyze_seeds`] (`seed_analysis.rs`, `stopgo analyze --seeds A:B`): n* and ω̄ of every
 //!   seed's population, their spreads and the distribution of n*;
+//! - [`n_star_robust`] (`n_star_robust.rs`): the n that holds for ≥ 95 % of the seeds'
+//!   populations, with the Wilson interval of that share;
 //! - [`SeedRange`] (`seed_range.rs`): `A:B`, B excluded, checked.
 //!
 //! Seeds run in parallel on a rayon pool and come back in seed order (stopgo-parallel's
@@ -49,6 +51,7 @@
 //! ```
 
 pub mod error;
+pub mod n_star_robust;
 pub mod run_ensemble;
 pub mod seed_analysis;
 pub mod seed_range;
@@ -56,6 +59,7 @@ pub mod spread;
 pub mod wilson;
 
 pub use error::EnsembleError;
+pub use n_star_robust::{n_star_robust, NStarRobust, ROBUST_SHARE};
 pub use run_ensemble::{
     has_cav_chain, run_ensemble, CollisionProbability, EnsembleOptions, EnsembleRun,
     EnsembleSpread, EnsembleSummary, SeedRun,

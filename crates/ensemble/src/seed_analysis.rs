@@ -10,6 +10,7 @@ use stopgo_parallel::run_in_order;
 use stopgo_scenario::{LoadedScenario, Overrides};
 
 use crate::error::{pool, EnsembleError};
+use crate::n_star_robust::{n_star_robust, NStarRobust};
 use crate::run_ensemble::prepare;
 use crate::seed_range::SeedRange;
 use crate::spread::Spread;
@@ -53,6 +54,9 @@ pub struct SeedAnalysis {
     pub spread: PredictionSpread,
     /// The distribution of n*: each value that occurs, in increasing order, with its count.
     pub n_star_counts: Vec<NStarCount>,
+    /// The n that holds for ≥ 95 % of the seeds' populations, with its Wilson interval
+    /// (null without seeds with a chain).
+    pub n_star_robust: Option<NStarRobust>,
 }
 
 impl SeedAnalysis {
@@ -117,6 +121,8 @@ pub fn analyze_seeds(
             n_star: Spread::of_present(runs.iter().map(|r| r.n_star.map(f64::from))),
             omega_bar_rad_s: Spread::of_present(runs.iter().map(|r| Some(r.omega_bar_rad_s))),
         },
+        n_star_robust: chain_cav
+            .and_then(|_| n_star_robust(&runs.iter().map(|r| r.n_star).collect::<Vec<_>>())),
         n_star_counts: counts
             .into_iter()
             .map(|(n_star, seeds)| NStarCount { n_star, seeds })

@@ -16,6 +16,30 @@ use super::csv_row;
 use super::error::SweepError;
 use super::sweep_file::SweepFile;
 
+/// What the output file needs to know of the runs that write it: its header and how each
+/// run's row starts (a sweep's, or any other batch of indexed runs that writes one CSV row
+/// per run, as `stopgo design` does).
+pub trait RowLayout {
+    /// The header line, with its newline.
+    fn header(&self) -> String;
+    /// The start of run `run`'s row that identifies it (resume checks it).
+    fn row_prefix(&self, run: usize) -> String;
+    /// Run `run` in words, for an error.
+    fn describe(&self, run: usize) -> String;
+}
+
+impl RowLayout for SweepFile {
+    fn header(&self) -> String {
+        csv_row::header(self)
+    }
+    fn row_prefix(&self, run: usize) -> String {
+        csv_row::row_prefix(self, run)
+    }
+    fn describe(&self, run: usize) -> String {
+        SweepFile::describe(self, run)
+    }
+}
+
 /// `FILE.csv.partial`, beside `FILE.csv`.
 pub fn partial_path(target: &Path) -> PathBuf {
     let mut name = target.as_os_str().to_owned();
@@ -38,9 +62,9 @@ pub enum OutputPlan {
 /// Rows of `runs` that `path` holds, checked against the sweep: the header must match and row
 /// j must be run `runs[j]` with this sweep's axis values. Returns (rows, bytes of the header
 /// and whole rows).
-pub fn read_rows(
+pub fn read_rows<L: RowLayout + ?Sized>(
     path: &Path,
-    sweep: &SweepFile,
+    sweep: &L,
     runs: &[usize],
 ) -> Result<(usize, u64), SweepError> {
     let refuse = |message: String| SweepError::Output {
@@ -49,7 +73,7 @@ pub fn read_rows(
     };
     let file = File::open(path).map_err(|e| SweepError::io(path, e))?;
     let mut reader = BufReader::new(file);
-    let header = csv_row::header(sweep);
+    let header = sweep.header();
     let mut line = Vec::new();
     let mut kept = 0u64;
     let mut rows = 0usize;
@@ -79,7 +103,7 @@ pub fn read_rows(
                     runs.len()
                 )));
             };
-            if !text.starts_with(&csv_row::row_prefix(sweep, run)) {
+            if !text.starts_with(&sweep.row_prefix(run)) {
                 return Err(refuse(format!(
                     "row {} should be run {run} with this sweep's values ({}), it starts `{}`: \
                      written by another sweep or shard",
@@ -96,9 +120,9 @@ pub fn read_rows(
 }
 
 /// Decides what to do with `target` (see [`OutputPlan`]) without touching anything.
-pub fn plan(
+pub fn plan<L: RowLayout + ?Sized>(
     target: &Path,
-    sweep: &SweepFile,
+    sweep: &L,
     runs: &[usize],
     resume: bool,
     force: bool,
@@ -169,7 +193,11 @@ pub struct OutputFile {
 impl OutputFile {
     /// Opens the partial file as `plan` says (never for [`OutputPlan::Complete`]): a new file
     /// with the header, or the old one cut after its last whole row.
-    pub fn open(target: &Path, sweep: &SweepFile, plan: &OutputPlan) -> Result<Self, SweepError> {
+    pub fn open<L: RowLayout + ?Sized>(
+        target: &Path,
+        sweep: &L,
+        plan: &OutputPlan,
+    ) -> Result<Self, SweepError> {
         let partial = partial_path(target);
         let io = |e| SweepError::io(&partial, e);
         let keep = match plan {
@@ -185,7 +213,7 @@ impl OutputFile {
             f
         };
         if keep == 0 {
-            file.write_all(csv_row::header(sweep).as_bytes())
+            file.write_all(sweep.header().as_bytes())
                 .and_then(|_| file.flush())
                 .map_err(io)?;
         }
