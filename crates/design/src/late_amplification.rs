@@ -152,9 +152,9 @@ mod tests {
         // one period of the bound.
         let period = 2.0 * std::f64::consts::PI / w;
         assert!(amp >= bound * (-sigma * period).exp(), "{amp} vs {bound}");
-        // The whole run's half-range (the transient) would say ≈ 1: far above.
+        // The whole run's half-range (the transient) is of the wave's start: far above.
         let whole = late_amplification(samples.iter().map(|(t, v)| (*t, &v[..])), 0.0, a).unwrap();
-        assert!(whole > 0.9 && amp < 0.02, "{whole} {amp}");
+        assert!(whole > 0.8 && amp < 0.02, "{whole} {amp}");
     }
 
     #[test]

@@ -116,7 +116,7 @@ fn a_k1_zero_cav_loses_k2_over_k2_plus_k3_of_the_leaders_lost_distance() {
 
 #[test]
 fn after_a_step_a_k1_zero_cav_settles_short_of_the_new_speed() {
-    let (k2, k3, delta) = (1.0, 0.5, -2.0);
+    let (k2, k3, delta) = (1.0, 0.5, -0.5);
     let d = Disturbance {
         name: "step".into(),
         duration_s: 30.0,
