@@ -84,7 +84,7 @@ pub struct DesignArgs {
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = share)]
     pub penetration: Vec<f64>,
     /// The n* a candidate needs to be run (default: the HDVs each CAV leads — string stable).
-    #[arg(long, value_name = "N", value_parser = super::flags::count_usize)]
+    #[arg(long, value_name = "N")]
     pub min_n_star: Option<usize>,
     /// Safe only if every run's least bumper-to-bumper gap is at least this, m.
     #[arg(long, value_name = "M", default_value_t = Thresholds::default().min_gap_m, value_parser = super::flags::finite, allow_negative_numbers = true)]

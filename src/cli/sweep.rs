@@ -64,9 +64,30 @@ pub struct SweepArgs {
     /// Replace an existing output (and an interrupted sweep's partial file).
     #[arg(long)]
     pub force: bool,
+    /// Write the per-value summary (for every axis value: runs, collided with the Wilson
+    /// 95 % interval, share string stable, amplification and min-gap quantiles) to this CSV;
+    /// the table goes to stderr unless --quiet. Needs --out (or --merge).
+    #[arg(long, value_name = "FILE.csv")]
+    pub by_value: Option<PathBuf>,
     /// No progress bar, no notes on stderr.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// The per-value summary of a finished sweep's CSV text: the table on stderr, the CSV to
+/// `--by-value`.
+fn by_value(args: &SweepArgs, text: &str) -> Result<(), CliError> {
+    let Some(target) = &args.by_value else {
+        return Ok(());
+    };
+    let summaries = stopgo_sweep::value_summary::value_summaries(text)
+        .map_err(|m| CliError::Failed(format!("--by-value: {m}")))?;
+    PendingFile::create(target, args.force)?
+        .write_and_commit(stopgo_sweep::value_summary::to_csv(&summaries).as_bytes())?;
+    if !args.quiet {
+        eprint!("{}", stopgo_sweep::value_summary::table(&summaries));
+    }
+    Ok(())
 }
 
 /// `--out` must be a `.csv` (any case), SPEC §7.
@@ -105,6 +126,11 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
         return Err(CliError::BadInput("--threads must be at least 1".into()));
     }
     check_out(&args)?;
+    if args.by_value.is_some() && args.out.is_none() {
+        return Err(CliError::BadInput(
+            "--by-value needs --out (the sweep's CSV)".into(),
+        ));
+    }
     let sweep = SweepFile::from_file(path).map_err(cli_error)?;
     let options = SweepOptions {
         threads: args.threads,
@@ -201,6 +227,13 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
             );
         }
     }
+    if let (Some(out), Some(_)) = (&args.out, &args.by_value) {
+        if args.shard.is_none() {
+            let text = std::fs::read_to_string(out)
+                .map_err(|e| CliError::Failed(format!("{}: cannot read: {e}", out.display())))?;
+            by_value(&args, &text)?;
+        }
+    }
     Ok(())
 }
 
@@ -219,6 +252,7 @@ fn merge(args: &SweepArgs, inputs: &[PathBuf]) -> Result<(), CliError> {
         .map(|p| PendingFile::create(p, args.force))
         .transpose()?;
     let text = merge_files(inputs, sweep.as_ref()).map_err(cli_error)?;
+    by_value(args, &text)?;
     match pending {
         Some(file) => file.write_and_commit(text.as_bytes())?,
         None => {

@@ -135,6 +135,16 @@ pub(crate) struct RawPenetration {
     accel_bounds_mps2: Option<[f64; 2]>,
 }
 
+impl RawAxis {
+    /// The controller object of a penetration axis, as written (axes inside it edit it).
+    pub(crate) fn penetration_controller(&self) -> Option<Value> {
+        self.penetration.as_ref().map(|p| p.controller.clone())
+    }
+}
+
+/// Where an axis inside the penetration axis points: `/penetration/controller/...`.
+pub const INSIDE_PENETRATION: &str = "/penetration/";
+
 impl Axis {
     /// Checks axis `k` of sweep file `file`.
     pub(crate) fn from_raw(raw: RawAxis, k: usize, file: &str) -> Result<Axis, SweepError> {
@@ -297,7 +307,7 @@ fn penetration_axis(p: RawPenetration, k: usize, file: &str) -> Result<Axis, Swe
 }
 
 /// The CAV controller of a penetration axis (the same object as a `cav` group's).
-fn controller_spec(v: &Value) -> Result<CavControllerSpec, (String, String)> {
+pub(crate) fn controller_spec(v: &Value) -> Result<CavControllerSpec, (String, String)> {
     let field = "controller".to_string();
     match v.as_object() {
         Some(obj) if obj.contains_key("type") => {}

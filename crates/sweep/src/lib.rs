@@ -54,6 +54,7 @@ pub mod run_setup;
 pub mod run_sweep;
 pub mod shard;
 pub mod sweep_file;
+pub mod value_summary;
 
 pub use axis::{Axis, AxisTarget, AxisValues};
 pub use error::SweepError;

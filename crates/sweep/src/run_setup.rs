@@ -5,7 +5,7 @@ use std::borrow::Cow;
 
 use serde_json::Value;
 
-use super::axis::AxisTarget;
+use super::axis::{controller_spec, AxisTarget, INSIDE_PENETRATION};
 use super::error::SweepError;
 use super::json_pointer;
 use super::sweep_file::SweepFile;
@@ -71,12 +71,32 @@ impl SweepFile {
     pub fn setup(&self, run: usize) -> Result<RunSetup, SweepError> {
         let mut value = self.base.clone();
         let values = self.values(run);
+        // Axes inside the penetration axis edit its controller, not the scenario.
+        let mut inside = self
+            .penetration_controller
+            .as_ref()
+            .map(|c| serde_json::json!({"penetration": {"controller": c}}));
+        let mut edited = false;
         for (axis, v) in self.axes.iter().zip(&values) {
             if let AxisTarget::Pointer(p) = &axis.target {
-                json_pointer::set(&mut value, p, v.clone().into_owned())
+                let doc = match &mut inside {
+                    Some(doc) if p.starts_with(INSIDE_PENETRATION) => {
+                        edited = true;
+                        doc
+                    }
+                    _ => &mut value,
+                };
+                json_pointer::set(doc, p, v.clone().into_owned())
                     .map_err(|m| self.bad_run(run, format!("\"{p}\" {m}")))?;
             }
         }
+        let controller = match (&inside, edited) {
+            (Some(doc), true) => Some(
+                controller_spec(&doc["penetration"]["controller"])
+                    .map_err(|(f, m)| self.bad_run(run, format!("penetration.{f}: {m}")))?,
+            ),
+            _ => None,
+        };
         // The edited text, for anything that reports the scenario it ran.
         let text = serde_json::to_string(&value).unwrap_or_default();
         let loaded =
@@ -88,6 +108,10 @@ impl SweepFile {
         for (axis, v) in self.axes.iter().zip(&values) {
             if let AxisTarget::Penetration(p) = &axis.target {
                 let share = v.as_f64().unwrap_or(0.0);
+                let mut p = p.as_ref().clone();
+                if let Some(c) = &controller {
+                    p.controller = c.clone();
+                }
                 let n = p
                     .apply(share, &mut prepared)
                     .map_err(|m| self.bad_run(run, format!("penetration: {m}")))?;

@@ -21,7 +21,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::Value;
 
-use super::axis::{Axis, AxisTarget, RawAxis};
+use super::axis::{Axis, AxisTarget, RawAxis, INSIDE_PENETRATION};
 use super::error::SweepError;
 use super::json_pointer;
 use super::run_list::{Combine, RunList};
@@ -59,6 +59,9 @@ pub struct SweepFile {
     pub frequency_domain: bool,
     /// The runs.
     pub runs: RunList,
+    /// The penetration axis's controller as written, for axes inside it
+    /// (`/penetration/controller/k2`); None without a penetration axis.
+    pub penetration_controller: Option<Value>,
 }
 
 impl SweepFile {
@@ -122,6 +125,7 @@ impl SweepFile {
                 "a scenario is a JSON object",
             ));
         }
+        let penetration_controller = raw.axes.iter().find_map(RawAxis::penetration_controller);
         let axes = raw
             .axes
             .into_iter()
@@ -132,6 +136,36 @@ impl SweepFile {
         let mut penetration = None;
         for (k, axis) in axes.iter().enumerate() {
             match &axis.target {
+                AxisTarget::Pointer(p) if p.starts_with(INSIDE_PENETRATION) => {
+                    let here = format!("axes[{k}].pointer");
+                    let Some(ctrl) = &penetration_controller else {
+                        return Err(SweepError::bad(
+                            file,
+                            here,
+                            format!("\"{p}\" points inside a penetration axis, and there is none"),
+                        ));
+                    };
+                    if !p.starts_with("/penetration/controller/") {
+                        return Err(SweepError::bad(
+                            file,
+                            here,
+                            format!(
+                                "\"{p}\": inside a penetration axis only its controller \
+                                     (/penetration/controller/...) is swept"
+                            ),
+                        ));
+                    }
+                    let doc = serde_json::json!({"penetration": {"controller": ctrl}});
+                    json_pointer::check(&doc, p)
+                        .map_err(|m| SweepError::bad(file, &here, format!("\"{p}\" {m}")))?;
+                    if !pointers.insert(p.as_str()) {
+                        return Err(SweepError::bad(
+                            file,
+                            here,
+                            format!("\"{p}\" is set by an earlier axis too"),
+                        ));
+                    }
+                }
                 AxisTarget::Pointer(p) => {
                     let here = format!("axes[{k}].pointer");
                     json_pointer::check(&base, p)
@@ -167,6 +201,7 @@ impl SweepFile {
             combine: raw.combine,
             frequency_domain: raw.frequency_domain,
             runs,
+            penetration_controller,
         })
     }
 
