@@ -209,10 +209,10 @@ fn bad_batteries_and_flags_are_bad_input() {
     let d = s.dir.path();
     let broken = write_json_str(d, "broken.json", &json!({"format": 1, "disturbances": []}));
     for args in [
-        vec!["design", s.scenario.as_str(), "--battery", broken.as_str()],
-        vec!["design", s.scenario.as_str(), "--penetration", "1.5"],
-        vec!["design", s.scenario.as_str(), "--k1", "1:0"],
-        vec!["design", s.scenario.as_str(), "--out", "x.txt"],
+        ["design", s.scenario.as_str(), "--battery", broken.as_str()],
+        ["design", s.scenario.as_str(), "--penetration", "1.5"],
+        ["design", s.scenario.as_str(), "--k1", "1:0"],
+        ["design", s.scenario.as_str(), "--out", "x.txt"],
     ] {
         let out = stopgo(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");

@@ -71,7 +71,7 @@ impl LateAmplitude {
 
     /// The largest half-range over the followers divided by `size_mps`.
     pub fn amplification(&self, size_mps: f64) -> Option<f64> {
-        if self.samples == 0 || !(size_mps > 0.0) {
+        if self.samples == 0 || size_mps.is_nan() || size_mps <= 0.0 {
             return None;
         }
         let half = self

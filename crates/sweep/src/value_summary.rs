@@ -165,7 +165,7 @@ pub fn to_csv(s: &[ValueSummary]) -> String {
             cell(g[1]),
             cell(g[2]),
         ];
-        let _ = w.write_record(&record);
+        let _ = w.write_record(record);
     }
     let _ = w.flush();
     out.push_str(&String::from_utf8_lossy(
@@ -197,19 +197,19 @@ pub fn table(s: &[ValueSummary]) -> String {
         }
         let a = v.amplification.map(|a| a.map(Some)).unwrap_or([None; 3]);
         let g = v.min_gap_m.map(|a| a.map(Some)).unwrap_or([None; 3]);
+        let wilson = format!(
+            "[{:.3}, {:.3}]",
+            v.collided_wilson95[0], v.collided_wilson95[1]
+        );
+        let amp = format!("{}/{}/{}", f(a[0]), f(a[1]), f(a[2]));
+        let gap = format!("{}/{}/{}", f(g[0]), f(g[1]), f(g[2]));
         let _ = writeln!(
             t,
-            "  {:>14} {:>5} {:>8} {:>16} {:>7} {:>20} {:>22}",
+            "  {:>14} {:>5} {:>8} {wilson:>16} {:>7} {amp:>20} {gap:>22}",
             v.value,
             v.runs,
             v.collided,
-            format!(
-                "[{:.3}, {:.3}]",
-                v.collided_wilson95[0], v.collided_wilson95[1]
-            ),
             f(v.string_stable_share),
-            format!("{}/{}/{}", f(a[0]), f(a[1]), f(a[2])),
-            format!("{}/{}/{}", f(g[0]), f(g[1]), f(g[2])),
         );
     }
     t
