@@ -31,7 +31,7 @@ use crate::progress::Progress;
     With --seeds A:B (seeds A to B-1) the prediction is made for every seed's population;\n  \
     --json prints {\"scenario\", \"seeds\": [...], \"omega_points\", \"chain_cav\", \"chain_hdvs\",\n  \
     \"runs\": [{\"seed\", \"n_star\", \"omega_bar_rad_s\"}], \"spread\": {\"n_star\", \"omega_bar_rad_s\":\n  \
-    {\"n\", \"min\", \"q1\", \"median\", \"q3\", \"max\", \"mean\"}}, \"n_star_counts\": [{\"n_star\", \"seeds\"}]}.\n\n\
+    {\"n\", \"min\", \"q1\", \"median\", \"q3\", \"max\", \"mean\"}}, \"n_star_counts\": [{\"n_star\", \"seeds\"}],\n  \"n_star_robust\": {\"n\", \"holding\", \"seeds\", \"share\", \"wilson95\"}}.\n\n\
     Exit status: 0 done, 1 failed, 2 bad input.")]
 pub struct AnalyzeArgs {
     /// Scenario file (JSON, format 1).
@@ -188,6 +188,13 @@ fn seeds_table(a: &SeedAnalysis) -> String {
             .map(|c| format!("n* = {}: {}", c.n_star, c.seeds))
             .collect();
         let _ = writeln!(s, "seeds by n*: {}", counts.join(", "));
+        if let Some(r) = &a.n_star_robust {
+            let _ = writeln!(
+                s,
+                "robust n* (holds for ≥ 95 % of the populations): {} — {} of {} seeds, Wilson 95 % [{:.3}, {:.3}]",
+                r.n, r.holding, r.seeds, r.wilson95[0], r.wilson95[1]
+            );
+        }
     }
     s.push_str(&line("ω̄ (rad/s)", &a.spread.omega_bar_rad_s, 6));
     s
