@@ -54,6 +54,10 @@ fn an_axis_inside_a_missing_penetration_axis_is_refused() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("there is none"), "{e}");
+    // A field the controller does not have: the pointer may add it (as it may add a key to
+    // a scenario object), and the run's check refuses the controller, before any run.
     let text = SWEEP.replace("/penetration/controller/k2", "/penetration/controller/k9");
-    assert!(SweepFile::from_text(&text, "pen.json", Path::new(".")).is_err());
+    let sweep = SweepFile::from_text(&text, "pen.json", Path::new(".")).unwrap();
+    let e = sweep.setup(0).unwrap_err().to_string();
+    assert!(e.contains("penetration.controller"), "{e}");
 }
