@@ -158,7 +158,7 @@ impl DesignPlan {
             candidate: c,
             disturbance: self.input.battery.disturbances[d].name.clone(),
             seed,
-            source,
+            source: Box::new(source),
         };
         let p = variant.prepare(seed)?;
         let mut summary = p

@@ -13,7 +13,7 @@ pub enum DesignError {
     Scenario(String),
     /// The frequency-domain screen cannot be made.
     #[error(transparent)]
-    Analysis(#[from] AnalysisError),
+    Analysis(Box<AnalysisError>),
     /// A flag's value is refused.
     #[error("{0}")]
     Usage(String),
@@ -23,7 +23,7 @@ pub enum DesignError {
         candidate: usize,
         disturbance: String,
         seed: u64,
-        source: SummaryRunError,
+        source: Box<SummaryRunError>,
     },
     /// A design CSV that cannot be read back.
     #[error("{file}: {message}")]
@@ -47,6 +47,12 @@ impl DesignError {
             DesignError::Run { source, .. } => source.is_bad_input(),
             DesignError::Threads { .. } | DesignError::Interrupted { .. } => false,
         }
+    }
+}
+
+impl From<AnalysisError> for DesignError {
+    fn from(e: AnalysisError) -> Self {
+        DesignError::Analysis(Box::new(e))
     }
 }
 
