@@ -10,6 +10,7 @@ mod progress;
 use clap::Parser;
 
 fn main() {
+    ignore_file_size_signal();
     let args = match cli::Cli::try_parse() {
         Ok(args) => args,
         // A bad number is one line naming the flag, like every other bad input.
@@ -27,5 +28,15 @@ fn main() {
             eprintln!("stopgo: {err}");
             std::process::exit(err.exit_code());
         }
+    }
+}
+
+/// A file-size limit (`ulimit -f`) would kill the process with SIGXFSZ mid-write, leaving
+/// partial files; ignored, the write fails with EFBIG and the run reports it and cleans up.
+fn ignore_file_size_signal() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in main, before any thread exists; SIG_IGN runs no handler.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
 }

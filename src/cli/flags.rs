@@ -84,16 +84,36 @@ pub fn live_addr(s: &str) -> Result<std::net::SocketAddr, String> {
     s.parse::<SocketAddr>().map_err(|_| bad())
 }
 
-/// `--speed X|max`: simulated seconds per wall-clock second, finite and > 0; `max` (infinity)
-/// does not pace.
+/// The slowest `--speed`: a million times slower than real time. Below it a step's wall time
+/// soon exceeds what a clock can hold, and nobody watches that long.
+pub const SPEED_MIN: f64 = 1e-6;
+
+/// `--speed X|max`: simulated seconds per wall-clock second, finite and ≥ [`SPEED_MIN`];
+/// `max` (infinity) does not pace.
 pub fn speed(s: &str) -> Result<f64, String> {
     if s.trim().eq_ignore_ascii_case("max") {
         return Ok(f64::INFINITY);
     }
     match number(s) {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) if v.is_finite() && v >= SPEED_MIN => Ok(v),
         _ => Err(format!(
-            "must be a multiple of real time > 0 (1 is real time) or 'max', got '{s}'"
+            "must be a multiple of real time from {SPEED_MIN:e} (1 is real time) or 'max', \
+             got '{s}'"
+        )),
+    }
+}
+
+/// The longest `--linger`, about 32 years: longer is a slip (leave the flag out to stay until
+/// Ctrl-C), and the clock could not add it.
+pub const LINGER_MAX_S: f64 = 1e9;
+
+/// `--linger S`: a time from 0 to [`LINGER_MAX_S`] seconds.
+pub fn linger_s(s: &str) -> Result<f64, String> {
+    match number(s)? {
+        v if v.is_finite() && (0.0..=LINGER_MAX_S).contains(&v) => Ok(v),
+        v => Err(format!(
+            "must be a time from 0 to {LINGER_MAX_S:e} s (leave --linger out to stay until \
+             Ctrl-C), got {v:e}"
         )),
     }
 }

@@ -114,7 +114,7 @@ pub struct RunArgs {
     pub speed: Option<f64>,
     /// With --live: keep serving the last frame S seconds after the run, then exit (default:
     /// until Ctrl-C).
-    #[arg(long, value_name = "S", requires = "live", value_parser = super::flags::time_s, allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", requires = "live", value_parser = super::flags::linger_s, allow_negative_numbers = true)]
     pub linger: Option<f64>,
 }
 
@@ -591,7 +591,10 @@ fn start_live(addr: SocketAddr) -> Result<LiveServer, CliError> {
 
 /// After the run: the last frame stays on screen for `linger_s`, or until Ctrl-C.
 fn linger(live: &LiveServer, linger_s: Option<f64>, quiet: bool) {
-    let until = linger_s.map(|s| Instant::now() + Duration::from_secs_f64(s));
+    // A linger the clock cannot add (the flag bounds it) stays until Ctrl-C.
+    let until = linger_s
+        .and_then(|s| Duration::try_from_secs_f64(s).ok())
+        .and_then(|d| Instant::now().checked_add(d));
     if !quiet {
         match linger_s {
             None => eprintln!(

@@ -153,7 +153,15 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
                 &mut progress,
             );
             let _ = lock.flush();
-            r
+            // A reader that closed stdout (`| head`) has what it wanted: no failure.
+            match r {
+                Err(SweepError::Io { source, .. })
+                    if source.kind() == std::io::ErrorKind::BrokenPipe =>
+                {
+                    return Ok(());
+                }
+                r => r,
+            }
         }
     };
     // The bar goes before any message (the closure's borrow ends with its last use above).

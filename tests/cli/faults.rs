@@ -434,6 +434,113 @@ fn a_file_size_limit_mid_run_leaves_no_partial_file_and_finishes_the_log() {
 }
 
 #[test]
+fn a_plain_file_size_limit_is_a_write_error_not_a_signal() {
+    // `ulimit -f` without trapping SIGXFSZ: the signal would kill the process (status 153
+    // in a shell) with its temporary files left; stopgo ignores it and reports the error.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = write(dir.path(), "run.json", &platoon(50, 100.0));
+    let (csv, sum) = (dir.path().join("run.csv"), dir.path().join("summary.json"));
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -f 200 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_stopgo"))
+        .args(["run", s(&scenario), "--quiet", "--csv", s(&csv)])
+        .args(["--summary", s(&sum)])
+        .output()
+        .expect("sh");
+    let err = one_message(&out, 1);
+    assert!(err.contains("File too large"), "{err}");
+    assert_eq!(names(dir.path()), ["run.json"], "partial files left");
+}
+
+#[test]
+fn an_address_space_limit_is_taken_into_account_before_the_run() {
+    // Under `ulimit -v` a million vehicles (about 3.6 GB) cannot fit in 2 GB: refused up
+    // front with the estimate (exit 2), instead of an allocation abort (exit 134) with
+    // temporary files left behind.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = write(dir.path(), "big.json", &platoon(1_000_000, 1.0));
+    let csv = dir.path().join("run.csv");
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 2000000 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_stopgo"))
+        .args(["run", s(&scenario), "--quiet", "--csv", s(&csv)])
+        .output()
+        .expect("sh");
+    let err = one_message(&out, 2);
+    assert!(err.contains("vehicles[0].count"), "{err}");
+    assert!(err.contains("need about"), "{err}");
+    assert_eq!(names(dir.path()), ["big.json"], "partial files left");
+}
+
+#[test]
+fn absurd_sensor_and_link_rates_are_refused_before_the_first_step() {
+    // A rate of 1e308 Hz used to spin inside the first step, deaf to signals.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let base = json!({"format": 1, "name": "rates", "equilibrium_speed_mps": 20.0,
+        "time": {"dt_s": 0.05, "duration_s": 10.0}});
+    let perception = json!({"type": "cav", "count": 2,
+        "controller": {"type": "acc", "kv": 0.6, "kp": 0.2, "lambda2_s": 1.0},
+        "perception": {"rate_hz": 1e308, "gap_sd_m": 0.5}});
+    let v2v = json!({"type": "cav", "count": 2,
+        "controller": {"type": "cacc", "kv": 0.6, "kp": 0.2, "lambda2_s": 0.6, "ka": 0.8},
+        "v2v": {"rate_hz": 1e7}});
+    for (group, field) in [
+        (perception, "vehicles[0].perception.rate_hz"),
+        (v2v, "vehicles[0].v2v.rate_hz"),
+    ] {
+        let mut scenario = base.clone();
+        scenario["vehicles"] = json!([group]);
+        let file = write(dir.path(), "rates.json", &scenario);
+        let start = Instant::now();
+        let out = stopgo(&["run", s(&file), "--quiet"]);
+        let err = one_message(&out, 2);
+        assert!(err.contains(field), "{err}");
+        assert!(err.contains("at most 20000 Hz"), "{err}");
+        assert!(start.elapsed() < Duration::from_secs(60));
+    }
+    // 1000 updates in a step are still taken.
+    let mut fine = base.clone();
+    fine["vehicles"] = json!([{"type": "cav", "count": 2,
+        "controller": {"type": "acc", "kv": 0.6, "kp": 0.2, "lambda2_s": 1.0},
+        "perception": {"rate_hz": 20000.0}}]);
+    let file = write(dir.path(), "fine.json", &fine);
+    let out = stopgo(&["run", s(&file), "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn a_sweep_whose_reader_leaves_early_is_no_failure() {
+    use std::io::{BufRead, BufReader};
+    // `stopgo sweep grid.json | head -1`: the rows meet a closed pipe.
+    let dir = tempfile::tempdir().expect("temp dir");
+    write(dir.path(), "base.json", &platoon(20, 5.0));
+    let sweep = write(
+        dir.path(),
+        "grid.json",
+        &json!({"format": 1, "scenario": "base.json",
+            "axes": [{"pointer": "/seed", "range": [0, 4000]}]}),
+    );
+    let mut child = bin()
+        .args(["sweep", s(&sweep), "--quiet", "--threads", "1"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().expect("stdout"))
+        .read_line(&mut first)
+        .expect("the header");
+    // The read end is closed here, with most rows still to come.
+    let out = child.wait_with_output().expect("wait");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!first.is_empty());
+    assert!(err.is_empty(), "{err}");
+    assert_eq!(out.status.code(), Some(0), "{err}");
+}
+
+#[test]
 fn an_output_folder_that_cannot_be_written_exits_1_before_running() {
     let dir = tempfile::tempdir().expect("tempdir");
     let scenario = write(dir.path(), "run.json", &platoon(3, 5.0));

@@ -314,6 +314,8 @@ fn bad_live_flags_are_bad_input_and_a_busy_port_a_failed_run() {
         (vec!["--live", "nohost"], "HOST:PORT or PORT"),
         (vec!["--live", "127.0.0.1:99999"], "HOST:PORT or PORT"),
         (vec!["--live", "0", "--speed", "0"], "--speed"),
+        (vec!["--live", "0", "--speed", "1e-300"], "--speed"),
+        (vec!["--live", "0", "--speed", "max", "--linger", "1e20"], "--linger"),
         (vec!["--live", "0", "--speed", "fast"], "'max'"),
         (vec!["--speed", "2"], "--live"),
         (vec!["--linger", "2"], "--live"),
@@ -331,4 +333,108 @@ fn bad_live_flags_are_bad_input_and_a_busy_port_a_failed_run() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("cannot listen on 127.0.0.1:"), "{err}");
+}
+
+/// Sends `signal` (e.g. "INT") to the process.
+fn signal(child: &Child, signal: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+}
+
+/// Waits for the "run over" line (or the process's exit, which closes stderr).
+fn run_over(lines: &mpsc::Receiver<String>) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+        match lines.recv_timeout(left) {
+            Ok(line) if line.starts_with("stopgo: run over") => return,
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    panic!("no 'run over' on stderr");
+}
+
+/// Slack on top of the linger: the server's grace for its clients
+/// (`stopgo_sinks::live::STOP_GRACE`) twice (the stop and the runtime's shutdown), and
+/// process start and exit on a loaded machine.
+const EXIT_SLACK: Duration = Duration::from_secs(15);
+
+#[test]
+fn an_idle_socket_does_not_keep_the_process_alive_after_the_linger() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario(dir.path(), 2.0);
+    let out = dir.path().join("a.mcap");
+    let (mut child, lines) = spawn(&[
+        "run",
+        &file,
+        "--live",
+        "0",
+        "--speed",
+        "max",
+        "--linger",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let url = announced_url(&lines);
+    // A TCP connection that never says a word: no WebSocket handshake at all.
+    let idle = TcpStream::connect(url.trim_start_matches("ws://")).unwrap();
+    run_over(&lines);
+    let start = Instant::now();
+    assert!(exits_within(&mut child, Duration::from_secs(1) + EXIT_SLACK).success());
+    let took = start.elapsed();
+    drop(idle);
+    assert!(out.is_file(), "the MCAP log is written");
+    eprintln!("exit {took:?} after the run with an idle socket open (linger 1 s)");
+}
+
+#[test]
+fn a_subscriber_that_never_reads_does_not_keep_the_process_alive() {
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough that the unread messages fill every buffer between server and client.
+    let file = scenario(dir.path(), 300.0);
+    let (mut child, lines) = spawn(&[
+        "run", &file, "--live", "0", "--speed", "max", "--linger", "0",
+    ]);
+    let url = announced_url(&lines);
+    let mut socket = connect(&url);
+    let advertise = next_op(&mut socket, "advertise");
+    let subscriptions: Vec<Value> = advertise["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .map(|(i, c)| json!({"id": i, "channelId": c["id"]}))
+        .collect();
+    socket
+        .send(Message::text(
+            json!({"op": "subscribe", "subscriptions": subscriptions}).to_string(),
+        ))
+        .unwrap();
+    // From here on the client never reads; the run (a few seconds) and the stop end anyway.
+    assert!(exits_within(&mut child, Duration::from_secs(45) + EXIT_SLACK).success());
+    drop(socket);
+}
+
+#[test]
+fn a_signal_ends_the_linger_even_with_an_idle_socket_open() {
+    for sig in ["INT", "TERM"] {
+        let dir = tempfile::tempdir().unwrap();
+        let file = scenario(dir.path(), 1.0);
+        // No --linger: the view stays until a signal.
+        let (mut child, lines) = spawn(&["run", &file, "--live", "0", "--speed", "max"]);
+        let url = announced_url(&lines);
+        let idle = TcpStream::connect(url.trim_start_matches("ws://")).unwrap();
+        run_over(&lines);
+        std::thread::sleep(Duration::from_millis(300));
+        assert!(child.try_wait().unwrap().is_none(), "lingers until a signal");
+        signal(&child, sig);
+        let status = exits_within(&mut child, EXIT_SLACK);
+        // After the run a signal only ends the view: the run itself succeeded.
+        assert!(status.success(), "SIG{sig}: {status:?}");
+        drop(idle);
+    }
 }

@@ -98,6 +98,8 @@ impl Prepared {
             ));
         }
         let steps = steps as u64;
+        check_update_rates(&loaded, dt)?;
+        let s = &loaded.scenario;
         let safety = &s.safety;
         if !(safety.ttc_threshold_s.is_finite() && safety.ttc_threshold_s > 0.0) {
             return Err(loaded.error(
@@ -267,6 +269,35 @@ impl Prepared {
     pub fn summary_observer(&self) -> Result<SummaryObserver, stopgo_metrics::MetricsError> {
         SummaryObserver::new(&self.summary_setup())
     }
+}
+
+/// The most sensor updates or V2V messages in one step. Several in a step are already
+/// pointless (the law reads the last at the step's boundary); far more is a slip such as
+/// `1e308`, whose updates one step could never finish.
+pub const MAX_UPDATES_PER_STEP: f64 = 1000.0;
+
+/// Every group's sensor and V2V rates against the step: at most [`MAX_UPDATES_PER_STEP`].
+fn check_update_rates(loaded: &LoadedScenario, dt_s: f64) -> Result<(), ScenarioError> {
+    for (g, group) in loaded.scenario.vehicles.iter().enumerate() {
+        let rates = [
+            ("perception", group.perception.as_ref().map(|p| p.rate_hz)),
+            ("v2v", group.v2v.as_ref().map(|l| l.rate_hz)),
+        ];
+        for (field, rate_hz) in rates {
+            let Some(rate_hz) = rate_hz.filter(|r| r * dt_s > MAX_UPDATES_PER_STEP) else {
+                continue;
+            };
+            return Err(loaded.error(
+                format!("vehicles[{g}].{field}.rate_hz"),
+                format!(
+                    "{rate_hz:e} Hz is more than {MAX_UPDATES_PER_STEP} updates in a step of \
+                     {dt_s} s; at most {:.0} Hz",
+                    MAX_UPDATES_PER_STEP / dt_s
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn leader_of(

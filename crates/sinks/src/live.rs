@@ -15,6 +15,7 @@
 
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use foxglove::websocket::{ChannelView, Client, ServerListener};
 use foxglove::{Context, PartialMetadata, RawChannel, Schema, WebSocketServer};
@@ -88,12 +89,17 @@ impl ServerListener for Channels {
     }
 }
 
+/// How long [`LiveServer::stop`] waits for its clients to close: a client that never reads,
+/// or a socket that never finished its handshake, would otherwise hold the process forever.
+pub const STOP_GRACE: Duration = Duration::from_secs(2);
+
 struct Inner {
     /// Declared first: dropped before the runtime that runs it.
     handle: Mutex<Option<foxglove::WebSocketServerHandle>>,
     channels: Arc<Channels>,
     addr: SocketAddr,
-    runtime: tokio::runtime::Runtime,
+    /// Taken on drop, to shut down without waiting on a stuck client's task.
+    runtime: Option<tokio::runtime::Runtime>,
     /// Keeps the channels' context alive as long as the server.
     _context: Arc<Context>,
 }
@@ -167,7 +173,7 @@ impl LiveServer {
                 handle: Mutex::new(Some(handle)),
                 channels,
                 addr,
-                runtime,
+                runtime: Some(runtime),
                 _context: context,
             }),
         })
@@ -199,17 +205,19 @@ impl LiveServer {
         self.inner.channels.publish(slot, log_time_ns, bytes);
     }
 
-    /// Stops serving: every client is disconnected. Later calls, and
+    /// Stops serving: every client is disconnected, waiting at most [`STOP_GRACE`] for
+    /// them to close (what is left then is dropped with the runtime). Later calls, and
     /// [`publish`](Self::publish) afterwards, do nothing.
     pub fn stop(&self) {
         let handle = match self.inner.handle.lock() {
             Ok(mut h) => h.take(),
             Err(_) => None,
         };
-        if let Some(handle) = handle {
-            let shutdown = handle.stop();
-            self.inner.runtime.block_on(shutdown.wait());
-        }
+        let (Some(handle), Some(runtime)) = (handle, self.inner.runtime.as_ref()) else {
+            return;
+        };
+        let shutdown = handle.stop();
+        let _ = runtime.block_on(async { tokio::time::timeout(STOP_GRACE, shutdown.wait()).await });
     }
 }
 
@@ -219,6 +227,11 @@ impl Drop for Inner {
             if let Some(handle) = h.take() {
                 handle.stop().detach_all();
             }
+        }
+        // A task stuck on a client must not hold the process: give the tasks a moment,
+        // then leave them.
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_timeout(STOP_GRACE);
         }
     }
 }

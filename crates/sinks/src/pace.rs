@@ -43,13 +43,18 @@ impl<'a> Pacer<'a> {
         if !(ahead_s.is_finite() && ahead_s > 0.0) {
             return;
         }
-        let due = start + Duration::from_secs_f64(ahead_s);
+        // A due time past what the clock holds is never reached: wait for the cancel flag.
+        let due = Duration::try_from_secs_f64(ahead_s)
+            .ok()
+            .and_then(|d| start.checked_add(d));
         while !self.cancel.load(Ordering::Relaxed) {
             let now = Instant::now();
-            if now >= due {
-                break;
-            }
-            std::thread::sleep((due - now).min(SLICE));
+            let left = match due {
+                Some(due) if now >= due => break,
+                Some(due) => due - now,
+                None => SLICE,
+            };
+            std::thread::sleep(left.min(SLICE));
         }
     }
 }
@@ -103,6 +108,21 @@ mod tests {
         }
         // 0.8 s simulated at 4x: at least 0.2 s.
         assert!(start.elapsed() >= Duration::from_millis(200));
+    }
+
+    #[test]
+    fn a_wait_past_the_clock_ends_with_the_cancel_flag_not_a_panic() {
+        let cancel = AtomicBool::new(false);
+        let mut slow = Pacer::new(1e-300, &cancel);
+        slow.record(&frame(0.0)).unwrap();
+        std::thread::scope(|scope| {
+            scope.spawn(|| {
+                std::thread::sleep(Duration::from_millis(200));
+                cancel.store(true, Ordering::Relaxed);
+            });
+            slow.record(&frame(1.0)).unwrap();
+        });
+        assert!(cancel.load(Ordering::Relaxed));
     }
 
     #[test]
