@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use stopgo_sweep::csv_row::header;
 use stopgo_sweep::{
-    check_sweep, merge_files, run_sweep, Destination, Shard, SweepFile, SweepOptions,
+    check_sweep, merge_files, run_sweep, Destination, Shard, SweepError, SweepFile, SweepOptions,
 };
 
 use super::shared::{self, CANCEL};
