@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod analyze;
+pub mod calibrate;
 pub mod flags;
 pub mod inspect;
 pub mod metrics;
@@ -69,6 +70,8 @@ pub enum Command {
     /// Safety metrics (TTC, TET, TIT, DRAC, spacing bounds, amplification) of any trajectory
     /// file: CSV or SUMO FCD XML.
     Metrics(metrics::MetricsArgs),
+    /// Car-following models fitted to measured trajectories, one per following vehicle.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 /// Writes `text` to stdout. A reader that leaves early (`stopgo run x.json | head`) is no
@@ -104,5 +107,6 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Schema(args) => schema::run(args),
         Command::Plot(args) => plot::run(args),
         Command::Metrics(args) => metrics::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
     }
 }

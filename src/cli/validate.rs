@@ -30,7 +30,18 @@ use super::CliError;
     Exit status: 0 done, 1 failed (or an error above --max-error), 2 bad input.")]
 pub struct ValidateArgs {
     /// Scenario file (JSON, format 1) on an open road.
-    pub scenario: PathBuf,
+    #[arg(required_unless_present = "measured", conflicts_with = "measured")]
+    pub scenario: Option<PathBuf>,
+    /// A measured platoon instead of a scenario: each follower's speed amplification in the
+    /// band its leader excites, beside the one its calibrated law (--fit) predicts.
+    #[arg(long, value_name = "DATA", requires = "fit")]
+    pub measured: Option<PathBuf>,
+    /// The calibration of the measured followers (`stopgo calibrate --out`).
+    #[arg(long, value_name = "FIT.json", requires = "measured")]
+    pub fit: Option<PathBuf>,
+    /// With --measured: the band, Hz (default: an octave either side of the leader's peak).
+    #[arg(long, value_name = "LO:HI", requires = "measured")]
+    pub band: Option<String>,
     /// Forcing frequency in rad/s (default: the most unfavourable one, see below).
     #[arg(long, value_name = "RAD_PER_S", allow_negative_numbers = true)]
     pub omega: Option<f64>,
@@ -68,7 +79,13 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
             )));
         }
     }
-    let prepared = load(&args.scenario, args.seed)?;
+    if let (Some(data), Some(fit)) = (&args.measured, &args.fit) {
+        return super::calibrate::validate_measured(data, fit, args.band.as_deref(), args.json);
+    }
+    let Some(scenario) = &args.scenario else {
+        return Err(CliError::BadInput("a SCENARIO or --measured DATA is needed".into()));
+    };
+    let prepared = load(scenario, args.seed)?;
     let loaded = &prepared.loaded;
     let pop = &prepared.population;
     let (omega, why) = match args.omega {
