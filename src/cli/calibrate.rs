@@ -301,7 +301,10 @@ pub fn validate_measured(
     let records = read_records(data, &ReadOptions::default()).map_err(cli_error)?;
     let mut rows = Vec::new();
     for r in &records {
-        let Some(v) = vehicles.iter().find(|v| v["vehicle"].as_str() == Some(&r.vehicle)) else {
+        let Some(v) = vehicles
+            .iter()
+            .find(|v| v["vehicle"].as_str() == Some(&r.vehicle))
+        else {
             continue;
         };
         let values: Option<Vec<f64>> = model

@@ -83,7 +83,9 @@ pub fn run(args: ValidateArgs) -> Result<(), CliError> {
         return super::calibrate::validate_measured(data, fit, args.band.as_deref(), args.json);
     }
     let Some(scenario) = &args.scenario else {
-        return Err(CliError::BadInput("a SCENARIO or --measured DATA is needed".into()));
+        return Err(CliError::BadInput(
+            "a SCENARIO or --measured DATA is needed".into(),
+        ));
     };
     let prepared = load(scenario, args.seed)?;
     let loaded = &prepared.loaded;

@@ -2,6 +2,9 @@
 //! deferred updating, so that a generation's trials can be evaluated in parallel and the
 //! result depends only on the seed.
 
+// Numeric loops index several arrays in step: indices read clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;

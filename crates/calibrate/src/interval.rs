@@ -13,6 +13,9 @@
 //! that never reaches free flow), often because another parameter makes up for it (the
 //! strongest such correlation is named).
 
+// Numeric loops index several arrays in step: indices read clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use crate::follower::simulated_track;
 use crate::objective::Objective;
 use crate::record::FollowerRecord;

@@ -3,6 +3,9 @@
 //! speed spectra), beside the one *predicted* by the follower's calibrated law, `|T(jω)|` of
 //! its linearisation (stopgo-freq) weighted by the leader's spectrum over the same band.
 
+// Numeric loops index several arrays in step: indices read clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use stopgo_model::{CarFollowing, OptimalVelocity};
 
 use crate::model_params::Driver;
@@ -25,7 +28,7 @@ pub fn excited_band_hz(leader_v_mps: &[f64], dt_s: f64, max_hz: f64) -> (f64, f6
     let (mut best, mut best_p) = (4.0 * df, -1.0);
     for (k, &p) in spectrum.iter().enumerate() {
         let f = k as f64 * df;
-        if f >= 4.0 * df && f <= max_hz && p > best_p {
+        if (4.0 * df..=max_hz).contains(&f) && p > best_p {
             best = f;
             best_p = p;
         }
@@ -92,7 +95,7 @@ pub fn amplification(
     let (mut pl, mut pf, mut pt) = (0.0, 0.0, 0.0);
     for k in 1..lead.len() {
         let f = k as f64 * df;
-        if f < band_hz.0 || f > band_hz.1 {
+        if !(band_hz.0..=band_hz.1).contains(&f) {
             continue;
         }
         let t = stopgo_freq::abs_t(&g, 2.0 * std::f64::consts::PI * f);

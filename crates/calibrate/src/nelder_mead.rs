@@ -1,6 +1,9 @@
 //! Nelder–Mead simplex search (Nelder & Mead 1965, the standard coefficients) inside a box:
 //! every point is clipped to it. The local polish after the global search.
 
+// Numeric loops index several arrays in step: indices read clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 /// Settings of a polish.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NmSettings {

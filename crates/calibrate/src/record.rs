@@ -1,6 +1,9 @@
 //! One follower's measured record: its leader's motion (the input) and its own spacing and
 //! speed (what the fit must reproduce), on a uniform time grid.
 
+// Numeric loops index several arrays in step: indices read clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::CalibrateError;
 
 /// The fewest samples a record may have: below, a delay of a second or two and a handful of
@@ -150,7 +153,7 @@ pub(crate) fn uniform_interval(
     for k in 1..times.len() {
         let step = times[k] - times[k - 1];
         let line = lines.get(k).copied().unwrap_or(0);
-        if !(step > 0.0) {
+        if step.is_nan() || step <= 0.0 {
             return Err(CalibrateError::file(
                 file,
                 line,

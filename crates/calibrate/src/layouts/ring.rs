@@ -7,6 +7,9 @@
 //! the difference is negative by one circumference C: the leader's position is then taken a
 //! lap ahead, which needs `--ring-length-m C` (the file does not say C).
 
+// Numeric loops index several arrays in step: indices read clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use std::path::Path;
 
 use super::Table;
