@@ -6,6 +6,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod analyze;
+pub mod calibrate;
 pub mod design;
 pub mod error;
 pub mod flags;
@@ -59,6 +60,8 @@ pub enum Command {
     Metrics(metrics::MetricsArgs),
     /// Which gains and CAV shares stay safe under a battery of disturbances.
     Design(design::DesignArgs),
+    /// Car-following models fitted to measured trajectories, one per following vehicle.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 pub fn dispatch(cli: Cli) -> Result<(), CliError> {
@@ -73,5 +76,6 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Plot(args) => plot::run(args),
         Command::Metrics(args) => metrics::run(args),
         Command::Design(args) => design::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
     }
 }
