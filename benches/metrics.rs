@@ -8,9 +8,9 @@ use std::fmt::Write as _;
 use std::hint::black_box;
 use std::io::Cursor;
 use stopgo_metrics::{
-    trajectory_metrics, AmplitudeAccumulator, AmplitudeConfig, AmplitudeSpec, DftWindow,
-    SafetyAccumulator, SafetyConfig, Sample, TrajectoryMetricsConfig,
+    AmplitudeAccumulator, AmplitudeConfig, DftWindow, SafetyAccumulator, SafetyConfig, Sample,
 };
+use stopgo_trajectory::{trajectory_metrics, AmplitudeSpec, TrajectoryMetricsConfig};
 
 const SAMPLES: usize = 10_000_000;
 const DT_S: f64 = 0.05;

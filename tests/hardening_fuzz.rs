@@ -26,7 +26,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{json, Map, Value};
 use std::sync::atomic::AtomicBool;
-use stopgo_metrics::{
+use stopgo_trajectory::{
     trajectory_metrics, AmplitudeSpec, TrajectoryMetricsConfig, TrajectoryReader,
 };
 

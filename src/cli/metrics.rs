@@ -1,13 +1,13 @@
 //! `stopgo metrics TRAJECTORY [--ttc-threshold S] [--ring-reference M_PER_S] [--json]`: the
 //! safety and wave metrics of any trajectory file, a CSV (SPEC §5) or SUMO's FCD XML,
-//! simulated or measured. All the work is in `stopgo_metrics::trajectory_metrics`; this
+//! simulated or measured. All the work is in `stopgo_trajectory::trajectory_metrics`; this
 //! module maps arguments and errors.
 
 use std::fs::File;
 use std::io::BufReader;
 use std::path::PathBuf;
 
-use stopgo_metrics::{
+use stopgo_trajectory::{
     check_delimiter, trajectory_metrics, AmplitudeSpec, ColumnMap, CsvOptions, FcdOptions,
     TrajectoryError, TrajectoryFormat, TrajectoryMetricsConfig, VehicleLengths,
     SUMO_DEFAULT_LENGTH_M,

@@ -7,7 +7,9 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-use stopgo_metrics::{clean_cell, last_time_s, TrajectoryError, TrajectoryReader, TrajectoryStep};
+use stopgo_trajectory::{
+    clean_cell, last_time_s, TrajectoryError, TrajectoryReader, TrajectoryStep,
+};
 
 use super::common::CliError;
 

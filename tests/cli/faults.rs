@@ -10,8 +10,8 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
-use stopgo_metrics::{trajectory_metrics_file, TrajectoryMetricsConfig};
 use stopgo_sinks::inspect::inspect_path;
+use stopgo_trajectory::{trajectory_metrics_file, TrajectoryMetricsConfig};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_stopgo"))

@@ -5,6 +5,7 @@ use crate::amplitude_report::{AmplitudeKind, AmplitudeReport, VehicleAmplitude};
 use crate::error::{check_len, MetricsError};
 use crate::parallel::for_vehicle_chunks;
 use crate::phasor::Phasor;
+use crate::speed_range::SpeedRange;
 use crate::string_stability::StringStability;
 
 /// Streaming wave amplitudes: O(vehicles) memory, a few flops per vehicle per sample, no
@@ -76,12 +77,6 @@ struct DftSums {
     us: f64,
 }
 
-#[derive(Debug, Clone, Copy)]
-struct SpeedRange {
-    min_mps: f64,
-    max_mps: f64,
-}
-
 impl AmplitudeAccumulator {
     /// An accumulator for `n_vehicles` vehicles.
     pub fn new(config: AmplitudeConfig, n_vehicles: usize) -> Result<Self, MetricsError> {
@@ -109,13 +104,7 @@ impl AmplitudeAccumulator {
                 start_s - half_dt,
                 f64::INFINITY,
                 State::PeakToPeak {
-                    ranges: vec![
-                        SpeedRange {
-                            min_mps: f64::INFINITY,
-                            max_mps: f64::NEG_INFINITY,
-                        };
-                        n_vehicles
-                    ],
+                    ranges: vec![SpeedRange::EMPTY; n_vehicles],
                 },
             ),
         };
@@ -169,14 +158,7 @@ impl AmplitudeAccumulator {
                     }
                 });
             }
-            State::PeakToPeak { ranges } => {
-                for_vehicle_chunks(ranges, speed_mps, |ranges, speed_mps| {
-                    for (r, &v) in ranges.iter_mut().zip(speed_mps) {
-                        r.min_mps = r.min_mps.min(v);
-                        r.max_mps = r.max_mps.max(v);
-                    }
-                });
-            }
+            State::PeakToPeak { ranges } => SpeedRange::observe_all(ranges, speed_mps),
         }
         Ok(())
     }
@@ -216,7 +198,7 @@ impl AmplitudeAccumulator {
             State::PeakToPeak { ranges } => ranges
                 .iter()
                 .map(|r| {
-                    let amp = 0.5 * (r.max_mps - r.min_mps);
+                    let amp = r.half_mps();
                     ((self.samples > 0 && amp.is_finite()).then_some(amp), None)
                 })
                 .collect(),

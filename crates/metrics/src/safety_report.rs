@@ -85,3 +85,16 @@ pub struct SafetyTotals {
     /// Whether any gap has reached 0.
     pub collided: bool,
 }
+
+impl SafetyReport {
+    /// The platoon totals of the report.
+    pub fn totals(&self) -> SafetyTotals {
+        SafetyTotals {
+            tet_s: self.tet_s,
+            tit_s2: self.tit_s2,
+            min_ttc_s: self.min_ttc_s,
+            min_gap_m: self.min_gap_m,
+            collided: self.collided,
+        }
+    }
+}

@@ -1,88 +1,12 @@
 //! Properties of the safety metrics on random platoons (proptest).
 
-use std::io::Cursor;
-
 use proptest::prelude::*;
-use stopgo_metrics::{
-    drac_mps2, time_to_collision_s, trajectory_metrics, SafetyAccumulator, SafetyConfig,
-    SafetyReport, Sample, TrajectoryMetricsConfig,
-};
+use stopgo_metrics::{drac_mps2, time_to_collision_s};
 use stopgo_model::decimal::decimal_multiple;
 
-/// A random platoon: `speed[k][i]`, `gap[k][i]` (spacing = gap + 5 m), vehicle 0 has none.
-#[derive(Debug, Clone)]
-struct Platoon {
-    dt_s: f64,
-    speed: Vec<Vec<f64>>,
-    gap: Vec<Vec<f64>>,
-}
-
-fn platoon() -> impl Strategy<Value = Platoon> {
-    (
-        // Up to 20 vehicles: several screened runs of 8 followers and a partial one.
-        2usize..20,
-        2usize..25,
-        prop_oneof![Just(0.05), Just(0.1), Just(0.5)],
-    )
-        .prop_flat_map(|(n, steps, dt_s)| {
-            (
-                prop::collection::vec(prop::collection::vec(0.0f64..30.0, n), steps),
-                // Some overlap (gap < 0) is allowed: collisions must be handled too.
-                prop::collection::vec(prop::collection::vec(-3.0f64..60.0, n), steps),
-            )
-                .prop_map(move |(speed, mut gap)| {
-                    for g in &mut gap {
-                        g[0] = f64::NAN;
-                    }
-                    Platoon { dt_s, speed, gap }
-                })
-        })
-}
-
-fn run(p: &Platoon, ttc_threshold_s: f64) -> SafetyReport {
-    let n = p.speed[0].len();
-    let config = SafetyConfig::new(ttc_threshold_s, p.dt_s)
-        .and_then(|c| c.with_spacing_bounds(Some(7.0), Some(50.0)))
-        .expect("valid");
-    let mut acc = SafetyAccumulator::new(config, n).expect("valid");
-    for (k, (v, g)) in p.speed.iter().zip(&p.gap).enumerate() {
-        let h: Vec<f64> = g.iter().map(|g| g + 5.0).collect();
-        let sample = Sample {
-            speed_mps: v,
-            spacing_m: &h,
-            gap_m: g,
-        };
-        acc.observe(k as f64 * p.dt_s, &sample).expect("observe");
-    }
-    acc.finish()
-}
-
-/// The platoon as a CSV with positions (the reader computes spacings), vehicle ids from
-/// `ids` (ascending), rows within each step in the order `row_order`, columns permuted.
-fn csv(p: &Platoon, ids: &[u64], row_order: &[usize], columns_reversed: bool) -> String {
-    let n = ids.len();
-    let mut out = String::from(if columns_reversed {
-        "note,v,x,vehicle,t\n"
-    } else {
-        "t,vehicle,x,v,note\n"
-    });
-    for (k, (v, g)) in p.speed.iter().zip(&p.gap).enumerate() {
-        let t = k as f64 * p.dt_s;
-        let mut x = vec![0.0; n];
-        x[0] = 1000.0 + k as f64;
-        for i in 1..n {
-            x[i] = x[i - 1] - (g[i] + 5.0);
-        }
-        for &i in row_order {
-            if columns_reversed {
-                out.push_str(&format!("z,{},{},{},{t}\n", v[i], x[i], ids[i]));
-            } else {
-                out.push_str(&format!("{t},{},{},{},z\n", ids[i], x[i], v[i]));
-            }
-        }
-    }
-    out
-}
+#[path = "common/platoon.rs"]
+mod platoon;
+use platoon::{platoon, run, Platoon};
 
 /// The definitions of MODEL.md §6 applied sample by sample, with no screening or sentinel:
 /// (TET, TIT, min TTC, max DRAC) of follower `i`.
@@ -175,68 +99,5 @@ proptest! {
         prop_assert_eq!(r.min_ttc_s, None);
         prop_assert_eq!(r.drac_max_mps2, None);
         prop_assert!(!r.collided);
-    }
-
-    /// Relabelling the vehicles consistently (ids through an increasing map, so the order
-    /// along the road is kept), shuffling the rows within each step and permuting the
-    /// columns changes nothing but the ids in the report.
-    #[test]
-    fn relabelling_changes_nothing(
-        p in platoon(),
-        offsets in prop::collection::vec(1u64..1000, 20),
-        seed in any::<u64>(),
-    ) {
-        let n = p.speed[0].len();
-        let plain: Vec<u64> = (0..n as u64).collect();
-        let mut relabelled = Vec::with_capacity(n);
-        let mut id = offsets[0] * 7;
-        for off in offsets.iter().take(n) {
-            id += off;
-            relabelled.push(id);
-        }
-        let identity: Vec<usize> = (0..n).collect();
-        let mut shuffled = identity.clone();
-        // A seeded Fisher–Yates so the case can be replayed.
-        let mut state = seed | 1;
-        for i in (1..n).rev() {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            shuffled.swap(i, (state % (i as u64 + 1)) as usize);
-        }
-        let config = TrajectoryMetricsConfig::default();
-        let a = trajectory_metrics(Cursor::new(csv(&p, &plain, &identity, false).into_bytes()), &config)
-            .map_err(|e| TestCaseError::fail(e.to_string()))?;
-        let b = trajectory_metrics(Cursor::new(csv(&p, &relabelled, &shuffled, true).into_bytes()), &config)
-            .map_err(|e| TestCaseError::fail(e.to_string()))?;
-        prop_assert_eq!(&b.vehicle_ids, &relabelled);
-        prop_assert_eq!(&a.safety, &b.safety);
-        prop_assert_eq!(&a.amplitude, &b.amplitude);
-        let (sa, sb) = (a.summary(), b.summary());
-        for ((va, vb), id) in sa.vehicles.iter().zip(&sb.vehicles).zip(&relabelled) {
-            prop_assert_eq!(vb.vehicle, *id);
-            let mut vb = vb.clone();
-            vb.vehicle = va.vehicle;
-            prop_assert_eq!(va, &vb);
-        }
-    }
-
-    /// The CSV path and the accumulator agree (the reader's spacing from positions is the
-    /// gap + 5 m the accumulator was given, up to the rounding of the positions).
-    #[test]
-    fn csv_path_matches_the_accumulator(p in platoon(), thr in 0.5f64..6.0) {
-        let n = p.speed[0].len();
-        let ids: Vec<u64> = (0..n as u64).collect();
-        let order: Vec<usize> = (0..n).collect();
-        let config = TrajectoryMetricsConfig { ttc_threshold_s: thr, spacing_min_m: Some(7.0), spacing_max_m: Some(50.0), ..TrajectoryMetricsConfig::default() };
-        let m = trajectory_metrics(Cursor::new(csv(&p, &ids, &order, false).into_bytes()), &config)
-            .map_err(|e| TestCaseError::fail(e.to_string()))?;
-        let direct = run(&p, thr);
-        for (a, b) in m.safety.vehicles.iter().zip(&direct.vehicles) {
-            match (a.min_gap_m, b.min_gap_m) {
-                (Some(x), Some(y)) => prop_assert!((x - y).abs() < 1e-9),
-                (x, y) => prop_assert_eq!(x, y),
-            }
-        }
     }
 }

@@ -10,70 +10,11 @@
 //! of `results[A = 0.1].amp` (equal to `convergence.runs["320"].amp`) to rounding: we compare
 //! at 1e-9 relative and measure ~1e-15.
 
-use std::io::Cursor;
+use stopgo_metrics::{AmplitudeAccumulator, AmplitudeConfig, DftWindow};
 
-use serde_json::Value;
-use stopgo_metrics::{
-    trajectory_metrics, AmplitudeAccumulator, AmplitudeConfig, AmplitudeSpec, DftWindow,
-    TrajectoryMetricsConfig,
-};
-
-fn reference() -> Value {
-    stopgo_testdata::reference("td_hdv_het_delay_w0.2.json")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
-struct Trajectory {
-    t: Vec<f64>,
-    // Vehicle-major: speed[i][k], position[i][k]; i = 0 is the leader.
-    speed: Vec<Vec<f64>>,
-    position: Vec<Vec<f64>>,
-}
-
-fn trajectory(r: &Value) -> Trajectory {
-    let tr = &r["trajectory"];
-    let v_star = r["v_star"].as_f64().expect("v_star");
-    let t = floats(&tr["t"]);
-    let mut u = vec![floats(&tr["leader_u"])];
-    let mut xi = vec![floats(&tr["leader_xi"])];
-    u.extend(tr["u"].as_array().expect("u").iter().map(floats));
-    xi.extend(tr["xi"].as_array().expect("xi").iter().map(floats));
-    let x0 = floats(&tr["x_initial"]);
-    // The note: x_i(t) = x_initial[i] + v* t + xi_i(t); v_i = v* + u_i.
-    let speed = u
-        .iter()
-        .map(|ui| ui.iter().map(|u| v_star + u).collect())
-        .collect();
-    let position = xi
-        .iter()
-        .zip(&x0)
-        .map(|(xii, x0)| {
-            xii.iter()
-                .zip(&t)
-                .map(|(xi, t)| x0 + v_star * t + xi)
-                .collect()
-        })
-        .collect();
-    Trajectory { t, speed, position }
-}
-
-/// The stored amplitudes for the trajectory's leader amplitude.
-fn stored(r: &Value, leader_amplitude: f64) -> (Vec<f64>, Vec<f64>) {
-    let entry = r["results"]
-        .as_array()
-        .expect("results")
-        .iter()
-        .find(|e| (e["A"].as_f64().expect("A") - leader_amplitude).abs() < 1e-12)
-        .expect("a results entry for the trajectory's amplitude");
-    (floats(&entry["amp"]), floats(&entry["phase"]))
-}
+#[path = "common/reference_trajectory.rs"]
+mod reference_trajectory;
+use reference_trajectory::{reference, stored, trajectory};
 
 #[test]
 fn dft_of_the_downsampled_trajectory_gives_the_stored_amplitudes() {
@@ -138,54 +79,4 @@ fn dft_of_the_downsampled_trajectory_gives_the_stored_amplitudes() {
     assert_eq!(report.string_stability.string_stable, Some(false));
     assert_eq!(report.string_stability.first_amplifying_vehicle, Some(1));
     assert_eq!(report.string_stability.worst_vehicle, Some(6));
-}
-
-/// The same numbers through the CSV path (`stopgo metrics` on a file with only t,vehicle,x,v),
-/// with the default window (the last quarter of the 40 periods), plus the minimum gaps
-/// computed directly from the positions (length 5 m).
-#[test]
-fn csv_path_gives_the_same_amplitudes_and_the_direct_minimum_gaps() {
-    let r = reference();
-    let tr = trajectory(&r);
-    let mut csv = String::from("t,vehicle,x,v\n");
-    for (k, t) in tr.t.iter().enumerate() {
-        for i in 0..tr.speed.len() {
-            csv.push_str(&format!(
-                "{t},{i},{},{}\n",
-                tr.position[i][k], tr.speed[i][k]
-            ));
-        }
-    }
-    let omega = r["omega"].as_f64().expect("omega");
-    let config = TrajectoryMetricsConfig {
-        amplitude: AmplitudeSpec::Sine {
-            omega_rad_s: omega,
-            periods: None,
-        },
-        ..TrajectoryMetricsConfig::default()
-    };
-    let m = trajectory_metrics(Cursor::new(csv.into_bytes()), &config).expect("metrics");
-    assert_eq!(m.steps, 801);
-    assert_eq!(m.amplitude.samples, 200);
-    let (amp, _) = stored(&r, 0.1);
-    for (i, v) in m.amplitude.vehicles.iter().enumerate() {
-        let got = v.speed_amplitude_mps.expect("amplitude");
-        assert!(
-            (got - amp[i]).abs() / amp[i] < 1e-9,
-            "vehicle {i}: {got} vs {}",
-            amp[i]
-        );
-    }
-    for i in 1..tr.speed.len() {
-        let direct = (0..tr.t.len())
-            .map(|k| tr.position[i - 1][k] - tr.position[i][k] - 5.0)
-            .fold(f64::INFINITY, f64::min);
-        let got = m.safety.vehicles[i].min_gap_m.expect("gap");
-        assert!(
-            (got - direct).abs() < 1e-12,
-            "vehicle {i}: {got} vs {direct}"
-        );
-    }
-    assert_eq!(m.safety.vehicles[0].min_gap_m, None);
-    assert!(!m.safety.collided);
 }

@@ -8,8 +8,8 @@
 use rayon::prelude::*;
 use serde::Serialize;
 use stopgo_metrics::{
-    ring_reference_mps, AmplitudeAccumulator, AmplitudeConfig, AmplitudeReport, DftWindow,
-    MetricsError, SafetyAccumulator, SafetyConfig, SafetyReport, Sample, PARALLEL_VEHICLES,
+    ring_reference_mps, AmplitudeConfig, AmplitudeKind, DftWindow, MetricSet, MetricSetConfig,
+    MetricsError, Road, SafetyConfig, Sample, PARALLEL_VEHICLES,
 };
 
 use crate::lane_event::LaneEvent;
@@ -181,8 +181,7 @@ pub struct SummarySetup<'a> {
 
 /// Builds the [`Summary`] while the run goes.
 pub struct SummaryObserver {
-    safety: SafetyAccumulator,
-    amplitude: Option<AmplitudeAccumulator>,
+    metrics: MetricSet,
     collisions: Vec<CollisionSummary>,
     /// Per vehicle: fallbacks so far, their closed time, s, and the open one's start.
     fallbacks: Vec<(u64, f64, Option<f64>)>,
@@ -192,11 +191,6 @@ pub struct SummaryObserver {
     dt_s: f64,
     v_star_mps: f64,
     n: usize,
-    ring_reference_mps: Option<f64>,
-    open_road: bool,
-    late_from_s: f64,
-    late_min: Vec<f64>,
-    late_max: Vec<f64>,
     summary: Option<Summary>,
 }
 
@@ -216,11 +210,8 @@ impl SummaryObserver {
             })
             .collect();
         let n = population.len() + entering.len();
-        let safety = SafetyAccumulator::new(
-            SafetyConfig::new(setup.ttc_threshold_s, interval)?
-                .with_spacing_bounds(setup.spacing_min_m, setup.spacing_max_m)?,
-            n,
-        )?;
+        let safety = SafetyConfig::new(setup.ttc_threshold_s, interval)?
+            .with_spacing_bounds(setup.spacing_min_m, setup.spacing_max_m)?;
         // Amplitude: the DFT bin at the leader's sine over the last whole periods (a quarter
         // of those that fit), else half the peak-to-peak speed after the first disturbance.
         // The window is whole periods of the forcing in time, not of the recorded grid: the
@@ -247,16 +238,26 @@ impl SummaryObserver {
         });
         // Open road: amplification is relative to the leader. On a ring, to the dip the
         // first disturbance alone imposes (stopgo_metrics::ring_reference_mps).
-        let reference = 0;
-        let ring_reference_mps = if population.is_open_road() {
-            None
+        let road = if population.is_open_road() {
+            Road::Open
         } else {
-            setup
-                .overrides
-                .first()
-                .and_then(|d| ring_reference_mps(d.accel_mps2, d.duration_s))
+            Road::Ring {
+                reference_mps: setup
+                    .overrides
+                    .first()
+                    .and_then(|d| ring_reference_mps(d.accel_mps2, d.duration_s)),
+            }
         };
-        let amplitude = AmplitudeAccumulator::new(config.with_reference_vehicle(reference), n).ok();
+        let amplitude = config.with_reference_vehicle(0);
+        let mut metrics = MetricSetConfig::safety(safety)
+            // Whether a wave is still there at the end: the last quarter of the run.
+            .with_speed_range_from(0.75 * t_end)
+            .on(road);
+        // Amplitude settings that do not fit the run (a window it cannot fill) leave the
+        // amplitudes unknown rather than refusing the run.
+        if amplitude.validate(n).is_ok() {
+            metrics = metrics.with_amplitude(amplitude);
+        }
         let offset = usize::from(population.is_open_road());
         let static_rows = population
             .vehicles
@@ -281,8 +282,7 @@ impl SummaryObserver {
             })
             .collect();
         Ok(SummaryObserver {
-            safety,
-            amplitude,
+            metrics: MetricSet::new(metrics, n)?,
             collisions: Vec::new(),
             fallbacks: vec![(0, 0.0, None); n],
             static_rows,
@@ -291,11 +291,6 @@ impl SummaryObserver {
             dt_s: settings.dt_s,
             v_star_mps: population.v_star_mps,
             n,
-            ring_reference_mps,
-            open_road: population.is_open_road(),
-            late_from_s: 0.75 * t_end,
-            late_min: vec![f64::INFINITY; n],
-            late_max: vec![f64::NEG_INFINITY; n],
             summary: None,
         })
     }
@@ -342,34 +337,9 @@ impl Observer for SummaryObserver {
             spacing_m: f.spacing_m,
             gap_m: f.gap_m,
         };
-        if f.predecessor.is_empty() {
-            self.safety.observe(f.t_s, &sample)
-        } else {
-            self.safety.observe_following(f.t_s, &sample, f.predecessor)
-        }
-        .map_err(ObserverError::from)?;
-        if let Some(a) = &mut self.amplitude {
-            a.observe(f.t_s, f.v_mps).map_err(ObserverError::from)?;
-        }
-        if f.t_s >= self.late_from_s {
-            let late = |lo: &mut [f64], hi: &mut [f64], v: &[f64]| {
-                for ((lo, hi), &v) in lo.iter_mut().zip(hi).zip(v) {
-                    *lo = lo.min(v);
-                    *hi = hi.max(v);
-                }
-            };
-            if self.n < PARALLEL_VEHICLES {
-                late(&mut self.late_min, &mut self.late_max, f.v_mps);
-            } else {
-                const CHUNK: usize = 1 << 12;
-                self.late_min
-                    .par_chunks_mut(CHUNK)
-                    .zip(self.late_max.par_chunks_mut(CHUNK))
-                    .zip(f.v_mps.par_chunks(CHUNK))
-                    .for_each(|((lo, hi), v)| late(lo, hi, v));
-            }
-        }
-        Ok(())
+        self.metrics
+            .observe(f.t_s, &sample, f.predecessor)
+            .map_err(ObserverError::from)
     }
 
     fn event(&mut self, e: &RunEvent) -> Result<(), ObserverError> {
@@ -402,12 +372,8 @@ impl Observer for SummaryObserver {
     }
 
     fn finish(&mut self, end: &RunEnd) -> Result<(), ObserverError> {
-        let safety: SafetyReport = self.safety.report();
-        let mut amp: Option<AmplitudeReport> = self.amplitude.as_ref().map(|a| a.report());
-        if let Some(a) = amp.as_mut().filter(|_| !self.open_road) {
-            // See `new`: on a ring, relative to the disturbance's own dip (or nothing).
-            a.relative_to_ring(self.ring_reference_mps);
-        }
+        let report = self.metrics.report();
+        let (safety, amp) = (&report.safety, &report.amplitude);
         // A fallback still on at the end counts until then.
         let fallbacks: Vec<(u64, f64)> = self
             .fallbacks
@@ -478,16 +444,10 @@ impl Observer for SummaryObserver {
                 .and_then(|a| a.string_stability.max_amplification),
             string_stable: amp.as_ref().and_then(|a| a.string_stability.string_stable),
             amplitude_method: match amp.as_ref().map(|a| a.method) {
-                Some(stopgo_metrics::AmplitudeKind::Dft) => "dft",
+                Some(AmplitudeKind::Dft) => "dft",
                 _ => "peak_to_peak",
             },
-            late_speed_amplitude_mps: self
-                .late_min
-                .iter()
-                .zip(&self.late_max)
-                .filter(|(lo, hi)| lo.is_finite() && hi.is_finite())
-                .map(|(lo, hi)| 0.5 * (hi - lo))
-                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x)))),
+            late_speed_amplitude_mps: report.largest_half_range_mps,
             v2v_fallbacks: any_linked.then(|| fallbacks.iter().map(|f| f.0).sum()),
             v2v_fallback_s: any_linked.then(|| fallbacks.iter().map(|f| f.1).sum()),
             vehicles,

@@ -1,32 +1,30 @@
 //! The `/metrics` messages: safety and wave metrics so far, at every recorded step.
 //!
 //! TET, TIT, minimum TTC and gap, collisions and time outside the spacing bounds come from
-//! stopgo-metrics' [`SafetyAccumulator`] (MODEL.md §6), fed the same samples as the state
+//! stopgo-metrics' [`MetricSet`] (MODEL.md §6), fed the same samples as the state
 //! messages. The wave measure is the running one of SPEC §5's fallback: each vehicle's half
 //! peak-to-peak speed since t = 0, and the worst amplification is the largest follower's over
 //! vehicle 0's (the leader on an open road, the first vehicle on a ring). It is not the DFT
 //! amplitude of the summary: a running DFT over whole periods is undefined before the first
 //! period ends, and this is a live gauge, not the final verdict.
 
-use stopgo_metrics::{MetricsError, SafetyAccumulator, SafetyConfig, Sample};
+use stopgo_metrics::{MetricSet, MetricSetConfig, MetricsError, SafetyConfig, Sample};
 
 use super::proto_buf::ProtoBuf;
 use super::schema::metrics_field as field;
 
 pub(crate) struct RunningMetrics {
-    safety: SafetyAccumulator,
+    metrics: MetricSet,
     ttc_threshold_s: f64,
-    min_speed_mps: Vec<f64>,
-    max_speed_mps: Vec<f64>,
 }
 
 impl RunningMetrics {
     pub(crate) fn new(config: SafetyConfig, n_vehicles: usize) -> Result<Self, MetricsError> {
+        // Speed ranges since the first sample; no DFT (see the module's head).
+        let set = MetricSetConfig::safety(config).with_speed_range_from(f64::NEG_INFINITY);
         Ok(Self {
-            safety: SafetyAccumulator::new(config, n_vehicles)?,
+            metrics: MetricSet::new(set, n_vehicles)?,
             ttc_threshold_s: config.ttc_threshold_s,
-            min_speed_mps: vec![f64::INFINITY; n_vehicles],
-            max_speed_mps: vec![f64::NEG_INFINITY; n_vehicles],
         })
     }
 
@@ -38,58 +36,19 @@ impl RunningMetrics {
         sample: &Sample<'_>,
         predecessor: &[Option<usize>],
     ) -> Result<(), MetricsError> {
-        if predecessor.is_empty() {
-            self.safety.observe(t_s, sample)?;
-        } else {
-            self.safety.observe_following(t_s, sample, predecessor)?;
-        }
-        for ((lo, hi), &v) in self
-            .min_speed_mps
-            .iter_mut()
-            .zip(self.max_speed_mps.iter_mut())
-            .zip(sample.speed_mps)
-        {
-            *lo = lo.min(v);
-            *hi = hi.max(v);
-        }
-        Ok(())
-    }
-
-    /// Half peak-to-peak speed of `vehicle` so far (NaN before any sample).
-    fn half_range_mps(&self, vehicle: usize) -> f64 {
-        0.5 * (self.max_speed_mps[vehicle] - self.min_speed_mps[vehicle])
+        self.metrics.observe(t_s, sample, predecessor)
     }
 
     /// `(largest half range of any vehicle, worst follower amplification and its vehicle)`.
     pub(crate) fn waves(&self) -> (Option<f64>, Option<(f64, usize)>) {
-        let n = self.min_speed_mps.len();
-        let largest = (0..n)
-            .map(|i| self.half_range_mps(i))
-            .filter(|a| a.is_finite())
-            .reduce(f64::max);
-        let reference = if n > 0 {
-            self.half_range_mps(0)
-        } else {
-            f64::NAN
-        };
-        let worst = if reference > 0.0 {
-            (1..n)
-                .map(|i| (self.half_range_mps(i) / reference, i))
-                .filter(|(r, _)| r.is_finite())
-                // Ties: the first vehicle.
-                .fold(None, |best: Option<(f64, usize)>, (r, i)| match best {
-                    Some((b, _)) if b >= r => best,
-                    _ => Some((r, i)),
-                })
-        } else {
-            None
-        };
-        (largest, worst)
+        self.metrics.speed_ranges().map_or((None, None), |r| {
+            (r.largest_half_range_mps(), r.worst_amplification())
+        })
     }
 
     /// The `/metrics` message (`stopgo.Metrics`) at `t_s`.
     pub(crate) fn write(&self, buf: &mut ProtoBuf, t_s: f64) {
-        let totals = self.safety.totals();
+        let totals = self.metrics.totals();
         let (largest, worst) = self.waves();
         let nan = f64::NAN;
         buf.double(field::T, t_s);

@@ -7,10 +7,11 @@ use std::io::BufRead;
 
 use quick_xml::events::{BytesStart, Event};
 
-use crate::sample::Sample;
+use crate::sampling::check_interval;
 use crate::trajectory_error::TrajectoryError;
-use crate::trajectory_reader::{check_interval, TrajectoryStep};
+use crate::trajectory_step::TrajectoryStep;
 use crate::vehicle_lengths::{xml_error, LineCount, VehicleLengths, SUMO_DEFAULT_LENGTH_M};
+use stopgo_metrics::Sample;
 
 /// How vehicle lengths are found for an FCD file.
 #[derive(Debug, Clone, PartialEq)]
@@ -132,6 +133,12 @@ impl<R: BufRead> FcdReader<R> {
             .ok()
             .and_then(|i| self.names.get(i))
             .map_or("", String::as_str)
+    }
+
+    /// The platoon slots front to back by `pos` at the last timestep read: each follows the
+    /// one before it in this list.
+    pub fn front_to_back(&self) -> &[usize] {
+        &self.order
     }
 
     /// The next timestep with vehicles, `None` at the end of the file.

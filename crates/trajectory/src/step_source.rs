@@ -1,14 +1,15 @@
-//! What [`trajectory_metrics`](crate::trajectory_metrics) reads steps from: a CSV or an FCD
-//! reader.
+//! What [`trajectory_metrics`](crate::trajectory_metrics) and
+//! [`read_trajectories`](crate::read_trajectories) read steps from: a CSV or an FCD reader.
 
 use std::io::{BufRead, Read};
 
 use crate::fcd_reader::FcdReader;
 use crate::trajectory_error::TrajectoryError;
-use crate::trajectory_reader::{TrajectoryReader, TrajectoryStep};
+use crate::trajectory_reader::TrajectoryReader;
+use crate::trajectory_step::TrajectoryStep;
 
 /// A file read one time step at a time.
-pub(crate) trait StepSource {
+pub trait StepSource {
     /// The next step, `None` at the end.
     fn next_step(&mut self) -> Result<Option<TrajectoryStep<'_>>, TrajectoryError>;
     /// Vehicle ids in platoon order.
@@ -24,6 +25,12 @@ pub(crate) trait StepSource {
     /// Whether each step names the vehicle each one follows (a `predecessor` column).
     fn has_predecessor_column(&self) -> bool {
         false
+    }
+    /// When who follows whom is decided by position at each step (SUMO's FCD): the slots
+    /// front to back at the last step read. `None`: by the step's `predecessor`, else by
+    /// slot order.
+    fn front_to_back(&self) -> Option<&[usize]> {
+        None
     }
 }
 
@@ -69,5 +76,8 @@ impl<R: BufRead> StepSource for FcdReader<R> {
     }
     fn ordered_by_id(&self) -> bool {
         false
+    }
+    fn front_to_back(&self) -> Option<&[usize]> {
+        Some(FcdReader::front_to_back(self))
     }
 }

@@ -1,6 +1,6 @@
 //! Why a trajectory CSV was refused. Line numbers count from 1 (the header is line 1).
 
-use crate::error::MetricsError;
+use stopgo_metrics::MetricsError;
 
 /// A trajectory file that cannot be read, with the line (row) at fault.
 #[derive(Debug, thiserror::Error)]
