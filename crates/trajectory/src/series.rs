@@ -101,10 +101,7 @@ fn collect<S: StepSource>(
     let mut interval_s = None;
     let mut followed: Vec<Option<usize>> = Vec::new();
     let mut ring = false;
-    loop {
-        let Some(step) = reader.next_step()? else {
-            break;
-        };
+    while let Some(step) = reader.next_step()? {
         if vehicles.is_empty() {
             ring = step.sample.spacing_m.first().is_some_and(|s| !s.is_nan());
         }

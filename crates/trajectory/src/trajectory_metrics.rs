@@ -10,11 +10,11 @@ use stopgo_metrics::{
 };
 
 use crate::fcd_reader::FcdReader;
+use crate::last_time::last_time_s_delimited;
 use crate::metrics_config::{AmplitudeSpec, TrajectoryMetricsConfig};
 use crate::step_source::StepSource;
 use crate::trajectory_error::TrajectoryError;
 use crate::trajectory_format::TrajectoryFormat;
-use crate::last_time::last_time_s_delimited;
 use crate::trajectory_reader::{LaneVehicles, TrajectoryReader};
 
 /// Everything measured on a trajectory file. Vehicle `i` of the reports is
