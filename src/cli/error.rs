@@ -8,7 +8,7 @@ use std::fmt::Display;
 
 use stopgo_analysis::AnalysisError;
 use stopgo_ensemble::EnsembleError;
-use stopgo_metrics::TrajectoryError;
+use stopgo_trajectory::TrajectoryError;
 use stopgo_plot::{PlotError, ScaleEnd, SweepColumn};
 use stopgo_scenario::ScenarioError;
 use stopgo_sim::observer::ObserverError;

@@ -6,8 +6,8 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::Path;
 
-pub use stopgo_metrics::ColumnMap;
-use stopgo_metrics::{
+pub use stopgo_trajectory::ColumnMap;
+use stopgo_trajectory::{
     CsvOptions, FcdOptions, FcdReader, TrajectoryError, TrajectoryFormat, TrajectoryReader,
     TrajectoryStep,
 };

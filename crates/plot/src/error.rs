@@ -1,7 +1,7 @@
 //! Why a picture could not be made: input the user can fix, or a drawing that failed.
 
 use stopgo_analysis::AnalysisError;
-use stopgo_metrics::TrajectoryError;
+use stopgo_trajectory::TrajectoryError;
 use stopgo_scenario::ScenarioError;
 
 /// An end of the speed colour scale.

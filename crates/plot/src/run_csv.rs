@@ -8,7 +8,9 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-use stopgo_metrics::{clean_cell, last_time_s, TrajectoryReader, TrajectoryStep};
+use stopgo_trajectory::{
+    clean_cell, last_time_s, TrajectoryError, TrajectoryReader, TrajectoryStep,
+};
 
 use crate::PlotError;
 
