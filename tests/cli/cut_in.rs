@@ -86,11 +86,16 @@ fn a_cut_in_lands_at_its_gap_and_speed_and_the_follower_brakes() {
     assert_eq!(p5, Some(9));
     assert!((gap5 - 8.0).abs() < 1e-9, "gap {gap5}");
     assert!((x9 - 5.0 - x5 - 8.0).abs() < 1e-9);
-    // Before, vehicle 5 cruised (a ≈ 0); right after, at 8 m and closing at 2 m/s, it brakes.
+    // Before, vehicle 5 cruised (a ≈ 0); it reacts a reaction time (τ = 0.4 s) later: until
+    // 30.40 s it still sees vehicle 4 as it was, then the vehicle at 8 m closing at 2 m/s.
     let (_, _, a_before, _, p_before) = at(&rows, "29.95")[&5];
     assert_eq!(p_before, Some(4));
     assert!(a_before.abs() < 1e-9);
-    let (_, _, a_after, _, _) = at(&rows, "30.05")[&5];
+    for t in ["30.00", "30.05", "30.20", "30.35"] {
+        let (_, _, a, _, _) = at(&rows, t)[&5];
+        assert!(a.abs() < 1e-9, "t = {t}: a = {a}");
+    }
+    let (_, _, a_after, _, _) = at(&rows, "30.40")[&5];
     assert!(a_after < -2.0, "a = {a_after}");
 }
 
@@ -250,18 +255,16 @@ fn the_mcap_log_follows_the_lane_through_a_cut_in_and_a_cut_out() {
     assert_eq!(v5["gap"].as_f64(), Some(csv.3));
 }
 
-/// The imperfections a lane rebuild would not carry over are refused before anything runs.
+/// Cut-ins and cut-outs combine with V2V links: a CACC whose predecessor changes re-links.
 #[test]
-fn v2v_links_are_refused_with_events() {
+fn v2v_links_combine_with_events() {
     let dir = tempfile::tempdir().expect("tempdir");
     let mut s = shipped();
-    s["vehicles"] = json!([{"type": "cav", "count": 3, "controller": {"type": "cacc",
+    s["vehicles"] = json!([{"type": "cav", "count": 8, "controller": {"type": "cacc",
         "kv": 0.5, "kp": 0.2, "ka": 0.5}, "v2v": {"rate_hz": 10}}]);
-    let path = write_json(dir.path(), "v2v.json", &s);
-    let out = stopgo(&["run", path.to_str().unwrap(), "--quiet"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("events") && err.contains("v2v"), "{err}");
+    let rows = run_csv(dir.path(), &s);
+    assert_eq!(at(&rows, "30.00")[&5].4, Some(9));
+    assert_eq!(at(&rows, "90.00")[&4].4, Some(2));
 }
 
 /// `stopgo metrics` on the run's own CSV follows its predecessor column: every vehicle's

@@ -304,3 +304,45 @@ fn runs_with_cut_ins_are_byte_identical_across_thread_counts() {
     let one = csv("1");
     assert!(one == csv("2"), "CSV with 2 threads differs from 1 thread");
 }
+
+/// The shipped scenario with cut-ins and a cut-out among noisy drivers, a Kalman-filtered ACC
+/// and CACCs on a lossy link runs to its end, and its CSV has the same bytes on 1 and 2
+/// threads.
+#[test]
+fn the_imperfect_cut_in_scenario_gives_the_same_csv_on_one_and_two_threads() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/cut-in-imperfect.json");
+    let mut csvs = Vec::new();
+    for threads in ["1", "2"] {
+        let csv = dir.path().join(format!("t{threads}.csv"));
+        let summary = dir.path().join(format!("s{threads}.json"));
+        ok(
+            &[
+                "run",
+                s(&scenario),
+                "--csv",
+                s(&csv),
+                "--summary",
+                s(&summary),
+                "--quiet",
+            ],
+            threads,
+        );
+        let summary = summary_without_wall(&summary);
+        assert_eq!(summary["end"], "completed", "{summary}");
+        csvs.push(std::fs::read(&csv).expect("csv"));
+    }
+    assert!(csvs[0] == csvs[1], "the CSV differs between 1 and 2 threads");
+    // The three entering vehicles (ids 10, 11, 12) drive, vehicle 5 leaves.
+    let text = String::from_utf8(csvs.swap_remove(0)).expect("UTF-8");
+    let last_t = text.lines().last().and_then(|l| l.split(',').next()).expect("a row");
+    let at_end: Vec<&str> = text
+        .lines()
+        .filter(|l| l.split(',').next() == Some(last_t))
+        .map(|l| l.split(',').nth(1).expect("vehicle"))
+        .collect();
+    for id in ["10", "11", "12"] {
+        assert!(at_end.contains(&id), "vehicle {id} not in the lane at the end");
+    }
+    assert!(!at_end.contains(&"5"));
+}

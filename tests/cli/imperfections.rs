@@ -306,9 +306,6 @@ fn bad_perception_is_refused_naming_the_field() {
         ),
         "vehicles[0].perception",
     );
-    let mut with_events = open_road_with(acc_with(radar(json!("none"))));
-    with_events["events"] = json!([{"type": "cut_out", "t_s": 0.5, "vehicle": 2}]);
-    refused(&with_events, "events");
 }
 
 #[test]

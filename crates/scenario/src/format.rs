@@ -201,12 +201,12 @@ pub struct VehicleGroup {
     /// every message arrives, continuously). The latency is the controller's
     /// `comm_delay_s`. docs/imperfections.md has the models.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub v2v: Option<stopgo_sim::V2vLink>,
+    pub v2v: Option<crate::imperfections::V2vLink>,
     /// CAV groups: what the CAV measures (gap, relative speed, own speed): an update rate,
     /// white Gaussian noise per measurement and an optional constant-velocity Kalman filter
     /// (default: exact, continuous). docs/imperfections.md has the models.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub perception: Option<stopgo_sim::Perception>,
+    pub perception: Option<crate::imperfections::Perception>,
 }
 
 /// A human driver's acceleration noise (SPEC §7), added to the model's acceleration.
@@ -215,14 +215,14 @@ pub struct VehicleGroup {
 pub enum NoiseSpec {
     /// An Ornstein–Uhlenbeck process: stationary sd `sd_mps2`, autocorrelation
     /// `e^{−|Δt|/correlation_s}`; one seeded stream per driver, held within a step.
-    Ou(stopgo_sim::OuNoise),
+    Ou(crate::imperfections::OuNoise),
 }
 
 impl NoiseSpec {
     /// The process the simulation runs.
     pub fn ou(&self) -> stopgo_sim::OuNoise {
         match self {
-            NoiseSpec::Ou(n) => *n,
+            NoiseSpec::Ou(n) => (*n).into(),
         }
     }
 }
@@ -412,9 +412,9 @@ pub struct EventVehicle {
     pub kind: GroupKind,
     #[serde(default = "five")]
     pub length_m: f64,
-    /// HDV: the driver model (without `noise`: driver noise and events do not mix).
+    /// HDV: the driver model, optionally with its acceleration noise (`noise`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schemars(with = "Option<HdvModelSpec>")]
+    #[schemars(with = "Option<HdvModelWithNoise>")]
     pub model: Option<Value>,
     /// CAV: the controller.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -426,6 +426,12 @@ pub struct EventVehicle {
     pub comm_delay_s: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actuator_lag_s: Option<f64>,
+    /// `cacc`/`cacc_multi`: the V2V link, as a group's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v2v: Option<crate::imperfections::V2vLink>,
+    /// CAV: the sensors, as a group's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<crate::imperfections::Perception>,
 }
 
 impl EventVehicle {
@@ -440,8 +446,8 @@ impl EventVehicle {
             accel_bounds_mps2: self.accel_bounds_mps2,
             comm_delay_s: self.comm_delay_s,
             actuator_lag_s: self.actuator_lag_s,
-            v2v: None,
-            perception: None,
+            v2v: self.v2v,
+            perception: self.perception,
         }
     }
 }
@@ -504,6 +510,8 @@ pub struct LoadedScenario {
     pub noise: Vec<Option<stopgo_sim::OuNoise>>,
     /// Per event, the entering vehicle's model (None for a cut-out).
     pub event_models: Vec<Option<GroupModel>>,
+    /// Per event, the entering driver's acceleration noise, if any.
+    pub event_noise: Vec<Option<stopgo_sim::OuNoise>>,
     /// The scenario text as read (for logs that explain themselves).
     pub text: String,
     /// Name used in messages.
@@ -625,48 +633,25 @@ impl LoadedScenario {
             noise.push(group_noise);
         }
         let mut event_models = Vec::with_capacity(scenario.events.len());
+        let mut event_noise = Vec::with_capacity(scenario.events.len());
         for (k, e) in scenario.events.iter().enumerate() {
-            event_models.push(match e {
+            let (model, noise) = match e {
                 EventSpec::CutIn { vehicle, .. } => {
                     let here = format!("events[{k}].vehicle");
                     let (model, noise) = group_model(&vehicle.group(), &here, file)?;
-                    if noise.is_some() {
-                        return Err(err(
-                            format!("{here}.model.noise"),
-                            "driver noise and events do not mix (yet)".into(),
-                        ));
-                    }
-                    Some(model)
+                    (Some(model), noise)
                 }
-                EventSpec::CutOut { .. } => None,
-            });
-        }
-        if !scenario.events.is_empty() && noise.iter().any(Option::is_some) {
-            return Err(err(
-                "events".into(),
-                "driver noise (model.noise) and events do not mix (yet)".into(),
-            ));
-        }
-        if !scenario.events.is_empty() && scenario.vehicles.iter().any(|g| g.perception.is_some()) {
-            // A lane event rebuilds the platoon: the sensors' held values and filters would
-            // not survive it.
-            return Err(err(
-                "events".into(),
-                "CAV sensors (perception) and events do not mix (yet)".into(),
-            ));
-        }
-        if !scenario.events.is_empty() && scenario.vehicles.iter().any(|g| g.v2v.is_some()) {
-            // A lane event rebuilds the platoon: the links' held messages would not survive.
-            return Err(err(
-                "events".into(),
-                "V2V links (v2v) and events do not mix (yet)".into(),
-            ));
+                EventSpec::CutOut { .. } => (None, None),
+            };
+            event_models.push(model);
+            event_noise.push(noise);
         }
         Ok(LoadedScenario {
             scenario,
             groups,
             noise,
             event_models,
+            event_noise,
             text,
             file: file.to_string(),
             base_dir: base_dir.to_path_buf(),
@@ -774,7 +759,7 @@ fn group_model(
 /// A group's `perception`, checked: on a CAV only, rate > 0, sds ≥ 0, a Kalman filter's
 /// acceleration sd > 0 with both measured sds > 0 (it weighs one against the other).
 fn check_perception(
-    p: &stopgo_sim::Perception,
+    p: &crate::imperfections::Perception,
     kind: GroupKind,
     here: &str,
     file: &str,
@@ -809,7 +794,7 @@ fn check_perception(
             ));
         }
     }
-    if let stopgo_sim::PerceptionFilter::Kalman { accel_sd_mps2 } = p.filter {
+    if let crate::imperfections::PerceptionFilter::Kalman { accel_sd_mps2 } = p.filter {
         if !(accel_sd_mps2.is_finite() && accel_sd_mps2 > 0.0) {
             return Err(fail(
                 format!("{here}.filter.kalman.accel_sd_mps2"),
@@ -833,7 +818,7 @@ fn check_perception(
 
 /// A group's `v2v`, checked: on a CACC only, rate > 0, timeout ≥ 0, probabilities in [0, 1].
 fn check_v2v(
-    link: &stopgo_sim::V2vLink,
+    link: &crate::imperfections::V2vLink,
     model: &GroupModel,
     here: &str,
     file: &str,

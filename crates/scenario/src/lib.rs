@@ -28,6 +28,7 @@
 //! ```
 
 pub mod format;
+pub mod imperfections;
 pub mod list_for_object;
 pub mod memory;
 pub mod population;

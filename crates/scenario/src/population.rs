@@ -126,8 +126,8 @@ pub fn build_population(loaded: &LoadedScenario) -> Result<Population, ScenarioE
                 group: Some(gi),
                 actuator_lag_s: g.actuator_lag_s.unwrap_or(0.0),
                 noise: loaded.noise.get(gi).copied().flatten(),
-                v2v: g.v2v,
-                perception: g.perception,
+                v2v: g.v2v.map(Into::into),
+                perception: g.perception.map(Into::into),
             })
         };
         match model {

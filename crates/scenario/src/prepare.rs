@@ -506,8 +506,9 @@ fn lane_events(
                 one.scenario.vehicles = vec![vehicle.group()];
                 one.scenario.events.clear();
                 one.groups = vec![model.clone()];
-                one.noise = vec![None];
+                one.noise = vec![loaded.event_noise.get(k).copied().flatten()];
                 one.event_models.clear();
+                one.event_noise.clear();
                 let built = build_population(&one).map_err(|mut e| {
                     e.path = e
                         .path

@@ -49,6 +49,7 @@ enum Message {
     Start(Box<OwnedRunInfo>, Reply),
     Frames(Vec<OwnedFrame>),
     Event(RunEvent),
+    Lane(f64, crate::lane_event::LaneChange),
     Flush(Reply),
     Finish(RunEnd, Reply),
 }
@@ -194,6 +195,11 @@ fn observe<O: Observer>(
                     note(observer.event(&event), &mut error);
                 }
             }
+            Message::Lane(t_s, change) => {
+                if error.is_none() {
+                    note(observer.lane_change(t_s, &change), &mut error);
+                }
+            }
             Message::Flush(reply) => {
                 if error.is_none() {
                     note(observer.flush(), &mut error);
@@ -248,6 +254,18 @@ impl<O: Observer + Send + 'static> Observer for Background<O> {
         // After the frames before it.
         self.send_batch()?;
         self.send(Message::Event(event.clone()))
+    }
+
+    fn lane_change(
+        &mut self,
+        t_s: f64,
+        change: &crate::lane_event::LaneChange,
+    ) -> Result<(), ObserverError> {
+        if self.failed.load(Ordering::Relaxed) {
+            return Err(self.failure());
+        }
+        self.send_batch()?;
+        self.send(Message::Lane(t_s, *change))
     }
 
     fn flush(&mut self) -> Result<(), ObserverError> {

@@ -1,10 +1,14 @@
 //! Vehicles entering and leaving the lane during a run (SPEC §7 `events`): who is in the lane
 //! in which order, and how the population changes at an event. The state of the delay system
-//! stays in lane order (follower k follows k − 1, as its fast paths need); a map from lane slot
-//! to vehicle id keeps every vehicle's id for the outputs.
+//! stays in lane order (follower k follows k − 1, as its fast paths need); the [`Lane`] keeps
+//! the by-id bookkeeping: the map from lane slot to vehicle id, the outputs by id, and what
+//! each follower whose predecessor changed saw before (its reaction time spans the event).
 
 use stopgo_dde::Source;
 
+use crate::observer::{Frame, VehicleKind};
+use crate::platoon::earlier::{Ahead, Earlier};
+use crate::platoon::Override;
 use crate::population::{Population, Vehicle};
 
 /// A change to the lane.
@@ -185,4 +189,280 @@ pub(crate) fn sources(old: &Population, new: &Relaned, offset: usize) -> Vec<Sou
         }
     }
     sources
+}
+
+/// What changed in the lane at a step (for the observers).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LaneChange {
+    /// Vehicle `vehicle` (a new id) entered in front of `ahead_of`.
+    CutIn { vehicle: usize, ahead_of: usize },
+    /// Vehicle `vehicle` left.
+    CutOut { vehicle: usize },
+}
+
+/// A follower that still sees, at some delay, the vehicle it followed before an event: by id.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct EarlierById {
+    follower: usize,
+    ahead: usize,
+    /// Delayed times before this read `ahead`, s.
+    before_s: f64,
+    /// After this time nobody reads it, s.
+    until_s: f64,
+}
+
+/// The lane of a run with cut-ins and cut-outs: the population in lane order, which vehicle
+/// is in which slot, and the outputs by id.
+pub(crate) struct Lane {
+    pub(crate) pop: Population,
+    /// Slot → vehicle id.
+    pub(crate) ids: Vec<usize>,
+    events: Vec<LaneEvent>,
+    /// The next event to apply.
+    next: usize,
+    /// The id the next entering vehicle takes.
+    next_id: usize,
+    /// The scenario's overrides, by vehicle id.
+    overrides: Vec<Override>,
+    pub(crate) kinds: Vec<VehicleKind>,
+    pub(crate) lengths_m: Vec<f64>,
+    earlier: Vec<EarlierById>,
+    /// The ids of the ghosts of the current platoon, in component order.
+    ghost_ids: Vec<usize>,
+    /// The frame by id (NaN for vehicles not in the lane).
+    x: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    spacing: Vec<f64>,
+    gap: Vec<f64>,
+    predecessor: Vec<Option<usize>>,
+}
+
+/// The platoon to build after an event, and how the state maps onto it.
+pub(crate) struct Rebuilt {
+    pub(crate) relaned: Relaned,
+    /// Per new follower: its predecessor is not the one it had.
+    pub(crate) new_predecessor: Vec<bool>,
+    /// The scenario's overrides, by slot.
+    pub(crate) overrides: Vec<Override>,
+    /// The earlier views, by slot, with ghost components counted from `ghost_first`.
+    pub(crate) earlier: Vec<Earlier>,
+    pub(crate) ghosts: usize,
+    /// Where each ghost's two components come from in the old state.
+    pub(crate) ghost_sources: Vec<Source>,
+    /// The entering vehicle's slot, if one entered.
+    pub(crate) entering: Option<usize>,
+    pub(crate) change: LaneChange,
+}
+
+impl Lane {
+    pub(crate) fn new(pop: &Population, overrides: Vec<Override>, events: Vec<LaneEvent>) -> Self {
+        let total = total_ids(pop.len(), &events);
+        let mut kinds: Vec<VehicleKind> = pop.vehicles.iter().map(|v| v.kind).collect();
+        let mut lengths_m: Vec<f64> = pop.vehicles.iter().map(|v| v.length_m).collect();
+        for e in &events {
+            if let LaneEvent::CutIn { vehicle, .. } = e {
+                kinds.push(vehicle.kind);
+                lengths_m.push(vehicle.length_m);
+            }
+        }
+        Lane {
+            pop: pop.clone(),
+            ids: (0..pop.len()).collect(),
+            events,
+            next: 0,
+            next_id: pop.len(),
+            overrides,
+            kinds,
+            lengths_m,
+            earlier: Vec::new(),
+            ghost_ids: Vec::new(),
+            x: vec![f64::NAN; total],
+            v: vec![f64::NAN; total],
+            a: vec![f64::NAN; total],
+            spacing: vec![f64::NAN; total],
+            gap: vec![f64::NAN; total],
+            predecessor: vec![None; total],
+        }
+    }
+
+    /// The next event, if it is due by `due_s`; it is then taken.
+    pub(crate) fn take_due(&mut self, due_s: f64) -> Option<LaneEvent> {
+        let e = self.events.get(self.next).filter(|e| e.t_s() <= due_s)?.clone();
+        self.next += 1;
+        Some(e)
+    }
+
+    /// Applies `event` at `t_s` (the lane's positions by slot `x_m`; `old_ghost_first` the
+    /// first ghost component of the current platoon, `dt_s` the step): the lane after it and
+    /// what the platoon is rebuilt from; None if it names a vehicle not in the lane.
+    pub(crate) fn apply(
+        &mut self,
+        event: &LaneEvent,
+        x_m: &[f64],
+        t_s: f64,
+        dt_s: f64,
+        old_ghost_first: usize,
+    ) -> Option<Rebuilt> {
+        let relaned = relane(&self.pop, &self.ids, x_m, event, self.next_id)?;
+        let offset = usize::from(self.pop.is_open_road());
+        let entering = relaned.from.iter().position(Option::is_none);
+        let change = match *event {
+            LaneEvent::CutIn { ahead_of, .. } => LaneChange::CutIn {
+                vehicle: self.next_id,
+                ahead_of,
+            },
+            LaneEvent::CutOut { vehicle, .. } => LaneChange::CutOut { vehicle },
+        };
+        if entering.is_some() {
+            self.next_id += 1;
+        }
+        let (new_ids, new_pop) = (&relaned.ids, &relaned.pop);
+        // Who each follower followed, and follows now.
+        let mut new_predecessor = vec![false; new_ids.len() - offset];
+        self.earlier.retain(|e| e.until_s >= t_s && new_ids.contains(&e.follower));
+        for (slot, from) in relaned.from.iter().enumerate().skip(offset.max(1)) {
+            let now = new_ids[slot - 1];
+            let before = from.and_then(|o| o.checked_sub(1)).map(|o| self.ids[o]);
+            if before == Some(now) {
+                continue;
+            }
+            new_predecessor[slot - offset] = true;
+            if let Some(ahead) = before {
+                let delay_s = new_pop.vehicles[slot].driver.input_delays().predecessor_s;
+                self.earlier.push(EarlierById {
+                    follower: new_ids[slot],
+                    ahead,
+                    // Within a millionth of a step: a delay on the grid reads the event's
+                    // point as the new predecessor's.
+                    before_s: t_s - 1e-6 * dt_s,
+                    until_s: t_s + delay_s + dt_s,
+                });
+            }
+        }
+        // The views by slot; a vehicle that left is read from a ghost.
+        let followers = new_ids.len() - offset;
+        let lag_states = new_pop.vehicles[offset..]
+            .iter()
+            .filter(|v| v.actuator_lag_s > 0.0)
+            .count();
+        let ghost_first = 2 * followers + lag_states;
+        let mut ghost_ids: Vec<usize> = Vec::new();
+        let mut earlier: Vec<Earlier> = Vec::new();
+        for e in &self.earlier {
+            let Some(vehicle) = new_ids.iter().position(|&id| id == e.follower) else {
+                continue;
+            };
+            let ahead = match new_ids.iter().position(|&id| id == e.ahead) {
+                Some(0) if offset == 1 => Ahead::Leader,
+                Some(q) => Ahead::Component(2 * (q - offset)),
+                None => {
+                    let g = match ghost_ids.iter().position(|&id| id == e.ahead) {
+                        Some(g) => g,
+                        None => {
+                            ghost_ids.push(e.ahead);
+                            ghost_ids.len() - 1
+                        }
+                    };
+                    Ahead::Component(ghost_first + 2 * g)
+                }
+            };
+            earlier.push(Earlier {
+                vehicle,
+                before_s: e.before_s,
+                ahead,
+                length_m: self.lengths_m[e.ahead],
+            });
+        }
+        earlier.sort_by(|a, b| {
+            (a.vehicle, a.before_s)
+                .partial_cmp(&(b.vehicle, b.before_s))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        // A ghost's past: the vehicle's own components if it was in the lane, else its ghost's.
+        let mut ghost_sources = Vec::with_capacity(2 * ghost_ids.len());
+        for id in &ghost_ids {
+            let c = match self.ids.iter().position(|v| v == id) {
+                Some(q) => 2 * (q - offset),
+                None => {
+                    let g = self.ghost_ids.iter().position(|v| v == id)?;
+                    old_ghost_first + 2 * g
+                }
+            };
+            ghost_sources.extend([Source::Kept(c), Source::Kept(c + 1)]);
+        }
+        let overrides = self
+            .overrides
+            .iter()
+            .filter_map(|o| {
+                let slot = new_ids.iter().position(|&id| id == o.vehicle)?;
+                Some(Override {
+                    vehicle: slot,
+                    ..*o
+                })
+            })
+            .collect();
+        let ghosts = ghost_ids.len();
+        self.ghost_ids = ghost_ids;
+        Some(Rebuilt {
+            relaned,
+            new_predecessor,
+            overrides,
+            earlier,
+            ghosts,
+            ghost_sources,
+            entering,
+            change,
+        })
+    }
+
+    /// The lane after `rebuilt` was applied.
+    pub(crate) fn commit(&mut self, relaned: Relaned) {
+        self.pop = relaned.pop;
+        self.ids = relaned.ids;
+    }
+
+    /// The frame by id from the frame by slot.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn frame<'a>(
+        &'a mut self,
+        step: u64,
+        t_s: f64,
+        x: &[f64],
+        v: &[f64],
+        a: Option<&[f64]>,
+        spacing: &[f64],
+        gap: &[f64],
+    ) -> Frame<'a> {
+        for out in [
+            &mut self.x,
+            &mut self.v,
+            &mut self.a,
+            &mut self.spacing,
+            &mut self.gap,
+        ] {
+            out.fill(f64::NAN);
+        }
+        self.predecessor.fill(None);
+        for (slot, &id) in self.ids.iter().enumerate() {
+            self.x[id] = x[slot];
+            self.v[id] = v[slot];
+            if let Some(a) = a {
+                self.a[id] = a[slot];
+            }
+            self.spacing[id] = spacing[slot];
+            self.gap[id] = gap[slot];
+            self.predecessor[id] = slot.checked_sub(1).map(|s| self.ids[s]);
+        }
+        Frame {
+            step,
+            t_s,
+            x_m: &self.x,
+            v_mps: &self.v,
+            a_mps2: if a.is_some() { &self.a } else { &[] },
+            spacing_m: &self.spacing,
+            gap_m: &self.gap,
+            predecessor: &self.predecessor,
+        }
+    }
 }

@@ -1,8 +1,9 @@
 //! stopgo-sim: the simulation core — the vehicles of a run ([`population`]), the leader's
 //! prescribed motion ([`leader`]), the platoon as a delay-differential system ([`platoon`]),
-//! the drivers' acceleration noise ([`driver_noise`]), the CACCs' V2V links ([`v2v`]), the
-//! CAVs' sensors ([`perception`]), the loop that integrates it ([`simulation`]), and the [`observer::Observer`] trait through
-//! which the loop tells the world what happens. The run's [`summary`] is one such observer;
+//! what stands between a vehicle's law and what it does ([`imperfections`]: the drivers'
+//! noise, the CACCs' V2V links, the CAVs' sensors), cut-ins and cut-outs ([`lane_event`]),
+//! the loop that integrates it step by step ([`simulation`]), and the
+//! [`observer::Observer`] trait through which the loop tells the world what happens. The run's [`summary`] is one such observer;
 //! [`background::Background`] runs any observer on a thread of its own.
 //!
 //! It knows nothing of scenario files, MCAP, CSV, progress bars or the command line: the
@@ -45,24 +46,26 @@
 //! ```
 
 pub mod background;
-pub mod driver_noise;
+pub mod imperfections;
 pub mod lane_event;
 pub mod leader;
 pub mod observer;
-pub mod perception;
 pub mod platoon;
 pub mod population;
 pub mod simulation;
 pub mod summary;
-pub mod v2v;
 
-pub use driver_noise::{DriverNoise, OuNoise};
-pub use lane_event::{LaneEvent, LaneEventError};
+/// The imperfections' modules under their former names.
+pub use imperfections::{noise as driver_noise, perception, v2v};
+
+pub use imperfections::noise::{DriverNoise, OuNoise};
+pub use imperfections::perception::{Perception, PerceptionFilter};
+pub use imperfections::v2v::{LossModel, V2vLink};
+pub use imperfections::Imperfections;
+pub use lane_event::{LaneChange, LaneEvent, LaneEventError};
 pub use leader::{Leader, Perturbation, Trace};
 pub use observer::{Cadence, Observer, ObserverError, VehicleKind};
-pub use perception::{Perception, PerceptionFilter};
 pub use platoon::Override;
 pub use population::{Driver, Population, Vehicle};
-pub use simulation::{OnCollision, RunError, RunSettings, Simulation};
+pub use simulation::{OnCollision, RunError, RunSettings, Simulation, StepEvent, StepReport};
 pub use summary::{Summary, SummaryObserver, SummarySetup};
-pub use v2v::{LossModel, V2vLink};

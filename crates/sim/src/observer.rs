@@ -356,6 +356,15 @@ pub trait Observer: Send {
     }
     /// After every step (cheap: for progress reporting).
     fn progress(&mut self, _step: u64, _steps: u64) {}
+
+    /// A vehicle entered or left the lane at `t_s` (the frames' `predecessor` follows it).
+    fn lane_change(
+        &mut self,
+        _t_s: f64,
+        _change: &crate::lane_event::LaneChange,
+    ) -> Result<(), ObserverError> {
+        Ok(())
+    }
     /// After the last step, before any observer is finished: push buffered output to where
     /// it goes, so that a failure there (a full disk at the last write) is known in time
     /// for the others to be finished with [`EndReason::OutputFailed`].

@@ -6,7 +6,7 @@ use stopgo_model::{
     CavController, HdvModel, InputDelays, ModelError, OptimalVelocity, Road, SteadyStates,
 };
 
-use crate::driver_noise::OuNoise;
+use crate::imperfections::noise::OuNoise;
 use crate::observer::VehicleKind;
 /// What drives a vehicle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,9 +33,9 @@ pub struct Vehicle {
     /// The driver's acceleration noise, if any (SPEC §7 `model.noise`).
     pub noise: Option<OuNoise>,
     /// A CACC's V2V link (rate, loss, timeout), if its messages are not ideal.
-    pub v2v: Option<crate::v2v::V2vLink>,
+    pub v2v: Option<crate::imperfections::v2v::V2vLink>,
     /// A CAV's sensors (noise, update rate, filter), if its measurements are not ideal.
-    pub perception: Option<crate::perception::Perception>,
+    pub perception: Option<crate::imperfections::perception::Perception>,
 }
 
 /// The scenario's vehicles in their initial equilibrium.

@@ -1,5 +1,7 @@
-//! The simulation loop: steps the platoon, detects collisions, and tells observers. It knows
-//! nothing of files, MCAP, progress bars or the command line.
+//! The simulation loop: [`Simulation::step`] advances the platoon one step (the integrator,
+//! then the imperfections, the no-reverse rule, the lane events due, collisions) and says what
+//! happened in a [`StepReport`]; [`Simulation::run`] is that step plus handing the reports and
+//! frames to observers. It knows nothing of files, MCAP, progress bars or the command line.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -9,16 +11,16 @@ use rayon::prelude::*;
 use stopgo_dde::{Config, FnHistory, Integrator, Method, StepOutcome};
 use stopgo_model::ring_predecessor;
 
-use crate::driver_noise::DriverNoise;
-use crate::lane_event::{relane, sources, total_ids, LaneEvent};
+use crate::imperfections::v2v::FallbackChange;
+use crate::imperfections::{Imperfections, Relane};
+use crate::lane_event::{sources, Lane, LaneChange, LaneEvent};
 use crate::leader::Leader;
 use crate::observer::{
     Cadence, EndReason, Frame, Observer, ObserverError, RunEnd, RunEvent, RunInfo, VehicleKind,
 };
-use crate::perception::Sensors;
-use crate::platoon::{Override, Platoon};
-use crate::population::{Driver, Population};
-use crate::v2v::{FallbackChange, LinkedVehicle, V2v};
+use crate::platoon::earlier::Earlier;
+use crate::platoon::{Override, Platoon, UNIT_VEHICLES};
+use crate::population::Population;
 
 /// What a collision (gap ≤ 0) does to the run.
 #[derive(
@@ -63,6 +65,30 @@ pub enum RunError {
     /// An observer failed (a full disk, say).
     #[error("{0}")]
     Observer(#[from] ObserverError),
+}
+
+/// Something that happened in a step: the one channel for collisions, V2V fallbacks and lane
+/// events.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepEvent {
+    /// A collision or a fallback, as observers get them ([`Observer::event`]).
+    Run(RunEvent),
+    /// A cut-in or a cut-out ([`Observer::lane_change`]).
+    Lane { t_s: f64, change: LaneChange },
+}
+
+/// What one [`Simulation::step`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepReport {
+    /// Steps taken in the run so far (this one included).
+    pub step: u64,
+    /// The time reached, s.
+    pub t_s: f64,
+    /// What happened in the step, in order: fallbacks, lane events, collisions.
+    pub events: Vec<StepEvent>,
+    /// Why the run stops here, if it does (the end of the run, a collision with
+    /// `on_collision: stop`, a non-finite state).
+    pub stopped: Option<EndReason>,
 }
 
 /// Platoons at least this large have the per-step passes over every vehicle (positions,
@@ -136,30 +162,8 @@ pub struct Simulation {
     lane: Option<Box<Lane>>,
     /// Steps taken by the integrators before the current one (each event starts a new one).
     steps_before: u64,
-}
-
-/// The lane of a run with cut-ins and cut-outs: the population in lane order, which vehicle
-/// is in which slot, and the outputs by id.
-struct Lane {
-    pop: Population,
-    /// Slot → vehicle id.
-    ids: Vec<usize>,
-    events: Vec<LaneEvent>,
-    /// The next event to apply.
-    next: usize,
-    /// The id the next entering vehicle takes.
-    next_id: usize,
-    /// The scenario's overrides, by vehicle id.
-    overrides: Vec<Override>,
-    kinds: Vec<VehicleKind>,
-    lengths_m: Vec<f64>,
-    /// The frame by id (NaN for vehicles not in the lane).
-    x: Vec<f64>,
-    v: Vec<f64>,
-    a: Vec<f64>,
-    spacing: Vec<f64>,
-    gap: Vec<f64>,
-    predecessor: Vec<Option<usize>>,
+    /// Steps taken by [`Simulation::step`].
+    taken: u64,
 }
 
 impl Simulation {
@@ -170,61 +174,9 @@ impl Simulation {
         overrides: Vec<Override>,
         settings: RunSettings,
     ) -> Result<Self, RunError> {
-        let mut platoon = Platoon::new(pop, leader, overrides);
-        if pop.vehicles.iter().any(|v| v.noise.is_some()) {
-            let offset = usize::from(pop.is_open_road());
-            let noise: Vec<_> = pop.vehicles[offset..].iter().map(|v| v.noise).collect();
-            platoon.set_driver_noise(DriverNoise::new(
-                &noise,
-                offset,
-                settings.seed,
-                settings.dt_s,
-            ));
-        }
-        let linked: Vec<LinkedVehicle> = pop
-            .vehicles
-            .iter()
-            .enumerate()
-            .filter_map(|(i, v)| match (v.driver, v.v2v) {
-                (Driver::Cav(c), Some(link)) => Some(LinkedVehicle {
-                    vehicle: i,
-                    link,
-                    comm_delay_s: c.comm_delay_s(),
-                    ahead: c.predecessors() as usize,
-                    v_star_mps: pop.v_star_mps,
-                }),
-                _ => None,
-            })
-            .collect();
-        if !linked.is_empty() {
-            let offset = usize::from(pop.is_open_road());
-            platoon.set_v2v(V2v::new(
-                pop.len() - offset,
-                offset,
-                &linked,
-                settings.seed,
-                settings.dt_s,
-            ));
-        }
-        let perceiving: Vec<_> = pop
-            .vehicles
-            .iter()
-            .enumerate()
-            .filter_map(|(i, v)| match (v.driver, v.perception) {
-                (Driver::Cav(_), Some(p)) => Some((i, p)),
-                _ => None,
-            })
-            .collect();
-        if !perceiving.is_empty() {
-            let offset = usize::from(pop.is_open_road());
-            platoon.set_perception(Sensors::new(
-                pop.len() - offset,
-                offset,
-                &perceiving,
-                settings.seed,
-                settings.dt_s,
-            ));
-        }
+        let ids: Vec<usize> = (0..pop.len()).collect();
+        let imperfections = Imperfections::new(pop, &ids, settings.seed, settings.dt_s);
+        let platoon = build_platoon(pop, leader, overrides, imperfections, Vec::new(), 0);
         let history = FnHistory(|t: f64, y: &mut [f64], dy: &mut [f64]| {
             Platoon::equilibrium_state(pop, t, y, dy)
         });
@@ -257,90 +209,69 @@ impl Simulation {
             fallbacks: Vec::new(),
             lane: None,
             steps_before: 0,
+            taken: 0,
         })
     }
 
     /// Adds cut-ins and cut-outs (SPEC §7 `events`, in time order, checked with
     /// [`check_events`](crate::lane_event::check_events)) to a run built from `pop` with
-    /// `overrides`. Each applies at the first step boundary at or after its time. Driver noise
-    /// is not carried across an event (the scenario refuses the two together).
+    /// `overrides`. Each applies at the first step boundary at or after its time; every
+    /// vehicle keeps its imperfections through it, an entering one brings its own.
     pub fn set_lane_events(
         &mut self,
         pop: &Population,
         overrides: Vec<Override>,
         events: Vec<LaneEvent>,
     ) {
-        if events.is_empty() {
-            self.lane = None;
-            return;
-        }
-        let total = total_ids(pop.len(), &events);
-        let mut kinds = self.kinds.clone();
-        let mut lengths_m = self.lengths_m.clone();
-        for e in &events {
-            if let LaneEvent::CutIn { vehicle, .. } = e {
-                kinds.push(vehicle.kind);
-                lengths_m.push(vehicle.length_m);
-            }
-        }
-        self.lane = Some(Box::new(Lane {
-            pop: pop.clone(),
-            ids: (0..pop.len()).collect(),
-            events,
-            next: 0,
-            next_id: pop.len(),
-            overrides,
-            kinds,
-            lengths_m,
-            x: vec![f64::NAN; total],
-            v: vec![f64::NAN; total],
-            a: vec![f64::NAN; total],
-            spacing: vec![f64::NAN; total],
-            gap: vec![f64::NAN; total],
-            predecessor: vec![None; total],
-        }));
+        self.lane = (!events.is_empty()).then(|| Box::new(Lane::new(pop, overrides, events)));
     }
 
-    /// Applies the events due at `t` (the current step boundary); true if any was.
-    fn apply_due_events(&mut self, t: f64) -> Result<bool, RunError> {
+    /// Applies the events due at `t` (the current step boundary), pushing each to `events`;
+    /// true if any was.
+    fn apply_due_events(&mut self, t: f64, events: &mut Vec<StepEvent>) -> Result<bool, RunError> {
         let mut applied = false;
         // Within a millionth of a step: the boundary a time on the grid falls on.
-        let due = t + 1e-6 * self.settings.dt_s;
+        let (dt, seed) = (self.settings.dt_s, self.settings.seed);
+        let due = t + 1e-6 * dt;
         while let Some(lane) = self.lane.as_deref_mut() {
-            let Some(event) = lane
-                .events
-                .get(lane.next)
-                .filter(|e| e.t_s() <= due)
-                .cloned()
-            else {
+            let Some(event) = lane.take_due(due) else {
                 break;
             };
-            lane.next += 1;
-            let Some(new) = relane(&lane.pop, &lane.ids, &self.x, &event, lane.next_id) else {
+            let old_ghost_first = self.platoon.ghost_first();
+            let Some(r) = lane.apply(&event, &self.x, t, dt, old_ghost_first) else {
                 continue;
             };
-            let entering = new.from.iter().position(Option::is_none);
-            if entering.is_some() {
-                lane.next_id += 1;
-            }
             let offset = self.offset;
-            let overrides: Vec<Override> = lane
-                .overrides
+            let followers_from: Vec<Option<usize>> = r.relaned.from[offset..]
                 .iter()
-                .filter_map(|o| {
-                    let slot = new.ids.iter().position(|&id| id == o.vehicle)?;
-                    Some(Override {
-                        vehicle: slot,
-                        ..*o
-                    })
-                })
+                .map(|f| f.map(|o| o - offset))
                 .collect();
-            let platoon = Platoon::new(&new.pop, self.platoon.leader().cloned(), overrides);
-            let sources = sources(&lane.pop, &new, offset);
+            let mut imperfections = self.platoon.take_imperfections();
+            imperfections.relane(
+                &Relane {
+                    pop: &r.relaned.pop,
+                    ids: &r.relaned.ids,
+                    from: &followers_from,
+                    new_predecessor: &r.new_predecessor,
+                    t_s: t,
+                },
+                seed,
+                dt,
+            );
+            let platoon = build_platoon(
+                &r.relaned.pop,
+                self.platoon.leader().cloned(),
+                r.overrides,
+                imperfections,
+                r.earlier,
+                r.ghosts,
+            );
+            let mut sources = sources(&lane.pop, &r.relaned, offset);
+            sources.extend(r.ghost_sources);
             // The entering vehicle's past: its own constant-speed motion up to now.
-            let (x_in, v_in, c_in) = match (entering, &event) {
+            let (x_in, v_in, c_in) = match (r.entering, &event) {
                 (Some(slot), LaneEvent::CutIn { speed_mps, .. }) => {
-                    (new.pop.x0_m[slot], *speed_mps, 2 * (slot - offset))
+                    (r.relaned.pop.x0_m[slot], *speed_mps, 2 * (slot - offset))
                 }
                 _ => (0.0, 0.0, usize::MAX),
             };
@@ -357,6 +288,7 @@ impl Simulation {
             self.steps_before += self.integrator.steps();
             self.integrator = integrator;
             self.platoon = platoon;
+            let new = &r.relaned;
             let n = new.pop.len();
             self.kinds = new.pop.vehicles.iter().map(|v| v.kind).collect();
             self.lengths_m = new.pop.vehicles.iter().map(|v| v.length_m).collect();
@@ -372,8 +304,11 @@ impl Simulation {
                 .iter()
                 .map(|f| f.is_some_and(|k| colliding[k]))
                 .collect();
-            lane.pop = new.pop;
-            lane.ids = new.ids;
+            events.push(StepEvent::Lane {
+                t_s: t,
+                change: r.change,
+            });
+            lane.commit(r.relaned);
             applied = true;
         }
         Ok(applied)
@@ -463,46 +398,26 @@ impl Simulation {
         let audience = Audience::of(observers);
         self.sync(0.0);
         self.record(observers, &audience, true)?;
-        for step in 1..=steps {
+        if steps == 0 {
+            return Ok(EndReason::Completed);
+        }
+        loop {
             if cancel.load(Ordering::Relaxed) {
                 return Ok(EndReason::Interrupted);
             }
-            match self.integrator.step(&mut self.platoon) {
-                StepOutcome::Advanced { .. } | StepOutcome::Event { .. } => {}
-                StepOutcome::NonFinite { t_s, component } => {
-                    return Ok(EndReason::NonFinite {
-                        t_s,
-                        vehicle: self.platoon.vehicle_of(component),
-                    });
-                }
+            let report = self.step()?;
+            if let Some(reason @ EndReason::NonFinite { .. }) = report.stopped {
+                return Ok(reason);
             }
-            self.platoon.end_step(&mut self.fallbacks);
-            let t = self.integrator.t_s();
-            for change in self.fallbacks.drain(..) {
-                let event = RunEvent::Fallback {
-                    t_s: t,
-                    vehicle: change.vehicle,
-                    started: change.started,
-                };
+            for event in &report.events {
                 for o in observers.iter_mut() {
-                    o.event(&event)?;
+                    match event {
+                        StepEvent::Run(e) => o.event(e)?,
+                        StepEvent::Lane { t_s, change } => o.lane_change(*t_s, change)?,
+                    }
                 }
             }
-            let mut synced = self.sync(t);
-            // A step can overshoot standstill by a little: vehicles do not reverse.
-            if synced.reversing {
-                let motion = self.platoon.motion_components();
-                self.integrator.project(|y| {
-                    for v in y[..motion].iter_mut().skip(1).step_by(2) {
-                        *v = v.max(0.0);
-                    }
-                });
-                synced = self.sync(t);
-            }
-            if self.lane.is_some() && self.apply_due_events(t)? {
-                synced = self.sync(t);
-            }
-            let collided = self.collisions(t, synced.touching, observers)?;
+            let step = report.step;
             let recorded = step % every == 0;
             if recorded || audience.any_every_step {
                 self.record(observers, &audience, recorded)?;
@@ -512,11 +427,90 @@ impl Simulation {
                     o.progress(step, steps);
                 }
             }
-            if collided && self.settings.on_collision == OnCollision::Stop {
-                return Ok(EndReason::Collision);
+            if let Some(reason) = report.stopped {
+                return Ok(reason);
             }
         }
-        Ok(EndReason::Completed)
+    }
+
+    /// Takes one step: the integrator's, then the imperfections' (noise, messages, sensors),
+    /// the no-reverse rule, the lane events due at the new time, the collision check. Past
+    /// the last step it takes none and says the run is completed.
+    ///
+    /// # Errors
+    /// The integrator refusing the platoon rebuilt at a lane event.
+    pub fn step(&mut self) -> Result<StepReport, RunError> {
+        let steps = self.settings.steps;
+        if self.taken >= steps {
+            return Ok(StepReport {
+                step: self.taken,
+                t_s: self.integrator.t_s(),
+                events: Vec::new(),
+                stopped: Some(EndReason::Completed),
+            });
+        }
+        self.taken += 1;
+        let mut events = Vec::new();
+        match self.integrator.step(&mut self.platoon) {
+            StepOutcome::Advanced { .. } | StepOutcome::Event { .. } => {}
+            StepOutcome::NonFinite { t_s, component } => {
+                let slot = self.platoon.vehicle_of(component);
+                return Ok(StepReport {
+                    step: self.taken,
+                    t_s,
+                    events,
+                    stopped: Some(EndReason::NonFinite {
+                        t_s,
+                        vehicle: self.id_of(slot),
+                    }),
+                });
+            }
+        }
+        self.platoon.end_step(&mut self.fallbacks);
+        let t = self.integrator.t_s();
+        for change in std::mem::take(&mut self.fallbacks) {
+            events.push(StepEvent::Run(RunEvent::Fallback {
+                t_s: t,
+                vehicle: self.id_of(change.vehicle),
+                started: change.started,
+            }));
+        }
+        let mut synced = self.sync(t);
+        // A step can overshoot standstill by a little: vehicles do not reverse.
+        if synced.reversing {
+            let motion = self.platoon.motion_components();
+            self.integrator.project(|y| {
+                for v in y[..motion].iter_mut().skip(1).step_by(2) {
+                    *v = v.max(0.0);
+                }
+            });
+            synced = self.sync(t);
+        }
+        if self.lane.is_some() && self.apply_due_events(t, &mut events)? {
+            synced = self.sync(t);
+        }
+        let collided = self.collisions(t, synced.touching, &mut events);
+        let stopped = if collided && self.settings.on_collision == OnCollision::Stop {
+            Some(EndReason::Collision)
+        } else if self.taken == steps {
+            Some(EndReason::Completed)
+        } else {
+            None
+        };
+        Ok(StepReport {
+            step: self.taken,
+            t_s: t,
+            events,
+            stopped,
+        })
+    }
+
+    /// The id of the vehicle in `slot`.
+    fn id_of(&self, slot: usize) -> usize {
+        match &self.lane {
+            Some(lane) => lane.ids.get(slot).copied().unwrap_or(slot),
+            None => slot,
+        }
     }
 
     /// Positions and speeds of every vehicle at `t`, spacing and gap of every follower; in
@@ -594,16 +588,11 @@ impl Simulation {
         synced
     }
 
-    /// Reports collision onsets; true if any follower's gap is ≤ 0 now (`touching`, from
-    /// [`sync`](Self::sync)).
-    fn collisions(
-        &mut self,
-        t: f64,
-        touching: bool,
-        observers: &mut [&mut dyn Observer],
-    ) -> Result<bool, ObserverError> {
+    /// Pushes collision onsets to `events`; true if any follower's gap is ≤ 0 now
+    /// (`touching`, from [`sync`](Self::sync)).
+    fn collisions(&mut self, t: f64, touching: bool, events: &mut Vec<StepEvent>) -> bool {
         if !touching && !self.any_colliding {
-            return Ok(false);
+            return false;
         }
         let mut any = false;
         for i in self.offset..self.n {
@@ -614,21 +603,18 @@ impl Simulation {
                 if let Some(lane) = &self.lane {
                     (follower, leader) = (lane.ids[i], lane.ids[leader]);
                 }
-                let event = RunEvent::Collision {
+                events.push(StepEvent::Run(RunEvent::Collision {
                     t_s: t,
                     follower,
                     leader,
                     gap_m: self.gap[i],
-                };
-                for o in observers.iter_mut() {
-                    o.event(&event)?;
-                }
+                }));
             }
             self.colliding[i] = hit;
             any |= hit;
         }
         self.any_colliding = any;
-        Ok(any)
+        any
     }
 
     /// The frame of the current step to every observer at a `recorded` step, else to the
@@ -672,36 +658,15 @@ impl Simulation {
                 gap_m: &self.gap,
                 predecessor: &[],
             },
-            Some(lane) => {
-                for out in [
-                    &mut lane.x,
-                    &mut lane.v,
-                    &mut lane.a,
-                    &mut lane.spacing,
-                    &mut lane.gap,
-                ] {
-                    out.fill(f64::NAN);
-                }
-                lane.predecessor.fill(None);
-                for (slot, &id) in lane.ids.iter().enumerate() {
-                    lane.x[id] = self.x[slot];
-                    lane.v[id] = self.v[slot];
-                    lane.a[id] = self.a[slot];
-                    lane.spacing[id] = self.spacing[slot];
-                    lane.gap[id] = self.gap[slot];
-                    lane.predecessor[id] = slot.checked_sub(1).map(|s| lane.ids[s]);
-                }
-                Frame {
-                    step,
-                    t_s: t,
-                    x_m: &lane.x,
-                    v_mps: &lane.v,
-                    a_mps2: if accelerations { &lane.a } else { &[] },
-                    spacing_m: &lane.spacing,
-                    gap_m: &lane.gap,
-                    predecessor: &lane.predecessor,
-                }
-            }
+            Some(lane) => lane.frame(
+                step,
+                t,
+                &self.x,
+                &self.v,
+                accelerations.then_some(&self.a[..]),
+                &self.spacing,
+                &self.gap,
+            ),
         };
         for (o, &cadence) in observers.iter_mut().zip(&audience.cadences) {
             if recorded || cadence == Cadence::EveryStep {
@@ -710,4 +675,24 @@ impl Simulation {
         }
         Ok(())
     }
+}
+
+/// The one way the core builds a platoon, at the start and at every lane event.
+fn build_platoon(
+    pop: &Population,
+    leader: Option<Leader>,
+    overrides: Vec<Override>,
+    imperfections: Imperfections,
+    earlier: Vec<Earlier>,
+    ghosts: usize,
+) -> Platoon {
+    Platoon::build(
+        pop,
+        leader,
+        overrides,
+        imperfections,
+        earlier,
+        ghosts,
+        UNIT_VEHICLES,
+    )
 }

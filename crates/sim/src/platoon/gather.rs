@@ -9,7 +9,7 @@ use stopgo_dde::{GatherOptions, LagView, Past};
 use stopgo_model::{ring_predecessor, CarFollowing, Observation};
 
 use super::layout::{Layout, Piece, Stage, UnitOut};
-use crate::perception::Seen;
+use crate::imperfections::perception::Seen;
 
 /// Per-unit work space for the gathered delayed states (one slot per vehicle of the longest
 /// piece: its predecessor's position and speed and its own, as it sees them), allocated once.
@@ -94,10 +94,16 @@ impl Layout {
         let (ol, pl) = (self.own_lag[i], self.pred_lag[i]);
         let own = past.lag(ol);
         let pred = if pl == ol { own } else { past.lag(pl) };
-        let [xj, vj, xi, vi] = self.delayed_states(i, t, &own, &pred, pl == ol, pl);
+        let [mut xj, mut vj, xi, vi] = self.delayed_states(i, t, &own, &pred, pl == ol, pl);
+        let mut length_m = self.pred_length_m[i];
+        if !self.earlier.is_empty() {
+            if let Some(e) = self.earlier_seen(i, t, self.delays_s[pl], &pred) {
+                (xj, vj, length_m) = (e.x_m, e.v_mps, e.length_m);
+            }
+        }
         Seen {
             spacing_m: xj - xi,
-            gap_m: xj - xi - self.pred_length_m[i],
+            gap_m: xj - xi - length_m,
             dv_mps: vj - vi,
             speed_mps: vi,
         }
@@ -225,16 +231,14 @@ impl Layout {
             // Perceiving vehicles read their sensors' held values instead (a loop of its own:
             // the test would slow the others').
             let f = first - self.offset;
-            let (perceiving, held) = (&s.perceiving[f..f + m], &s.seen[f..f + m]);
             let (lo, hi) = (
                 &self.accel_min[vehicles.clone()],
                 &self.accel_max[vehicles.clone()],
             );
             for k in 0..m {
-                let obs = if perceiving[k] {
-                    perceived(held[k])
-                } else {
-                    seen(k)
+                let obs = match s.seeing.perceives(f + k) {
+                    true => s.seeing.observe(f + k, seen(k), pred_v_mps[k], 1, false),
+                    false => seen(k),
                 };
                 let a = accel(&params[k], obs);
                 accel_out[k] = if bounded { a.max(lo[k]).min(hi[k]) } else { a };
@@ -264,6 +268,7 @@ impl Layout {
         params: &[M],
         vehicles: Range<usize>,
         bounded: bool,
+        views: bool,
         s: Stage<'_>,
         out: &mut UnitOut<'_>,
         accel: impl Fn(&M, Observation) -> f64,
@@ -283,9 +288,18 @@ impl Layout {
             let (ol, pl) = (own_lag[k], pred_lag[k]);
             let own = s.past.lag(ol);
             let pred = if pl == ol { own } else { s.past.lag(pl) };
-            let [xj, vj, xi, vi] = self.delayed_states(i, s.t, &own, &pred, pl == ol, pl);
+            let [mut xj, mut vj, xi, vi] = self.delayed_states(i, s.t, &own, &pred, pl == ol, pl);
+            let mut length_m = self.pred_length_m[i];
+            let mut earlier = None;
+            if views {
+                if let Some(e) = self.earlier_seen(i, s.t, self.delays_s[pl], &pred) {
+                    (xj, vj, length_m, earlier) = (e.x_m, e.v_mps, e.length_m, Some(e.ahead));
+                }
+            }
             let aj = if !M::READS_LEADER_ACCEL {
                 0.0
+            } else if let Some(ahead) = earlier {
+                self.earlier_accel(ahead, s.t, self.delays_s[pl], &pred)
             } else if i == self.offset && self.offset == 1 {
                 self.leader_seen(s.t - self.delays_s[pl]).2
             } else if self.delays_s[pl] == 0.0 && i > 0 {
@@ -295,7 +309,7 @@ impl Layout {
                 if s.actuation.rewrites(k) {
                     let command = out.accel_mps2[i - 1 - out.first];
                     s.actuation
-                        .actual_accel_mps2(self, k, command, s.noise_mps2, s.y)
+                        .actual_accel_mps2(self, k, command, s.seeing.noise_mps2, s.y)
                 } else {
                     out.dy[2 * (i - 1 - out.first) + 1]
                 }
@@ -304,40 +318,22 @@ impl Layout {
                 pred.derivative(2 * (j - self.offset) + 1)
             };
             let n = p.predecessors();
-            // A V2V link replaces what the messages carry by the held values.
-            let held = match s.v2v_linked.get(i - self.offset) {
-                Some(true) if M::READS_LEADER_ACCEL => Some(s.v2v_held[i - self.offset]),
-                _ => None,
-            };
-            let aj = held.map_or(aj, |h| h.accel_mps2);
-            let obs = Observation {
+            let truth = Observation {
                 spacing_m: xj - xi,
-                gap_m: xj - xi - self.pred_length_m[i],
+                gap_m: xj - xi - length_m,
                 speed_mps: vi,
                 dv_mps: vj - vi,
                 leader_accel_mps2: aj,
                 speed_n_ahead_mps: if n > 1 {
-                    match held {
-                        Some(h) if h.speed_n_ahead_mps.is_nan() => vj,
-                        Some(h) => h.speed_n_ahead_mps,
-                        None => self.speed_ahead(i, n as usize, s.t, &pred, pl),
-                    }
+                    self.speed_ahead(i, n as usize, s.t, &pred, pl)
                 } else {
                     vj
                 },
             };
-            let obs = match s.perceiving.get(i - self.offset) {
-                Some(true) => Observation {
-                    leader_accel_mps2: obs.leader_accel_mps2,
-                    speed_n_ahead_mps: if n > 1 {
-                        obs.speed_n_ahead_mps
-                    } else {
-                        perceived(s.seen[i - self.offset]).speed_n_ahead_mps
-                    },
-                    ..perceived(s.seen[i - self.offset])
-                },
-                _ => obs,
-            };
+            // What the imperfections make of it (V2V's held values, the sensors').
+            let obs = s
+                .seeing
+                .observe(i - self.offset, truth, vj, n, M::READS_LEADER_ACCEL);
             let mut a = accel(p, obs);
             if bounded {
                 a = a.max(lo[k]).min(hi[k]);
@@ -351,19 +347,5 @@ impl Layout {
         if !M::READS_LEADER_ACCEL {
             self.reuse_piece(vehicles, &s, out);
         }
-    }
-}
-
-/// What a perceiving vehicle's law reads: its sensors' held values (the speed ahead of a
-/// one-predecessor law is the predecessor's, own speed plus relative speed).
-#[inline(always)]
-fn perceived(seen: Seen) -> Observation {
-    Observation {
-        spacing_m: seen.spacing_m,
-        gap_m: seen.gap_m,
-        speed_mps: seen.speed_mps,
-        dv_mps: seen.dv_mps,
-        leader_accel_mps2: 0.0,
-        speed_n_ahead_mps: seen.speed_mps + seen.dv_mps,
     }
 }

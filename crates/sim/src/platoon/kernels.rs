@@ -41,15 +41,28 @@ impl RunVisitor for EvalPiece<'_, '_> {
             out,
         } = self;
         let ov = layout.ov;
-        if piece.vectorised && s.flat {
+        if piece.vectorised && s.flat && !piece.views {
             layout.eval_piece(ps, piece, s, scratch, out, |p: &M, o| {
                 p.accel_mps2_vectorised(&ov, o)
             })
+        } else if piece.vectorised && s.flat {
+            // Vehicle by vehicle to read the earlier views, with the vectorised loop's law
+            // (the same bits as it would give).
+            layout.eval_piece_in_order(
+                ps,
+                piece.vehicles.clone(),
+                piece.bounded,
+                true,
+                s,
+                out,
+                |p: &M, o| p.accel_mps2_vectorised(&ov, o),
+            )
         } else {
             layout.eval_piece_in_order(
                 ps,
                 piece.vehicles.clone(),
                 piece.bounded,
+                piece.views,
                 s,
                 out,
                 |p: &M, o| p.accel_mps2(&ov, o),

@@ -7,6 +7,8 @@ use std::ops::Range;
 use stopgo_dde::Past;
 use stopgo_model::{CavRun, HdvRun, OptimalVelocity, RunVisitor};
 
+use super::earlier::Earlier;
+use crate::imperfections::Seeing;
 use crate::leader::Leader;
 
 /// The parameters of a run of consecutive followers with one model type.
@@ -64,6 +66,9 @@ pub(super) struct Layout {
     /// Ask for the history rows a few vehicles ahead: worth it once the history no longer
     /// fits the caches; while it fits, the extra loads only cost.
     pub(super) prefetch: bool,
+    /// What followers whose predecessor changed at a lane event saw before
+    /// ([`super::earlier`]), by vehicle, each vehicle's in time order.
+    pub(super) earlier: Vec<Earlier>,
 }
 
 /// Followers from which the gather loop prefetches (a history of ~2 · 16 rows · 2 · 8 bytes
@@ -87,8 +92,11 @@ pub(super) struct Piece {
     /// Its drivers' model evaluates them all in the vectorised loop
     /// ([`CarFollowing::vectorises`]).
     pub(super) vectorised: bool,
-    /// Some vehicle of it reads its sensors' held values ([`crate::perception`]).
+    /// Some vehicle of it reads its sensors' held values ([`crate::imperfections`]).
     pub(super) perceives: bool,
+    /// Some vehicle of it still sees, at some delay, the predecessor it had before a lane
+    /// event ([`super::earlier`]): the piece goes vehicle by vehicle.
+    pub(super) views: bool,
 }
 
 /// What one evaluation of a unit writes: its followers' derivatives and accelerations.
@@ -114,17 +122,11 @@ pub(super) struct Stage<'a> {
     /// Gather through the flat table where it applies, and evaluate the pieces that vectorise
     /// in one loop; off (tests), every piece goes vehicle by vehicle through the lag views.
     pub(super) flat: bool,
-    /// What turns commands into accelerations, and the drivers' noise of this step (empty:
-    /// none), for a CACC that reads a predecessor's acceleration of this pass.
+    /// What turns commands into accelerations, for a CACC that reads a predecessor's
+    /// acceleration of this pass.
     pub(super) actuation: &'a super::actuation::Actuation,
-    pub(super) noise_mps2: &'a [f64],
-    /// Per follower, whether its CACC reads V2V through a link ([`crate::v2v`]), and what
-    /// it reads in this step (both empty: no links).
-    pub(super) v2v_linked: &'a [bool],
-    pub(super) v2v_held: &'a [crate::v2v::Held],
-    /// Per follower, whether its law reads its sensors ([`crate::perception`]), and what.
-    pub(super) perceiving: &'a [bool],
-    pub(super) seen: &'a [crate::perception::Seen],
+    /// What the imperfections change in this step ([`crate::imperfections`]).
+    pub(super) seeing: Seeing<'a>,
 }
 
 impl Layout {
@@ -164,7 +166,7 @@ impl Layout {
             .chunks_exact_mut(2)
             .zip(s.y[c].chunks_exact(2))
             .zip(accel);
-        if s.noise_mps2.is_empty() {
+        if s.seeing.noise_mps2.is_empty() {
             for ((dy, y), &a) in rows {
                 let v = y[1];
                 dy[0] = v;
@@ -173,7 +175,7 @@ impl Layout {
             return;
         }
         let followers = vehicles.start - self.offset..vehicles.end - self.offset;
-        let noise = &s.noise_mps2[followers];
+        let noise = &s.seeing.noise_mps2[followers];
         let (lo, hi) = (&self.accel_min[vehicles.clone()], &self.accel_max[vehicles]);
         for ((((dy, y), &a), &xi), (&lo, &hi)) in rows.zip(noise).zip(lo.iter().zip(hi)) {
             let v = y[1];

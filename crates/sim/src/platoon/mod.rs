@@ -37,6 +37,7 @@
 //! system itself.
 
 mod actuation;
+pub mod earlier;
 mod gather;
 mod kernels;
 mod layout;
@@ -45,12 +46,12 @@ mod units;
 use stopgo_dde::{DelaySystem, Past, StageKey};
 use stopgo_model::{ring_predecessor, CavRun, HdvRun};
 
-use crate::driver_noise::DriverNoise;
+use crate::imperfections::v2v::FallbackChange;
+use crate::imperfections::Imperfections;
 use crate::leader::Leader;
-use crate::perception::Sensors;
 use crate::population::{Driver, Population};
-use crate::v2v::{FallbackChange, V2v};
 use actuation::Actuation;
+use earlier::{Ahead, Earlier};
 use layout::{Layout, Models, Segment, Stage, PREFETCH_FROM};
 use units::{eval_units, Unit};
 
@@ -82,11 +83,11 @@ pub struct Platoon {
     fast: FastPaths,
     /// Noise and actuator lags: what turns commands into accelerations.
     actuation: Actuation,
-    noise: Option<DriverNoise>,
-    /// The CACCs' V2V links, if any vehicle has one.
-    v2v: Option<V2v>,
-    /// The CAVs' sensors, if any vehicle's are not ideal.
-    perception: Option<Sensors>,
+    /// The drivers' noise, the V2V links, the sensors.
+    imperfections: Imperfections,
+    /// The first ghost component and the number of ghosts ([`earlier`]).
+    ghost_first: usize,
+    ghosts: usize,
 }
 
 /// The platoon's fast paths, each of which must give the plain evaluation's bits (tests turn
@@ -133,6 +134,30 @@ impl Platoon {
         pop: &Population,
         leader: Option<Leader>,
         overrides: Vec<Override>,
+        unit_vehicles: usize,
+    ) -> Self {
+        Self::build(
+            pop,
+            leader,
+            overrides,
+            Imperfections::default(),
+            Vec::new(),
+            0,
+            unit_vehicles,
+        )
+    }
+
+    /// The one way a platoon is built, at the start of a run and at every lane event: the
+    /// vehicles of `pop` in lane order with their `imperfections`, the `earlier` views of
+    /// followers whose predecessor changed, reading `ghosts` ghosts (two components each,
+    /// after the lag states), cut into units of about `unit_vehicles`.
+    pub fn build(
+        pop: &Population,
+        leader: Option<Leader>,
+        overrides: Vec<Override>,
+        imperfections: Imperfections,
+        earlier: Vec<Earlier>,
+        ghosts: usize,
         unit_vehicles: usize,
     ) -> Self {
         let n = pop.len();
@@ -194,20 +219,29 @@ impl Platoon {
             pred_lag,
             delays_s,
             prefetch: n - offset >= PREFETCH_FROM,
+            earlier,
         };
-        let units = Self::units(&layout, &segments, &reads_pass_accel, unit_vehicles);
+        let units = Self::units(
+            &layout,
+            &segments,
+            &reads_pass_accel,
+            unit_vehicles,
+            imperfections.perceiving(),
+        );
         let lags_s: Vec<f64> = pop.vehicles[offset..]
             .iter()
             .map(|v| v.actuator_lag_s)
             .collect();
+        let mut actuation = Actuation::new(&lags_s, 2 * (n - offset));
+        actuation.set_noisy(imperfections.noisy());
         Platoon {
             accel_mps2: vec![0.0; n - offset],
             accel_key: None,
             fast: FastPaths::ALL,
-            actuation: Actuation::new(&lags_s, 2 * (n - offset)),
-            noise: None,
-            v2v: None,
-            perception: None,
+            ghost_first: 2 * (n - offset) + actuation.states(),
+            ghosts,
+            actuation,
+            imperfections,
             layout,
             segments,
             units,
@@ -215,55 +249,28 @@ impl Platoon {
         }
     }
 
-    /// Adds the drivers' acceleration noise ([`DriverNoise`], one value per follower).
-    pub fn set_driver_noise(&mut self, noise: DriverNoise) {
-        self.actuation.set_noisy(!noise.is_empty());
-        self.noise = (!noise.is_empty()).then_some(noise);
-    }
-
-    /// Adds the CACCs' V2V links ([`V2v`]).
-    pub fn set_v2v(&mut self, v2v: V2v) {
-        self.v2v = (!v2v.is_empty()).then_some(v2v);
-    }
-
-    /// Adds the CAVs' sensors ([`Sensors`]). Their vehicles' laws read the held values
-    /// instead of the gathered ones.
-    pub fn set_perception(&mut self, sensors: Sensors) {
-        if sensors.is_empty() {
-            self.perception = None;
-            return;
-        }
-        let offset = self.layout.offset;
-        for unit in &mut self.units {
-            for piece in &mut unit.pieces {
-                if piece
-                    .vehicles
-                    .clone()
-                    .any(|i| sensors.perceiving()[i - offset])
-                {
-                    piece.perceives = true;
-                }
-            }
-        }
-        self.perception = Some(sensors);
-    }
-
-    /// Moves the time-stepped parts (the drivers' noise, the V2V messages, the sensors) to
-    /// the next step:
-    /// called by the loop after each step, before the new point's derivative is asked for.
-    /// Fallbacks that start or end at the new point are pushed to `changes`.
+    /// Moves the time-stepped imperfections (the drivers' noise, the V2V messages, the
+    /// sensors) to the next step: called by the loop after each step, before the new point's
+    /// derivative is asked for. Fallbacks that start or end at the new point are pushed to
+    /// `changes` (by slot).
     pub fn end_step(&mut self, changes: &mut Vec<FallbackChange>) {
-        if let Some(noise) = &mut self.noise {
-            noise.advance();
-        }
-        if let Some(v2v) = &mut self.v2v {
-            v2v.advance(changes);
-        }
-        if self.perception.as_mut().is_some_and(Sensors::advance) {
+        if self.imperfections.advance(changes) {
             // The new point's first evaluation sees new measurements: the previous
             // evaluation at this time (the step's last stage) must not be reused.
             self.accel_key = None;
         }
+    }
+
+    /// The imperfections, taken to rebuild the platoon at a lane event (this platoon is left
+    /// without).
+    pub fn take_imperfections(&mut self) -> Imperfections {
+        self.actuation.set_noisy(false);
+        std::mem::take(&mut self.imperfections)
+    }
+
+    /// The first ghost component (after the lag states).
+    pub fn ghost_first(&self) -> usize {
+        self.ghost_first
     }
 
     /// Switches fast paths on or off.
@@ -284,6 +291,13 @@ impl Platoon {
 
     /// The vehicle a state component belongs to (its position, speed or lag state).
     pub fn vehicle_of(&self, component: usize) -> usize {
+        if component >= self.ghost_first {
+            // A ghost: the vehicle that reads it.
+            let c = self.ghost_first + 2 * ((component - self.ghost_first) / 2);
+            if let Some(e) = self.layout.earlier.iter().find(|e| e.ahead == Ahead::Component(c)) {
+                return e.vehicle;
+            }
+        }
         let follower = match self.actuation.follower_of_state(component) {
             Some(k) => k,
             None => component / 2,
@@ -335,7 +349,7 @@ impl DelaySystem for Platoon {
     type Event = ();
 
     fn dim(&self) -> usize {
-        2 * self.followers() + self.actuation.states()
+        self.ghost_first + 2 * self.ghosts
     }
 
     fn delays_s(&self) -> &[f64] {
@@ -344,16 +358,12 @@ impl DelaySystem for Platoon {
 
     fn rhs(&mut self, t: f64, y: &[f64], past: &Past<'_>, dy: &mut [f64]) {
         let key = past.stage_key();
-        if let Some(p) = self.perception.as_mut().filter(|p| p.sample_due()) {
-            // The first evaluation at an update: what the sensors read, before any law.
-            let layout = &self.layout;
-            p.record(|i| layout.true_seen(i, t, past));
-        }
-        let noise_mps2 = self.noise.as_ref().map_or(&[][..], |n| n.values_mps2());
-        let (v2v_linked, v2v_held) = self
-            .v2v
-            .as_ref()
-            .map_or((&[][..], &[][..]), |v| (v.linked(), v.held()));
+        let layout = &self.layout;
+        // The first evaluation at a sensor update: what the sensors read, before any law.
+        self.imperfections
+            .measure(|i| layout.true_seen(i, t, past));
+        let seeing = self.imperfections.seeing();
+        let noise_mps2 = seeing.noise_mps2;
         let stage = Stage {
             t,
             y,
@@ -362,11 +372,7 @@ impl DelaySystem for Platoon {
             wide: self.fast.simd,
             flat: self.fast.flat_gather,
             actuation: &self.actuation,
-            noise_mps2,
-            v2v_linked,
-            v2v_held,
-            perceiving: self.perception.as_ref().map_or(&[][..], |p| p.perceiving()),
-            seen: self.perception.as_ref().map_or(&[][..], |p| p.seen()),
+            seeing,
         };
         self.accel_key = Some(key);
         eval_units(
@@ -392,10 +398,16 @@ impl DelaySystem for Platoon {
                 };
             }
         }
-        if let Some(v2v) = self.v2v.as_mut().filter(|v| v.sample_due()) {
+        for g in 0..self.ghosts {
+            // A ghost coasts: nobody reads it after the event that made it.
+            let c = self.ghost_first + 2 * g;
+            dy[c] = y[c + 1];
+            dy[c + 1] = 0.0;
+        }
+        if self.imperfections.sends_due() {
             // The first evaluation at a step boundary: what the senders' messages carry.
             let layout = &self.layout;
-            v2v.record(|i, n| {
+            self.imperfections.send(|i, n| {
                 let (j, k) = (ring_predecessor(i, layout.n), ahead_of(layout, i, n));
                 let accel = if layout.offset == 1 && j == 0 {
                     layout.leader_seen(t).2

@@ -21,12 +21,13 @@ pub(super) struct Unit {
 impl Platoon {
     /// Cuts the followers into units of about `unit_vehicles`, each starting where no
     /// vehicle reads its predecessor's acceleration of the same pass, and the units into
-    /// pieces of one segment.
+    /// pieces of one segment; `perceiving[k]`: follower k reads its sensors.
     pub(super) fn units(
         layout: &Layout,
         segments: &[Segment],
         reads_pass_accel: &[bool],
         unit_vehicles: usize,
+        perceiving: &[bool],
     ) -> Vec<Unit> {
         let (offset, n) = (layout.offset, layout.n);
         let mut bounds = vec![offset];
@@ -70,7 +71,9 @@ impl Platoon {
                             vectorised: seg
                                 .models
                                 .visit(lo - seg.start..hi - seg.start, Vectorises),
-                            perceives: false,
+                            perceives: (lo..hi)
+                                .any(|i| perceiving.get(i - offset).copied().unwrap_or(false)),
+                            views: layout.earlier.iter().any(|e| (lo..hi).contains(&e.vehicle)),
                         })
                     })
                     .collect();

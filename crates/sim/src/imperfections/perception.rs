@@ -17,8 +17,8 @@
 //! it predicts and corrects once per update and starts from the first measurement
 //! (`P = R`). The own speed is passed through (a wheel-speed sensor's noise, held).
 //!
-//! Streams: CAV `i` has its own Xoshiro256++ generator, seeded with the first 32 bytes of
-//! `ChaCha8Rng::seed_from_u64(seed ^ SALT)` on stream `i`, and draws three standard normals
+//! Streams: the CAV of id `i` has its own Xoshiro256++ generator, seeded with the first 32
+//! bytes of `ChaCha8Rng::seed_from_u64(seed ^ SALT)` on stream `i`, and draws three standard normals
 //! per update (gap, relative speed, speed, in that order, whatever the sds): the values
 //! depend on the seed and the vehicle only, not on the thread count or the stages.
 
@@ -26,15 +26,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::{Deserialize, Serialize};
 
 /// Mixed into the run's seed so that the sensors are not the population's generator, the
 /// drivers' noise or the V2V channels.
 const SALT: u64 = 0x7065_7263_6570_7421;
 
 /// What filters a CAV's gap and relative-speed measurements.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum PerceptionFilter {
     /// The law reads the held measurements.
     #[default]
@@ -48,23 +46,18 @@ pub enum PerceptionFilter {
 }
 
 /// A CAV group's sensors (`vehicles[].perception`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Perception {
     /// Measurements per second (> 0); held between updates. Above 1/dt it runs at 1/dt.
     pub rate_hz: f64,
     /// Sd of the gap measurement's noise, m (≥ 0; default 0).
-    #[serde(default)]
     pub gap_sd_m: f64,
     /// Sd of the relative-speed measurement's noise, m/s (≥ 0; default 0).
-    #[serde(default)]
     pub relative_speed_sd_mps: f64,
     /// Sd of the own-speed measurement's noise, m/s (≥ 0; default 0).
-    #[serde(default)]
     pub speed_sd_mps: f64,
     /// `"none"` (default) or `{"kalman": {"accel_sd_mps2": σ}}`; the filter needs both the
     /// gap's and the relative speed's sd > 0.
-    #[serde(default)]
     pub filter: PerceptionFilter,
 }
 
@@ -143,6 +136,11 @@ impl CvKalman {
         xn
     }
 
+    /// Forgets the estimate: the next measurement starts the filter again.
+    pub fn restart(&mut self) {
+        self.state = None;
+    }
+
     /// The last correction's gain, row by row.
     pub fn gain(&self) -> [f64; 4] {
         self.gain
@@ -165,6 +163,46 @@ struct Sensor {
     last_update_s: f64,
     rng: Xoshiro256PlusPlus,
     kalman: Option<CvKalman>,
+    /// The filter starts afresh at the first update at or after this time (its target
+    /// changed at a lane event: the law sees the new one from then on), s.
+    restart_at_s: f64,
+}
+
+/// One perceiving CAV, as the caller describes it.
+#[derive(Debug, Clone, Copy)]
+pub struct Perceiving {
+    /// Its slot in the lane.
+    pub vehicle: usize,
+    /// Its id (its stream's key).
+    pub id: usize,
+    pub perception: Perception,
+    /// How old its predecessor data are, s.
+    pub predecessor_delay_s: f64,
+}
+
+impl Sensor {
+    fn start(p: &Perceiving, offset: usize, seed: u64) -> Self {
+        let mut seeder = ChaCha8Rng::seed_from_u64(seed ^ SALT);
+        seeder.set_stream(p.id as u64);
+        let q = p.perception;
+        Sensor {
+            follower: p.vehicle - offset,
+            rate_hz: q.rate_hz,
+            sd: [q.gap_sd_m, q.relative_speed_sd_mps, q.speed_sd_mps],
+            next_update: 0,
+            last_update_s: 0.0,
+            rng: Xoshiro256PlusPlus::from_rng(&mut seeder),
+            kalman: match q.filter {
+                PerceptionFilter::None => None,
+                PerceptionFilter::Kalman { accel_sd_mps2 } => Some(CvKalman::new(
+                    accel_sd_mps2,
+                    q.gap_sd_m,
+                    q.relative_speed_sd_mps,
+                )),
+            },
+            restart_at_s: f64::INFINITY,
+        }
+    }
 }
 
 impl Sensor {
@@ -197,30 +235,32 @@ impl Sensors {
         seed: u64,
         dt_s: f64,
     ) -> Self {
+        let keyed: Vec<Perceiving> = perceiving
+            .iter()
+            .map(|&(vehicle, perception)| Perceiving {
+                vehicle,
+                id: vehicle,
+                perception,
+                predecessor_delay_s: 0.0,
+            })
+            .collect();
+        Self::keyed(followers, offset, &keyed, seed, dt_s)
+    }
+
+    /// As [`Sensors::new`], each stream keyed by the vehicle's id.
+    pub fn keyed(
+        followers: usize,
+        offset: usize,
+        perceiving: &[Perceiving],
+        seed: u64,
+        dt_s: f64,
+    ) -> Self {
         let mut is = vec![false; followers];
         let sensors = perceiving
             .iter()
-            .map(|&(vehicle, p)| {
-                let follower = vehicle - offset;
-                is[follower] = true;
-                let mut seeder = ChaCha8Rng::seed_from_u64(seed ^ SALT);
-                seeder.set_stream(vehicle as u64);
-                Sensor {
-                    follower,
-                    rate_hz: p.rate_hz,
-                    sd: [p.gap_sd_m, p.relative_speed_sd_mps, p.speed_sd_mps],
-                    next_update: 0,
-                    last_update_s: 0.0,
-                    rng: Xoshiro256PlusPlus::from_rng(&mut seeder),
-                    kalman: match p.filter {
-                        PerceptionFilter::None => None,
-                        PerceptionFilter::Kalman { accel_sd_mps2 } => Some(CvKalman::new(
-                            accel_sd_mps2,
-                            p.gap_sd_m,
-                            p.relative_speed_sd_mps,
-                        )),
-                    },
-                }
+            .map(|p| {
+                is[p.vehicle - offset] = true;
+                Sensor::start(p, offset, seed)
             })
             .collect();
         Sensors {
@@ -232,6 +272,58 @@ impl Sensors {
             steps: 0,
             sample_due: true,
         }
+    }
+
+    /// As if `steps` steps had been taken (a part created at a lane event).
+    pub(crate) fn at_step(mut self, steps: u64) -> Self {
+        self.steps = steps;
+        self
+    }
+
+    /// The sensors after a lane event (`perceiving`: the perceiving CAVs of the new lane, by
+    /// slot): a kept sensor keeps its stream, hold and filter (which restarts once the law
+    /// sees the new predecessor, if that changed); an entering CAV's sensors, keyed by its
+    /// id, measure at the event.
+    pub(crate) fn relane(&mut self, lane: &super::Relane<'_>, perceiving: &[Perceiving], seed: u64) {
+        let followers = lane.from.len();
+        let t = self.steps as f64 * self.dt_s;
+        let eps = 1e-9 * self.dt_s;
+        let mut old: Vec<Option<Sensor>> = Vec::new();
+        for s in self.sensors.drain(..) {
+            if old.len() <= s.follower {
+                old.resize_with(s.follower + 1, || None);
+            }
+            let f = s.follower;
+            old[f] = Some(s);
+        }
+        let mut seen = vec![Seen::default(); followers];
+        let mut is = vec![false; followers];
+        for p in perceiving {
+            let k = p.vehicle - self.offset;
+            let kept = lane.from[k].and_then(|o| old.get_mut(o).and_then(Option::take));
+            let s = match kept {
+                Some(mut s) => {
+                    seen[k] = self.seen[s.follower];
+                    s.follower = k;
+                    if lane.new_predecessor[k] {
+                        s.restart_at_s = lane.t_s + p.predecessor_delay_s;
+                    }
+                    s
+                }
+                None => {
+                    let mut s = Sensor::start(p, self.offset, seed);
+                    // Its first update at the event: the last instant at or before it.
+                    s.next_update = ((t + eps) * s.rate_hz).floor() as u64;
+                    s.last_update_s = t;
+                    s
+                }
+            };
+            is[k] = true;
+            self.sensors.push(s);
+        }
+        self.seen = seen;
+        self.perceiving = is;
+        self.sample_due = self.sensors.iter().any(|s| s.due(t, eps));
     }
 
     pub fn is_empty(&self) -> bool {
@@ -280,6 +372,12 @@ impl Sensors {
                 true_seen.dv_mps + z[1],
                 true_seen.speed_mps + z[2],
             ];
+            if t >= s.restart_at_s - eps {
+                s.restart_at_s = f64::INFINITY;
+                if let Some(k) = &mut s.kalman {
+                    k.restart();
+                }
+            }
             let (spacing_m, [gap_m, dv_mps]) = match &mut s.kalman {
                 Some(k) => {
                     let [g, dv] = k.update(t - s.last_update_s, [measured[0], measured[1]]);

@@ -12,12 +12,12 @@
 //! so the held values are stationary with sd σ and lag-k correlation `ρ^k` whatever the step
 //! (docs/imperfections.md has the sources).
 //!
-//! Streams: driver `i` has its own Xoshiro256++ generator, seeded with the first 32 bytes of
+//! Streams: the driver of id `i` has its own Xoshiro256++ generator, seeded with the first 32 bytes of
 //! `ChaCha8Rng::seed_from_u64(seed ^ SALT)` on stream `i` (ChaCha's 64-bit stream number),
 //! and draws its normals by `rand_distr`'s ziggurat ([`StandardNormal`]). The noise is drawn
 //! for every driver at every step, so its cost counts: ChaCha8 itself, or the polar method
 //! with `libm`'s `ln`, cost a third more and twice as much. A driver's noise depends on the
-//! seed and its vehicle number only: not on the thread count, the integrator's stages, or
+//! seed and its vehicle's id only (so it keeps its stream through a lane change): not on the thread count, the integrator's stages, or
 //! the other drivers. The ziggurat calls the platform's `exp`/`ln` in its rare wedge and tail
 //! cases, so across platforms (not threads) the bits could differ where those round
 //! differently.
@@ -26,11 +26,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::{Deserialize, Serialize};
 
 /// An Ornstein–Uhlenbeck acceleration noise (SPEC §7 `{"ou": {...}}`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OuNoise {
     /// Stationary standard deviation σ, m/s² (> 0).
     pub sd_mps2: f64,
@@ -52,6 +50,21 @@ struct Stream {
 }
 
 impl Stream {
+    /// Vehicle `id`'s stream for `n`, and its first value (from the stationary law).
+    fn start(n: &OuNoise, seed: u64, id: usize, dt_s: f64) -> (Self, f64) {
+        let mut seeder = ChaCha8Rng::seed_from_u64(seed ^ SALT);
+        seeder.set_stream(id as u64);
+        let rng = Xoshiro256PlusPlus::from_rng(&mut seeder);
+        let decay = (-dt_s / n.correlation_s).exp();
+        let mut stream = Stream {
+            rng,
+            decay,
+            innovation_sd: n.sd_mps2 * (1.0 - decay * decay).sqrt(),
+        };
+        let first = n.sd_mps2 * stream.normal();
+        (stream, first)
+    }
+
     #[inline]
     fn normal(&mut self) -> f64 {
         self.rng.sample(StandardNormal)
@@ -71,26 +84,58 @@ impl DriverNoise {
     /// Streams for `noise[k]` of follower `k` (`None`: no noise), follower `k` being vehicle
     /// `k + first_vehicle`; the first values drawn from the stationary law.
     pub fn new(noise: &[Option<OuNoise>], first_vehicle: usize, seed: u64, dt_s: f64) -> Self {
+        let ids: Vec<usize> = (first_vehicle..first_vehicle + noise.len()).collect();
+        Self::keyed(noise, &ids, seed, dt_s)
+    }
+
+    /// As [`DriverNoise::new`], follower `k` having the id `ids[k]` (its stream's key).
+    pub fn keyed(noise: &[Option<OuNoise>], ids: &[usize], seed: u64, dt_s: f64) -> Self {
         let mut values_mps2 = vec![0.0; noise.len()];
         let mut streams = Vec::new();
-        for (k, n) in noise.iter().enumerate() {
+        for (k, (n, &id)) in noise.iter().zip(ids).enumerate() {
             let Some(n) = n else { continue };
-            let mut seeder = ChaCha8Rng::seed_from_u64(seed ^ SALT);
-            seeder.set_stream((k + first_vehicle) as u64);
-            let rng = Xoshiro256PlusPlus::from_rng(&mut seeder);
-            let decay = (-dt_s / n.correlation_s).exp();
-            let mut stream = Stream {
-                rng,
-                decay,
-                innovation_sd: n.sd_mps2 * (1.0 - decay * decay).sqrt(),
-            };
-            values_mps2[k] = n.sd_mps2 * stream.normal();
+            let (stream, first) = Stream::start(n, seed, id, dt_s);
+            values_mps2[k] = first;
             streams.push((k, stream));
         }
         DriverNoise {
             values_mps2,
             streams,
         }
+    }
+
+    /// The noise after a lane event: follower `k` of the new lane was follower `from[k]` (its
+    /// stream and value carry over) or enters now with `noise[k]` and id `ids[k]` (a fresh
+    /// stream, its first value from the stationary law).
+    pub fn relane(
+        &mut self,
+        from: &[Option<usize>],
+        noise: &[Option<OuNoise>],
+        ids: &[usize],
+        seed: u64,
+        dt_s: f64,
+    ) {
+        let mut old: Vec<Option<Stream>> = vec![None; self.values_mps2.len()];
+        for (k, s) in self.streams.drain(..) {
+            old[k] = Some(s);
+        }
+        let mut values_mps2 = vec![0.0; from.len()];
+        for (k, f) in from.iter().enumerate() {
+            let carried = f.and_then(|o| old.get_mut(o).and_then(Option::take).map(|s| (o, s)));
+            match (carried, noise[k]) {
+                (Some((o, stream)), _) => {
+                    values_mps2[k] = self.values_mps2[o];
+                    self.streams.push((k, stream));
+                }
+                (None, Some(n)) if f.is_none() => {
+                    let (stream, first) = Stream::start(&n, seed, ids[k], dt_s);
+                    values_mps2[k] = first;
+                    self.streams.push((k, stream));
+                }
+                (None, _) => {}
+            }
+        }
+        self.values_mps2 = values_mps2;
     }
 
     /// Whether any driver is noisy.

@@ -15,22 +15,20 @@
 //! stage of one step sees the same held values.
 //!
 //! Losses: one seeded stream per receiving vehicle (`ChaCha8Rng::seed_from_u64(seed ^ SALT)`
-//! on stream `vehicle`), one uniform draw per message for the loss and, for Gilbert–Elliott,
+//! on stream `id`, the vehicle's id), one uniform draw per message for the loss and, for Gilbert–Elliott,
 //! one for the state's transition after it; the channel starts in its stationary state.
 
 use std::collections::VecDeque;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 /// Mixed into the run's seed so that the channels are not the population's generator or the
 /// drivers' noise.
 const SALT: u64 = 0x7632_765f_6c6f_7373;
 
 /// How messages are lost.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LossModel {
     /// Each message lost independently with probability `p`.
     Bernoulli {
@@ -48,16 +46,10 @@ pub enum LossModel {
         /// Probability of going from bad to good after a message, in [0, 1].
         p_bad_to_good: f64,
         /// Loss probability in the good state, in [0, 1] (default 0).
-        #[serde(default)]
         loss_good: f64,
         /// Loss probability in the bad state, in [0, 1] (default 1).
-        #[serde(default = "one")]
         loss_bad: f64,
     },
-}
-
-fn one() -> f64 {
-    1.0
 }
 
 impl LossModel {
@@ -106,17 +98,14 @@ fn bad_share(p_gb: f64, p_bg: f64) -> f64 {
 }
 
 /// A CACC group's V2V link (`vehicles[].v2v`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct V2vLink {
     /// Messages per second from the predecessor (> 0).
     pub rate_hz: f64,
     /// How messages are lost (default: none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub loss: Option<LossModel>,
     /// Falls back to the ACC law when no message has arrived for longer than this, s (≥ 0;
     /// default: never).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timeout_s: Option<f64>,
 }
 
@@ -225,7 +214,10 @@ pub struct V2v {
 /// One linked vehicle, as the caller describes it.
 #[derive(Debug, Clone, Copy)]
 pub struct LinkedVehicle {
+    /// Its slot in the lane.
     pub vehicle: usize,
+    /// Its id (its channel's key).
+    pub id: usize,
     pub link: V2vLink,
     pub comm_delay_s: f64,
     /// Vehicles ahead whose speed it reads (1 for `cacc`).
@@ -258,7 +250,7 @@ impl V2v {
                 Receiver {
                     follower,
                     ahead: l.ahead.max(1),
-                    channel: Channel::new(l.link.loss, seed, l.vehicle),
+                    channel: Channel::new(l.link.loss, seed, l.id),
                     next_send: 0,
                     rate_hz: l.link.rate_hz,
                     latency_s: l.comm_delay_s,
@@ -283,6 +275,82 @@ impl V2v {
 
     pub fn is_empty(&self) -> bool {
         self.receivers.is_empty()
+    }
+
+    /// As if `steps` steps had been taken (a part created at a lane event).
+    pub(crate) fn at_step(mut self, steps: u64) -> Self {
+        self.steps = steps;
+        self
+    }
+
+    /// The links after a lane event (`linked`: the linked vehicles of the new lane, by slot):
+    /// a kept receiver keeps its channel, held values and timeout; one whose predecessor
+    /// changed re-links (the old sender's messages in flight are dropped, and it has no
+    /// feed-forward until the new sender's first message arrives); an entering CACC gets a
+    /// channel keyed by its id, its first message at the next send instant.
+    pub(crate) fn relane(
+        &mut self,
+        lane: &super::Relane<'_>,
+        linked: &[LinkedVehicle],
+        seed: u64,
+    ) {
+        let followers = lane.from.len();
+        let t = self.steps as f64 * self.dt_s;
+        let eps = 1e-9 * self.dt_s;
+        let mut old: Vec<Option<Receiver>> = Vec::new();
+        for r in self.receivers.drain(..) {
+            if old.len() <= r.follower {
+                old.resize_with(r.follower + 1, || None);
+            }
+            let f = r.follower;
+            old[f] = Some(r);
+        }
+        let none = Held {
+            accel_mps2: 0.0,
+            speed_n_ahead_mps: f64::NAN,
+        };
+        let mut held = vec![Held::default(); followers];
+        let mut is_linked = vec![false; followers];
+        for l in linked {
+            let k = l.vehicle - self.offset;
+            let kept = lane.from[k].and_then(|o| old.get_mut(o).and_then(Option::take));
+            let r = match kept {
+                Some(mut r) => {
+                    held[k] = self.held[r.follower];
+                    r.follower = k;
+                    if lane.new_predecessor[k] {
+                        r.in_flight.clear();
+                        r.received = (0.0, f64::NAN);
+                        held[k] = none;
+                    }
+                    r
+                }
+                None => {
+                    let mut next_send = (t * l.link.rate_hz).floor() as u64;
+                    while (next_send as f64) / l.link.rate_hz < t - eps {
+                        next_send += 1;
+                    }
+                    held[k] = none;
+                    Receiver {
+                        follower: k,
+                        ahead: l.ahead.max(1),
+                        channel: Channel::new(l.link.loss, seed, l.id),
+                        next_send,
+                        rate_hz: l.link.rate_hz,
+                        latency_s: l.comm_delay_s,
+                        timeout_s: l.link.timeout_s.unwrap_or(f64::INFINITY),
+                        in_flight: VecDeque::new(),
+                        last_rx_s: t,
+                        received: (0.0, f64::NAN),
+                        fallback: false,
+                    }
+                }
+            };
+            is_linked[k] = true;
+            self.receivers.push(r);
+        }
+        self.held = held;
+        self.linked = is_linked;
     }
 
     /// Per follower: whether it reads V2V through this link.
@@ -434,6 +502,7 @@ mod tests {
             1,
             &[LinkedVehicle {
                 vehicle: 2,
+                id: 2,
                 link,
                 comm_delay_s: 0.1,
                 ahead: 1,
