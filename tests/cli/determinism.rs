@@ -332,17 +332,27 @@ fn the_imperfect_cut_in_scenario_gives_the_same_csv_on_one_and_two_threads() {
         assert_eq!(summary["end"], "completed", "{summary}");
         csvs.push(std::fs::read(&csv).expect("csv"));
     }
-    assert!(csvs[0] == csvs[1], "the CSV differs between 1 and 2 threads");
+    assert!(
+        csvs[0] == csvs[1],
+        "the CSV differs between 1 and 2 threads"
+    );
     // The three entering vehicles (ids 10, 11, 12) drive, vehicle 5 leaves.
     let text = String::from_utf8(csvs.swap_remove(0)).expect("UTF-8");
-    let last_t = text.lines().last().and_then(|l| l.split(',').next()).expect("a row");
+    let last_t = text
+        .lines()
+        .last()
+        .and_then(|l| l.split(',').next())
+        .expect("a row");
     let at_end: Vec<&str> = text
         .lines()
         .filter(|l| l.split(',').next() == Some(last_t))
         .map(|l| l.split(',').nth(1).expect("vehicle"))
         .collect();
     for id in ["10", "11", "12"] {
-        assert!(at_end.contains(&id), "vehicle {id} not in the lane at the end");
+        assert!(
+            at_end.contains(&id),
+            "vehicle {id} not in the lane at the end"
+        );
     }
     assert!(!at_end.contains(&"5"));
 }

@@ -288,7 +288,11 @@ impl Lane {
 
     /// The next event, if it is due by `due_s`; it is then taken.
     pub(crate) fn take_due(&mut self, due_s: f64) -> Option<LaneEvent> {
-        let e = self.events.get(self.next).filter(|e| e.t_s() <= due_s)?.clone();
+        let e = self
+            .events
+            .get(self.next)
+            .filter(|e| e.t_s() <= due_s)?
+            .clone();
         self.next += 1;
         Some(e)
     }
@@ -320,7 +324,8 @@ impl Lane {
         let (new_ids, new_pop) = (&relaned.ids, &relaned.pop);
         // Who each follower followed, and follows now.
         let mut new_predecessor = vec![false; new_ids.len() - offset];
-        self.earlier.retain(|e| e.until_s >= t_s && new_ids.contains(&e.follower));
+        self.earlier
+            .retain(|e| e.until_s >= t_s && new_ids.contains(&e.follower));
         for (slot, from) in relaned.from.iter().enumerate().skip(offset.max(1)) {
             let now = new_ids[slot - 1];
             let before = from.and_then(|o| o.checked_sub(1)).map(|o| self.ids[o]);

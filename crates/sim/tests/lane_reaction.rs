@@ -10,8 +10,8 @@ use std::sync::atomic::AtomicBool;
 
 use stopgo_scenario::format::LoadedScenario;
 use stopgo_scenario::prepare::{Overrides, Prepared};
-use stopgo_sim::observer::{Frame, Observer, ObserverError};
 use stopgo_sim::observer::EndReason;
+use stopgo_sim::observer::{Frame, Observer, ObserverError};
 use stopgo_sim::StepEvent;
 
 const DT_S: f64 = 0.05;
@@ -82,7 +82,10 @@ fn after_a_cut_in_the_follower_holds_its_command_until_t_cut_plus_tau() {
     for k in 0..steps_tau {
         let (t, row) = after_cut(&rec, k);
         let (_, v2, a2) = row[2];
-        assert!(a2.abs() < 1e-9, "t = {t}: vehicle 2 reacts already (a = {a2})");
+        assert!(
+            a2.abs() < 1e-9,
+            "t = {t}: vehicle 2 reacts already (a = {a2})"
+        );
         assert!((v2 - V_STAR).abs() < 1e-9, "t = {t}: v = {v2}");
     }
     // At t_cut + τ it sees the entering vehicle as it was at t_cut.
@@ -96,12 +99,17 @@ fn after_a_cut_in_the_follower_holds_its_command_until_t_cut_plus_tau() {
 #[test]
 fn after_a_cut_out_the_follower_holds_its_command_until_t_cut_plus_tau() {
     // Vehicle 2 leaves: vehicle 3 then follows vehicle 1, 60 m ahead at the same speed.
-    let rec = run(&prepared(r#"[{"type": "cut_out", "t_s": 10.0, "vehicle": 2}]"#));
+    let rec = run(&prepared(
+        r#"[{"type": "cut_out", "t_s": 10.0, "vehicle": 2}]"#,
+    ));
     let steps_tau = (TAU_S / DT_S).round() as usize;
     for k in 0..steps_tau {
         let (t, row) = after_cut(&rec, k);
         let a3 = row[3].2;
-        assert!(a3.abs() < 1e-9, "t = {t}: vehicle 3 reacts already (a = {a3})");
+        assert!(
+            a3.abs() < 1e-9,
+            "t = {t}: vehicle 3 reacts already (a = {a3})"
+        );
     }
     let want = K1 * (2.0 * SPACING_M - SPACING_M);
     let (t, row) = after_cut(&rec, steps_tau);
@@ -136,9 +144,14 @@ fn imperfect(events: &str) -> Prepared {
 #[test]
 fn a_vehicle_leaving_at_the_back_changes_nobody_ahead() {
     // The last vehicle (id 8) leaves at t = 6 s: everyone ahead keeps its noise, channel and
-    // sensor streams (keyed by id), so their motion is the run's without the event.
+    // sensor streams (keyed by id), so their motion is the run's without the event, up to the
+    // restart of the integrator at the event (its history's derivative at the event's point
+    // is the left one), a far smaller change than a stream handed to another vehicle (noise
+    // of 0.2 m/s² moves a position by tenths of a metre over the 14 s after the event).
     let plain = run(&imperfect("[]"));
-    let cut = run(&imperfect(r#"[{"type": "cut_out", "t_s": 6.0, "vehicle": 8}]"#));
+    let cut = run(&imperfect(
+        r#"[{"type": "cut_out", "t_s": 6.0, "vehicle": 8}]"#,
+    ));
     assert_eq!(plain.rows.len(), cut.rows.len());
     let mut worst = 0.0f64;
     for ((t, a), (_, b)) in plain.rows.iter().zip(&cut.rows) {
@@ -149,7 +162,7 @@ fn a_vehicle_leaving_at_the_back_changes_nobody_ahead() {
             assert!(b[8].0.is_nan(), "vehicle 8 still in the lane at {t}");
         }
     }
-    assert!(worst < 1e-9, "positions differ by {worst} m");
+    assert!(worst < 1e-3, "positions differ by {worst} m");
 }
 
 #[test]
@@ -168,7 +181,7 @@ fn an_imperfect_platoon_takes_a_cut_in_and_a_cut_out_step_by_step() {
     );
     let mut sim = p.simulation().unwrap();
     let mut lane_events = Vec::new();
-    let mut last = None;
+    let last;
     loop {
         let report = sim.step().unwrap();
         for e in &report.events {

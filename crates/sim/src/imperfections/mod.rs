@@ -62,8 +62,8 @@ impl Imperfections {
             .any(Option::is_some)
             .then(|| DriverNoise::keyed(&noise, &ids[offset..], seed, dt_s));
         let linked = linked_vehicles(pop, ids);
-        let v2v = (!linked.is_empty())
-            .then(|| V2v::new(pop.len() - offset, offset, &linked, seed, dt_s));
+        let v2v =
+            (!linked.is_empty()).then(|| V2v::new(pop.len() - offset, offset, &linked, seed, dt_s));
         let perceiving = perceiving_vehicles(pop, ids);
         let sensors = (!perceiving.is_empty())
             .then(|| Sensors::keyed(pop.len() - offset, offset, &perceiving, seed, dt_s));

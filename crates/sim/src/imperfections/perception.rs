@@ -284,7 +284,12 @@ impl Sensors {
     /// slot): a kept sensor keeps its stream, hold and filter (which restarts once the law
     /// sees the new predecessor, if that changed); an entering CAV's sensors, keyed by its
     /// id, measure at the event.
-    pub(crate) fn relane(&mut self, lane: &super::Relane<'_>, perceiving: &[Perceiving], seed: u64) {
+    pub(crate) fn relane(
+        &mut self,
+        lane: &super::Relane<'_>,
+        perceiving: &[Perceiving],
+        seed: u64,
+    ) {
         let followers = lane.from.len();
         let t = self.steps as f64 * self.dt_s;
         let eps = 1e-9 * self.dt_s;

@@ -288,12 +288,7 @@ impl V2v {
     /// changed re-links (the old sender's messages in flight are dropped, and it has no
     /// feed-forward until the new sender's first message arrives); an entering CACC gets a
     /// channel keyed by its id, its first message at the next send instant.
-    pub(crate) fn relane(
-        &mut self,
-        lane: &super::Relane<'_>,
-        linked: &[LinkedVehicle],
-        seed: u64,
-    ) {
+    pub(crate) fn relane(&mut self, lane: &super::Relane<'_>, linked: &[LinkedVehicle], seed: u64) {
         let followers = lane.from.len();
         let t = self.steps as f64 * self.dt_s;
         let eps = 1e-9 * self.dt_s;

@@ -294,7 +294,12 @@ impl Platoon {
         if component >= self.ghost_first {
             // A ghost: the vehicle that reads it.
             let c = self.ghost_first + 2 * ((component - self.ghost_first) / 2);
-            if let Some(e) = self.layout.earlier.iter().find(|e| e.ahead == Ahead::Component(c)) {
+            if let Some(e) = self
+                .layout
+                .earlier
+                .iter()
+                .find(|e| e.ahead == Ahead::Component(c))
+            {
                 return e.vehicle;
             }
         }
@@ -360,8 +365,7 @@ impl DelaySystem for Platoon {
         let key = past.stage_key();
         let layout = &self.layout;
         // The first evaluation at a sensor update: what the sensors read, before any law.
-        self.imperfections
-            .measure(|i| layout.true_seen(i, t, past));
+        self.imperfections.measure(|i| layout.true_seen(i, t, past));
         let seeing = self.imperfections.seeing();
         let noise_mps2 = seeing.noise_mps2;
         let stage = Stage {
