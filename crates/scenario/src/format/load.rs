@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use super::checks::{check_event_vehicle_mix, check_events_mix, check_imperfections};
+use super::checks::check_imperfections;
 use super::law::read_law;
 use super::messages::{kind_of, plain_expectation, syntax_message};
 use super::strict_json::parse_json_strict;
@@ -110,10 +110,9 @@ impl LoadedScenario {
             if let EventSpec::CutIn { vehicle, .. } = e {
                 let here = format!("events[{k}].vehicle");
                 read_law(vehicle.law_parts(), &here, file)?;
-                check_event_vehicle_mix(vehicle, &here, file)?;
+                check_imperfections(&vehicle.group(), &here, file)?;
             }
         }
-        check_events_mix(&scenario, file)?;
         Ok(LoadedScenario {
             scenario,
             text,

@@ -9,7 +9,9 @@ use serde_json::Value;
 use stopgo_model::{CavControllerSpec, HdvModelSpec};
 
 // The imperfections' types, as the simulation core defines them.
-use stopgo_sim::{OuNoise, Perception, V2vLink};
+use stopgo_sim::OuNoise;
+
+use crate::imperfections::{Perception, V2vLink};
 
 use super::defaults::five;
 
@@ -121,9 +123,15 @@ vehicle_form! {
 }
 
 vehicle_form! {
-    /// The vehicle of a cut-in: the fields of a [`VehicleGroup`] but `count` and its
-    /// imperfections (`v2v`, `perception`).
-    pub struct EventVehicle {} {}
+    /// The vehicle of a cut-in: the fields of a [`VehicleGroup`] but `count`.
+    pub struct EventVehicle {} {
+        /// `cacc`/`cacc_multi`: the V2V link, as a group's.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub v2v: Option<V2vLink>,
+        /// CAV: the sensors, as a group's.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub perception: Option<Perception>,
+    }
 }
 
 impl EventVehicle {
@@ -138,8 +146,8 @@ impl EventVehicle {
             accel_bounds_mps2: self.accel_bounds_mps2,
             comm_delay_s: self.comm_delay_s,
             actuator_lag_s: self.actuator_lag_s,
-            v2v: None,
-            perception: None,
+            v2v: self.v2v,
+            perception: self.perception,
             law: self.law.clone(),
             noise: self.noise,
         }
@@ -163,14 +171,14 @@ pub(crate) struct LawParts<'a> {
 pub enum NoiseSpec {
     /// An Ornstein–Uhlenbeck process: stationary sd `sd_mps2`, autocorrelation
     /// `e^{−|Δt|/correlation_s}`; one seeded stream per driver, held within a step.
-    Ou(stopgo_sim::OuNoise),
+    Ou(crate::imperfections::OuNoise),
 }
 
 impl NoiseSpec {
     /// The process the simulation runs.
     pub fn ou(&self) -> stopgo_sim::OuNoise {
         match self {
-            NoiseSpec::Ou(n) => *n,
+            NoiseSpec::Ou(n) => (*n).into(),
         }
     }
 }
