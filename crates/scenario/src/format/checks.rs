@@ -1,10 +1,12 @@
 //! The checks of a vehicle form that serde cannot make: values in range (the actuator lag,
 //! the drivers' noise), and the imperfections only some laws can have (a V2V link, sensors).
 
-use stopgo_sim::{OuNoise, Perception, PerceptionFilter, V2vLink};
+use stopgo_sim::OuNoise;
+
+use crate::imperfections::{Perception, PerceptionFilter, V2vLink};
 
 use super::vehicles::{GroupKind, GroupModel, VehicleGroup};
-use super::{EventVehicle, Scenario, ScenarioError};
+use super::ScenarioError;
 
 /// A vehicle form's `actuator_lag_s`, if given: a time ≥ 0.
 pub(crate) fn check_actuator_lag(
@@ -145,44 +147,6 @@ fn check_v2v(
                 format!("must be a probability in [0, 1], got {p}"),
             ));
         }
-    }
-    Ok(())
-}
-
-// What a lane event's rebuilt platoon does not yet carry over: refused until it does.
-
-/// A cut-in's vehicle with driver noise.
-pub(crate) fn check_event_vehicle_mix(
-    vehicle: &EventVehicle,
-    here: &str,
-    file: &str,
-) -> Result<(), ScenarioError> {
-    if vehicle.noise.is_some() {
-        return Err(ScenarioError::at(
-            file,
-            format!("{here}.model.noise"),
-            "driver noise and events do not mix (yet)",
-        ));
-    }
-    Ok(())
-}
-
-/// Events beside driver noise, sensors or V2V links.
-pub(crate) fn check_events_mix(scenario: &Scenario, file: &str) -> Result<(), ScenarioError> {
-    let err = |message: &str| Err(ScenarioError::at(file, "events", message));
-    let events = !scenario.events.is_empty();
-    let groups = &scenario.vehicles;
-    if events && groups.iter().any(|g| g.noise.is_some()) {
-        return err("driver noise (model.noise) and events do not mix (yet)");
-    }
-    if events && groups.iter().any(|g| g.perception.is_some()) {
-        // A lane event rebuilds the platoon: the sensors' held values and filters would
-        // not survive it.
-        return err("CAV sensors (perception) and events do not mix (yet)");
-    }
-    if events && groups.iter().any(|g| g.v2v.is_some()) {
-        // A lane event rebuilds the platoon: the links' held messages would not survive.
-        return err("V2V links (v2v) and events do not mix (yet)");
     }
     Ok(())
 }
