@@ -9,7 +9,7 @@ use stopgo_freq::{
     PlatoonVehicle, VehicleKind,
 };
 
-/// A deterministic heterogeneous population near MODEL.md §7's (no RNG needed).
+/// A deterministic heterogeneous population near docs/model.md §7's (no RNG needed).
 fn hdvs(n: usize) -> Vec<LinearGains> {
     (0..n)
         .map(|i| {

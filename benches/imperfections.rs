@@ -1,4 +1,4 @@
-//! What the imperfections of SPEC §7 cost (issue 20's budget: within 1.3× the ideal run):
+//! What the imperfections of docs/format.md §7 cost (the budget: within 1.3× the ideal run):
 //! each case beside the same run without it. Throughput in vehicle-steps (followers × steps).
 //!
 //! `cargo bench --bench imperfections` (`-- cacc_100` for the V2V pair alone, `-- acc_100` for

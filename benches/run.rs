@@ -50,7 +50,7 @@ fn run(p: &Prepared, summary: bool) -> u64 {
     end.steps * p.population.len() as u64
 }
 
-/// The streaming TTC/TET/TIT alone (issue 9's "safety metrics ≤ 10 % of a run"), fed every
+/// The streaming TTC/TET/TIT alone (the target "safety metrics ≤ 10 % of a run"), fed every
 /// step as the summary feeds it.
 struct SafetyOnly(SafetyAccumulator);
 
@@ -120,7 +120,7 @@ fn bench_goals(c: &mut Criterion) {
         b.iter(|| run_safety_only(&p))
     });
     // The summary with `time.record_every` 1 and 10, inline and on its own thread. It is
-    // computed on every integration step whatever `record_every` (MODEL.md §6), so recording
+    // computed on every integration step whatever `record_every` (docs/model.md §6), so recording
     // less must not cost it more than recording everything.
     for every in [1u64, 10] {
         let p = ring_recording(1000, 3000, every);

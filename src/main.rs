@@ -1,6 +1,6 @@
 //! `stopgo`: the command line. Thin: it parses arguments, calls the library crates and turns
-//! their typed errors into one message and an exit status (SPEC §4: 0 done, 1 the run failed,
-//! 2 bad input or usage).
+//! their typed errors into one message and an exit status (docs/format.md §4: 0 done, 1 the run
+//! failed, 2 bad input or usage).
 
 mod cli;
 mod output;

@@ -1,4 +1,4 @@
-//! Fuzzing of every parser a user feeds (issue 10): scenario text and values, the leader trace
+//! Fuzzing of every parser a user feeds: scenario text and values, the leader trace
 //! CSV, the trajectory CSV and the sweep file, through the libraries (fast; a few cases also go
 //! through the binary in `cli/corpus.rs`).
 //!

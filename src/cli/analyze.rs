@@ -1,6 +1,6 @@
 //! `stopgo analyze SCENARIO [--omega W ...] [--json]`: the frequency-domain prediction of
-//! SPEC §5 — per HDV its gains, delay, exact critical frequency, the eq. 25 bound and its peak
-//! |T|; per CAV its feasibility (eq. 39); per vehicle the critical delay of its own loop;
+//! docs/format.md §5 — per HDV its gains, delay, exact critical frequency, the eq. 25 bound and its
+//! peak |T|; per CAV its feasibility (eq. 39); per vehicle the critical delay of its own loop;
 //! n_stable, n_safe, n_safe_spacing and n* of the first CAV and the HDVs behind it, with the
 //! frequencies that limit them, and the counts of every further chain. The work is in
 //! `stopgo_analysis` and `stopgo_freq`; this module maps arguments, errors and text.
@@ -22,7 +22,7 @@ use crate::progress::Progress;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
     stopgo analyze scenarios/paper-het-delay.json                 # readable table\n  \
-    stopgo analyze scenarios/paper-het-delay.json --json > a.json # SPEC §5 document\n  \
+    stopgo analyze scenarios/paper-het-delay.json --json > a.json # docs/format.md §5 document\n  \
     stopgo analyze scenarios/paper-het-delay.json --omega 0.1 0.2 0.3\n  \
     stopgo analyze scenarios/paper-het-delay.json --seeds 1:41    # n* over 40 populations\n\n\
     With --seeds A:B (seeds A to B-1) the prediction is made for every seed's population;\n  \
@@ -36,7 +36,7 @@ pub struct AnalyzeArgs {
     /// Frequencies in rad/s to analyse at, instead of the scenario's analysis.omega_rad_s.
     #[arg(long, value_name = "RAD_PER_S", num_args = 1.., allow_negative_numbers = true)]
     pub omega: Vec<f64>,
-    /// Print the JSON document (SPEC §5) to stdout instead of the table.
+    /// Print the JSON document (docs/format.md §5) to stdout instead of the table.
     #[arg(long)]
     pub json: bool,
     /// Seed for every sampled parameter (overrides the scenario's).
@@ -400,7 +400,7 @@ fn table(
     if !a.locally_unstable.is_empty() {
         let _ = writeln!(
             s,
-            "\nwarning: locally unstable (own loop, MODEL.md §5b): vehicle(s) {:?}. Their |T| describes no steady \
+            "\nwarning: locally unstable (own loop, docs/model.md §5b): vehicle(s) {:?}. Their |T| describes no steady \
              state: a time-domain run grows without bound.",
             a.locally_unstable
         );

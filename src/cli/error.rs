@@ -8,7 +8,6 @@ use std::fmt::Display;
 
 use stopgo_analysis::AnalysisError;
 use stopgo_ensemble::EnsembleError;
-use stopgo_trajectory::TrajectoryError;
 use stopgo_plot::{PlotError, ScaleEnd, SweepColumn};
 use stopgo_scenario::ScenarioError;
 use stopgo_sim::observer::ObserverError;
@@ -16,6 +15,7 @@ use stopgo_sim::RunError;
 use stopgo_sinks::inspect::InspectError;
 use stopgo_sinks::live::LiveError;
 use stopgo_sweep::SweepError;
+use stopgo_trajectory::TrajectoryError;
 
 type Source = Box<dyn std::error::Error + Send + Sync>;
 

@@ -166,8 +166,8 @@ pub fn value_error(e: &clap::Error) -> Option<String> {
     Some(format!("{flag} {why}"))
 }
 
-/// The kind of an output file, chosen by its extension (case-insensitive, SPEC §7). A file
-/// without an accepted extension is bad input naming the flag, the file and the choices.
+/// The kind of an output file, chosen by its extension (case-insensitive, docs/format.md §7). A
+/// file without an accepted extension is bad input naming the flag, the file and the choices.
 pub fn by_extension<K: Copy>(
     flag: &str,
     path: &Path,

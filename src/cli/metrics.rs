@@ -1,5 +1,5 @@
 //! `stopgo metrics TRAJECTORY [--ttc-threshold S] [--ring-reference M_PER_S] [--json]`: the
-//! safety and wave metrics of any trajectory file, a CSV (SPEC §5) or SUMO's FCD XML,
+//! safety and wave metrics of any trajectory file, a CSV (docs/format.md §5) or SUMO's FCD XML,
 //! simulated or measured. All the work is in `stopgo_trajectory::trajectory_metrics`; this
 //! module maps arguments and errors.
 
@@ -25,7 +25,7 @@ use super::error::{CliError, Context};
     stopgo metrics sumo.csv --delimiter ';' --columns t=timestep_time,vehicle=vehicle_id,x=vehicle_pos,v=vehicle_speed\n\n\
     Exit status: 0 done, 1 failed (I/O), 2 bad input.")]
 pub struct MetricsArgs {
-    /// Trajectory file: a CSV (SPEC §5) with columns t,vehicle,x,v (other names with
+    /// Trajectory file: a CSV (docs/format.md §5) with columns t,vehicle,x,v (other names with
     /// --columns; SUMO's xml2csv names are found without), `length` optional, `spacing`/`gap`
     /// used when present (rings), else spacing from x of the previous id (numbers ascending,
     /// names such as veh0 in name order), or of the id in a `predecessor` column when there

@@ -54,7 +54,7 @@ pub struct OptimizeArgs {
         allow_hyphen_values = true
     )]
     pub k3: String,
-    /// Print the JSON document (SPEC §5) to stdout instead of the summary.
+    /// Print the JSON document (docs/format.md §5) to stdout instead of the summary.
     #[arg(long)]
     pub json: bool,
     /// Draw the three heatmaps of Fig. 2 (k1×k2, k1×k3, k2×k3 through the best point): SVG
@@ -213,7 +213,7 @@ fn summary(
     );
     let _ = writeln!(
         s,
-        "feasible (eq. 39): {feasible} triples; {} infeasible and {} with an unstable own loop (MODEL.md §5b) score −2",
+        "feasible (eq. 39): {feasible} triples; {} infeasible and {} with an unstable own loop (docs/model.md §5b) score −2",
         r.infeasible_triples, r.unstable_triples
     );
     let Some(b) = r.best else {

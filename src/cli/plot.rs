@@ -1,5 +1,5 @@
-//! `stopgo plot KIND INPUT --out FILE.svg|FILE.png` (SPEC §4): one sub-command per kind of
-//! picture. SVG or PNG by the name's extension (any other is refused). The pictures are in
+//! `stopgo plot KIND INPUT --out FILE.svg|FILE.png` (docs/format.md §4): one sub-command per kind
+//! of picture. SVG or PNG by the name's extension (any other is refused). The pictures are in
 //! `stopgo_plot`; this module maps arguments to their options and writes the file. A new
 //! picture is a variant of [`PlotKind`], its arguments and one arm in [`draw`].
 
@@ -130,7 +130,8 @@ pub struct RunArgs {
 
 #[derive(Debug, Args)]
 pub struct TrajectoryArgs {
-    /// Trajectory CSV (SPEC §5; needs t, vehicle, x, v; kind and spacing are used if present).
+    /// Trajectory CSV (docs/format.md §5; needs t, vehicle, x, v; kind and spacing are used if
+    /// present).
     pub input: PathBuf,
     #[command(flatten)]
     pub output: OutputArgs,
@@ -151,7 +152,7 @@ pub struct TrajectoryArgs {
 
 #[derive(Debug, Args)]
 pub struct HeatmapArgs {
-    /// Trajectory CSV (SPEC §5; needs t, vehicle, x, v).
+    /// Trajectory CSV (docs/format.md §5; needs t, vehicle, x, v).
     pub input: PathBuf,
     #[command(flatten)]
     pub output: OutputArgs,
@@ -163,7 +164,7 @@ pub struct HeatmapArgs {
 
 #[derive(Debug, Args)]
 pub struct GainArgs {
-    /// Scenario file (SPEC §3); the frequencies are its `analysis.omega_rad_s`.
+    /// Scenario file (docs/format.md §3); the frequencies are its `analysis.omega_rad_s`.
     pub scenario: PathBuf,
     #[command(flatten)]
     pub output: OutputArgs,
@@ -173,7 +174,7 @@ pub struct GainArgs {
 
 #[derive(Debug, Args)]
 pub struct NstarArgs {
-    /// Scenario files (SPEC §3), each with a CAV; the legend uses their names.
+    /// Scenario files (docs/format.md §3), each with a CAV; the legend uses their names.
     #[arg(required = true, num_args = 1..)]
     pub scenarios: Vec<PathBuf>,
     #[command(flatten)]

@@ -235,7 +235,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         }
         for u in stopgo_analysis::locally_unstable(&prepared.loaded, &prepared.population) {
             eprintln!(
-                "stopgo: warning: vehicle {} is locally unstable (MODEL.md §5b): its own delay {} s is not below its \
+                "stopgo: warning: vehicle {} is locally unstable (docs/model.md §5b): its own delay {} s is not below its \
                  critical delay {:.4} s, so its oscillations grow whatever its predecessor does (`stopgo analyze` shows it)",
                 u.vehicle, u.tau_s, u.critical_delay_s
             );
@@ -410,7 +410,7 @@ enum Print {
     Nothing,
 }
 
-/// What `--out FILE` is, by its extension (SPEC §7).
+/// What `--out FILE` is, by its extension (docs/format.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum OutKind {
     Mcap,
@@ -470,7 +470,7 @@ impl Outputs {
     }
 }
 
-/// `run --seeds A:B`: the ensemble summary (SPEC §7) to `--summary` or stdout.
+/// `run --seeds A:B`: the ensemble summary (docs/format.md §7) to `--summary` or stdout.
 fn ensemble(
     args: &RunArgs,
     outputs: &Outputs,
@@ -582,7 +582,7 @@ fn linger(live: &LiveServer, linger_s: Option<f64>, quiet: bool) {
     }
 }
 
-/// The MCAP log of SPEC §5, on a pending file, the live view, or both.
+/// The MCAP log of docs/format.md §5, on a pending file, the live view, or both.
 fn mcap_sink(
     file: Option<&PendingFile>,
     live: Option<LiveServer>,

@@ -90,7 +90,7 @@ fn by_value(args: &SweepArgs, text: &str) -> Result<(), CliError> {
     Ok(())
 }
 
-/// `--out` must be a `.csv` (any case), SPEC §7.
+/// `--out` must be a `.csv` (any case), docs/format.md §7.
 fn check_out(args: &SweepArgs) -> Result<(), CliError> {
     match &args.out {
         Some(out) => super::flags::by_extension("--out", out, &[("csv", ())]),
@@ -184,7 +184,7 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
     let report = result?;
     if report.locally_unstable > 0 {
         eprintln!(
-            "stopgo: warning: {} run(s) have a locally unstable vehicle (MODEL.md §5b): no steady state, n_star left empty; \
+            "stopgo: warning: {} run(s) have a locally unstable vehicle (docs/model.md §5b): no steady state, n_star left empty; \
              `stopgo analyze` on such a run names the vehicle",
             report.locally_unstable
         );

@@ -281,7 +281,7 @@ fn table(v: &Validation, why: &str, verdict: Option<(f64, bool)>) -> String {
     }
     let _ = writeln!(
         s,
-        "predicted: (A/ω) |Π_(j<i) T_j| |1 − T_i| (MODEL.md §5b); largest |relative error| {}{}",
+        "predicted: (A/ω) |Π_(j<i) T_j| |1 − T_i| (docs/model.md §5b); largest |relative error| {}{}",
         v.max_spacing_rel_error
             .map_or_else(|| "—".into(), |x| format!("{x:.2e}")),
         argmax(v, |r| r.spacing_rel_error).map_or_else(String::new, |i| format!(" (vehicle {i})"))
@@ -303,7 +303,7 @@ fn table(v: &Validation, why: &str, verdict: Option<(f64, bool)>) -> String {
         _ if !v.locally_unstable.is_empty() => {
             let _ = writeln!(
                 s,
-                "NOT SETTLED: vehicle(s) {:?} locally unstable (own loop, MODEL.md §5b; see `stopgo analyze`): \
+                "NOT SETTLED: vehicle(s) {:?} locally unstable (own loop, docs/model.md §5b; see `stopgo analyze`): \
                  their transient grows without bound, so no amplitude here is a steady state and |T| predicts nothing",
                 v.locally_unstable
             );

@@ -66,7 +66,7 @@ fn analyze_json_matches_the_fig3_oracle_for_all_four_populations() {
         let a = json_of(&stopgo(&["analyze", &path, "--json"]));
         let want = &r["scenarios"][pop];
 
-        // The fields of SPEC §5.
+        // The fields of docs/format.md §5.
         has_all(
             &a,
             &[
@@ -299,7 +299,7 @@ fn analyze_bad_input_exits_2_with_one_message() {
     assert_eq!(out.status.code(), Some(2));
 }
 
-/// The gain search on the oracle's heterogeneous delayed drivers, over the grid of MODEL.md
+/// The gain search on the oracle's heterogeneous delayed drivers, over the grid of docs/model.md
 /// §7 (0..1 step 0.05): the optimum is the oracle's (0, 1, 0.5) with n* = 2 and its
 /// fractional n*; infeasible triples score −2 (k2 = k3 = 0: K_A = 0 fails eq. 40).
 #[test]

@@ -1,4 +1,4 @@
-//! One convention everywhere (issue 22 item 10): value names with units, `-o` for every
+//! One convention everywhere: value names with units, `-o` for every
 //! `--out`, pretty JSON from every `--json`, one wording for a missing output folder.
 
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! Cut-ins and cut-outs (SPEC §7 `events`, issue 20 item 5): where the entering vehicle lands,
+//! Cut-ins and cut-outs (docs/format.md §7 `events`): where the entering vehicle lands,
 //! who follows whom afterwards, the follower's reaction, the input refused.
 
 use std::collections::BTreeMap;

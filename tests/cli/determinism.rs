@@ -1,4 +1,4 @@
-//! Determinism matrix (issue 10): the same scenario gives the same bytes whatever the number
+//! Determinism matrix: the same scenario gives the same bytes whatever the number
 //! of threads, and `--record-every` only thins the records; a sweep gives the same CSV for
 //! any thread count and any sharding.
 //!

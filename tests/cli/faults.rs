@@ -1,7 +1,7 @@
-//! Faults while stopgo writes or runs (issue 10): an output folder that cannot be written, a
+//! Faults while stopgo writes or runs: an output folder that cannot be written, a
 //! full disk, SIGINT and SIGTERM during a run and during a sweep, a run that blows up
-//! numerically. Each: the exit status of SPEC §4, one message on stderr, no partial file, and
-//! an MCAP log finished with what was simulated (read back with `stopgo_sinks::inspect`).
+//! numerically. Each: the exit status of docs/format.md §4, one message on stderr, no partial file,
+//! and an MCAP log finished with what was simulated (read back with `stopgo_sinks::inspect`).
 //!
 //! Bad input (exit 2) is the corpus's (`corpus.rs`); this file is about exit 1.
 
@@ -351,7 +351,8 @@ fn a_full_disk_exits_1_with_one_message_and_no_partial_file() {
     let scenario = write(dir.path(), "run.json", &platoon(30, 100.0));
     // /dev/full: every write fails with ENOSPC. It is a device, so stopgo writes it in place
     // (a temporary file renamed over it would replace the device).
-    // `--out` takes its format from the extension (SPEC §7): a link named `.mcap` to the device.
+    // `--out` takes its format from the extension (docs/format.md §7): a link named `.mcap` to the
+    // device.
     let links = tempfile::tempdir().expect("tempdir");
     let full_mcap = links.path().join("full.mcap");
     std::os::unix::fs::symlink("/dev/full", &full_mcap).expect("symlink");
@@ -507,7 +508,12 @@ fn absurd_sensor_and_link_rates_are_refused_before_the_first_step() {
         "perception": {"rate_hz": 20000.0}}]);
     let file = write(dir.path(), "fine.json", &fine);
     let out = stopgo(&["run", s(&file), "--quiet"]);
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! Flags as flags (issue 22): a negative or malformed number is one message naming the flag,
+//! Flags as flags: a negative or malformed number is one message naming the flag,
 //! exit 2, whether given as `--flag -1` or `--flag=-1`, in every command.
 
 use std::path::Path;

@@ -1,4 +1,4 @@
-//! Imperfect vehicles and drivers (SPEC §7, issue 20): the drivers' acceleration noise, the
+//! Imperfect vehicles and drivers (docs/format.md §7): the drivers' acceleration noise, the
 //! actuator lag; what they show, that the seed fixes them, and the input they refuse.
 
 use std::path::Path;

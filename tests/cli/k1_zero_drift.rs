@@ -1,4 +1,4 @@
-//! The paper's optimum k1 = 0 has no gap regulation (MODEL.md §3): behind a permanent leader
+//! The paper's optimum k1 = 0 has no gap regulation (docs/model.md §3): behind a permanent leader
 //! step Δ the CAV settles at v* + Δ k3/(k2 + k3) and its gap drifts at Δ k2/(k2 + k3) until it
 //! collides (Δ < 0) or falls ever further behind (Δ > 0). `scenarios/cav-k1-zero-step.json` run
 //! against the closed form of that linear ODE.

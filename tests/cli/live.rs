@@ -315,7 +315,10 @@ fn bad_live_flags_are_bad_input_and_a_busy_port_a_failed_run() {
         (vec!["--live", "127.0.0.1:99999"], "HOST:PORT or PORT"),
         (vec!["--live", "0", "--speed", "0"], "--speed"),
         (vec!["--live", "0", "--speed", "1e-300"], "--speed"),
-        (vec!["--live", "0", "--speed", "max", "--linger", "1e20"], "--linger"),
+        (
+            vec!["--live", "0", "--speed", "max", "--linger", "1e20"],
+            "--linger",
+        ),
         (vec!["--live", "0", "--speed", "fast"], "'max'"),
         (vec!["--speed", "2"], "--live"),
         (vec!["--linger", "2"], "--live"),
@@ -430,7 +433,10 @@ fn a_signal_ends_the_linger_even_with_an_idle_socket_open() {
         let idle = TcpStream::connect(url.trim_start_matches("ws://")).unwrap();
         run_over(&lines);
         std::thread::sleep(Duration::from_millis(300));
-        assert!(child.try_wait().unwrap().is_none(), "lingers until a signal");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "lingers until a signal"
+        );
         signal(&child, sig);
         let status = exits_within(&mut child, EXIT_SLACK);
         // After the run a signal only ends the view: the run itself succeeded.

@@ -6,6 +6,7 @@
 mod common;
 
 mod analyze;
+mod calibrate;
 mod conventions;
 mod corpus;
 mod cut_in;

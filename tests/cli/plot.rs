@@ -670,7 +670,7 @@ fn gain_marks_the_critical_frequency_of_the_mean_driver() {
     let scenario = write(dir.path(), "mean.json", MEAN_DRIVERS);
     let out = dir.path().join("g.svg");
     let svg = plot(&["plot", "gain", s(&scenario), "--out", s(&out)]);
-    // MODEL.md §5: the mean driver (α 0.04, β 0.185, τ 1 s) has ω_c = 0.3615263 rad/s.
+    // docs/model.md §5: the mean driver (α 0.04, β 0.185, τ 1 s) has ω_c = 0.3615263 rad/s.
     assert!(has_text(&svg, "ω_c = 0.3615 rad/s"), "{:?}", texts(&svg));
     assert!(has_text(&svg, "max ω_c = 0.3615 rad/s (ω̄)"));
     assert!(has_text(&svg, "CAV 1: |T_A|") && has_text(&svg, "Π|T|: vehicle 1 to 4"));

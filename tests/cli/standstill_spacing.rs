@@ -1,6 +1,6 @@
-//! SPEC §7: a CAV `linear`/`acc`/`cacc` law with k1 > 0 (Kp for the ACC family) whose λ3 does
-//! not exceed its predecessor's length aims for a negative gap at standstill: bad input, exit 2,
-//! for `run`, `analyze` and every run of a `sweep`.
+//! docs/format.md §7: a CAV `linear`/`acc`/`cacc` law with k1 > 0 (Kp for the ACC family) whose λ3
+//! does not exceed its predecessor's length aims for a negative gap at standstill: bad input, exit
+//! 2, for `run`, `analyze` and every run of a `sweep`.
 
 use std::path::Path;
 

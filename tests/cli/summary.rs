@@ -1,5 +1,5 @@
 //! The run's summary end to end: computed on every integration step whatever
-//! `record_every` (MODEL.md §6, SPEC §7), and equal to an independent recount of the
+//! `record_every` (docs/model.md §6, docs/format.md §7), and equal to an independent recount of the
 //! every-step trajectory: `stopgo metrics` on the CSV, and the CSV's own columns.
 
 use std::path::Path;

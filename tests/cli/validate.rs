@@ -34,7 +34,7 @@ fn max_errors(v: &Value) -> (f64, f64) {
     (max("ratio_rel_error"), max("cumulative_rel_error"))
 }
 
-/// SPEC's acceptance: at A = 0.01 m/s every measured ratio, phase and cumulative gain agrees
+/// the format's acceptance: at A = 0.01 m/s every measured ratio, phase and cumulative gain agrees
 /// with the linear theory to better than 1e-4, at the frequency that limits n* (the default,
 /// which must be the one `analyze` reports).
 #[test]
@@ -150,7 +150,7 @@ fn six_delayed_drivers_reproduce_the_oracle() {
         "0.01",
     ]));
     assert_eq!(v["samples"], 3200);
-    // The spacings at A = 0.01 m/s follow MODEL.md §5b's prediction as the speeds follow |T|
+    // The spacings at A = 0.01 m/s follow docs/model.md §5b's prediction as the speeds follow |T|
     // (the nonlinear remainder is of the same order).
     let spacing = v["max_spacing_rel_error"].as_f64().expect("spacing error");
     assert!(spacing < 1e-3, "{spacing}");

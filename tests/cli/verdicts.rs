@@ -1,5 +1,5 @@
-//! Verdicts only where their preconditions hold (MODEL.md §5b, SPEC §7): a locally unstable
-//! driver is named by `analyze`, `validate`, `optimize` and `sweep`, and its chain gets no
+//! Verdicts only where their preconditions hold (docs/model.md §5b, docs/format.md §7): a locally
+//! unstable driver is named by `analyze`, `validate`, `optimize` and `sweep`, and its chain gets no
 //! counts; every CAV's chain is analysed.
 
 use serde_json::{json, Value};
@@ -20,7 +20,7 @@ fn jiang(tau3_s: f64) -> Value {
     })
 }
 
-/// MODEL.md §5b's closed form for Jiang's driver at the 45 mph equilibrium (V' = 1.19685).
+/// docs/model.md §5b's closed form for Jiang's driver at the 45 mph equilibrium (V' = 1.19685).
 fn jiang_tau_crit_s() -> f64 {
     let (k1, k): (f64, f64) = (0.41 * 1.196848834867331, 0.41 + 0.5);
     let wx = ((k * k + (k.powi(4) + 4.0 * k1 * k1).sqrt()) / 2.0).sqrt();

@@ -2,14 +2,14 @@
 //! check it.
 //!
 //! - [`linearise_population`]: each follower's linear gains about the scenario's equilibrium
-//!   (MODEL.md §4), with the two delays of a CAV kept apart (own sensors current, V2V data
+//!   (docs/model.md §4), with the two delays of a CAV kept apart (own sensors current, V2V data
 //!   `comm_delay_s` old);
 //! - [`scenario_omegas`]: the grid of `analysis.omega_rad_s`;
-//! - [`analyze_population`]: the `analyze --json` document of SPEC §5 (stopgo-freq's
+//! - [`analyze_population`]: the `analyze --json` document of docs/format.md §5 (stopgo-freq's
 //!   [`PlatoonAnalysis`]) for the scenario's vehicles in platoon order;
 //! - [`gain_search_chain`]: the first CAV and the HDVs behind it, for the gain search;
 //! - [`most_unfavourable_omega`]: the frequency `validate` forces at by default;
-//! - [`locally_unstable`]: the followers whose own loop is unstable (MODEL.md §5b), for the
+//! - [`locally_unstable`]: the followers whose own loop is unstable (docs/model.md §5b), for the
 //!   warning `stopgo run` prints;
 //! - [`validate`]: a time-domain run with a small sine on the leader, each vehicle's measured
 //!   amplitude ratio and phase beside `|T_i(jω)|`, `arg T_i(jω)` and `Π|T_j|`.
@@ -40,7 +40,7 @@
 //! let omegas = scenario_omegas(&loaded)?;
 //! let a = analyze_population(&loaded, &pop, &omegas)?;
 //! assert_eq!(a.n_star, Some(2));
-//! // The mean driver's exact critical frequency (MODEL.md §5: 0.3615 rad/s).
+//! // The mean driver's exact critical frequency (docs/model.md §5: 0.3615 rad/s).
 //! assert!((a.hdv[0].omega_critical_rad_s - 0.3615263342612101).abs() < 1e-9);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -122,7 +122,7 @@ impl AnalysisError {
 /// One follower, linearised about the scenario's equilibrium.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearisedVehicle {
-    /// Vehicle number (SPEC §2).
+    /// Vehicle number (docs/format.md §2).
     pub vehicle: usize,
     /// HDV or CAV.
     pub kind: FreqKind,
@@ -261,7 +261,7 @@ pub fn analyze_vehicles(
     analyze_platoon(&platoon, eta, omega_rad_s).map_err(freq)
 }
 
-/// A follower whose own loop is unstable (MODEL.md §5b), for a warning before a run.
+/// A follower whose own loop is unstable (docs/model.md §5b), for a warning before a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnstableVehicle {
     /// Vehicle number.
@@ -305,7 +305,7 @@ pub struct GainSearchChain {
 
 /// The chain of [`GainSearchChain`]; refused when there is no CAV, its delays differ
 /// (stopgo-freq's search has one delay per follower), or an HDV of the chain is locally
-/// unstable (MODEL.md §5b).
+/// unstable (docs/model.md §5b).
 pub fn gain_search_chain(
     loaded: &LoadedScenario,
     vehicles: &[LinearisedVehicle],
@@ -428,11 +428,11 @@ pub struct VehicleValidation {
     /// speed), m.
     pub spacing_amplitude_m: Option<f64>,
     /// `(A/ω) |Π_{j<i} T_j| |1 − T_i|`: the leader's position amplitude carried to vehicle
-    /// i's predecessor, times the spacing response (MODEL.md §5b), m.
+    /// i's predecessor, times the spacing response (docs/model.md §5b), m.
     pub spacing_predicted_m: f64,
     /// `spacing_amplitude_m / spacing_predicted_m − 1`.
     pub spacing_rel_error: Option<f64>,
-    /// The vehicle's own loop (MODEL.md §5b); unstable means its transient never dies.
+    /// The vehicle's own loop (docs/model.md §5b); unstable means its transient never dies.
     pub locally_stable: bool,
     /// Measured `A_i / A_0`.
     pub cumulative: Option<f64>,
@@ -487,7 +487,7 @@ pub struct Validation {
     pub max_abs_phase_error_rad: Option<f64>,
     /// Largest `|spacing_rel_error|`.
     pub max_spacing_rel_error: Option<f64>,
-    /// Followers whose own loop is unstable (MODEL.md §5b): the linear prediction describes
+    /// Followers whose own loop is unstable (docs/model.md §5b): the linear prediction describes
     /// no steady state for them or anyone behind them, and the run cannot settle.
     pub locally_unstable: Vec<usize>,
     /// Largest `A · Π|T_j|`: the speed amplitude the theory predicts at the worst vehicle
@@ -853,7 +853,7 @@ mod tests {
         assert!(gain_search_chain(&l, &v).is_err());
     }
 
-    /// MODEL.md §5b in the time domain: on a chain of linear laws (a CAV, then delayed
+    /// docs/model.md §5b in the time domain: on a chain of linear laws (a CAV, then delayed
     /// linear drivers, one string unstable) each vehicle's measured spacing amplitude is
     /// `(A/ω) |Π_{j<i} T_j| |1 − T_i|` to 1e-6; the models are linear, so only the step and
     /// the settling are left.
@@ -892,9 +892,9 @@ mod tests {
     }
 
     /// A linear CAV whose acceleration lags its command (τ_a = 0.6 s), and a lagged human
-    /// driver behind it, against MODEL.md §5b's `T_A = (k1 + k3 s) / (τ_a s³ + s² + K s + k1)`:
-    /// the measured ratios, phases and spacings within 1e-6 of the lagged prediction, which
-    /// differs from the unlagged one by far more.
+    /// driver behind it, against docs/model.md §5b's
+    /// `T_A = (k1 + k3 s) / (τ_a s³ + s² + K s + k1)`: the measured ratios, phases and spacings
+    /// within 1e-6 of the lagged prediction, which differs from the unlagged one by far more.
     #[test]
     fn a_lagged_linear_cav_follows_the_lagged_transfer_function() {
         let l = loaded(

@@ -1,4 +1,4 @@
-//! The exact DDE problems of `reference/dde_exact.json` (MODEL.md §8), for every method
+//! The exact DDE problems of `reference/dde_exact.json` (docs/model.md §8), for every method
 //! where it makes sense, and measured convergence orders.
 
 use serde_json::Value;

@@ -26,7 +26,7 @@ pub struct EnsembleOptions {
     pub overrides: Overrides,
 }
 
-/// One seed's run, from its summary (SPEC §5) as `stopgo run --seed S` writes it.
+/// One seed's run, from its summary (docs/format.md §5) as `stopgo run --seed S` writes it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SeedRun {
     pub seed: u64,
@@ -65,7 +65,8 @@ pub struct EnsembleSpread {
     pub n_star: Option<Option<Spread>>,
 }
 
-/// The ensemble summary (SPEC §7). Nothing in it depends on the thread count or the clock.
+/// The ensemble summary (docs/format.md §7). Nothing in it depends on the thread count or the
+/// clock.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EnsembleSummary {
     pub scenario: String,
@@ -117,7 +118,7 @@ pub(crate) fn prepare(
 }
 
 /// Whether the first CAV has an HDV right behind it: the chain whose n* the frequency domain
-/// counts (MODEL.md §5) is then not empty. Vehicles are in platoon order; a ring is
+/// counts (docs/model.md §5) is then not empty. Vehicles are in platoon order; a ring is
 /// analysed as the open chain 0, 1, ….
 pub fn has_cav_chain(population: &Population) -> bool {
     let mut drivers = population.vehicles.iter().map(|v| &v.driver);

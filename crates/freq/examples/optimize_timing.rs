@@ -7,7 +7,7 @@ use stopgo_freq::{
     PlatoonVehicle, VehicleKind,
 };
 
-/// A deterministic heterogeneous population near MODEL.md §7's (the bench uses the same).
+/// A deterministic heterogeneous population near docs/model.md §7's (the bench uses the same).
 fn hdvs(n: usize) -> Vec<LinearGains> {
     (0..n)
         .map(|i| {

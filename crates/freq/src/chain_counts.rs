@@ -1,12 +1,12 @@
 //! `n_stable(ω)`, `n_safe(ω)` and their minima for one CAV and the ordered HDVs behind it
-//! (MODEL.md §5, eqs. 34 and 36 read with the first-violation rule).
+//! (docs/model.md §5, eqs. 34 and 36 read with the first-violation rule).
 //!
 //! ```text
 //! S_m(ω) = ln|T_A(jω)|   + Σ_{i≤m} ln|T_i(jω)|            m = 0..N
 //! G_m(ω) = ln|1−T_A(jω)| + Σ_{i≤m} ln|T_i(jω)| − ln η
 //! ```
 //!
-//! and the order-true spacing count of MODEL.md §5b (`n_safe_spacing`): in the order leader,
+//! and the order-true spacing count of docs/model.md §5b (`n_safe_spacing`): in the order leader,
 //! CAV, HDV 1..N, vehicle m's spacing deviates from equilibrium by
 //!
 //! ```text

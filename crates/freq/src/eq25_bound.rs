@@ -9,8 +9,8 @@
 //! ```
 //!
 //! so `ω_c ≤ ω_eq25`, with equality when `τ = 0` (e.g. 0.3798 against the exact 0.3615 for
-//! the mean delayed driver of MODEL.md §7). The paper presents it as exact; it is not.
-//! `1 − 2Kτ ≤ 0` does *not* mean unstable at every ω (MODEL.md §5): the bound merely says
+//! the mean delayed driver of docs/model.md §7). The paper presents it as exact; it is not.
+//! `1 − 2Kτ ≤ 0` does *not* mean unstable at every ω (docs/model.md §5): the bound merely says
 //! nothing then.
 
 use serde::{Deserialize, Serialize};

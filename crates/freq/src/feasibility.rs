@@ -5,7 +5,7 @@
 //! `ω² + K_A² − k3² − 2k1`); with gains `≥ 0` (eq. 40) and `K_A > 0` the closed loop is
 //! stable as well. A CAV with a communication delay, feed-forward `ka` or an actuator lag
 //! has no such closed form: then "feasible" means the exact scan of [`critical_frequency`]
-//! finds no band (`sup_ω |T_A| ≤ 1`, MODEL.md §5b), and the gain search checks the loop's
+//! finds no band (`sup_ω |T_A| ≤ 1`, docs/model.md §5b), and the gain search checks the loop's
 //! own stability apart ([`crate::local_stability()`]): with a lag, `K_A > 0` no longer
 //! implies it.
 

@@ -18,7 +18,7 @@ pub enum FrequencyGrid {
 }
 
 impl Default for FrequencyGrid {
-    /// SPEC §3: geomspace(0.001, 2, 500).
+    /// docs/format.md §3: geomspace(0.001, 2, 500).
     fn default() -> Self {
         FrequencyGrid::Geomspace {
             geomspace: [0.001, 2.0, 500.0],

@@ -8,7 +8,7 @@
 //!
 //! - An infeasible triple (eq. 39 or eq. 40 fails, see [`is_feasible`]) is not evaluated and
 //!   scores −2 in `n_stable`, `n_safe` and `n_star` alike; so does a triple whose own loop is
-//!   unstable at the CAV's delay and actuator lag ([`local_stability()`], MODEL.md §5b: a CAV
+//!   unstable at the CAV's delay and actuator lag ([`local_stability()`], docs/model.md §5b: a CAV
 //!   with `tau_s > 0` and large gains, or a lag with `K_A ≤ τ_a k1`), counted apart in
 //!   `unstable_triples`. With a lag, feasibility is `sup_ω |T_A| ≤ 1` by the exact scan
 //!   instead of eq. 39 ([`is_feasible`]).
@@ -75,7 +75,8 @@ pub struct BestGains {
     pub index: [usize; 3],
 }
 
-/// The `optimize --json` document (SPEC §5, with additions); cubes indexed `[i1][i2][i3]`.
+/// The `optimize --json` document (docs/format.md §5, with additions); cubes indexed
+/// `[i1][i2][i3]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GainSearchResult {
     /// `k1` axis.

@@ -1,4 +1,4 @@
-//! stopgo-freq: frequency-domain string stability of a mixed platoon (MODEL.md §4–5).
+//! stopgo-freq: frequency-domain string stability of a mixed platoon (docs/model.md §4–5).
 //!
 //! What it answers, from the linearised gains ([`LinearGains`]) of each follower:
 //!
@@ -8,7 +8,7 @@
 //!   unstable bands and critical frequency `ω_c` ([`critical_frequency()`]), and the paper's
 //!   eq. 25, which is only an upper bound on `ω_c` ([`eq25_bound()`]);
 //! - whether a vehicle's own loop is stable, and up to which delay ([`local_stability()`],
-//!   MODEL.md §5b): without it no `|T|` describes a steady state;
+//!   docs/model.md §5b): without it no `|T|` describes a steady state;
 //! - whether a CAV controller is admissible: eq. 39–40 ([`is_feasible`]);
 //! - how many HDVs one CAV keeps string stable (`n_stable`) and within the spacing budget
 //!   (`n_safe`), frequency by frequency and at worst (`n*`) ([`chain_counts()`],
@@ -22,7 +22,7 @@
 //! use stopgo_freq::{chain_counts, critical_frequency, geomspace, is_feasible};
 //! use stopgo_model::LinearGains;
 //!
-//! // The mean human driver of MODEL.md §7: FVDM α = 0.04, β = 0.185, V' = 1.19685, τ = 1 s.
+//! // The mean human driver of docs/model.md §7: FVDM α = 0.04, β = 0.185, V' = 1.19685, τ = 1 s.
 //! let hdv = LinearGains { k1: 0.04 * 1.196848834867331, k2: 0.04, k3: 0.185,
 //!                         lambda2_s: 0.0, tau_s: 1.0, ka: 0.0, actuator_lag_s: 0.0 };
 //! let crit = critical_frequency(&hdv)?;

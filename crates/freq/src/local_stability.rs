@@ -1,4 +1,4 @@
-//! Whether a vehicle's own loop is stable (MODEL.md §5b): the precondition of every `|T|`.
+//! Whether a vehicle's own loop is stable (docs/model.md §5b): the precondition of every `|T|`.
 //!
 //! With its predecessor held at equilibrium, a linear follower whose own inputs are `θ` old
 //! and whose acceleration follows its command through a first-order lag `τ_a` has the
@@ -19,7 +19,7 @@
 //!    one over every crossing is the critical delay. The first crossing of a loop stable at
 //!    `θ = 0` moves a root into the right half-plane (no root can leave it before one enters).
 //!
-//! For `τ_a = 0` this gives MODEL.md §5b's closed form (used directly then; the crossing
+//! For `τ_a = 0` this gives docs/model.md §5b's closed form (used directly then; the crossing
 //! method is tested against it) `ω_x² = (K² + √(K⁴ + 4k1²))/2`,
 //! `τ_crit = atan2(ω_x K, k1)/ω_x`. With `k1 = 0` both `P0` and `P1` share the root `s = 0`
 //! (the position is not regulated: a CAV with `k1 = 0` drifts); it is divided out, leaving the
@@ -40,7 +40,7 @@
 use serde::{Deserialize, Serialize};
 use stopgo_model::LinearGains;
 
-/// The verdict on one vehicle's own loop (SPEC §7 `local_stability`).
+/// The verdict on one vehicle's own loop (docs/format.md §7 `local_stability`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LocalStability {
     /// Every root of the characteristic equation in the open left half-plane at the
@@ -94,7 +94,7 @@ fn critical_delay(g: &LinearGains, actuator_lag_s: f64) -> Option<f64> {
     crossing_delay(g, actuator_lag_s)
 }
 
-/// MODEL.md §5b's closed form for the loop without lag, `s² + (K s + k1) e^{−sθ}`: Hurwitz at
+/// docs/model.md §5b's closed form for the loop without lag, `s² + (K s + k1) e^{−sθ}`: Hurwitz at
 /// θ = 0 iff K > 0 and k1 ≥ 0 (k1 = 0: the speed loop `s + K e^{−sθ}`). It allocates nothing:
 /// the gain search calls it per triple.
 fn closed_form(g: &LinearGains) -> Option<f64> {
@@ -373,7 +373,7 @@ mod tests {
 
     #[test]
     fn jiang_driver_loses_stability_near_1_06_s() {
-        // MODEL.md §5b: α = 0.41, β = 0.5 near τ ≈ 1.06 s; the §7 drivers near 3.3 s.
+        // docs/model.md §5b: α = 0.41, β = 0.5 near τ ≈ 1.06 s; the §7 drivers near 3.3 s.
         let jiang = gains(0.41 * 1.196848834867331, 0.41, 0.5, 1.0);
         let c = local_stability(&jiang).critical_delay_s.unwrap();
         assert!((c - 1.06).abs() < 0.01, "{c}");

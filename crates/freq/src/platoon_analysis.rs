@@ -1,9 +1,9 @@
 //! The whole frequency-domain prediction for a platoon: the `analyze --json` document of
-//! SPEC §5.
+//! docs/format.md §5.
 //!
 //! The caller lists the followers in platoon order with their vehicle numbers and kinds.
 //! Every HDV gets its `|T|`, exact `ω_c` and eq. 25 bound; every CAV its `|T_A|`, `|1 − T_A|`
-//! and feasibility; every vehicle the stability of its own loop (MODEL.md §5b).
+//! and feasibility; every vehicle the stability of its own loop (docs/model.md §5b).
 //!
 //! A *chain* is a CAV and the HDVs that follow it up to the next CAV or the end; every CAV
 //! with at least one HDV behind it has one, in `chains`. The top-level counts `n_*` are those
@@ -39,11 +39,11 @@ pub enum VehicleKind {
 /// One follower of the platoon, as the caller linearised it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlatoonVehicle {
-    /// Vehicle number (SPEC §2), copied to the output.
+    /// Vehicle number (docs/format.md §2), copied to the output.
     pub vehicle: usize,
     /// HDV or CAV.
     pub kind: VehicleKind,
-    /// Linearised gains (MODEL.md §4); `gains.tau_s` is the age of the vehicle's own inputs.
+    /// Linearised gains (docs/model.md §4); `gains.tau_s` is the age of the vehicle's own inputs.
     pub gains: LinearGains,
     /// Age of the predecessor's data, s: `gains.tau_s` for a human driver; a CAV whose V2V
     /// data is older than its own sensors' (`comm_delay_s`) has `gains.tau_s = 0` and this.
@@ -79,7 +79,7 @@ pub struct HdvAnalysis {
     pub tau_s: f64,
     /// Acceleration feed-forward (0 for human drivers).
     pub ka: f64,
-    /// The driver's own loop with its reaction delay (MODEL.md §5b).
+    /// The driver's own loop with its reaction delay (docs/model.md §5b).
     pub local_stability: LocalStability,
     /// Exact `sup{ω : |T| > 1}`, rad/s (0 when string stable everywhere).
     pub omega_critical_rad_s: f64,
@@ -118,7 +118,7 @@ pub struct CavAnalysis {
     pub predecessor_delay_s: f64,
     /// Acceleration feed-forward (CACC).
     pub ka: f64,
-    /// The CAV's own loop (MODEL.md §5b): its gains with the delay of its own inputs.
+    /// The CAV's own loop (docs/model.md §5b): its gains with the delay of its own inputs.
     pub local_stability: LocalStability,
     /// `|T_A(jω)|`.
     pub abs_t: Vec<f64>,
@@ -130,8 +130,8 @@ pub struct CavAnalysis {
     pub eq39_lhs: f64,
 }
 
-/// The counts of one chain (SPEC §7 `chains`): `null` when a vehicle of the chain is locally
-/// unstable (`counts_null_reason`).
+/// The counts of one chain (docs/format.md §7 `chains`): `null` when a vehicle of the chain is
+/// locally unstable (`counts_null_reason`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ChainAnalysis {
     /// Vehicle number of the chain's CAV.
@@ -146,13 +146,13 @@ pub struct ChainAnalysis {
     pub n_safe_min: Option<i32>,
     /// `min(n_stable_min, n_safe_min)`.
     pub n_star: Option<i32>,
-    /// `min_{ω<ω̄} n_safe_spacing` (the order-true spacing count, MODEL.md §5b).
+    /// `min_{ω<ω̄} n_safe_spacing` (the order-true spacing count, docs/model.md §5b).
     pub n_safe_spacing_min: Option<i32>,
     /// Why the counts are `null`, if they are.
     pub counts_null_reason: Option<String>,
 }
 
-/// The `analyze --json` document (SPEC §5, with additions).
+/// The `analyze --json` document (docs/format.md §5, with additions).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlatoonAnalysis {
     /// The grid, rad/s.
@@ -180,7 +180,7 @@ pub struct PlatoonAnalysis {
     /// Minimum of `n_safe` over `ω < ω̄`.
     pub n_safe_min: Option<i32>,
     /// `n_safe_spacing(ω)` at every grid frequency: the order-true spacing count of
-    /// MODEL.md §5b (each vehicle's own spacing deviation within `η`).
+    /// docs/model.md §5b (each vehicle's own spacing deviation within `η`).
     pub n_safe_spacing: Option<Vec<i32>>,
     /// Minimum of `n_safe_spacing` over `ω < ω̄`.
     pub n_safe_spacing_min: Option<i32>,

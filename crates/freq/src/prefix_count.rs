@@ -1,4 +1,4 @@
-//! The first-violation rule of MODEL.md §5 (replacing the sign-change product of eq. 34/36).
+//! The first-violation rule of docs/model.md §5 (replacing the sign-change product of eq. 34/36).
 //!
 //! For one frequency, with `S_m = offset + cumulative[m]` (`cumulative[0] = 0`,
 //! `cumulative[m] = Σ_{i≤m} ln|T_i|`, `m = 0..N`): the count is the largest `n` with

@@ -13,7 +13,7 @@
 //! An actuator lag `τ_a` (denominator `s²(1 + τ_a s) + (K s + k1) e^{−sτ}`) adds
 //! `τ_a² ω⁴ − 2 τ_a K ω² cos ωτ + 2 τ_a k1 ω sin ωτ` to `F`. Without delay and feed-forward
 //! `F` is then the quadratic `τ_a² u² + (1 − 2Kτ_a) u + K² − k3² − 2k1` in `u = ω²`: eq. 39 is
-//! its value at `u = 0` only, and no longer decides `|T_A| ≤ 1` (MODEL.md §5b).
+//! its value at `u = 0` only, and no longer decides `|T_A| ≤ 1` (docs/model.md §5b).
 
 use stopgo_model::LinearGains;
 
@@ -43,7 +43,7 @@ pub fn stability_margin(g: &LinearGains, omega_rad_s: f64) -> f64 {
 /// Why: `|sin| ≤ 1` and `cos ≤ 1` give `F(ω) ≥ a ω² − 2|K| ω + C` with `a = 1 − ka²`,
 /// `C = K² − k3² + 2 k1 ka − 2|k1|`. That quadratic is positive beyond its largest root
 /// `(|K| + sqrt(max(0, K² − a C))) / a`. For `ka = 0` and non-negative gains this is
-/// MODEL.md's `K + sqrt(k3² + 2 k1)`.
+/// docs/model.md's `K + sqrt(k3² + 2 k1)`.
 ///
 /// With a lag the same bounds give the quartic `τ_a² ω⁴ + (a − 2τ_a|K|) ω² − 2(|K| +
 /// τ_a|k1|) ω + C`, positive beyond its largest positive root (its leading coefficient is

@@ -1,4 +1,4 @@
-//! Transfer functions of a linear follower (MODEL.md §4), for human drivers and CAVs alike.
+//! Transfer functions of a linear follower (docs/model.md §4), for human drivers and CAVs alike.
 //!
 //! From the predecessor's position (or speed: the ratio is the same) to the follower's:
 //!
@@ -10,7 +10,7 @@
 //! becomes `ka s² + k3 s + k1`; `ka = 0` gives the paper's eq. 16 (HDV) and, with `τ = 0`,
 //! eq. 19 (CAV). A CAV has a delay only when its `tau_s > 0` (communication delay). An
 //! actuator lag `τ_a` (the acceleration follows the command through `τ_a ȧ = u − a`)
-//! multiplies the denominator's `s²` by `1 + τ_a s` (MODEL.md §5b).
+//! multiplies the denominator's `s²` by `1 + τ_a s` (docs/model.md §5b).
 
 use crate::Complex;
 use stopgo_model::LinearGains;

@@ -1,4 +1,4 @@
-//! The frequency domain with an actuator lag (MODEL.md §5b): `T_A(s) = (k1 + k3 s) /
+//! The frequency domain with an actuator lag (docs/model.md §5b): `T_A(s) = (k1 + k3 s) /
 //! (τ_a s³ + s² + K s + k1)` for the linear law, checked against closed forms worked out by
 //! hand, and the gain search's use of it.
 
@@ -19,7 +19,7 @@ fn cav(k1: f64, k2: f64, k3: f64, lag: f64) -> LinearGains {
     }
 }
 
-/// `T_A(jω)` straight from the formula of MODEL.md §5b, with ordinary complex arithmetic.
+/// `T_A(jω)` straight from the formula of docs/model.md §5b, with ordinary complex arithmetic.
 fn t_a_closed_form(g: &LinearGains, w: f64) -> (f64, f64) {
     let k = g.k2 + g.k3 + g.k1 * g.lambda2_s;
     // Numerator k1 + j k3 ω; denominator k1 − ω² + j(Kω − τ_a ω³).

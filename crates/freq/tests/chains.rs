@@ -1,4 +1,4 @@
-//! The order-true spacing count (MODEL.md §5b), every CAV's chain, and the null counts of a
+//! The order-true spacing count (docs/model.md §5b), every CAV's chain, and the null counts of a
 //! chain with a locally unstable vehicle — against closed forms written out here.
 
 use stopgo_freq::{
@@ -25,7 +25,7 @@ fn mag2_one_minus(g: &LinearGains, w: f64) -> f64 {
 #[test]
 fn spacing_count_is_the_closed_form_on_a_uniform_chain() {
     // Identical drivers: vehicle m's spacing deviation over the leader's position amplitude
-    // is |T_A| r^{m−1} q with r = |T|, q = |1 − T| (MODEL.md §5b), so the count is the largest
+    // is |T_A| r^{m−1} q with r = |T|, q = |1 − T| (docs/model.md §5b), so the count is the largest
     // n with |T_A| r^{n−1} q ≤ η (r > 1 below ω_c), or −1 if |1 − T_A| > η.
     let w = 0.2;
     let ta = (CAV.k3 * CAV.k3 / (w * w + (CAV.k2 + CAV.k3).powi(2))).sqrt();

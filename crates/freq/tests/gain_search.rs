@@ -11,7 +11,7 @@ use stopgo_freq::{
 };
 
 fn population() -> Vec<LinearGains> {
-    // Eight drivers around the mean of MODEL.md §7, one of them string stable.
+    // Eight drivers around the mean of docs/model.md §7, one of them string stable.
     let mut v: Vec<LinearGains> = (0..7)
         .map(|i| {
             let alpha = 0.036 + 0.0012 * i as f64;

@@ -1,4 +1,4 @@
-//! The serialised documents carry every field SPEC §5 names, with the right types.
+//! The serialised documents carry every field docs/format.md §5 names, with the right types.
 
 mod common;
 

@@ -1,5 +1,5 @@
 //! A hand-built platoon where a string-stable HDV makes S_m non-monotone: the count stops at
-//! the first violation (MODEL.md §5), and ω̄ is the max (not the min) of the ω_c,i.
+//! the first violation (docs/model.md §5), and ω̄ is the max (not the min) of the ω_c,i.
 
 mod common;
 

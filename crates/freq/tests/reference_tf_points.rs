@@ -43,7 +43,7 @@ fn hdv_points_bands_and_critical_frequencies() {
                 e_25.check(got, num(h, "omega0_eq25"), 1e-10, &name);
             }
             "stable_all_w" => {
-                // The reference stores 0 here; we report null with this status (MODEL.md §5).
+                // The reference stores 0 here; we report null with this status (docs/model.md §5).
                 assert_eq!(b.status, Eq25Status::StableAllOmega, "{name}");
                 assert_eq!(b.omega_rad_s, None);
                 assert_eq!(num(h, "omega0_eq25"), 0.0);

@@ -4,7 +4,7 @@ use crate::dft_window::DftWindow;
 use crate::error::{finite, non_negative, positive, MetricsError};
 use crate::string_stability::DEFAULT_STABILITY_TOLERANCE;
 
-/// The two measures of SPEC §5.
+/// The two measures of docs/format.md §5.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AmplitudeMethod {
     /// Sine forcing: the amplitude of the speed at ω, from the samples in the window.

@@ -1,4 +1,4 @@
-//! Deceleration rate to avoid the crash (MODEL.md §6).
+//! Deceleration rate to avoid the crash (docs/model.md §6).
 
 /// DRAC in m/s²: the constant deceleration the follower needs to match its predecessor's
 /// speed exactly when the gap closes, `closing² / (2 gap)`.

@@ -1,7 +1,7 @@
 //! stopgo-metrics: safety and wave metrics of a platoon, from numbers alone.
 //!
 //! It knows nothing of models, integrators or scenarios: it takes, step by step, each
-//! vehicle's speed, spacing and gap (MODEL.md §6, SPEC §2), and gives
+//! vehicle's speed, spacing and gap (docs/model.md §6, docs/format.md §2), and gives
 //!
 //! - per follower and for the platoon: time to collision (undefined is `None`, never a magic
 //!   number), TET and TIT for a threshold TTC* (Minderhoud & Bovy 2001), DRAC, minimum gap and

@@ -15,7 +15,7 @@ use crate::sample::Sample;
 /// Each sample of a follower `i` gives `closing = v_i - v_{i-1}` and its gap, hence TTC
 /// ([`time_to_collision_s`](crate::time_to_collision_s)) and DRAC
 /// ([`drac_mps2`](crate::drac_mps2)). A sample is *exposed* when `0 <= TTC <= TTC*`; TET adds
-/// Δt per exposed sample and TIT adds `(TTC* - TTC) Δt` (MODEL.md §6: sums over the recorded
+/// Δt per exposed sample and TIT adds `(TTC* - TTC) Δt` (docs/model.md §6: sums over the recorded
 /// samples, each weighing the sampling interval Δt). The time outside the spacing bounds adds
 /// Δt per sample with `h < Δx⁻` or `h > Δx⁺`. A collision is a sample with gap ≤ 0 (TTC = 0,
 /// so it is also exposed).

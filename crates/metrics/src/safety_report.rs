@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Safety metrics of a whole run (MODEL.md §6). Every `Option` is `None` (JSON `null`) when
+/// Safety metrics of a whole run (docs/model.md §6). Every `Option` is `None` (JSON `null`) when
 /// the quantity never existed: a vehicle without a predecessor has no gap, a run that never
 /// closed has no TTC and no DRAC.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -6,7 +6,7 @@
 /// A vehicle without a predecessor (vehicle 0 on an open road) has `f64::NAN` as spacing and
 /// gap: `NaN` rather than `Option` so the runner can hand over its own arrays without
 /// copying. Vehicle `i > 0` follows vehicle `i - 1`; vehicle 0 follows the last vehicle
-/// (a ring) exactly when its gap is a number (SPEC §2).
+/// (a ring) exactly when its gap is a number (docs/format.md §2).
 #[derive(Debug, Clone, Copy)]
 pub struct Sample<'a> {
     /// Speed `v_i`, m/s.

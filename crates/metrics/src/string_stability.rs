@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// Relative slack of the verdict: amplification up to `1 + 1e-3` still counts as "not
 /// amplified". It absorbs the sampling of peaks in the peak-to-peak measure (a sampled sine
 /// misses its crest by about `(ωΔt)²/8`, 5e-5 at ω = 0.2 rad/s, Δt = 0.05 s) and the
-/// model's own nonlinearity at small amplitudes (MODEL.md §8: ~3e-5), while a string-unstable
+/// model's own nonlinearity at small amplitudes (docs/model.md §8: ~3e-5), while a string-unstable
 /// HDV (|T| ≈ 1.3–1.6) is far outside it.
 pub const DEFAULT_STABILITY_TOLERANCE: f64 = 1e-3;
 
@@ -14,7 +14,7 @@ pub const DEFAULT_STABILITY_TOLERANCE: f64 = 1e-3;
 /// **Definition.** The platoon is *string stable* when no vehicle behind the reference
 /// vehicle (index > reference, normally the leader, 0) has an amplification above
 /// `1 + tolerance`: `max_i A_i / A_ref ≤ 1 + tol`. This is the empirical counterpart of
-/// MODEL.md §5, where a CAV and the HDVs behind it are string stable up to `n` when the
+/// docs/model.md §5, where a CAV and the HDVs behind it are string stable up to `n` when the
 /// cumulative gain `Π|T_j(jω)|` stays ≤ 1 at every position `m ≤ n` (`S_m ≤ 0`): the paper
 /// asks that the wave reaching any vehicle be no larger than the one the leader made, not
 /// that each vehicle damp its own predecessor (a CAV may absorb what the HDVs behind it

@@ -1,4 +1,4 @@
-//! Time to collision (Minderhoud & Bovy 2001; MODEL.md §6).
+//! Time to collision (Minderhoud & Bovy 2001; docs/model.md §6).
 
 /// Time to collision of a follower, in seconds.
 ///

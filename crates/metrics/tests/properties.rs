@@ -8,7 +8,7 @@ use stopgo_model::decimal::decimal_multiple;
 mod platoon;
 use platoon::{platoon, run, Platoon};
 
-/// The definitions of MODEL.md §6 applied sample by sample, with no screening or sentinel:
+/// The definitions of docs/model.md §6 applied sample by sample, with no screening or sentinel:
 /// (TET, TIT, min TTC, max DRAC) of follower `i`.
 fn naive(p: &Platoon, i: usize, thr: f64) -> (f64, f64, Option<f64>, Option<f64>) {
     let (mut exposed, mut tit, mut min_ttc, mut max_drac) = (0u64, 0.0, None::<f64>, None::<f64>);

@@ -7,7 +7,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::error::{Location, ParamError, ParamProblem};
 
-/// `[a_min, a_max]` in m/s² (SPEC field `accel_bounds_mps2`), with `a_min ≤ 0 ≤ a_max` so that
+/// `[a_min, a_max]` in m/s² (scenario field `accel_bounds_mps2`), with `a_min ≤ 0 ≤ a_max` so that
 /// the equilibrium (a = 0) stays reachable.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AccelBounds {

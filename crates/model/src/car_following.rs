@@ -29,7 +29,7 @@ use crate::split_delay_gains::SplitDelayGains;
 /// One vehicle's car-following model: its acceleration from what it sees, and what follows
 /// from that (equilibria, linearisation).
 ///
-/// `ov` is the scenario's optimal-velocity function V (MODEL.md §1), shared by every vehicle;
+/// `ov` is the scenario's optimal-velocity function V (docs/model.md §1), shared by every vehicle;
 /// the OV models read it, the others ignore it.
 pub trait CarFollowing: Copy + Send + Sync + 'static {
     /// Whether [`CarFollowing::accel_mps2`] reads the predecessor's acceleration
@@ -59,7 +59,7 @@ pub trait CarFollowing: Copy + Send + Sync + 'static {
         speed_mps: f64,
     ) -> Result<f64, ModelError>;
 
-    /// Gains about the equilibrium at `v_star_mps` (MODEL.md §4): the partial derivatives of
+    /// Gains about the equilibrium at `v_star_mps` (docs/model.md §4): the partial derivatives of
     /// [`CarFollowing::accel_mps2`] there, `∂a/∂h = k1`, `∂a/∂v_{i−1} = k3`,
     /// `∂a/∂v_i = −(k2 + k3 + k1 λ2)`, `∂a/∂a_{i−1} = ka`, with `gains.tau_s` the age of the
     /// own inputs and `predecessor_delay_s` that of the predecessor's (equal for human
@@ -110,8 +110,8 @@ pub trait CarFollowing: Copy + Send + Sync + 'static {
     }
 }
 
-/// The scenario form of a model (SPEC §3): its fields as a scenario writes them, and how each
-/// vehicle's parameters are drawn from them ([`crate::sampling`]).
+/// The scenario form of a model (docs/format.md §3): its fields as a scenario writes them, and how
+/// each vehicle's parameters are drawn from them ([`crate::sampling`]).
 ///
 /// A form says what it checks before anything is drawn ([`ModelSpec::check`]) and how one
 /// vehicle is drawn ([`ModelSpec::draw`]); [`ModelSpec::sample`], the same for every model,

@@ -1,4 +1,4 @@
-//! Steady states and the ring equilibrium (MODEL.md §1).
+//! Steady states and the ring equilibrium (docs/model.md §1).
 //!
 //! In equilibrium every vehicle moves at the same speed v with its own spacing h_i*(v). On a
 //! ring of length L the speed is the v that closes the ring, `Σ_i h_i*(v) = L`. Every model
@@ -90,7 +90,7 @@ fn sum_over<T: Sync>(items: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
     chunks.iter().sum()
 }
 
-/// Solves `Σ_i h_i*(v) = length_m` for the common speed v ≥ 0 (MODEL.md §1).
+/// Solves `Σ_i h_i*(v) = length_m` for the common speed v ≥ 0 (docs/model.md §1).
 ///
 /// Vehicles whose spacing is free at one speed fix the ring's speed to it, and share the length
 /// the others leave. Errors say why no equilibrium exists: ring too short (even the lowest

@@ -205,7 +205,7 @@ pub struct ParamError {
     pub problem: ParamProblem,
 }
 
-/// No equilibrium of the given vehicles fits a ring of the given length (MODEL.md §1).
+/// No equilibrium of the given vehicles fits a ring of the given length (docs/model.md §1).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum RingError {
     /// The ring needs at least one vehicle.

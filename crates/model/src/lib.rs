@@ -1,4 +1,4 @@
-//! stopgo-model: the car-following models of stopgo (MODEL.md §1–4) — the optimal-velocity
+//! stopgo-model: the car-following models of stopgo (docs/model.md §1–4) — the optimal-velocity
 //! function, human driver models with perception–reaction delay, CAV controllers, their
 //! parameters and how they are sampled, equilibria (also on a ring) and the linearisation of
 //! every model into the gains (k1, k2, k3, λ2, τ, ka) that the frequency-domain analysis uses.
@@ -30,8 +30,8 @@
 //! vehicle).
 //!
 //! Also: [`OptimalVelocity`] (V, V', V'', V⁻¹; eq. 41 by default), [`AccelBounds`] (eq. 2),
-//! [`ParamSpec`]/[`TauSpec`] (parameter values of SPEC §3), [`sampling`] (the deterministic
-//! population recipe), [`ring_equilibrium`] (Σ h_i*(v) = L), [`LinearGains`] and
+//! [`ParamSpec`]/[`TauSpec`] (parameter values of docs/format.md §3), [`sampling`] (the
+//! deterministic population recipe), [`ring_equilibrium`] (Σ h_i*(v) = L), [`LinearGains`] and
 //! [`SplitDelayGains`] (linearisations). Each model file states its equation, units, source,
 //! which inputs are delayed, its equilibria, its linearisation and its sampling order.
 //!

@@ -1,4 +1,4 @@
-//! The linear car-following form every model reduces to about its equilibrium (MODEL.md §4).
+//! The linear car-following form every model reduces to about its equilibrium (docs/model.md §4).
 
 /// Gains of the linearised follower (paper eq. 14 / 18):
 ///
@@ -24,7 +24,7 @@ pub struct LinearGains {
     pub ka: f64,
     /// First-order lag between the command and the acceleration, `τ_a ȧ = u − a`, s (0: the
     /// acceleration is the command). Not part of the law: the vehicle's actuator
-    /// (MODEL.md §5b); it multiplies the `s²` of the denominator by `1 + τ_a s`.
+    /// (docs/model.md §5b); it multiplies the `s²` of the denominator by `1 + τ_a s`.
     pub actuator_lag_s: f64,
 }
 

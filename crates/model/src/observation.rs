@@ -3,7 +3,7 @@
 /// The inputs of one acceleration evaluation, *as the vehicle sees them*: the runner builds it
 /// from the delayed state (see [`InputDelays`]), so every model is a plain function of it.
 ///
-/// Conventions of SPEC §2: `spacing = x_{i−1} − x_i` (front to front), `gap = spacing −
+/// Conventions of docs/format.md §2: `spacing = x_{i−1} − x_i` (front to front), `gap = spacing −
 /// length_{i−1}`, `dv = v_{i−1} − v_i`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Observation {

@@ -1,4 +1,5 @@
-//! The optimal-velocity function V(h) of Bando et al. (1995) in the form of SPEC §3 / MODEL.md §1.
+//! The optimal-velocity function V(h) of Bando et al. (1995) in the form of docs/format.md §3 /
+//! docs/model.md §1.
 //!
 //! ```text
 //! V(h)   = v_max [tanh(c (h − h_c)) + offset]
@@ -88,7 +89,7 @@ fn exp_fraction(y: f64) -> (f64, f64) {
     (scale * (q + rp), q - rp)
 }
 
-/// Optimal-velocity function `V(h) = v_max [tanh(c (h − h_c)) + offset]` (SPEC §3).
+/// Optimal-velocity function `V(h) = v_max [tanh(c (h − h_c)) + offset]` (docs/format.md §3).
 ///
 /// Deserialises from `{"v_max_mps", "c_per_m", "h_c_m", "offset"}`; a missing field takes the
 /// paper's eq. 41 value. Call [`OptimalVelocity::validate`] on user input.

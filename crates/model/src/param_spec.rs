@@ -1,4 +1,4 @@
-//! Parameter values of the scenario format (SPEC §3): a number, a per-vehicle list, or a
+//! Parameter values of the scenario format (docs/format.md §3): a number, a per-vehicle list, or a
 //! distribution; for `tau_s` also `{"c_over_alpha": c}`.
 //!
 //! ```text
@@ -59,7 +59,7 @@ pub struct LognormalSpec {
     pub sigma: f64,
 }
 
-/// A parameter value: one number, one per vehicle, or a distribution (SPEC §3).
+/// A parameter value: one number, one per vehicle, or a distribution (docs/format.md §3).
 #[derive(Debug, Clone, PartialEq, Serialize, JsonSchema)]
 #[serde(untagged, deny_unknown_fields)]
 pub enum ParamSpec {

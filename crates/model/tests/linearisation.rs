@@ -1,5 +1,5 @@
 //! Every model, through the [`CarFollowing`] trait alone: its linearisation against central
-//! finite differences of its own nonlinear acceleration, about its equilibrium (MODEL.md §4),
+//! finite differences of its own nonlinear acceleration, about its equilibrium (docs/model.md §4),
 //! where the acceleration must be zero. The gains map to partial derivatives as
 //!
 //! ```text

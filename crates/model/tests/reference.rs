@@ -1,5 +1,5 @@
 //! Against `reference/tf_points.json` (independent Python/sympy implementation of
-//! MODEL.md): V, V', V'' at 8 spacings, both equilibria, the FVDM linearisation (decision B1)
+//! docs/model.md): V, V', V'' at 8 spacings, both equilibria, the FVDM linearisation (decision B1)
 //! of every parameter set, and the CAV gain sets.
 
 use serde_json::Value;

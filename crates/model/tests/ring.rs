@@ -1,4 +1,4 @@
-//! Ring equilibria (MODEL.md §1): Σ h_i*(v) = L against closed forms, and the reasons given
+//! Ring equilibria (docs/model.md §1): Σ h_i*(v) = L against closed forms, and the reasons given
 //! when no equilibrium exists.
 
 use stopgo_model::{

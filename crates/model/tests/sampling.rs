@@ -31,7 +31,7 @@ fn normal(mean: f64, sd: f64) -> ParamSpec {
     }
 }
 
-/// The paper's heterogeneous population with delay (MODEL.md §7).
+/// The paper's heterogeneous population with delay (docs/model.md §7).
 fn paper_population() -> FvdmSpec {
     FvdmSpec {
         alpha_per_s: normal(0.04, 0.004),

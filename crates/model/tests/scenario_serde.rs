@@ -1,5 +1,5 @@
-//! The model part of the scenario format (SPEC §3): what parses, what is refused, and that the
-//! refusals say what is accepted.
+//! The model part of the scenario format (docs/format.md §3): what parses, what is refused, and
+//! that the refusals say what is accepted.
 
 use serde_json::json;
 use stopgo_model::{
@@ -16,7 +16,7 @@ fn cav(v: serde_json::Value) -> Result<CavControllerSpec, String> {
 
 #[test]
 fn spec_example_models_parse() {
-    // Verbatim from SPEC §3.
+    // Verbatim from docs/format.md §3.
     let m = hdv(json!({"type": "fvdm",
         "alpha_per_s": {"normal": {"mean": 0.04, "sd": 0.004}},
         "beta_per_s":  {"normal": {"mean": 0.185, "sd": 0.018}},

@@ -1,6 +1,6 @@
 //! λ3 is the spacing a CAV with spacing feedback steers towards at standstill, front to front:
-//! it must exceed the predecessor's length (SPEC §7), and its default (the predecessor's length
-//! + 2 m) always does.
+//! it must exceed the predecessor's length (docs/format.md §7), and its default (the predecessor's
+//! length + 2 m) always does.
 
 use serde_json::{json, Value};
 use stopgo_model::{

@@ -1,8 +1,8 @@
 //! Why a picture could not be made: input the user can fix, or a drawing that failed.
 
 use stopgo_analysis::AnalysisError;
-use stopgo_trajectory::TrajectoryError;
 use stopgo_scenario::ScenarioError;
+use stopgo_trajectory::TrajectoryError;
 
 /// An end of the speed colour scale.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// An Ornstein–Uhlenbeck acceleration noise (SPEC §7 `{"ou": {...}}`).
+/// An Ornstein–Uhlenbeck acceleration noise (docs/format.md §7 `{"ou": {...}}`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OuNoise {

@@ -70,7 +70,9 @@ fn address_space_left_bytes() -> Option<u64> {
 
 /// The soft limit of the "Max address space" row of a /proc/PID/limits text, in bytes.
 fn address_space_limit(limits: &str) -> Option<u64> {
-    let row = limits.lines().find(|l| l.starts_with("Max address space"))?;
+    let row = limits
+        .lines()
+        .find(|l| l.starts_with("Max address space"))?;
     row.trim_start_matches("Max address space")
         .split_whitespace()
         .next()?
@@ -86,7 +88,11 @@ fn cgroup_left_bytes() -> Option<u64> {
         let mut parts = line.splitn(3, ':');
         let (_, controllers, path) = (parts.next()?, parts.next()?, parts.next()?);
         let (dir, max, current) = if controllers.is_empty() {
-            (format!("/sys/fs/cgroup{path}"), "memory.max", "memory.current")
+            (
+                format!("/sys/fs/cgroup{path}"),
+                "memory.max",
+                "memory.current",
+            )
         } else if controllers.split(',').any(|c| c == "memory") {
             (
                 format!("/sys/fs/cgroup/memory{path}"),
@@ -135,7 +141,8 @@ mod tests {
         let limited = "Limit                     Soft Limit           Hard Limit           Units\n\
                        Max address space         2048000000           unlimited            bytes\n";
         assert_eq!(address_space_limit(limited), Some(2_048_000_000));
-        let unlimited = "Max address space         unlimited            unlimited            bytes\n";
+        let unlimited =
+            "Max address space         unlimited            unlimited            bytes\n";
         assert_eq!(address_space_limit(unlimited), None);
     }
 

@@ -1,6 +1,6 @@
 //! The vehicles of a scenario: sampled parameters, the equilibrium they share, and where each
-//! starts (SPEC §3 order: group by group, vehicle by vehicle; the same file and seed give the
-//! same vehicles everywhere).
+//! starts (docs/format.md §3 order: group by group, vehicle by vehicle; the same file and seed give
+//! the same vehicles everywhere).
 
 use rand_distr::{Distribution, Normal};
 use stopgo_model::{

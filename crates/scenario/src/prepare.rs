@@ -1,5 +1,5 @@
 //! From a loaded scenario to a ready [`Simulation`]: command-line overrides, the checks of
-//! SPEC §3 that concern time, the leader and disturbances, the trace file, and a memory
+//! docs/format.md §3 that concern time, the leader and disturbances, the trace file, and a memory
 //! estimate — everything refused here is bad input, before anything runs.
 
 use std::path::Path;
@@ -16,7 +16,7 @@ use crate::format::{EventSpec, LoadedScenario, PerturbationSpec, Road, ScenarioE
 use crate::memory::{human_bytes, memory_fits, run_bytes};
 use crate::population::build_population;
 
-/// Command-line overrides of the scenario (SPEC §4 `stopgo run` flags).
+/// Command-line overrides of the scenario (docs/format.md §4 `stopgo run` flags).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overrides {
     pub seed: Option<u64>,
@@ -32,7 +32,7 @@ pub struct Prepared {
     pub population: Population,
     pub leader: Option<Leader>,
     pub overrides: Vec<Override>,
-    /// Cut-ins and cut-outs (SPEC §7 `events`), checked against the lane.
+    /// Cut-ins and cut-outs (docs/format.md §7 `events`), checked against the lane.
     pub events: Vec<LaneEvent>,
     pub settings: RunSettings,
 }
@@ -265,7 +265,7 @@ impl Prepared {
         }
     }
 
-    /// The run's summary observer (SPEC §4's JSON).
+    /// The run's summary observer (docs/format.md §4's JSON).
     pub fn summary_observer(&self) -> Result<SummaryObserver, stopgo_metrics::MetricsError> {
         SummaryObserver::new(&self.summary_setup())
     }

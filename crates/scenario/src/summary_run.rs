@@ -1,5 +1,5 @@
-//! A run whose one output is its summary (SPEC §5), as `stopgo run` computes it: what a sweep
-//! and a seed ensemble do for each of their runs.
+//! A run whose one output is its summary (docs/format.md §5), as `stopgo run` computes it: what a
+//! sweep and a seed ensemble do for each of their runs.
 
 use std::sync::atomic::AtomicBool;
 

@@ -1,5 +1,5 @@
-//! Vehicles entering and leaving the lane during a run (SPEC §7 `events`): who is in the lane
-//! in which order, and how the population changes at an event. The state of the delay system
+//! Vehicles entering and leaving the lane during a run (docs/format.md §7 `events`): who is in the
+//! lane in which order, and how the population changes at an event. The state of the delay system
 //! stays in lane order (follower k follows k − 1, as its fast paths need); the [`Lane`] keeps
 //! the by-id bookkeeping: the map from lane slot to vehicle id, the outputs by id, and what
 //! each follower whose predecessor changed saw before (its reaction time spans the event).

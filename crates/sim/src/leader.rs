@@ -2,7 +2,7 @@
 //! plus perturbations), and its position is the *exact* integral of that speed, never a
 //! numerical one, so the followers see the leader the scenario describes.
 
-/// One change of the leader's speed (SPEC §3 `leader.perturbation`).
+/// One change of the leader's speed (docs/format.md §3 `leader.perturbation`).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Perturbation {
     /// `A sin(ω (t − start))` for `start ≤ t < end` (0 outside): it starts smoothly at `start`.
@@ -155,7 +155,7 @@ impl Leader {
     }
 
     /// The single sine perturbation's frequency, if the leader has exactly one sine (the
-    /// frequency at which wave amplification is measured, SPEC §5).
+    /// frequency at which wave amplification is measured, docs/format.md §5).
     pub fn sine(&self) -> Option<(f64, f64, f64, Option<f64>)> {
         let mut sines = self.perturbations.iter().filter_map(|p| match *p {
             Perturbation::Sine {

@@ -96,8 +96,8 @@ impl OwnedRunInfo {
 /// [`Cadence::EveryStep`] observers see it) only if one of those
 /// [`reads`](Observer::reads) it, and empty otherwise.
 ///
-/// In a run with cut-ins or cut-outs (SPEC §7 `events`) the slices cover every id that drives
-/// at some time in the run, NaN for a vehicle not in the lane at this step, and
+/// In a run with cut-ins or cut-outs (docs/format.md §7 `events`) the slices cover every id that
+/// drives at some time in the run, NaN for a vehicle not in the lane at this step, and
 /// `predecessor[i]` is the id vehicle `i` follows (None for the leader and for vehicles not in
 /// the lane); without events `predecessor` is empty and vehicle `i` follows `i − 1` (on a
 /// ring, vehicle 0 the last).
@@ -141,7 +141,7 @@ pub enum Cadence {
     #[default]
     Recorded,
     /// At t = 0 and after every integration step, whatever `record_every`: for results that
-    /// recording less must not change (the run's summary, MODEL.md §6).
+    /// recording less must not change (the run's summary, docs/model.md §6).
     EveryStep,
 }
 

@@ -1,6 +1,6 @@
 //! The vehicles of a run: what drives each, its length and bounds, the equilibrium they
 //! share and where each starts. [`Population`] is data: the scenario crate samples and places
-//! it from a file (SPEC §3 order), tests and callers may build one directly.
+//! it from a file (docs/format.md §3 order), tests and callers may build one directly.
 
 use stopgo_model::{
     CavController, HdvModel, InputDelays, ModelError, OptimalVelocity, Road, SteadyStates,
@@ -28,9 +28,9 @@ pub struct Vehicle {
     pub accel_max_mps2: f64,
     /// Index of the scenario group (None for the leader).
     pub group: Option<usize>,
-    /// First-order lag between the command and the acceleration, s (0: none; SPEC §7).
+    /// First-order lag between the command and the acceleration, s (0: none; docs/format.md §7).
     pub actuator_lag_s: f64,
-    /// The driver's acceleration noise, if any (SPEC §7 `model.noise`).
+    /// The driver's acceleration noise, if any (docs/format.md §7 `model.noise`).
     pub noise: Option<OuNoise>,
     /// A CACC's V2V link (rate, loss, timeout), if its messages are not ideal.
     pub v2v: Option<crate::imperfections::v2v::V2vLink>,

@@ -213,7 +213,7 @@ impl Simulation {
         })
     }
 
-    /// Adds cut-ins and cut-outs (SPEC §7 `events`, in time order, checked with
+    /// Adds cut-ins and cut-outs (docs/format.md §7 `events`, in time order, checked with
     /// [`check_events`](crate::lane_event::check_events)) to a run built from `pop` with
     /// `overrides`. Each applies at the first step boundary at or after its time; every
     /// vehicle keeps its imperfections through it, an entering one brings its own.

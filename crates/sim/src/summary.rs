@@ -1,8 +1,8 @@
-//! The run summary of SPEC §5: an observer that feeds the streaming safety and amplitude
+//! The run summary of docs/format.md §5: an observer that feeds the streaming safety and amplitude
 //! accumulators of stopgo-metrics and, at the end, writes what a researcher looks at first.
 //!
-//! It sees every integration step whatever `record_every` ([`Cadence::EveryStep`]; MODEL.md
-//! §6, SPEC §7): recording less thins the outputs, never the results. Every sum weighs
+//! It sees every integration step whatever `record_every` ([`Cadence::EveryStep`]; docs/model.md
+//! §6, docs/format.md §7): recording less thins the outputs, never the results. Every sum weighs
 //! Δt = `dt_s`.
 
 use rayon::prelude::*;
@@ -54,7 +54,7 @@ pub struct CollisionSummary {
     pub leader: usize,
 }
 
-/// The summary (SPEC §5), with a few fields more.
+/// The summary (docs/format.md §5), with a few fields more.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
     pub scenario: String,

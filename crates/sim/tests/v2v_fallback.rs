@@ -1,5 +1,5 @@
-//! V2V faults of a CACC platoon (SPEC §7): a CACC that has lost its messages drives by its
-//! ACC law, its fallbacks are counted as the loss pattern says, and a link without faults
+//! V2V faults of a CACC platoon (docs/format.md §7): a CACC that has lost its messages drives by
+//! its ACC law, its fallbacks are counted as the loss pattern says, and a link without faults
 //! keeps the feed-forward.
 
 use std::path::Path;

@@ -1,5 +1,5 @@
-//! The trajectory CSV of SPEC §5: `t,vehicle,kind,x,v,a,spacing,gap`, one row per vehicle per
-//! recorded step, numbers as the shortest text that reads back to the same f64.
+//! The trajectory CSV of docs/format.md §5: `t,vehicle,kind,x,v,a,spacing,gap`, one row per vehicle
+//! per recorded step, numbers as the shortest text that reads back to the same f64.
 //!
 //! The rows are on the hot path of `run --csv`, where csv's writer (a record per row, a
 //! quoting scan and a copy per field) costs as much again as formatting the numbers, so rows
@@ -8,8 +8,8 @@
 //! and ids cannot need it.
 //!
 //! A run with cut-ins or cut-outs (its frames name each vehicle's predecessor) has a ninth
-//! column, `predecessor` (SPEC §7; empty for the leader), and rows only for the vehicles in
-//! the lane at that step. The header waits for the first frame, which tells which.
+//! column, `predecessor` (docs/format.md §7; empty for the leader), and rows only for the vehicles
+//! in the lane at that step. The header waits for the first frame, which tells which.
 
 use std::io::Write;
 

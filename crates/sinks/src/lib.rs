@@ -1,6 +1,6 @@
 //! stopgo-sinks: observers that write a run somewhere — the trajectory CSV ([`csv`]) and the
-//! MCAP log ([`mcap`], SPEC §5), also served live to Foxglove ([`live`], paced by [`pace`]) —
-//! and the reader behind `stopgo inspect` ([`inspect`]). They
+//! MCAP log ([`mcap`], docs/format.md §5), also served live to Foxglove ([`live`], paced by
+//! [`pace`]) — and the reader behind `stopgo inspect` ([`inspect`]). They
 //! sit outside the simulation core and see it only through
 //! [`Observer`](stopgo_sim::observer::Observer).
 //!

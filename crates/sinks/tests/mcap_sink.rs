@@ -148,7 +148,7 @@ impl Synthetic {
             .unwrap();
     }
 
-    /// TTC by MODEL.md §6 from the frame itself: NaN where undefined.
+    /// TTC by docs/model.md §6 from the frame itself: NaN where undefined.
     fn ttc(&self, s: &Sampled, i: usize) -> f64 {
         let n = s.v.len();
         let p = match (i, self.ring_length_m) {
@@ -652,7 +652,7 @@ fn events_are_episode_onsets() {
     assert_eq!(events.iter().filter(|e| e.json["name"] == "run").count(), 2);
 }
 
-/// `/metrics` against the definitions (MODEL.md §6), computed here from the frames.
+/// `/metrics` against the definitions (docs/model.md §6), computed here from the frames.
 #[test]
 fn metrics_follow_the_definitions() {
     let syn = Synthetic::new(6, None, 600, 2);

@@ -51,7 +51,7 @@ pub enum AxisValues {
     List(Vec<Value>),
     /// `start + i·step`, `count` integers.
     Range { start: i64, step: i64, count: usize },
-    /// `a + (b − a)·i/(n − 1)`, `n` values (SPEC §4's `A:B:N`, [`even_value`]).
+    /// `a + (b − a)·i/(n − 1)`, `n` values (docs/format.md §4's `A:B:N`, [`even_value`]).
     Linspace { a: f64, b: f64, n: usize },
 }
 

@@ -1,4 +1,4 @@
-//! The sweep CSV (SPEC §4): the header and one row per run.
+//! The sweep CSV (docs/format.md §4): the header and one row per run.
 //!
 //! ```text
 //! run,<one column per axis, headed by its pointer or "penetration">,

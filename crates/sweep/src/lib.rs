@@ -1,5 +1,5 @@
-//! stopgo-sweep: sweeps (SPEC §4 `stopgo sweep`): many runs of one base scenario with some of its values
-//! changed, in parallel, one CSV row each.
+//! stopgo-sweep: sweeps (docs/format.md §4 `stopgo sweep`): many runs of one base scenario with
+//! some of its values changed, in parallel, one CSV row each.
 //!
 //! - [`SweepFile`] (`sweep_file.rs`): the sweep file — a base scenario and [`Axis`]es, each an
 //!   RFC 6901 pointer ([`json_pointer`]) over `values`, a `range` or a `linspace`, or a

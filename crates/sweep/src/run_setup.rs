@@ -27,7 +27,7 @@ pub struct RunSetup {
 pub struct RunCheck {
     /// `n_star` of the frequency domain (when the sweep asks for it): the least `n*` over
     /// every CAV's chain (the weakest chain limits the platoon); `None` without a chain or
-    /// when a chain's counts are null (a locally unstable vehicle, MODEL.md §5b).
+    /// when a chain's counts are null (a locally unstable vehicle, docs/model.md §5b).
     pub n_star: Option<i32>,
     /// Some follower's own loop is unstable (only known with `frequency_domain`).
     pub locally_unstable: bool,

@@ -60,7 +60,7 @@ pub struct SweepReport {
     pub collided: usize,
     pub non_finite: usize,
     /// Runs (of those to do) with a locally unstable vehicle in the frequency domain
-    /// (MODEL.md §5b; only with `frequency_domain`): their `n_star` cells are empty.
+    /// (docs/model.md §5b; only with `frequency_domain`): their `n_star` cells are empty.
     pub locally_unstable: usize,
     /// Worker threads used.
     pub threads: usize,

@@ -1,5 +1,5 @@
-//! The sweep file (SPEC §4, format 1): a base scenario, axes, how they combine, and whether to
-//! add the frequency-domain `n_star`.
+//! The sweep file (docs/format.md §4, format 1): a base scenario, axes, how they combine, and
+//! whether to add the frequency-domain `n_star`.
 //!
 //! ```json
 //! {"format": 1,
@@ -55,7 +55,7 @@ pub struct SweepFile {
     pub scenario_dir: PathBuf,
     pub axes: Vec<Axis>,
     pub combine: Combine,
-    /// Add the `n_star` column (MODEL.md §5).
+    /// Add the `n_star` column (docs/model.md §5).
     pub frequency_domain: bool,
     /// The runs.
     pub runs: RunList,

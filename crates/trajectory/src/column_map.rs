@@ -5,8 +5,8 @@ use crate::trajectory_error::TrajectoryError;
 /// The columns a trajectory CSV reader looks for, in [`ROLE_NAMES`] order.
 pub(crate) const ROLE_COUNT: usize = 8;
 
-/// stopgo's own column names (SPEC §5, §7), one per role: time, vehicle id, position, speed,
-/// length, spacing, gap, the id of the vehicle followed.
+/// stopgo's own column names (docs/format.md §5, §7), one per role: time, vehicle id, position,
+/// speed, length, spacing, gap, the id of the vehicle followed.
 pub const ROLE_NAMES: [&str; ROLE_COUNT] = [
     "t",
     "vehicle",

@@ -51,7 +51,8 @@ pub struct TrajectoryMetricsConfig {
 }
 
 impl Default for TrajectoryMetricsConfig {
-    /// TTC* = 3 s (SPEC §3's default), no bounds, peak to peak over the whole file, commas.
+    /// TTC* = 3 s (docs/format.md §3's default), no bounds, peak to peak over the whole file,
+    /// commas.
     fn default() -> Self {
         Self {
             ttc_threshold_s: 3.0,

@@ -1,4 +1,4 @@
-//! Which reader a trajectory file needs: a CSV (SPEC §5) or SUMO's FCD XML.
+//! Which reader a trajectory file needs: a CSV (docs/format.md §5) or SUMO's FCD XML.
 
 use std::path::Path;
 

@@ -194,7 +194,7 @@ fn measure<S: StepSource>(
             t_start_s = step.t_s;
             dt = interval;
             // The reader fills the first vehicle's spacing only from a spacing cell, which
-            // SPEC §5 leaves empty for an open road's leader.
+            // docs/format.md §5 leaves empty for an open road's leader.
             ring = step.sample.spacing_m.first().is_some_and(|s| !s.is_nan());
             if config.ring_reference_mps.is_some() && !ring {
                 return Err(TrajectoryError::RingReferenceOnOpenRoad);

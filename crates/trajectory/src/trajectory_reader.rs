@@ -1,4 +1,4 @@
-//! Streaming reader of trajectory CSV files (SPEC §5), simulated or measured.
+//! Streaming reader of trajectory CSV files (docs/format.md §5), simulated or measured.
 
 use std::io::Read;
 
@@ -46,14 +46,14 @@ use watched::Watched;
 /// within a step, rows may come in any vehicle order. The vehicles of the first step are the
 /// platoon: every later step must hold exactly them, once each. Vehicles are ordered by id
 /// (names by name, digit runs compared as numbers: `veh2` before `veh10`), and vehicle `i`
-/// (in that order) follows vehicle `i − 1`. With a `predecessor` column (SPEC §7: a run
+/// (in that order) follows vehicle `i − 1`. With a `predecessor` column (docs/format.md §7: a run
 /// with cut-ins or cut-outs) the lane may change instead: each row names the vehicle it
 /// follows (empty for the leader), vehicles may come and go, and spacings and gaps are to the
 /// named vehicle (see `lane_order`).
 ///
 /// **Spacing and gap.** A non-empty `spacing` cell (stopgo's own output, rings included) is
 /// used as it is; otherwise the spacing is `x_{i−1} − x_i`, and the first vehicle has none
-/// (an open road: SPEC §5 leaves vehicle 0's cells empty there). So the first vehicle
+/// (an open road: docs/format.md §5 leaves vehicle 0's cells empty there). So the first vehicle
 /// follows the last (a ring) exactly when its spacing cell is filled. A non-empty `gap` cell
 /// is used as it is, else `gap = spacing − length_{i−1}` (the last vehicle's length for the
 /// first vehicle on a ring).

@@ -66,7 +66,7 @@ impl Drop for MaxErr {
     }
 }
 
-/// The mean delayed driver of MODEL.md §7 (string unstable below 0.3615 rad/s).
+/// The mean delayed driver of docs/model.md §7 (string unstable below 0.3615 rad/s).
 pub const MEAN_DRIVER: LinearGains = LinearGains {
     k1: 0.04787395339469324,
     k2: 0.04,
@@ -88,7 +88,7 @@ pub const PAPER_CAV: LinearGains = LinearGains {
     actuator_lag_s: 0.0,
 };
 
-/// MODEL.md §5b's closed form for the critical delay of s² + (K s + k1) e^{−sτ}:
+/// docs/model.md §5b's closed form for the critical delay of s² + (K s + k1) e^{−sτ}:
 /// `ω_x² = (K² + √(K⁴ + 4k1²))/2`, `τ_crit = atan2(ω_x K, k1)/ω_x`; `π/(2K)` at k1 = 0.
 pub fn tau_crit_closed_form(g: &LinearGains) -> f64 {
     let k = g.k_total();

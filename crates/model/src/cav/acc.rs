@@ -32,7 +32,7 @@
 //! default 0), `lambda2_s` (≥ 0, default 1.125 s), `lambda3_m` (≥ 0, default the predecessor's
 //! length + 2 m, which draws nothing), `comm_delay_s` (≥ 0, default 0). The equilibrium spacing
 //! at v* must exceed the predecessor's length, and with Kp > 0 so must λ3 (the spacing it
-//! steers towards at standstill; SPEC §7).
+//! steers towards at standstill; docs/format.md §7).
 
 use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
@@ -253,7 +253,7 @@ impl AccFields<'_> {
     }
 }
 
-/// Scenario form of ACC (`"type": "acc"`), SPEC §3.
+/// Scenario form of ACC (`"type": "acc"`), docs/format.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AccSpec {

@@ -81,7 +81,7 @@ impl CarFollowing for CaccParams {
     }
 }
 
-/// Scenario form of CACC (`"type": "cacc"`), SPEC §3.
+/// Scenario form of CACC (`"type": "cacc"`), docs/format.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaccSpec {

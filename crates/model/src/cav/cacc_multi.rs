@@ -107,7 +107,7 @@ impl CarFollowing for CaccMultiParams {
     }
 }
 
-/// Scenario form of the multi-predecessor CACC (`"type": "cacc_multi"`), SPEC §3.
+/// Scenario form of the multi-predecessor CACC (`"type": "cacc_multi"`), docs/format.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CaccMultiSpec {

@@ -1,4 +1,4 @@
-//! The paper's CAV controller (eq. 17, with the sign of eq. 18 — decision C1 of MODEL.md §3):
+//! The paper's CAV controller (eq. 17, with the sign of eq. 18 — decision C1 of docs/model.md §3):
 //! the FVDM without delay, linear, about the policy spacing λ2 v + λ3.
 //!
 //! ```text
@@ -26,7 +26,7 @@
 //! `lambda2_s` (≥ 0, default 1.125 s), `lambda3_m` (≥ 0, default the predecessor's length + 2 m,
 //! which draws nothing), `comm_delay_s` (≥ 0, default 0). The equilibrium spacing at v* must
 //! exceed the predecessor's length, and with k1 > 0 so must λ3 (the spacing it steers towards
-//! at standstill; SPEC §7).
+//! at standstill; docs/format.md §7).
 
 use rand_chacha::ChaCha8Rng;
 use schemars::JsonSchema;
@@ -149,7 +149,7 @@ impl CarFollowing for LinearCavParams {
     }
 }
 
-/// Scenario form of the linear CAV controller (`"type": "linear"`), SPEC §3.
+/// Scenario form of the linear CAV controller (`"type": "linear"`), docs/format.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LinearCavSpec {

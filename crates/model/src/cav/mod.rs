@@ -24,13 +24,13 @@ use crate::error::{Location, ParamError, ParamProblem};
 use crate::param_spec::{ParamSpec, Rule};
 use crate::sampling::{check_no_overlap, location_of, SampleContext};
 
-/// λ2 default: 1.125 s (the paper's "0.225 l_c" rule read as a time gap, MODEL.md §7).
+/// λ2 default: 1.125 s (the paper's "0.225 l_c" rule read as a time gap, docs/model.md §7).
 pub(crate) fn default_lambda2() -> ParamSpec {
     ParamSpec::Number(1.125)
 }
 
 /// The gap at standstill of the default λ3: λ3 = the predecessor's length + 2 m, 7 m behind a
-/// 5 m car (the paper gives none, MODEL.md §3 and §7).
+/// 5 m car (the paper gives none, docs/model.md §3 and §7).
 pub const STANDSTILL_GAP_M: f64 = 2.0;
 
 /// λ3 of vehicle `vehicle` of the group: drawn from `lambda3` when the file gives one, else
@@ -49,7 +49,8 @@ pub(crate) fn lambda3_value(
 }
 
 /// With spacing feedback (`gain` > 0) the controller steers towards λ3 at standstill, so λ3 must
-/// exceed the predecessor's length (SPEC §7): else it aims for a negative gap in slow traffic.
+/// exceed the predecessor's length (docs/format.md §7): else it aims for a negative gap in slow
+/// traffic.
 pub(crate) fn check_standstill_spacing(
     lambda3: Option<&ParamSpec>,
     vehicle: usize,
@@ -104,7 +105,7 @@ pub(crate) fn check_policy_spacing(
 models! {
     /// One CAV of any controller.
     pub enum CavController;
-    /// The `controller` of a `cav` group (SPEC §3), tagged by `"type"`.
+    /// The `controller` of a `cav` group (docs/format.md §3), tagged by `"type"`.
     pub enum CavControllerSpec;
     /// Consecutive CAVs of one controller, for loops compiled per controller
     /// ([`CavRun::visit`]).

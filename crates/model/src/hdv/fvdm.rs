@@ -1,5 +1,5 @@
 //! Full velocity difference model with reaction delay: Jiang, Wu & Zhu (2001), Phys. Rev. E 64,
-//! 017101; the paper's eq. 9 with the per-driver shift of MODEL.md §1 (decision A1).
+//! 017101; the paper's eq. 9 with the per-driver shift of docs/model.md §1 (decision A1).
 //!
 //! ```text
 //! a_i(t) = α_i [V_i(h_i(t−τ_i)) − v_i(t−τ_i)] + β_i dv_i(t−τ_i),    V_i(h) = V(h) + shift_i
@@ -7,12 +7,12 @@
 //!
 //! Units: α in 1/s, β in 1/s, τ in s, h in m (front to front), v and dv in m/s.
 //! **Delayed inputs:** all of them (spacing, own speed, speed difference) are seen τ_i late
-//! (MODEL.md §2): [`InputDelays::uniform`]`(τ_i)`.
+//! (docs/model.md §2): [`InputDelays::uniform`]`(τ_i)`.
 //!
 //! **Shift (A1):** `shift_i = v* − V(h_i*)` is fixed at sampling from the reference speed v*, so
 //! `V_i(h_i*) = v*` and `V_i'(h_i*) = V'(h_i*)`; without `spacing_m`, h_i* = V⁻¹(v*), shift 0.
 //!
-//! **Linearisation (MODEL.md §4, decision B1):** about h* = V_i⁻¹(v*),
+//! **Linearisation (docs/model.md §4, decision B1):** about h* = V_i⁻¹(v*),
 //! `k1 = α V'(h*)`, `k2 = α`, `k3 = β`, `λ2 = 0`, `τ = τ_i` — exactly the paper's eq. 14.
 //!
 //! **Scenario** (`"type": "fvdm"`), sampled in this order: `alpha_per_s` (> 0), `beta_per_s`
@@ -110,7 +110,7 @@ impl CarFollowing for FvdmParams {
     }
 }
 
-/// Scenario form of the FVDM (`"type": "fvdm"`), SPEC §3.
+/// Scenario form of the FVDM (`"type": "fvdm"`), docs/format.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FvdmSpec {

@@ -208,7 +208,7 @@ fn default_zero() -> ParamSpec {
     ParamSpec::Number(0.0)
 }
 
-/// Scenario form of the IDM (`"type": "idm"`), SPEC §3; every field optional.
+/// Scenario form of the IDM (`"type": "idm"`), docs/format.md §3; every field optional.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct IdmSpec {

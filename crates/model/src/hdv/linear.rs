@@ -125,7 +125,7 @@ fn default_zero() -> ParamSpec {
     ParamSpec::Number(0.0)
 }
 
-/// Scenario form of the linear HDV (`"type": "linear"`), SPEC §3.
+/// Scenario form of the linear HDV (`"type": "linear"`), docs/format.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LinearHdvSpec {

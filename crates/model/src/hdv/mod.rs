@@ -1,5 +1,5 @@
 //! Human-driven vehicles: one file per model, each with its own perception–reaction delay τ_i
-//! on every input it uses (MODEL.md §2).
+//! on every input it uses (docs/model.md §2).
 //!
 //! | model | file | equation |
 //! |---|---|---|
@@ -121,7 +121,7 @@ impl<'a, const N: usize> OvFields<'a, N> {
 models! {
     /// One human driver of any model.
     pub enum HdvModel;
-    /// The `model` of an `hdv` group (SPEC §3), tagged by `"type"`.
+    /// The `model` of an `hdv` group (docs/format.md §3), tagged by `"type"`.
     pub enum HdvModelSpec;
     /// Consecutive human drivers of one model, for loops compiled per model
     /// ([`HdvRun::visit`]).

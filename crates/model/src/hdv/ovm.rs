@@ -1,6 +1,6 @@
 //! Optimal velocity model with reaction delay: Bando, Hasebe, Nakayama, Shibata & Sugiyama
 //! (1995), Phys. Rev. E 51, 1035; with delay Bando, Hasebe, Nakanishi & Nakayama (1998), Phys.
-//! Rev. E 58, 5429; the paper's eq. 8, with the per-driver shift of MODEL.md §1 (decision A1).
+//! Rev. E 58, 5429; the paper's eq. 8, with the per-driver shift of docs/model.md §1 (decision A1).
 //!
 //! ```text
 //! a_i(t) = α_i [V_i(h_i(t−τ_i)) − v_i(t−τ_i)],    V_i(h) = V(h) + shift_i
@@ -92,7 +92,7 @@ impl CarFollowing for OvmParams {
     }
 }
 
-/// Scenario form of the OVM (`"type": "ovm"`), SPEC §3.
+/// Scenario form of the OVM (`"type": "ovm"`), docs/format.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OvmSpec {

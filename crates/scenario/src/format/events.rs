@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::vehicles::EventVehicle;
 
-/// A vehicle entering or leaving the lane during the run (SPEC §7 `events`).
+/// A vehicle entering or leaving the lane during the run (docs/format.md §7 `events`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum EventSpec {

@@ -65,7 +65,8 @@ impl LoadedScenario {
                 format!("a scenario is a JSON object, got {}", kind_of(&value)),
             ));
         }
-        // A sweep file (SPEC §4) handed to a scenario command: say which command takes it.
+        // A sweep file (docs/format.md §4) handed to a scenario command: say which command takes
+        // it.
         if value.get("axes").is_some() && value.get("vehicles").is_none() {
             return Err(err(
                 String::new(),

@@ -53,7 +53,7 @@ pub(crate) mod defaults {
     }
 }
 
-/// A scenario file, format 1 (SPEC §3).
+/// A scenario file, format 1 (docs/format.md §3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
@@ -74,7 +74,7 @@ pub struct Scenario {
     pub leader: Option<LeaderSpec>,
     #[serde(default)]
     pub disturbances: Vec<Disturbance>,
-    /// Cut-ins and cut-outs, in time order (SPEC §7; open road only).
+    /// Cut-ins and cut-outs, in time order (docs/format.md §7; open road only).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub events: Vec<EventSpec>,
     /// Groups, in order from the front.

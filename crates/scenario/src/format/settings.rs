@@ -87,7 +87,7 @@ impl Default for OmegaGrid {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysisSpec {
-    /// η = allowed spacing deviation / disturbance position amplitude (MODEL.md §5).
+    /// η = allowed spacing deviation / disturbance position amplitude (docs/model.md §5).
     #[serde(default = "two")]
     pub eta: f64,
     #[serde(default)]

@@ -5,8 +5,8 @@ use serde_json::Value;
 
 /// Parses JSON text like `serde_json::from_str::<Value>`, but skips a leading byte-order mark
 /// and refuses a key that appears twice in one object: `Value` would keep the last silently,
-/// and a typo must not be silently ignored (SPEC §3). The error carries the line and column
-/// of the second key. For every file stopgo reads as JSON (scenarios, sweeps).
+/// and a typo must not be silently ignored (docs/format.md §3). The error carries the line and
+/// column of the second key. For every file stopgo reads as JSON (scenarios, sweeps).
 pub fn parse_json_strict(text: &str) -> Result<Value, serde_json::Error> {
     use serde::de::DeserializeSeed;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);

@@ -74,7 +74,7 @@ macro_rules! vehicle_form {
             pub comm_delay_s: Option<f64>,
             /// First-order lag between the law's command and the vehicle's acceleration,
             /// `τ_a ȧ = u − a`, s (≥ 0; default 0, none). Any group: a CAV's actuator, or a human's
-            /// car. The frequency domain includes it (MODEL.md §5b).
+            /// car. The frequency domain includes it (docs/model.md §5b).
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub actuator_lag_s: Option<f64>,
             $($tail)*
@@ -165,7 +165,7 @@ pub(crate) struct LawParts<'a> {
     pub noise: &'a mut Option<OuNoise>,
 }
 
-/// A human driver's acceleration noise (SPEC §7), added to the model's acceleration.
+/// A human driver's acceleration noise (docs/format.md §7), added to the model's acceleration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum NoiseSpec {

@@ -1,5 +1,5 @@
-//! Human drivers' acceleration noise (SPEC §7 `model.noise`): an Ornstein–Uhlenbeck process
-//! ξ_i added to each noisy driver's acceleration, one seeded stream per driver.
+//! Human drivers' acceleration noise (docs/format.md §7 `model.noise`): an Ornstein–Uhlenbeck
+//! process ξ_i added to each noisy driver's acceleration, one seeded stream per driver.
 //!
 //! `dξ = −ξ/θ dt + σ √(2/θ) dW` has stationary sd σ and autocorrelation `e^{−|Δt|/θ}`. The
 //! noise is held constant within an integration step (every stage of the step sees the same
@@ -27,7 +27,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-/// An Ornstein–Uhlenbeck acceleration noise (SPEC §7 `{"ou": {...}}`).
+/// An Ornstein–Uhlenbeck acceleration noise (docs/format.md §7 `{"ou": {...}}`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OuNoise {
     /// Stationary standard deviation σ, m/s² (> 0).

@@ -1,6 +1,6 @@
 //! From the law's command to the vehicle's acceleration, for vehicles that are not ideal:
-//! a driver's acceleration noise (SPEC §7 `model.noise`) and an actuator lag
-//! (`actuator_lag_s`, MODEL.md §5b).
+//! a driver's acceleration noise (docs/format.md §7 `model.noise`) and an actuator lag
+//! (`actuator_lag_s`, docs/model.md §5b).
 //!
 //! The kernels compute every vehicle's command `u` (the law, within its bounds) and add the
 //! driver's noise in their last pass ([`Layout::reuse_piece`]); this pass then rewrites the

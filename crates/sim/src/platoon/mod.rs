@@ -59,7 +59,7 @@ use units::{eval_units, Unit};
 /// dwarfs the cost of handing it to a thread; platoons up to this size run on one thread.
 pub const UNIT_VEHICLES: usize = 8192;
 
-/// An acceleration override (SPEC §3 `disturbances`).
+/// An acceleration override (docs/format.md §3 `disturbances`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Override {
     pub vehicle: usize,

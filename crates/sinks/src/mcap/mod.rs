@@ -1,4 +1,4 @@
-//! The MCAP log of a run (SPEC §5), for replay in Foxglove and for `stopgo inspect`.
+//! The MCAP log of a run (docs/format.md §5), for replay in Foxglove and for `stopgo inspect`.
 //!
 //! [`McapSink`] is an [`Observer`]: the simulation loop hands it each recorded frame, it copies
 //! the numbers into a recycled buffer and sends them over a bounded channel to two threads in

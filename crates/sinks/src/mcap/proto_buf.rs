@@ -99,8 +99,8 @@ impl ProtoBuf {
     }
 }
 
-/// `log_time` of a sample at `t_s` (SPEC §5: round(t · 1e9) ns). Negative or non-finite times
-/// give 0 rather than wrapping.
+/// `log_time` of a sample at `t_s` (docs/format.md §5: round(t · 1e9) ns). Negative or non-finite
+/// times give 0 rather than wrapping.
 pub(crate) fn log_time_ns(t_s: f64) -> u64 {
     let ns = (t_s * 1e9).round();
     if ns > 0.0 {

@@ -1,9 +1,9 @@
 //! The `/metrics` messages: safety and wave metrics so far, at every recorded step.
 //!
 //! TET, TIT, minimum TTC and gap, collisions and time outside the spacing bounds come from
-//! stopgo-metrics' [`MetricSet`] (MODEL.md §6), fed the same samples as the state
-//! messages. The wave measure is the running one of SPEC §5's fallback: each vehicle's half
-//! peak-to-peak speed since t = 0, and the worst amplification is the largest follower's over
+//! stopgo-metrics' [`MetricSet`] (docs/model.md §6), fed the same samples as the state
+//! messages. The wave measure is the running one of docs/format.md §5's fallback: each vehicle's
+//! half peak-to-peak speed since t = 0, and the worst amplification is the largest follower's over
 //! vehicle 0's (the leader on an open road, the first vehicle on a ring). It is not the DFT
 //! amplitude of the summary: a running DFT over whole periods is undefined before the first
 //! period ends, and this is a live gauge, not the final verdict.

@@ -1,4 +1,4 @@
-//! Topic names, schema names and the protobuf schemas of the log (SPEC §5, §7).
+//! Topic names, schema names and the protobuf schemas of the log (docs/format.md §5, §7).
 //!
 //! Every channel is `protobuf`: its schema is a serialized `FileDescriptorSet` holding the
 //! message and everything it uses, which is what Foxglove and the official readers

@@ -1,4 +1,4 @@
-//! A trajectory whose lane order changes (cut-ins and cut-outs, SPEC §7): the file has a
+//! A trajectory whose lane order changes (cut-ins and cut-outs, docs/format.md §7): the file has a
 //! `predecessor` column naming the vehicle each row's vehicle follows.
 //!
 //! The platoon is then every vehicle the file ever holds, each in a slot of its own (ids in
@@ -34,8 +34,8 @@ impl LaneVehicles {
 }
 
 impl<R: Read> TrajectoryReader<R> {
-    /// Whether the file has a `predecessor` column (SPEC §7): its lane order may change, and
-    /// each row names the vehicle it follows.
+    /// Whether the file has a `predecessor` column (docs/format.md §7): its lane order may change,
+    /// and each row names the vehicle it follows.
     pub fn has_predecessor_column(&self) -> bool {
         self.columns.has(super::Role::Predecessor)
     }

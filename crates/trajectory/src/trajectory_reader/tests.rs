@@ -33,7 +33,7 @@ fn line_of(text: &str) -> Option<u64> {
 fn minimal_file_computes_spacing_and_gap_from_x() {
     // Lengths 4 and 6: gap of vehicle 7 = (100 − 80) − 4 = 16; of 9 = (80 − 55) − 6 = 19.
     let text = "x,v,vehicle,t,length,extra\n\
-                100,20,3,0,4,a\n 80 ,21,7,0,6,b\r\n55,19,9,0,5,c\n\n\
+                100,20,3,0,4,a\n 80,21,7,0,6,b\r\n55,19,9,0,5,c\n\n\
                 102,20,3,0.1,4,a\n82.1,21,7,0.1,6,b\n56.9,19,9,0.1,5,c\n";
     let steps = read_all(text).unwrap();
     assert_eq!(steps.len(), 2);
