@@ -1,6 +1,7 @@
 //! The MCAP log's cost (`stopgo run --out`): the 1000-vehicle IDM platoon of
 //! `benches/scenarios/idm-platoon-1000.json` (300 s at dt 0.1 s, 3001 recorded frames), run
-//! bare and with the log written to a file beside it (zstd chunks, the default, and lz4). Throughput is in vehicle-steps
+//! bare and with the log written to a file beside it (zstd chunks compressed on the pool, the
+//! default; the same compressed on the writer's thread; lz4). Throughput is in vehicle-steps
 //! (followers × steps), as in `benches/run.rs`; the log's budget is set against the bare run.
 //!
 //! `cargo bench --bench mcap`, or e.g. `cargo bench --bench mcap -- mcap/every_step`.
@@ -64,6 +65,10 @@ fn bench_log(c: &mut Criterion) {
         compression: LogCompression::Lz4,
         ..options.clone()
     };
+    let one_thread = McapOptions {
+        compression_threads: 0,
+        ..options.clone()
+    };
     let every_tenth = prepared(10);
 
     let mut g = c.benchmark_group("mcap");
@@ -74,6 +79,9 @@ fn bench_log(c: &mut Criterion) {
     g.bench_function("bare", |b| b.iter(|| run(&every_step, None)));
     g.bench_function("every_step", |b| {
         b.iter(|| run(&every_step, Some((&out, &options))))
+    });
+    g.bench_function("every_step_compressed_on_writer", |b| {
+        b.iter(|| run(&every_step, Some((&out, &one_thread))))
     });
     g.bench_function("every_step_lz4", |b| {
         b.iter(|| run(&every_step, Some((&out, &lz4))))

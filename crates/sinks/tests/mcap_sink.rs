@@ -18,7 +18,7 @@ use stopgo_sim::observer::{EndReason, Frame, Observer, RunEnd, RunEvent, RunInfo
 use stopgo_sinks::csv::CsvSink;
 use stopgo_sinks::inspect::{inspect_bytes, InspectError};
 use stopgo_sinks::mcap::schema;
-use stopgo_sinks::mcap::{ColorBy, McapOptions, McapSink};
+use stopgo_sinks::mcap::{ColorBy, LogCompression, McapOptions, McapSink};
 
 const SCENARIO_TEXT: &str = r#"{"format": 1, "name": "synthetic", "seed": 42}"#;
 
@@ -207,7 +207,10 @@ struct Read {
 fn messages(bytes: &[u8]) -> BTreeMap<String, Vec<Read>> {
     let mut out: BTreeMap<String, Vec<Read>> = BTreeMap::new();
     let mut pools: BTreeMap<u16, MessageDescriptor> = BTreeMap::new();
-    for m in MessageStream::new(bytes).unwrap() {
+    // Every chunk's CRC checked too.
+    for m in MessageStream::new_with_options(bytes, mcap::read::Options::ValidateChunkCrcs.into())
+        .unwrap()
+    {
         let m = m.unwrap();
         let desc = pools.entry(m.channel.id).or_insert_with(|| {
             let schema = m
@@ -321,6 +324,7 @@ fn open_road_log_reads_back_exactly() {
     let syn = Synthetic::new(6, None, 200, 1);
     let bytes = write_log(&syn, options(), &[], EndReason::Completed);
     let by_topic = messages(&bytes);
+    assert_section_crcs(&bytes);
 
     // Schemas and encodings, from the summary.
     let summary = Summary::read(&bytes).unwrap().expect("a summary section");
@@ -480,6 +484,82 @@ fn open_road_log_reads_back_exactly() {
     assert_eq!(attachment.name, "scenario.json");
     assert_eq!(attachment.media_type, "application/json");
     assert_eq!(&attachment.data[..], SCENARIO_TEXT.as_bytes());
+}
+
+/// The CRC-32s the file carries of its data section (magic through the last record before
+/// the data end) and of its summary (through the footer's offsets), checked by hand.
+fn assert_section_crcs(bytes: &[u8]) {
+    let n = bytes.len();
+    let le64 = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) as usize;
+    let le32 = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+    // The footer: opcode, length, summary start, summary offset start, CRC; then the magic.
+    let footer = n - 8 - (1 + 8 + 8 + 8 + 4);
+    assert_eq!(bytes[footer], mcap::records::op::FOOTER);
+    let summary_start = le64(footer + 9);
+    assert!(summary_start > 0);
+    assert_eq!(le32(n - 12), crc32fast::hash(&bytes[summary_start..n - 12]));
+    // The data end record sits just before the summary.
+    let data_end = summary_start - (1 + 8 + 4);
+    assert_eq!(bytes[data_end], mcap::records::op::DATA_END);
+    assert_eq!(le32(data_end + 9), crc32fast::hash(&bytes[..data_end]));
+}
+
+/// Chunks are compressed on a pool of threads and written in order: the file is the same
+/// byte for byte on any number of them, and on the writer's thread alone; lz4 and
+/// uncompressed chunks hold the same messages.
+#[test]
+fn chunks_compressed_anywhere_give_the_same_file() {
+    let syn = Synthetic::new(6, None, 300, 1);
+    let with = |compression, threads| {
+        write_log(
+            &syn,
+            McapOptions {
+                compression,
+                compression_threads: threads,
+                // Many chunks, so that every worker has several in turn.
+                chunk_size_bytes: 16 << 10,
+                ..options()
+            },
+            &[],
+            EndReason::Completed,
+        )
+    };
+    let zstd = with(LogCompression::Zstd, 2);
+    let summary = Summary::read(&zstd).unwrap().unwrap();
+    assert!(
+        summary.chunk_indexes.len() > 10,
+        "{}",
+        summary.chunk_indexes.len()
+    );
+    assert_section_crcs(&zstd);
+    for threads in [0, 1, 3] {
+        assert!(
+            with(LogCompression::Zstd, threads) == zstd,
+            "{threads} threads"
+        );
+    }
+    let decoded = |bytes: &[u8]| -> Vec<(String, u64, u32, Value)> {
+        messages(bytes)
+            .into_iter()
+            .flat_map(|(topic, reads)| {
+                reads
+                    .into_iter()
+                    .map(move |r| (topic.clone(), r.log_time, r.sequence, r.json))
+            })
+            .collect()
+    };
+    let want = decoded(&zstd);
+    assert_eq!(want.len() as u64, summary.stats.unwrap().message_count);
+    for (compression, name) in [(LogCompression::Lz4, "lz4"), (LogCompression::None, "")] {
+        for threads in [0, 2] {
+            let bytes = with(compression, threads);
+            assert_section_crcs(&bytes);
+            let s = Summary::read(&bytes).unwrap().unwrap();
+            assert!(s.chunk_indexes.iter().all(|c| c.compression == name));
+            assert_eq!(s.chunk_indexes.len(), summary.chunk_indexes.len());
+            assert!(decoded(&bytes) == want, "{name:?} on {threads} threads");
+        }
+    }
 }
 
 /// The same frames through the CSV sink and the MCAP sink give the same numbers, to the bit,
@@ -1417,7 +1497,7 @@ import json, sys
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 with open(sys.argv[1], "rb") as f:
-    reader = make_reader(f, decoder_factories=[DecoderFactory()])
+    reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
     summary = reader.get_summary()
     counts = {}
     first = None

@@ -5,40 +5,32 @@
 //! finished with a summary; the live view takes only messages.
 
 use std::collections::BTreeMap;
-use std::io::{BufWriter, Seek, Write};
+use std::io::{Seek, Write};
 
-use ::mcap::records::{MessageHeader, Metadata};
+use super::file_writer::FileWriter;
 
 use super::error::McapSinkError;
 use super::schema;
 use crate::live::LiveServer;
 
-/// The MCAP file of a log: the writer and each channel's id and next sequence number.
-pub(crate) struct McapFile<W: Write + Seek> {
-    mcap: ::mcap::Writer<BufWriter<W>>,
-    channel_ids: Vec<u16>,
-    sequences: Vec<u32>,
+/// The MCAP file of a log, its channels in the order of [`schema::channels`].
+pub(crate) struct McapFile<W: Write> {
+    file: FileWriter<W>,
 }
 
-impl<W: Write + Seek> McapFile<W> {
-    /// Adds every channel of [`schema::channels`] to an opened writer.
-    pub(crate) fn new(mut mcap: ::mcap::Writer<BufWriter<W>>) -> Result<Self, McapSinkError> {
-        let mut channel_ids = Vec::new();
+impl<W: Write> McapFile<W> {
+    /// Adds every channel of [`schema::channels`] to an opened file.
+    pub(crate) fn new(mut file: FileWriter<W>) -> Result<Self, McapSinkError> {
         for c in schema::channels() {
-            let schema_id = mcap.add_schema(c.schema_name, c.schema_encoding, &c.schema_data)?;
-            channel_ids.push(mcap.add_channel(
-                schema_id,
+            file.add_channel(
                 c.topic,
                 c.message_encoding,
-                &BTreeMap::new(),
-            )?);
+                c.schema_name,
+                c.schema_encoding,
+                &c.schema_data,
+            )?;
         }
-        let sequences = vec![0; channel_ids.len()];
-        Ok(Self {
-            mcap,
-            channel_ids,
-            sequences,
-        })
+        Ok(Self { file })
     }
 }
 
@@ -64,25 +56,19 @@ impl<W: Write + Seek> LogOutput<W> {
             live.publish(slot, log_time_ns, bytes);
         }
         if let Some(f) = &mut self.file {
-            let Some(&channel_id) = f.channel_ids.get(slot) else {
-                return Err(McapSinkError::Order("a message on a channel the log lacks"));
-            };
-            let header = MessageHeader {
-                channel_id,
-                sequence: f.sequences[slot],
-                log_time: log_time_ns,
-                publish_time: log_time_ns,
-            };
-            f.sequences[slot] = f.sequences[slot].wrapping_add(1);
-            f.mcap.write_to_known_channel(&header, bytes)?;
+            f.file.message(slot, log_time_ns, bytes)?;
         }
         Ok(())
     }
 
     /// A metadata record: the file's alone.
-    pub(crate) fn metadata(&mut self, metadata: &Metadata) -> Result<(), McapSinkError> {
+    pub(crate) fn metadata(
+        &mut self,
+        name: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<(), McapSinkError> {
         if let Some(f) = &mut self.file {
-            f.mcap.write_metadata(metadata)?;
+            f.file.metadata(name, metadata)?;
         }
         Ok(())
     }
@@ -90,14 +76,9 @@ impl<W: Write + Seek> LogOutput<W> {
     /// Finishes the file (summary, footer) and gives its writer back; the live view goes on
     /// serving until its owner stops it.
     pub(crate) fn finish(self) -> Result<Option<W>, McapSinkError> {
-        let Some(mut f) = self.file else {
+        let Some(f) = self.file else {
             return Ok(None);
         };
-        f.mcap.finish()?;
-        let buffered = f.mcap.into_inner();
-        buffered
-            .into_inner()
-            .map(Some)
-            .map_err(|e| e.into_error().into())
+        f.file.finish().map(Some)
     }
 }

@@ -5,19 +5,17 @@
 //! their events and metrics come formatted by [`super::format`].
 
 use std::collections::BTreeMap;
-use std::io::{BufWriter, Seek, Write};
-
-use ::mcap::records::Metadata;
-use ::mcap::{Attachment, Compression, WriteOptions};
+use std::io::{Seek, Write};
 
 use super::error::McapSinkError;
+use super::file_writer::{FileOptions, FileWriter};
 use super::format::{
     Batch, FormatOptions, Formatted, LogEvent, SafetyOptions, SceneMessages, SceneOptions,
 };
 use super::log_output::{LogOutput, McapFile};
 use super::proto_buf::{log_time_ns, timestamp, ProtoBuf};
 use super::schema::{self, level};
-use super::{LogCompression, McapOptions};
+use super::McapOptions;
 use crate::live::LiveServer;
 use foxglove::messages::Log;
 use prost::Message as _;
@@ -97,32 +95,24 @@ impl<W: Write + Seek> LogWriter<W> {
     }
 
     fn open_file(writer: W, options: &McapOptions) -> Result<McapFile<W>, McapSinkError> {
-        let mut mcap = WriteOptions::new()
-            .compression(match options.compression {
-                LogCompression::Zstd => Some(Compression::Zstd),
-                LogCompression::Lz4 => Some(Compression::Lz4),
-                LogCompression::None => None,
-            })
-            .compression_level(options.compression_level)
-            .compression_threads(options.compression_threads)
-            .chunk_size(Some(options.chunk_size_bytes))
-            .library(format!(
-                "stopgo {} (mcap {})",
-                options.stopgo_version,
-                ::mcap::VERSION
-            ))
-            .create(BufWriter::with_capacity(1 << 20, writer))?;
-        // Attachments and metadata close the open chunk: the attachment goes first and the
-        // metadata last, so that every chunk holds messages.
-        mcap.attach(&Attachment {
-            // Zero times: the same run gives the same bytes.
-            log_time: 0,
-            create_time: 0,
-            name: schema::SCENARIO_ATTACHMENT.into(),
-            media_type: "application/json".into(),
-            data: options.scenario_text.as_bytes().into(),
-        })?;
-        McapFile::new(mcap)
+        let mut file = FileWriter::create(
+            writer,
+            FileOptions {
+                library: format!("stopgo {}", options.stopgo_version),
+                compression: options.compression,
+                compression_level: options.compression_level,
+                compression_threads: options.compression_threads,
+                chunk_size_bytes: options.chunk_size_bytes,
+            },
+        )?;
+        // The attachment goes before the first message and the metadata after the last, so
+        // that the chunks between hold the messages alone.
+        file.attach(
+            schema::SCENARIO_ATTACHMENT,
+            "application/json",
+            options.scenario_text.as_bytes(),
+        )?;
+        McapFile::new(file)
     }
 
     /// What the formatter needs of the options.
@@ -177,10 +167,7 @@ impl<W: Write + Seek> LogWriter<W> {
                 }
             }
         }
-        self.out.metadata(&Metadata {
-            name: schema::SCENARIO_METADATA.into(),
-            metadata: m,
-        })
+        self.out.metadata(schema::SCENARIO_METADATA, &m)
     }
 
     pub(crate) fn start(&mut self, meta: RunMeta) -> Result<(), McapSinkError> {
@@ -341,10 +328,7 @@ impl<W: Write + Seek> LogWriter<W> {
         if let Some(e) = end {
             m.insert("wall_s".into(), e.wall_s.to_string());
         }
-        self.out.metadata(&Metadata {
-            name: schema::RUN_END_METADATA.into(),
-            metadata: m,
-        })?;
+        self.out.metadata(schema::RUN_END_METADATA, &m)?;
         self.out.finish()
     }
 }

@@ -3,8 +3,9 @@
 //! [`McapSink`] is an [`Observer`]: the simulation loop hands it each recorded frame, it copies
 //! the numbers into a recycled buffer and sends them over a bounded channel to two threads in
 //! a row: the formatter ([`format`]: TTC, unsafe episodes, running metrics and the protobuf
-//! messages) and the writer ([`log_writer`]: zstd chunks, indexes, statistics, summary). The
-//! writer hands each message, `(channel slot, log_time_ns, bytes)`, to its [`log_output`]: the
+//! messages) and the writer ([`log_writer`]: chunks, indexes, statistics, summary, the chunks
+//! compressed on a small pool of threads of their own, [`chunk_pool`]). The writer hands each
+//! message, `(channel slot, log_time_ns, bytes)`, to its [`log_output`]: the
 //! file, the live view ([`crate::live`], [`McapSink::create_with_live`]) or both, so a message
 //! is formatted once whatever it goes to. The loop pays for a copy of five
 //! slices per frame; when the threads fall behind by more than [`McapOptions::queue_frames`]
@@ -31,8 +32,10 @@
 //! [`EndReason`](stopgo_sim::observer::EndReason), or the sink being dropped (reason `aborted`).
 //! Writing to a temporary file and renaming it is the caller's business.
 
+mod chunk_pool;
 mod episodes;
 mod error;
+mod file_writer;
 mod format;
 mod log_output;
 mod log_writer;
@@ -96,7 +99,8 @@ pub struct McapOptions {
     pub compression: LogCompression,
     /// zstd level (1 is the fastest; 0 means zstd's default, 3); unused by lz4.
     pub compression_level: u32,
-    /// zstd worker threads (0: compress on the writer thread itself).
+    /// Threads that compress whole chunks, each its own, while the writer fills the next
+    /// (0: compress on the writer thread itself). The file is the same on any number.
     pub compression_threads: u32,
     /// Uncompressed size at which a chunk is closed, bytes.
     pub chunk_size_bytes: u64,
@@ -118,7 +122,7 @@ impl Default for McapOptions {
             scene_min_interval_s: 0.1,
             compression: LogCompression::Zstd,
             compression_level: 1,
-            compression_threads: 0,
+            compression_threads: 2,
             chunk_size_bytes: 4 << 20,
             queue_frames: 16,
         }
