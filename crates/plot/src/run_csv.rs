@@ -8,9 +8,7 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-use stopgo_trajectory::{
-    clean_cell, last_time_s, TrajectoryError, TrajectoryReader, TrajectoryStep,
-};
+use stopgo_trajectory::{clean_cell, last_time_s, TrajectoryReader, TrajectoryStep};
 
 use crate::PlotError;
 
