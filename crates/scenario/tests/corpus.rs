@@ -37,7 +37,7 @@ fn is_scenario_case(case: &Value) -> bool {
         .as_array()
         .map(|a| a.iter().filter_map(Value::as_str).collect())
         .unwrap_or_default();
-    SCENARIO_ARGS.iter().any(|s| *s == args.as_slice())
+    SCENARIO_ARGS.contains(&args.as_slice())
 }
 
 /// What `stopgo run` checks before it simulates: the file loaded, the scenario prepared, its

@@ -37,10 +37,13 @@ fn prepared(events: &str) -> Prepared {
     Prepared::new(loaded, &Overrides::default()).unwrap()
 }
 
+/// One vehicle's (x, v, a) at a recorded step.
+type State = (f64, f64, f64);
+
 /// Per recorded step: (t, per id: (x, v, a)).
 #[derive(Default)]
 struct Recorder {
-    rows: Vec<(f64, Vec<(f64, f64, f64)>)>,
+    rows: Vec<(f64, Vec<State>)>,
 }
 
 impl Observer for Recorder {

@@ -19,7 +19,7 @@ pub enum EventSpec {
         gap_m: f64,
         speed_mps: f64,
         /// The entering vehicle: a group of `vehicles` without `count`.
-        vehicle: EventVehicle,
+        vehicle: Box<EventVehicle>,
     },
     /// Vehicle `vehicle` (an id, not the leader) leaves the lane.
     CutOut { t_s: f64, vehicle: usize },

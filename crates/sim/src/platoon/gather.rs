@@ -262,6 +262,9 @@ impl Layout {
     /// Evaluates a piece vehicle by vehicle, for models that read the predecessor's
     /// acceleration (computed earlier in this pass when the data are current) or speeds
     /// further ahead, and those that do not vectorise.
+    // The two switches are passed apart so that each inlined call site keeps its branches
+    // constant; a struct of them would read no better.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(super) fn eval_piece_in_order<M: CarFollowing>(
         &self,
