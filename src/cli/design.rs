@@ -16,7 +16,7 @@ use stopgo_ensemble::SeedRange;
 use stopgo_freq::{check_gain_grid, parse_gain_range};
 use stopgo_scenario::LoadedScenario;
 use stopgo_sweep::output_file::{self, OutputFile, OutputPlan, RowLayout};
-use stopgo_sweep::{merge_texts, Shard, SweepError};
+use stopgo_sweep::{merge_texts, Shard};
 
 use super::{shared, CliError};
 use crate::output::PendingFile;
@@ -131,18 +131,6 @@ fn share(s: &str) -> Result<f64, String> {
     }
 }
 
-fn design_error(e: DesignError) -> CliError {
-    if e.is_bad_input() {
-        CliError::BadInput(e.to_string())
-    } else {
-        CliError::Failed(e.to_string())
-    }
-}
-
-fn sweep_error(e: SweepError) -> CliError {
-    CliError::from(e)
-}
-
 /// The design's rows as the output file sees them.
 struct Layout<'a>(&'a DesignPlan);
 
@@ -187,9 +175,7 @@ fn parse_rows(
 }
 
 pub fn run(args: DesignArgs) -> Result<(), CliError> {
-    if args.threads == Some(0) {
-        return Err(CliError::BadInput("--threads must be at least 1".into()));
-    }
+    shared::threads(args.threads)?;
     if let Some(out) = &args.out {
         super::flags::by_extension("--out", out, &[("csv", ())])?;
     }
@@ -199,7 +185,7 @@ pub fn run(args: DesignArgs) -> Result<(), CliError> {
             let text = std::fs::read_to_string(p).map_err(|e| {
                 CliError::BadInput(format!("--battery {}: cannot read: {e}", p.display()))
             })?;
-            Battery::from_text(&text, &p.display().to_string()).map_err(design_error)?
+            Battery::from_text(&text, &p.display().to_string())?
         }
     };
     if args.print_battery {
@@ -230,8 +216,7 @@ pub fn run(args: DesignArgs) -> Result<(), CliError> {
             max_drac_mps2: args.max_drac_mps2,
             max_tet_s: args.max_tet_s,
         },
-    })
-    .map_err(design_error)?;
+    })?;
     let total = plan.run_count();
     if let Some(parts) = &args.merge {
         return merge(&args, &plan, parts);
@@ -243,8 +228,7 @@ pub fn run(args: DesignArgs) -> Result<(), CliError> {
     let (mut rows, mut file) = match &args.out {
         None => (Vec::new(), None),
         Some(out) => {
-            let p = output_file::plan(out, &layout, &runs, args.resume, args.force)
-                .map_err(sweep_error)?;
+            let p = output_file::plan(out, &layout, &runs, args.resume, args.force)?;
             match p {
                 OutputPlan::Complete => {
                     let text = std::fs::read_to_string(out).map_err(|e| {
@@ -258,11 +242,11 @@ pub fn run(args: DesignArgs) -> Result<(), CliError> {
                         CliError::Failed(format!("{}: cannot read: {e}", partial.display()))
                     })?;
                     let done = parse_rows(&plan, &text, &runs[..rows], &partial)?;
-                    let f = OutputFile::open(out, &layout, &p).map_err(sweep_error)?;
+                    let f = OutputFile::open(out, &layout, &p)?;
                     (done, Some(f))
                 }
                 OutputPlan::Fresh => {
-                    let f = OutputFile::open(out, &layout, &p).map_err(sweep_error)?;
+                    let f = OutputFile::open(out, &layout, &p)?;
                     (Vec::new(), Some(f))
                 }
             }
@@ -292,7 +276,7 @@ pub fn run(args: DesignArgs) -> Result<(), CliError> {
         plan.run(todo, args.threads, &shared::CANCEL, &mut take)
     };
     bar.finish();
-    let done = result.map_err(design_error)?;
+    let done = result?;
     let run_wall_s = run_start.elapsed().as_secs_f64();
     if done < todo.len() {
         return Err(CliError::Failed(format!(
@@ -307,7 +291,7 @@ pub fn run(args: DesignArgs) -> Result<(), CliError> {
         )));
     }
     if let Some(f) = file {
-        f.complete().map_err(sweep_error)?;
+        f.complete()?;
     }
     let steps: u64 = rows[resumed..].iter().map(|r| r.vehicle_steps).sum();
     if !args.quiet {
@@ -342,7 +326,7 @@ pub fn run(args: DesignArgs) -> Result<(), CliError> {
         }
         return Ok(());
     }
-    let result = plan.result(&rows).map_err(design_error)?;
+    let result = plan.result(&rows)?;
     answer_out(&args, &result)
 }
 
@@ -360,13 +344,13 @@ fn merge(args: &DesignArgs, plan: &DesignPlan, parts: &[PathBuf]) -> Result<(), 
                 .map_err(|e| CliError::BadInput(format!("{}: cannot read: {e}", p.display())))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let text = merge_texts(&inputs, Some((HEADER, plan.run_count()))).map_err(sweep_error)?;
+    let text = merge_texts(&inputs, Some((HEADER, plan.run_count())))?;
     let all: Vec<usize> = (0..plan.run_count()).collect();
     let rows = parse_rows(plan, &text, &all, Path::new("--merge"))?;
     if let Some(file) = pending {
         file.write_and_commit(text.as_bytes())?;
     }
-    let result = plan.result(&rows).map_err(design_error)?;
+    let result = plan.result(&rows)?;
     answer_out(args, &result)
 }
 

@@ -7,6 +7,7 @@
 use std::fmt::Display;
 
 use stopgo_analysis::AnalysisError;
+use stopgo_design::DesignError;
 use stopgo_ensemble::EnsembleError;
 use stopgo_plot::{PlotError, ScaleEnd, SweepColumn};
 use stopgo_scenario::ScenarioError;
@@ -46,6 +47,8 @@ pub enum CliError {
     Sweep(Box<SweepError>),
     #[error(transparent)]
     Observer(Box<ObserverError>),
+    #[error(transparent)]
+    Design(Box<DesignError>),
     /// An output that failed while the run wrote it (the error names the file).
     #[error("run failed writing {0}")]
     Output(Box<RunError>),
@@ -92,6 +95,7 @@ from_boxed!(
     Ensemble(EnsembleError),
     Sweep(SweepError),
     Observer(ObserverError),
+    Design(DesignError),
     Plot(PlotError),
     Live(LiveError),
 );
@@ -113,6 +117,7 @@ impl CliError {
             CliError::Analysis(e) => e.is_bad_input(),
             CliError::Ensemble(e) => e.is_bad_input(),
             CliError::Sweep(e) => e.is_bad_input(),
+            CliError::Design(e) => e.is_bad_input(),
             CliError::Plot(e) => e.is_bad_input(),
             CliError::Trajectory { source, .. } => source.is_bad_input(),
             CliError::Inspect { .. } => true,
